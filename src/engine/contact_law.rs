@@ -1,0 +1,159 @@
+//! Linear spring-dashpot contact with Coulomb friction and Cundall-Strack tangential history.
+//!
+//! For a contact with overlap δ > 0, unit normal n and tangent t = ẑ × n:
+//!
+//! - normal force  F_n = k_n δ − c_n v_n,  c_n = 2 ξ sqrt(k_n m_eff),  ξ = −ln e / sqrt(π² + ln² e),
+//!   so that every pair, whatever its masses, rebounds with restitution e (m_eff = m_i m_j/(m_i+m_j);
+//!   m_eff = m for a wall). F_n is not clipped at zero, as in the analytic oscillator whose
+//!   restitution is e; friction uses max(F_n, 0).
+//! - tangential force F_t = −k_t s − c_t v_t, c_t = `tangential_damping_ratio` · c_n, where the stored
+//!   elastic displacement s grows by v_t dt each step; if |F_t| > μ max(F_n, 0) the force is set to
+//!   the Coulomb limit and s rescaled to match (s = −(F_t + c_t v_t)/k_t).
+//! - s is reset to zero when the contact opens.
+//!
+//! Units: k in N/m, c in N s/m, forces in N, s in m.
+
+use crate::error::{Result, require_in, require_non_negative, require_positive};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the contact law. Used for grain-grain, grain-wall and grain-root contacts
+/// (with their own friction where a scene sets one).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactLaw {
+    /// Normal stiffness k_n, N/m.
+    #[serde(default = "default_kn")]
+    pub kn_n_per_m: f64,
+    /// Tangential stiffness k_t, N/m.
+    #[serde(default = "default_kt")]
+    pub kt_n_per_m: f64,
+    /// Normal restitution coefficient e, in (0, 1].
+    #[serde(default = "default_restitution")]
+    pub restitution: f64,
+    /// c_t / c_n (LAMMPS's γ_t/γ_n; 0.5 in the LAMMPS benchmark).
+    #[serde(default = "default_ct_ratio")]
+    pub tangential_damping_ratio: f64,
+    /// Coulomb friction coefficient μ.
+    #[serde(default = "default_mu")]
+    pub friction: f64,
+}
+
+fn default_kn() -> f64 {
+    1.0e5
+}
+fn default_kt() -> f64 {
+    2.0 / 7.0 * 1.0e5
+}
+fn default_restitution() -> f64 {
+    0.5
+}
+fn default_ct_ratio() -> f64 {
+    0.5
+}
+fn default_mu() -> f64 {
+    0.4
+}
+
+impl Default for ContactLaw {
+    fn default() -> Self {
+        ContactLaw {
+            kn_n_per_m: default_kn(),
+            kt_n_per_m: default_kt(),
+            restitution: default_restitution(),
+            tangential_damping_ratio: default_ct_ratio(),
+            friction: default_mu(),
+        }
+    }
+}
+
+/// Damping ratio ξ giving restitution e for a linear spring-dashpot.
+pub fn damping_ratio(restitution: f64) -> f64 {
+    let l = restitution.ln();
+    -l / (std::f64::consts::PI * std::f64::consts::PI + l * l).sqrt()
+}
+
+impl ContactLaw {
+    /// Rejects values outside their physical range; `prefix` names the table in the message.
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        require_positive(&format!("{prefix}.kn_n_per_m"), self.kn_n_per_m)?;
+        require_non_negative(&format!("{prefix}.kt_n_per_m"), self.kt_n_per_m)?;
+        if !(self.restitution > 0.0 && self.restitution <= 1.0) {
+            return Err(crate::Error::input(
+                format!("{prefix}.restitution"),
+                self.restitution,
+                "must be in (0, 1]",
+            ));
+        }
+        require_in(
+            &format!("{prefix}.tangential_damping_ratio"),
+            self.tangential_damping_ratio,
+            0.0,
+            10.0,
+        )?;
+        require_in(&format!("{prefix}.friction"), self.friction, 0.0, 10.0)?;
+        Ok(())
+    }
+
+    /// Damping ratio ξ of the normal oscillator.
+    pub fn xi(&self) -> f64 {
+        damping_ratio(self.restitution)
+    }
+
+    /// Precomputed coefficients for the force kernel.
+    pub fn coefficients(&self) -> LawCoefficients {
+        LawCoefficients {
+            kn: self.kn_n_per_m,
+            kt: self.kt_n_per_m,
+            two_xi_sqrt_kn: 2.0 * self.xi() * self.kn_n_per_m.sqrt(),
+            ct_ratio: self.tangential_damping_ratio,
+            mu: self.friction,
+        }
+    }
+}
+
+/// The law's numbers as the inner loop uses them.
+#[derive(Clone, Copy, Debug)]
+pub struct LawCoefficients {
+    pub kn: f64,
+    pub kt: f64,
+    /// 2 ξ sqrt(k_n): multiply by sqrt(m_eff) for c_n.
+    pub two_xi_sqrt_kn: f64,
+    pub ct_ratio: f64,
+    pub mu: f64,
+}
+
+impl LawCoefficients {
+    /// Normal and tangential force of one contact, updating its tangential history `shear`.
+    ///
+    /// `overlap` δ > 0 (m); `vn`, `vt` the normal (positive when separating) and tangential
+    /// relative velocities (m/s); `sqrt_meff` = sqrt(m_eff) (kg^½); `dt` (s).
+    /// Returns (F_n, F_t): F_n along n pushing the bodies apart, F_t along t on the second body.
+    #[inline(always)]
+    pub fn force(
+        &self,
+        overlap: f64,
+        vn: f64,
+        vt: f64,
+        sqrt_meff: f64,
+        shear: &mut f64,
+        dt: f64,
+    ) -> (f64, f64) {
+        let cn = self.two_xi_sqrt_kn * sqrt_meff;
+        let fn_ = self.kn * overlap - cn * vn;
+        let ct = self.ct_ratio * cn;
+        let s = *shear + vt * dt;
+        let mut ft = -self.kt * s - ct * vt;
+        let limit = self.mu * fn_.max(0.0);
+        if ft.abs() > limit {
+            ft = limit.copysign(ft);
+            *shear = if self.kt > 0.0 {
+                -(ft + ct * vt) / self.kt
+            } else {
+                0.0
+            };
+        } else {
+            *shear = s;
+        }
+        (fn_, ft)
+    }
+}

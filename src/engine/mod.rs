@@ -1,0 +1,25 @@
+//! The 2D granular DEM engine: disks with translation and rotation, linear spring-dashpot contacts
+//! with Coulomb friction and Cundall-Strack tangential history, plane walls, gravity,
+//! velocity-Verlet integration and a cell-built Verlet neighbour list.
+//!
+//! Split after rapier: geometry ([`neighbors`]), dynamics ([`contact_law`], [`grains`],
+//! [`walls`]), pipeline ([`world`], [`timestep`], [`monitor`]). A scene composes a [`world::Soil`]
+//! with whatever other parts (a root, a rod) it needs and calls the step phases itself.
+
+pub mod contact_law;
+pub mod grains;
+pub mod material;
+pub mod monitor;
+pub mod neighbors;
+pub mod timestep;
+pub mod walls;
+pub mod world;
+
+pub use contact_law::ContactLaw;
+pub use grains::Grains;
+pub use material::{MassModel, Material};
+pub use walls::Walls;
+pub use world::Soil;
+
+/// 2D vector, metres or m/s or N depending on context.
+pub type Vec2 = [f64; 2];

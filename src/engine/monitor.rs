@@ -1,0 +1,60 @@
+//! Stability monitor: stops a run whose state leaves stated bounds, naming the cause, before any
+//! of it is written.
+
+use serde::{Deserialize, Serialize};
+
+/// Bounds a healthy run stays inside.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Largest allowed contact overlap as a fraction of the smallest grain radius.
+    #[serde(default = "default_overlap")]
+    pub max_overlap_fraction: f64,
+    /// Largest allowed speed of any body, m/s.
+    #[serde(default = "default_speed")]
+    pub max_speed_m_s: f64,
+    /// Steps between two checks.
+    #[serde(default = "default_interval")]
+    pub check_interval_steps: u64,
+}
+
+fn default_overlap() -> f64 {
+    0.2
+}
+fn default_speed() -> f64 {
+    20.0
+}
+fn default_interval() -> u64 {
+    200
+}
+
+impl Default for Bounds {
+    fn default() -> Self {
+        Bounds {
+            max_overlap_fraction: default_overlap(),
+            max_speed_m_s: default_speed(),
+            check_interval_steps: default_interval(),
+        }
+    }
+}
+
+impl Bounds {
+    /// Rejects nonsense bounds.
+    pub fn validate(&self) -> crate::Result<()> {
+        crate::error::require_in(
+            "monitor.max_overlap_fraction",
+            self.max_overlap_fraction,
+            1e-6,
+            1.0,
+        )?;
+        crate::error::require_positive("monitor.max_speed_m_s", self.max_speed_m_s)?;
+        if self.check_interval_steps == 0 {
+            return Err(crate::Error::input(
+                "monitor.check_interval_steps",
+                0,
+                "must be >= 1",
+            ));
+        }
+        Ok(())
+    }
+}

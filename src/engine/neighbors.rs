@@ -1,0 +1,221 @@
+//! Verlet neighbour list built from a cell grid, with the per-pair tangential history.
+//!
+//! The list holds every pair (i < j) whose surfaces are closer than `skin` at build time, sorted
+//! by (i, j). It is rebuilt when some grain has moved more than skin/2 since the last build, so
+//! no pair can come into contact unseen. Histories move from the old list to the new one by a
+//! merge of the two sorted lists (O(pairs)), so a rebuild never loses a contact's memory.
+//! Cells have side 2 R_max + skin: a pair within range lies in the same or adjacent cells.
+
+use super::Vec2;
+
+/// The neighbour list and the contact histories it carries.
+#[derive(Clone, Debug, Default)]
+pub struct NeighborList {
+    /// Verlet skin, m.
+    pub skin_m: f64,
+    /// First grain of each pair.
+    pub first: Vec<u32>,
+    /// Second grain of each pair (first < second).
+    pub second: Vec<u32>,
+    /// Tangential elastic displacement of each pair, m (0 when not touching).
+    pub shear: Vec<f64>,
+    /// Positions at the last build, m.
+    ref_pos: Vec<Vec2>,
+    /// Number of builds so far (statistics only).
+    pub builds: u64,
+    // Scratch for building.
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+}
+
+impl NeighborList {
+    /// An empty list with the given skin (m).
+    pub fn new(skin_m: f64) -> Self {
+        NeighborList {
+            skin_m,
+            ..Default::default()
+        }
+    }
+
+    /// Number of pairs in the list.
+    pub fn len(&self) -> usize {
+        self.first.len()
+    }
+
+    /// True when the list holds no pair.
+    pub fn is_empty(&self) -> bool {
+        self.first.is_empty()
+    }
+
+    /// True when a grain moved more than skin/2 since the last build (or never built).
+    pub fn needs_rebuild(&self, pos: &[Vec2]) -> bool {
+        if self.ref_pos.len() != pos.len() {
+            return true;
+        }
+        let limit = 0.25 * self.skin_m * self.skin_m;
+        pos.iter().zip(&self.ref_pos).any(|(p, q)| {
+            let dx = p[0] - q[0];
+            let dy = p[1] - q[1];
+            dx * dx + dy * dy > limit
+        })
+    }
+
+    /// Rebuilds the list if needed. Returns true if it did.
+    pub fn update(&mut self, pos: &[Vec2], radius: &[f64]) -> bool {
+        if self.needs_rebuild(pos) {
+            self.build(pos, radius);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Builds the list from scratch, carrying over the histories of pairs that remain.
+    pub fn build(&mut self, pos: &[Vec2], radius: &[f64]) {
+        let n = pos.len();
+        let (first, second) = self.find_pairs(pos, radius);
+        // Merge old histories into the new sorted list.
+        let mut shear = vec![0.0; first.len()];
+        let mut k_old = 0;
+        for k in 0..first.len() {
+            let key = ((first[k] as u64) << 32) | second[k] as u64;
+            while k_old < self.first.len()
+                && (((self.first[k_old] as u64) << 32) | self.second[k_old] as u64) < key
+            {
+                k_old += 1;
+            }
+            if k_old < self.first.len()
+                && (((self.first[k_old] as u64) << 32) | self.second[k_old] as u64) == key
+            {
+                shear[k] = self.shear[k_old];
+            }
+        }
+        self.first = first;
+        self.second = second;
+        self.shear = shear;
+        self.ref_pos.clear();
+        self.ref_pos.extend_from_slice(&pos[..n]);
+        self.builds += 1;
+    }
+
+    /// Sets the history of pair (i, j) if it is in the list (used when loading a saved state).
+    /// Returns false if the pair is not in the list.
+    pub fn set_shear(&mut self, i: u32, j: u32, value: f64) -> bool {
+        let (a, b) = if i < j { (i, j) } else { (j, i) };
+        let key = ((a as u64) << 32) | b as u64;
+        let found = self.keys().binary_search(&key);
+        match found {
+            Ok(k) => {
+                self.shear[k] = value;
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    fn keys(&self) -> Vec<u64> {
+        self.first
+            .iter()
+            .zip(&self.second)
+            .map(|(&a, &b)| ((a as u64) << 32) | b as u64)
+            .collect()
+    }
+
+    /// All pairs (i < j) with |x_i − x_j| < r_i + r_j + skin, sorted by (i, j), via a cell grid.
+    fn find_pairs(&mut self, pos: &[Vec2], radius: &[f64]) -> (Vec<u32>, Vec<u32>) {
+        let n = pos.len();
+        if n < 2 {
+            return (Vec::new(), Vec::new());
+        }
+        let r_max = radius.iter().cloned().fold(0.0, f64::max);
+        let reach = 2.0 * r_max + self.skin_m;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in pos {
+            for a in 0..2 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        // Cell side at least `reach`; the grid is capped at ~4 cells per grain so that a stray
+        // far-away grain cannot make it huge.
+        let mut side = reach;
+        let cap = (4 * n + 16) as f64;
+        while ((hi[0] - lo[0]) / side + 1.0) * ((hi[1] - lo[1]) / side + 1.0) > cap {
+            side *= 2.0;
+        }
+        let nx = ((hi[0] - lo[0]) / side) as usize + 1;
+        let ny = ((hi[1] - lo[1]) / side) as usize + 1;
+        let cell_of = |p: &Vec2| -> (usize, usize) {
+            let cx = (((p[0] - lo[0]) / side) as usize).min(nx - 1);
+            let cy = (((p[1] - lo[1]) / side) as usize).min(ny - 1);
+            (cx, cy)
+        };
+        // Counting sort of grains into cells.
+        self.cell_start.clear();
+        self.cell_start.resize(nx * ny + 1, 0);
+        for p in pos {
+            let (cx, cy) = cell_of(p);
+            self.cell_start[cy * nx + cx + 1] += 1;
+        }
+        for c in 0..nx * ny {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(n, 0);
+        let mut fill = self.cell_start.clone();
+        for (i, p) in pos.iter().enumerate() {
+            let (cx, cy) = cell_of(p);
+            let c = cy * nx + cx;
+            self.cell_items[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        let mut first = Vec::with_capacity(3 * n);
+        let mut second = Vec::with_capacity(3 * n);
+        let mut row: Vec<u32> = Vec::with_capacity(32);
+        for i in 0..n {
+            let (cx, cy) = cell_of(&pos[i]);
+            row.clear();
+            for gy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                for gx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                    let c = gy * nx + gx;
+                    for &j in &self.cell_items
+                        [self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
+                    {
+                        if j as usize <= i {
+                            continue;
+                        }
+                        let dx = pos[j as usize][0] - pos[i][0];
+                        let dy = pos[j as usize][1] - pos[i][1];
+                        let range = radius[i] + radius[j as usize] + self.skin_m;
+                        if dx * dx + dy * dy < range * range {
+                            row.push(j);
+                        }
+                    }
+                }
+            }
+            row.sort_unstable();
+            for &j in &row {
+                first.push(i as u32);
+                second.push(j);
+            }
+        }
+        (first, second)
+    }
+}
+
+/// All pairs (i < j) whose surfaces overlap (|x_i − x_j| < r_i + r_j), by brute force, O(N²).
+/// The reference that tests compare the cell search with.
+pub fn brute_force_contacts(pos: &[Vec2], radius: &[f64]) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            let dx = pos[j][0] - pos[i][0];
+            let dy = pos[j][1] - pos[i][1];
+            let r = radius[i] + radius[j];
+            if dx * dx + dy * dy < r * r {
+                out.push((i as u32, j as u32));
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,83 @@
+//! The stable time step.
+//!
+//! Velocity-Verlet on an oscillator of angular frequency ω with damping ratio ξ is stable for
+//! dt < dt_crit = (2/ω)(sqrt(1+ξ²) − ξ). The stiffest grain modes are:
+//! - normal:     ω_n = sqrt(k_n / m_eff),                     m_eff = m_min/2 (two lightest grains);
+//! - tangential: ω_t = sqrt(k_t (1 + m r²/I) / m_eff)         (rolling couples rotation in);
+//!
+//! A grain pressed by several contacts at once sees a stiffer combined spring, so the *stable
+//! bound* that user time steps are checked against is `STABLE_FRACTION` · dt_crit, and the default
+//! step is `safety` · dt_crit (default 0.1, i.e. about t_c/16, close to the usual t_c/20).
+//! Other parts (the root) report their own stiffest mode the same way; the smallest wins.
+
+use crate::error::{Error, Result};
+
+/// Fraction of the single-oscillator limit a user time step may reach.
+pub const STABLE_FRACTION: f64 = 0.5;
+/// Default fraction of the single-oscillator limit.
+pub const DEFAULT_SAFETY: f64 = 0.1;
+
+/// One oscillator mode: what it is and its critical step.
+#[derive(Clone, Debug)]
+pub struct Mode {
+    /// Human-readable name of the spring, its stiffness and its mass, for messages.
+    pub what: String,
+    /// Single-oscillator critical step (2/ω)(sqrt(1+ξ²) − ξ), s.
+    pub dt_crit_s: f64,
+}
+
+impl Mode {
+    /// A mode of stiffness `k` (N/m or N m/rad) on inertia `m` (kg or kg m²) with damping ratio ξ.
+    pub fn new(what: impl Into<String>, k: f64, m: f64, xi: f64) -> Self {
+        let omega = (k / m).sqrt();
+        let xi = xi.clamp(0.0, 1.0);
+        Mode {
+            what: what.into(),
+            dt_crit_s: 2.0 / omega * ((1.0 + xi * xi).sqrt() - xi),
+        }
+    }
+}
+
+/// The stiffest of a set of modes (smallest critical step).
+pub fn stiffest(modes: &[Mode]) -> Option<&Mode> {
+    modes
+        .iter()
+        .min_by(|a, b| a.dt_crit_s.total_cmp(&b.dt_crit_s))
+}
+
+/// Chooses the time step: the user's if given (refused above the stable bound), else
+/// `safety` × the stiffest mode's critical step.
+pub fn choose_dt(modes: &[Mode], user_dt_s: Option<f64>, safety: f64) -> Result<f64> {
+    let Some(mode) = stiffest(modes) else {
+        return Ok(user_dt_s.unwrap_or(1e-5));
+    };
+    let bound = STABLE_FRACTION * mode.dt_crit_s;
+    match user_dt_s {
+        Some(dt) => {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(Error::input("dt_s", dt, "must be a finite number > 0 (s)"));
+            }
+            if dt > bound {
+                return Err(Error::input(
+                    "dt_s",
+                    dt,
+                    format!(
+                        "exceeds the stable bound {bound:.3e} s = {STABLE_FRACTION} × (2/ω)(√(1+ξ²)−ξ) of the stiffest spring, {}",
+                        mode.what
+                    ),
+                ));
+            }
+            Ok(dt)
+        }
+        None => {
+            if !(safety > 0.0 && safety <= STABLE_FRACTION) {
+                return Err(Error::input(
+                    "dt_safety",
+                    safety,
+                    format!("must be in (0, {STABLE_FRACTION}]"),
+                ));
+            }
+            Ok(safety * mode.dt_crit_s)
+        }
+    }
+}

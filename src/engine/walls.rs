@@ -1,0 +1,90 @@
+//! Static frictional plane walls bounding a rectangular box [x_min, x_max] × [y_min, y_max].
+//! Each wall is optional; a grain touching a wall uses the grain-grain contact law with m_eff = m.
+
+use super::{Grains, contact_law::LawCoefficients};
+use serde::{Deserialize, Serialize};
+
+/// Which walls exist and where, m.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Walls {
+    pub left_x_m: Option<f64>,
+    pub right_x_m: Option<f64>,
+    pub bottom_y_m: Option<f64>,
+    pub top_y_m: Option<f64>,
+}
+
+/// Inward unit normals of the four walls, in storage order left, right, bottom, top.
+const NORMALS: [[f64; 2]; 4] = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];
+
+impl Walls {
+    /// An open-topped box of width `width_m` with its floor at y = 0.
+    pub fn open_box(width_m: f64) -> Self {
+        Walls {
+            left_x_m: Some(0.0),
+            right_x_m: Some(width_m),
+            bottom_y_m: Some(0.0),
+            top_y_m: None,
+        }
+    }
+
+    /// Wall positions in storage order (left, right, bottom, top).
+    pub fn planes(&self) -> [Option<f64>; 4] {
+        [self.left_x_m, self.right_x_m, self.bottom_y_m, self.top_y_m]
+    }
+
+    /// Distance from point `p` to wall `k` along its inward normal (positive inside).
+    #[inline(always)]
+    fn gap(k: usize, plane: f64, p: [f64; 2]) -> f64 {
+        match k {
+            0 => p[0] - plane,
+            1 => plane - p[0],
+            2 => p[1] - plane,
+            _ => plane - p[1],
+        }
+    }
+
+    /// Adds wall forces to every grain; `history` holds one tangential displacement per grain and wall.
+    pub fn add_forces(
+        &self,
+        grains: &mut Grains,
+        history: &mut [[f64; 4]],
+        law: &LawCoefficients,
+        dt: f64,
+    ) {
+        let planes = self.planes();
+        for (k, plane) in planes.iter().enumerate() {
+            let Some(plane) = *plane else { continue };
+            let n = NORMALS[k];
+            let t = [-n[1], n[0]];
+            for i in 0..grains.len() {
+                let r = grains.radius[i];
+                let overlap = r - Self::gap(k, plane, grains.pos[i]);
+                let h = &mut history[i][k];
+                if overlap <= 0.0 {
+                    *h = 0.0;
+                    continue;
+                }
+                let v = grains.vel[i];
+                let vn = v[0] * n[0] + v[1] * n[1];
+                let vt = v[0] * t[0] + v[1] * t[1] - grains.omega[i] * r;
+                let (fn_, ft) = law.force(overlap, vn, vt, grains.sqrt_mass[i], h, dt);
+                grains.force[i][0] += fn_ * n[0] + ft * t[0];
+                grains.force[i][1] += fn_ * n[1] + ft * t[1];
+                grains.torque[i] -= r * ft;
+            }
+        }
+    }
+
+    /// Largest overlap of any grain with any wall, m.
+    pub fn max_overlap(&self, grains: &Grains) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (k, plane) in self.planes().iter().enumerate() {
+            let Some(plane) = *plane else { continue };
+            for i in 0..grains.len() {
+                worst = worst.max(grains.radius[i] - Self::gap(k, plane, grains.pos[i]));
+            }
+        }
+        worst
+    }
+}

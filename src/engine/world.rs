@@ -1,0 +1,343 @@
+//! The soil: grains, optional walls and gravity, the neighbour list, and the velocity-Verlet
+//! step split into phases so that a scene can interleave other parts (a root, a rod):
+//!
+//! 1. [`Soil::kick_drift`]:   v ← v + ½ dt F/m,  ω ← ω + ½ dt τ/I,  x ← x + dt v
+//! 2. [`Soil::compute_forces`]: F, τ at the new positions (with the half-step velocities)
+//! 3. [`Soil::kick`]:          v ← v + ½ dt F/m,  ω ← ω + ½ dt τ/I
+//!
+//! This is the scheme of LAMMPS's `fix nve/sphere`. Forces are part of the state: a saved state
+//! carries them so that a resumed run continues bitwise.
+
+use super::contact_law::LawCoefficients;
+use super::monitor::Bounds;
+use super::neighbors::NeighborList;
+use super::timestep::Mode;
+use super::{ContactLaw, Grains, Material, Vec2, Walls};
+use crate::error::{Error, Result};
+
+/// Grains with their contacts, walls and gravity.
+#[derive(Clone, Debug)]
+pub struct Soil {
+    pub grains: Grains,
+    pub material: Material,
+    pub law: ContactLaw,
+    coeffs: LawCoefficients,
+    /// Box walls, if the scene has any.
+    pub walls: Option<Walls>,
+    /// Tangential history per grain and wall (left, right, bottom, top); empty without walls.
+    pub wall_shear: Vec<[f64; 4]>,
+    /// Gravitational acceleration, m/s², if the scene has gravity.
+    pub gravity: Option<Vec2>,
+    pub neighbors: NeighborList,
+    /// Time step, s.
+    pub dt: f64,
+    /// Physical time, s.
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Largest grain-grain overlap seen in the last force computation, m.
+    pub last_max_overlap: f64,
+}
+
+impl Soil {
+    /// Assembles a soil. `skin_m` is the Verlet skin. The time step is set later by the scene
+    /// (it may depend on other parts); forces are computed once here so the first kick is valid.
+    pub fn new(
+        grains: Grains,
+        material: Material,
+        law: ContactLaw,
+        walls: Option<Walls>,
+        gravity: Option<Vec2>,
+        skin_m: f64,
+    ) -> Self {
+        let n = grains.len();
+        let wall_shear = if walls.is_some() {
+            vec![[0.0; 4]; n]
+        } else {
+            Vec::new()
+        };
+        Soil {
+            grains,
+            material,
+            coeffs: law.coefficients(),
+            law,
+            walls,
+            wall_shear,
+            gravity,
+            neighbors: NeighborList::new(skin_m),
+            dt: 0.0,
+            time: 0.0,
+            step: 0,
+            last_max_overlap: 0.0,
+        }
+    }
+
+    /// Changes the contact law (e.g. the friction after a deposit protocol).
+    pub fn set_law(&mut self, law: ContactLaw) {
+        self.law = law;
+        self.coeffs = law.coefficients();
+    }
+
+    /// The stiffest grain modes (normal and rolling-tangential) for the time step.
+    pub fn modes(&self) -> Vec<Mode> {
+        if self.grains.is_empty() {
+            return Vec::new();
+        }
+        let m_min = self.grains.min_mass();
+        let m_eff = if self.grains.len() > 1 {
+            0.5 * m_min
+        } else {
+            m_min
+        };
+        let xi = self.law.xi();
+        let f = self.material.inertia_factor();
+        let kt_eff = self.law.kt_n_per_m * (1.0 + 1.0 / f);
+        let mut modes = vec![Mode::new(
+            format!(
+                "grain normal contact k_n = {:.3e} N/m on m_eff = {:.3e} kg",
+                self.law.kn_n_per_m, m_eff
+            ),
+            self.law.kn_n_per_m,
+            m_eff,
+            xi,
+        )];
+        if kt_eff > 0.0 {
+            modes.push(Mode::new(
+                format!(
+                    "grain tangential contact k_t (1 + m r²/I) = {kt_eff:.3e} N/m on m_eff = {m_eff:.3e} kg"
+                ),
+                kt_eff,
+                m_eff,
+                xi * self.law.tangential_damping_ratio,
+            ));
+        }
+        modes
+    }
+
+    /// Phase 1 of a step: half kick with the current forces, then drift.
+    pub fn kick_drift(&mut self) {
+        let dt = self.dt;
+        let h = 0.5 * dt;
+        let g = &mut self.grains;
+        for i in 0..g.pos.len() {
+            let im = g.inv_mass[i];
+            g.vel[i][0] += h * g.force[i][0] * im;
+            g.vel[i][1] += h * g.force[i][1] * im;
+            g.omega[i] += h * g.torque[i] * g.inv_inertia[i];
+            g.pos[i][0] += dt * g.vel[i][0];
+            g.pos[i][1] += dt * g.vel[i][1];
+        }
+    }
+
+    /// Phase 3 of a step: second half kick.
+    pub fn kick(&mut self) {
+        let h = 0.5 * self.dt;
+        let g = &mut self.grains;
+        for i in 0..g.pos.len() {
+            let im = g.inv_mass[i];
+            g.vel[i][0] += h * g.force[i][0] * im;
+            g.vel[i][1] += h * g.force[i][1] * im;
+            g.omega[i] += h * g.torque[i] * g.inv_inertia[i];
+        }
+        self.time += self.dt;
+        self.step += 1;
+    }
+
+    /// Phase 2 of a step: gravity, grain-grain and grain-wall forces. Contact histories advance
+    /// by `dt`; pass `advance_history = false` to evaluate forces without moving them (priming).
+    pub fn compute_forces_with(&mut self, advance_history: bool) {
+        let dt = if advance_history { self.dt } else { 0.0 };
+        let g = &mut self.grains;
+        match self.gravity {
+            Some([gx, gy]) => {
+                for i in 0..g.pos.len() {
+                    g.force[i] = [g.mass[i] * gx, g.mass[i] * gy];
+                }
+            }
+            None => g.force.iter_mut().for_each(|f| *f = [0.0; 2]),
+        }
+        g.torque.iter_mut().for_each(|t| *t = 0.0);
+        self.neighbors.update(&g.pos, &g.radius);
+        self.last_max_overlap = pair_forces(g, &mut self.neighbors, &self.coeffs, dt);
+        if let Some(walls) = &self.walls {
+            walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
+        }
+    }
+
+    /// Phase 2 with history advancing (the normal case).
+    pub fn compute_forces(&mut self) {
+        self.compute_forces_with(true);
+    }
+
+    /// Evaluates forces on a fresh state without advancing histories, so the first kick is valid.
+    pub fn prime(&mut self) {
+        self.compute_forces_with(false);
+    }
+
+    /// One full step for a soil with no other parts.
+    pub fn step(&mut self) {
+        self.kick_drift();
+        self.compute_forces();
+        self.kick();
+    }
+
+    /// Checks the state against `bounds`; returns an error naming the cause if it is out.
+    pub fn check(&self, bounds: &Bounds) -> Result<()> {
+        let g = &self.grains;
+        let unstable = |cause: String| Error::Unstable {
+            time_s: self.time,
+            step: self.step,
+            cause,
+        };
+        for i in 0..g.len() {
+            let p = g.pos[i];
+            let v = g.vel[i];
+            if !(p[0].is_finite()
+                && p[1].is_finite()
+                && v[0].is_finite()
+                && v[1].is_finite()
+                && g.omega[i].is_finite())
+            {
+                return Err(unstable(format!(
+                    "grain {i} has a non-finite position or velocity; the time step dt = {:.3e} s is too large for the stiffest spring",
+                    self.dt
+                )));
+            }
+            let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            if speed > bounds.max_speed_m_s {
+                return Err(unstable(format!(
+                    "grain {i} speed {speed:.3e} m/s exceeds monitor.max_speed_m_s = {} m/s (dt = {:.3e} s)",
+                    bounds.max_speed_m_s, self.dt
+                )));
+            }
+        }
+        let r_min = g.min_radius();
+        let mut overlap = self.last_max_overlap;
+        if let Some(w) = &self.walls {
+            overlap = overlap.max(w.max_overlap(g));
+        }
+        if g.len() > 0 && overlap > bounds.max_overlap_fraction * r_min {
+            return Err(unstable(format!(
+                "contact overlap {overlap:.3e} m exceeds monitor.max_overlap_fraction = {} of the smallest radius {r_min:.3e} m (k_n = {:.3e} N/m too soft for the load, or dt = {:.3e} s too large)",
+                bounds.max_overlap_fraction, self.law.kn_n_per_m, self.dt
+            )));
+        }
+        Ok(())
+    }
+
+    /// Mean and largest grain speed, m/s, and total kinetic energy, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.grains.kinetic_energy()
+    }
+
+    /// Elastic energy stored in grain-grain and grain-wall springs, J.
+    pub fn elastic_energy(&self) -> f64 {
+        let g = &self.grains;
+        let (kn, kt) = (self.coeffs.kn, self.coeffs.kt);
+        let mut e = 0.0;
+        for k in 0..self.neighbors.len() {
+            let (i, j) = (
+                self.neighbors.first[k] as usize,
+                self.neighbors.second[k] as usize,
+            );
+            let dx = g.pos[j][0] - g.pos[i][0];
+            let dy = g.pos[j][1] - g.pos[i][1];
+            let overlap = g.radius[i] + g.radius[j] - (dx * dx + dy * dy).sqrt();
+            if overlap > 0.0 {
+                let s = self.neighbors.shear[k];
+                e += 0.5 * kn * overlap * overlap + 0.5 * kt * s * s;
+            }
+        }
+        if let Some(w) = &self.walls {
+            for (k, plane) in w.planes().iter().enumerate() {
+                let Some(plane) = *plane else { continue };
+                for i in 0..g.len() {
+                    let p = g.pos[i];
+                    let gap = match k {
+                        0 => p[0] - plane,
+                        1 => plane - p[0],
+                        2 => p[1] - plane,
+                        _ => plane - p[1],
+                    };
+                    let overlap = g.radius[i] - gap;
+                    if overlap > 0.0 {
+                        let s = self.wall_shear[i][k];
+                        e += 0.5 * kn * overlap * overlap + 0.5 * kt * s * s;
+                    }
+                }
+            }
+        }
+        e
+    }
+
+    /// Gravitational potential energy relative to y = 0, J.
+    pub fn potential_energy(&self) -> f64 {
+        match self.gravity {
+            Some([gx, gy]) => (0..self.grains.len())
+                .map(|i| {
+                    -self.grains.mass[i] * (gx * self.grains.pos[i][0] + gy * self.grains.pos[i][1])
+                })
+                .sum(),
+            None => 0.0,
+        }
+    }
+
+    /// Number of grain-grain pairs currently touching.
+    pub fn contact_count(&self) -> usize {
+        let g = &self.grains;
+        (0..self.neighbors.len())
+            .filter(|&k| {
+                let (i, j) = (
+                    self.neighbors.first[k] as usize,
+                    self.neighbors.second[k] as usize,
+                );
+                let dx = g.pos[j][0] - g.pos[i][0];
+                let dy = g.pos[j][1] - g.pos[i][1];
+                let r = g.radius[i] + g.radius[j];
+                dx * dx + dy * dy < r * r
+            })
+            .count()
+    }
+}
+
+/// Grain-grain forces over the neighbour list; returns the largest overlap, m.
+/// The hot loop: plain arrays, one pass, no allocation.
+fn pair_forces(g: &mut Grains, nl: &mut NeighborList, law: &LawCoefficients, dt: f64) -> f64 {
+    let mut max_overlap: f64 = 0.0;
+    let pos = &g.pos;
+    let vel = &g.vel;
+    for k in 0..nl.first.len() {
+        let i = nl.first[k] as usize;
+        let j = nl.second[k] as usize;
+        let dx = pos[j][0] - pos[i][0];
+        let dy = pos[j][1] - pos[i][1];
+        let (ri, rj) = (g.radius[i], g.radius[j]);
+        let rsum = ri + rj;
+        let d2 = dx * dx + dy * dy;
+        if d2 >= rsum * rsum {
+            nl.shear[k] = 0.0;
+            continue;
+        }
+        let d = d2.sqrt();
+        let inv_d = 1.0 / d;
+        let (nx, ny) = (dx * inv_d, dy * inv_d);
+        let overlap = rsum - d;
+        max_overlap = max_overlap.max(overlap);
+        let dvx = vel[j][0] - vel[i][0];
+        let dvy = vel[j][1] - vel[i][1];
+        let vn = dvx * nx + dvy * ny;
+        let vt = -dvx * ny + dvy * nx - (g.omega[i] * ri + g.omega[j] * rj);
+        let (mi, mj) = (g.mass[i], g.mass[j]);
+        let sqrt_meff = (mi * mj / (mi + mj)).sqrt();
+        let (fn_, ft) = law.force(overlap, vn, vt, sqrt_meff, &mut nl.shear[k], dt);
+        let fx = fn_ * nx - ft * ny;
+        let fy = fn_ * ny + ft * nx;
+        g.force[j][0] += fx;
+        g.force[j][1] += fy;
+        g.force[i][0] -= fx;
+        g.force[i][1] -= fy;
+        g.torque[i] -= ri * ft;
+        g.torque[j] -= rj * ft;
+    }
+    max_overlap
+}

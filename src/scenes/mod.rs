@@ -1,0 +1,1 @@
+//! Scenes: each composes only the parts it needs.
