@@ -9,6 +9,7 @@
 //! - [`error`]: the error type; user-input errors map to exit code 2.
 
 pub mod analysis;
+pub mod cli;
 pub mod engine;
 pub mod error;
 pub mod scenes;

@@ -1,1 +1,8 @@
-//! Scenes: each composes only the parts it needs.
+//! Scenes: each composes only the parts it needs (a deposit has no root; a scene file without
+//! walls has no wall arrays; a penetration test has no growth).
+
+pub mod deposit;
+pub mod imported;
+pub mod packing_fraction;
+pub mod scene_file;
+pub mod size_distribution;

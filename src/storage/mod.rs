@@ -1,1 +1,9 @@
-//! HDF5 files and foreign formats.
+//! HDF5 files (layout in data_schema.md), crash-safe writing, and LAMMPS data import.
+
+pub mod atomic;
+pub mod h5util;
+pub mod lammps;
+pub mod packing_file;
+pub mod soil_file;
+
+pub use soil_file::{Attrs, SCHEMA_VERSION, Value};

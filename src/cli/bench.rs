@@ -1,0 +1,111 @@
+//! `rootdem bench`: particle-steps per second on one thread for the dense packing of the LAMMPS
+//! peer benchmark (same parameters as params2d.in: k_n = 1e5 N/m, k_t = 2/7 k_n, μ = 0.4, e = 0.5,
+//! sphere masses of density 2600 kg/m³, dt = t_c/20 with t_c = π sqrt(m(d_min)/k_n), skin 0.1⟨d⟩),
+//! and how the time per particle-step changes with the number of grains (the packing tiled side
+//! by side). Figures are medians over repeats.
+
+use crate::engine::{ContactLaw, MassModel, Soil};
+use crate::error::Result;
+use crate::scenes::imported::soil_from_lammps;
+use crate::storage::lammps::{LammpsData, read_lammps_data};
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// LAMMPS data file of the dense packing.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/bench/lammps-2d/settled.data"))]
+    pub data: PathBuf,
+    /// Timed steps per repeat on the 1500-grain packing.
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: u64,
+    /// Repeats (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// Also measure 1.5k to ~100k grains.
+    #[arg(long)]
+    pub scaling: bool,
+}
+
+/// Tiles the packing `k` times along x (each copy shifted by the box width).
+fn tile(d: &LammpsData, k: usize) -> LammpsData {
+    let w = d.x_bounds[1] - d.x_bounds[0];
+    let mut out = d.clone();
+    out.pos.clear();
+    out.radius.clear();
+    out.density.clear();
+    out.vel.clear();
+    out.omega.clear();
+    for c in 0..k {
+        for i in 0..d.pos.len() {
+            out.pos.push([d.pos[i][0] + c as f64 * w, d.pos[i][1]]);
+            out.radius.push(d.radius[i]);
+            out.density.push(d.density[i]);
+            out.vel.push(d.vel[i]);
+            out.omega.push(d.omega[i]);
+        }
+    }
+    out.x_bounds[1] = d.x_bounds[0] + k as f64 * w;
+    out
+}
+
+fn soil_for(d: &LammpsData) -> Result<Soil> {
+    let mean_d = 2.0 * d.radius.iter().sum::<f64>() / d.radius.len() as f64;
+    let law = ContactLaw::default();
+    let mut soil = soil_from_lammps(d, law, MassModel::Sphere, 0.0, 0.1 * mean_d)?;
+    let m_min = 2600.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.001f64.powi(3);
+    soil.dt = std::f64::consts::PI * (m_min / law.kn_n_per_m).sqrt() / 20.0;
+    Ok(soil)
+}
+
+/// Median particle-steps/s over `repeats` runs of `steps` steps after a warm-up.
+fn measure(soil: &mut Soil, steps: u64, repeats: usize) -> (f64, f64) {
+    for _ in 0..steps.min(2000) {
+        soil.step();
+    }
+    let mut rates: Vec<f64> = (0..repeats)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..steps {
+                soil.step();
+            }
+            soil.grains.len() as f64 * steps as f64 / t.elapsed().as_secs_f64()
+        })
+        .collect();
+    rates.sort_by(f64::total_cmp);
+    let z = 2.0 * soil.contact_count() as f64 / soil.grains.len() as f64;
+    (rates[rates.len() / 2], z)
+}
+
+pub fn run(a: BenchArgs) -> Result<()> {
+    let data = read_lammps_data(&a.data)?;
+    let mut soil = soil_for(&data)?;
+    let (rate, z) = measure(&mut soil, a.steps, a.repeats);
+    println!(
+        "dense {} grains: {:.3e} particle-steps/s (median of {}, {} steps each, dt = {:.4e} s, z = {:.2}, {} list builds)",
+        soil.grains.len(),
+        rate,
+        a.repeats,
+        a.steps,
+        soil.dt,
+        z,
+        soil.neighbors.builds
+    );
+    if a.scaling {
+        let budget = a.steps as f64 * data.pos.len() as f64;
+        for k in [1usize, 4, 16, 64] {
+            let d = tile(&data, k);
+            let mut s = soil_for(&d)?;
+            let steps = ((budget / d.pos.len() as f64) as u64).max(200);
+            let (r, _) = measure(&mut s, steps, a.repeats);
+            println!(
+                "scaling {:>6} grains: {:.3e} particle-steps/s, {:.2} ns per particle-step",
+                d.pos.len(),
+                r,
+                1e9 / r
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,204 @@
+//! The soil commands: deposit, simulate, import-lammps.
+
+use super::progress::Progress;
+use crate::engine::{ContactLaw, MassModel};
+use crate::error::{Error, Result};
+use crate::scenes::deposit::{Deposit, DepositConfig, PackingStats};
+use crate::scenes::scene_file::{SceneFile, parse_toml, run_scene, write_state};
+use crate::storage::packing_file::{deposit_provenance, write_packing};
+use crate::storage::{Attrs, Value};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct DepositArgs {
+    /// Deposit settings (TOML, the fields of DepositConfig); flags override it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Number of grains.
+    #[arg(long)]
+    pub grains: Option<usize>,
+    /// Seed of the Xoshiro256++ stream.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Preparation protocol: dense, medium or loose.
+    #[arg(long)]
+    pub protocol: Option<String>,
+    /// Output HDF5 file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Refuses an output path whose folder does not exist, before any work.
+pub fn check_out_path(out: &Path) -> Result<()> {
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(Error::input(
+            "--out",
+            out.display(),
+            "its folder must exist",
+        ));
+    }
+    Ok(())
+}
+
+/// Packing measurements as attributes.
+pub fn packing_results(stats: &PackingStats, settle_time_s: f64, wall_s: f64) -> Attrs {
+    vec![
+        (
+            "packing_fraction".into(),
+            Value::F64(stats.packing_fraction),
+        ),
+        ("window_x0_m".into(), Value::F64(stats.window.x0)),
+        ("window_x1_m".into(), Value::F64(stats.window.x1)),
+        ("window_y0_m".into(), Value::F64(stats.window.y0)),
+        ("window_y1_m".into(), Value::F64(stats.window.y1)),
+        ("surface_y_m".into(), Value::F64(stats.surface_y_m)),
+        (
+            "contacts_per_grain".into(),
+            Value::F64(stats.contacts_per_grain),
+        ),
+        ("mean_diameter_m".into(), Value::F64(stats.mean_diameter_m)),
+        ("settled_time_s".into(), Value::F64(settle_time_s)),
+        ("wall_time_s".into(), Value::F64(wall_s)),
+    ]
+}
+
+pub fn deposit(a: DepositArgs) -> Result<()> {
+    let mut cfg: DepositConfig = match &a.config {
+        Some(p) => parse_toml(p)?,
+        None => DepositConfig::default(),
+    };
+    if let Some(n) = a.grains {
+        cfg.grains = n;
+    }
+    if let Some(s) = a.seed {
+        cfg.seed = s;
+    }
+    if let Some(p) = a.protocol {
+        cfg.protocol = p;
+    }
+    check_out_path(&a.out)?;
+    let start = Instant::now();
+    let mut dep = Deposit::new(cfg)?;
+    let mut bar = Progress::new("deposit");
+    let max_t = dep.config.settle.max_time_s;
+    dep.run(|d| {
+        bar.update(
+            d.soil.time / max_t,
+            &format!(
+                "t = {:.3} s, phase {:?}, E_k/(W<d>) = {:.2e}",
+                d.soil.time,
+                d.phase,
+                d.kinetic_per_weight()
+            ),
+        )
+    })?;
+    let stats = dep.stats();
+    let wall = start.elapsed().as_secs_f64();
+    bar.finish(&format!("Φ = {:.4}", stats.packing_fraction));
+    write_packing(
+        &a.out,
+        &dep.soil,
+        &deposit_provenance(&dep.config)?,
+        &packing_results(&stats, dep.soil.time, wall),
+        "rootdem deposit",
+    )?;
+    println!(
+        "packing {}: {} grains, protocol {}, Φ = {:.4} (window {:.1}-{:.1} mm × {:.1}-{:.1} mm), z = {:.2}, settled at t = {:.3} s, {} steps, {:.1} s wall",
+        a.out.display(),
+        dep.soil.grains.len(),
+        dep.config.protocol,
+        stats.packing_fraction,
+        stats.window.x0 * 1e3,
+        stats.window.x1 * 1e3,
+        stats.window.y0 * 1e3,
+        stats.window.y1 * 1e3,
+        stats.contacts_per_grain,
+        dep.soil.time,
+        dep.soil.step,
+        wall
+    );
+    Ok(())
+}
+
+pub fn simulate(scene_path: &Path, out: &Path) -> Result<()> {
+    let scene: SceneFile = parse_toml(scene_path)?;
+    check_out_path(out)?;
+    let base = scene_path.parent().unwrap_or(Path::new("."));
+    let mut soil = scene.build(base)?;
+    let series = run_scene(&scene, &mut soil)?;
+    write_state(
+        out,
+        &soil,
+        series.as_ref(),
+        &format!("rootdem simulate {}", scene_path.display()),
+    )?;
+    println!(
+        "state {}: {} grains, t = {:.6} s, {} steps of dt = {:.3e} s",
+        out.display(),
+        soil.grains.len(),
+        soil.time,
+        soil.step,
+        soil.dt
+    );
+    Ok(())
+}
+
+pub fn import_lammps(data: &Path, out: &Path, gap_m: f64) -> Result<()> {
+    check_out_path(out)?;
+    let d = crate::storage::lammps::read_lammps_data(data)?;
+    let mean_d = 2.0 * d.radius.iter().sum::<f64>() / d.radius.len().max(1) as f64;
+    let r_min = d.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    if !(gap_m >= 0.0 && gap_m < 2.0 * r_min) {
+        return Err(Error::input(
+            "--gap-m",
+            gap_m,
+            format!("must be in [0, d_min = {}) m", 2.0 * r_min),
+        ));
+    }
+    let soil = crate::scenes::imported::soil_from_lammps(
+        &d,
+        ContactLaw::default(),
+        MassModel::Sphere,
+        gap_m,
+        0.1 * mean_d,
+    )?;
+    let provenance: Attrs = vec![
+        ("grain_count".into(), Value::U64(soil.grains.len() as u64)),
+        ("gap_m".into(), Value::F64(gap_m)),
+        ("protocol".into(), Value::Str("imported".into())),
+        (
+            "imported_from".into(),
+            Value::Str(data.display().to_string()),
+        ),
+    ];
+    let results: Attrs = vec![("mean_diameter_m".into(), Value::F64(mean_d))];
+    write_packing(out, &soil, &provenance, &results, "rootdem import-lammps")?;
+    println!(
+        "packing {}: {} grains imported from {}",
+        out.display(),
+        soil.grains.len(),
+        data.display()
+    );
+    Ok(())
+}
+
+/// The built-in demo: a 400-grain packing for each protocol.
+pub fn demo(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out)?;
+    for protocol in ["dense", "medium", "loose"] {
+        deposit(DepositArgs {
+            config: None,
+            grains: Some(400),
+            seed: Some(1),
+            protocol: Some(protocol.into()),
+            out: out.join(format!("packing_{protocol}.h5")),
+        })?;
+    }
+    Ok(())
+}

@@ -1,0 +1,72 @@
+//! The command line: a thin layer that parses arguments, calls the library, and maps errors to
+//! exit codes (2 for anything the user can fix: bad arguments, bad input files).
+
+mod bench;
+mod commands;
+pub mod progress;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "rootdem",
+    version,
+    about = "2D DEM of a root growing in a granular soil, with an ensemble runner"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Make a packing by gravitational deposit and write it to HDF5.
+    Deposit(commands::DepositArgs),
+    /// Run a scene file (listed grains or a saved packing) and write the final state.
+    Simulate {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Output HDF5 file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Convert a LAMMPS data file (atom_style sphere, units si) into a packing file.
+    ImportLammps {
+        /// LAMMPS data file.
+        data: PathBuf,
+        /// Output HDF5 file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Gap d_g between inner radii, m.
+        #[arg(long, default_value_t = 0.0006)]
+        gap_m: f64,
+    },
+    /// Measure particle-steps per second on one thread.
+    Bench(bench::BenchArgs),
+    /// Run the built-in demo: one small packing per preparation protocol, into --out.
+    Run {
+        /// Output folder.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+}
+
+/// Entry point used by the binary; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Deposit(a) => commands::deposit(a),
+        Command::Simulate { scene, out } => commands::simulate(&scene, &out),
+        Command::ImportLammps { data, out, gap_m } => commands::import_lammps(&data, &out, gap_m),
+        Command::Bench(a) => bench::run(a),
+        Command::Run { out } => commands::demo(&out),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("rootdem: error: {e}");
+            e.exit_code()
+        }
+    }
+}

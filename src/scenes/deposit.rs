@@ -1,0 +1,432 @@
+//! Gravitational deposit: the scene that makes packings. Parts: grains, box walls (left, right,
+//! bottom), gravity. No root, no rod.
+//!
+//! Protocol: n diameters from [`SizeDistribution`] (seeded Xoshiro256++ stream), placed without
+//! overlap on a jittered square lattice of pitch 1.1 d_max above the floor, given small random
+//! velocities, and let fall with the protocol's deposit friction μ_dep until settled; then the
+//! friction is reset to the working μ and the packing relaxed until settled again. Different
+//! μ_dep give different packing fractions Φ (lower μ_dep, denser packing).
+//!
+//! Settled means, checked every `check_every_steps`: at least `min_phase_time_s` (and, while
+//! falling, the free-fall time from the highest grain) has passed, the largest grain speed is
+//! below `max_speed_m_s`, and the kinetic energy per unit weight and mean diameter,
+//! E_k / (Σ m g ⟨d⟩), is below `kinetic_per_weight`.
+
+use super::packing_fraction::{Window, bulk_window, packing_fraction};
+use super::size_distribution::{SizeDistribution, unit_f64};
+use crate::engine::monitor::Bounds;
+use crate::engine::timestep::{DEFAULT_SAFETY, choose_dt};
+use crate::engine::{ContactLaw, Grains, Material, Soil, Walls};
+use crate::error::{Error, Result, require_in, require_positive};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+/// A named preparation protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Protocol {
+    /// Label stored in files and used in run ids.
+    pub name: String,
+    /// Grain-grain and grain-wall friction during the fall.
+    pub deposit_friction: f64,
+}
+
+impl Protocol {
+    /// The built-in protocols: `dense` (μ_dep = 0), `medium` (0.4, the working friction), `loose` (2.0).
+    /// Measured on 1500 grains (seed 1): Φ = 0.845, 0.825, 0.813.
+    pub fn preset(name: &str) -> Result<Protocol> {
+        let mu = match name {
+            "dense" => 0.0,
+            "medium" => 0.4,
+            "loose" => 2.0,
+            other => {
+                return Err(Error::input(
+                    "protocol",
+                    other,
+                    "must be one of dense (μ_dep = 0), medium (0.4), loose (2.0), or a table {name, deposit_friction}",
+                ));
+            }
+        };
+        Ok(Protocol {
+            name: name.into(),
+            deposit_friction: mu,
+        })
+    }
+}
+
+/// Settling criteria.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Settle {
+    #[serde(default = "d_speed")]
+    pub max_speed_m_s: f64,
+    #[serde(default = "d_kpw")]
+    pub kinetic_per_weight: f64,
+    #[serde(default = "d_min_t")]
+    pub min_phase_time_s: f64,
+    #[serde(default = "d_max_t")]
+    pub max_time_s: f64,
+    #[serde(default = "d_every")]
+    pub check_every_steps: u64,
+}
+fn d_speed() -> f64 {
+    0.005
+}
+fn d_kpw() -> f64 {
+    1e-5
+}
+fn d_min_t() -> f64 {
+    0.02
+}
+fn d_max_t() -> f64 {
+    10.0
+}
+fn d_every() -> u64 {
+    1000
+}
+impl Default for Settle {
+    fn default() -> Self {
+        Settle {
+            max_speed_m_s: d_speed(),
+            kinetic_per_weight: d_kpw(),
+            min_phase_time_s: d_min_t(),
+            max_time_s: d_max_t(),
+            check_every_steps: d_every(),
+        }
+    }
+}
+
+/// Everything a deposit needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DepositConfig {
+    #[serde(default = "d_grains")]
+    pub grains: usize,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default = "d_dmin")]
+    pub d_min_m: f64,
+    #[serde(default = "d_dmax")]
+    pub d_max_m: f64,
+    /// Box width, m; default sqrt(N π ⟨d²⟩ / (4 · 0.8)), about square at Φ ≈ 0.8.
+    #[serde(default)]
+    pub box_width_m: Option<f64>,
+    /// Gap d_g between inner radii of touching grains, m (R' = R − d_g/2); root scenes may reset it.
+    #[serde(default = "d_gap")]
+    pub gap_m: f64,
+    #[serde(default = "d_protocol")]
+    pub protocol: String,
+    /// Overrides the preset's deposit friction.
+    #[serde(default)]
+    pub deposit_friction: Option<f64>,
+    #[serde(default = "d_g")]
+    pub gravity_m_s2: f64,
+    #[serde(default)]
+    pub dt_s: Option<f64>,
+    #[serde(default = "d_safety")]
+    pub dt_safety: f64,
+    /// Verlet skin as a fraction of ⟨d⟩.
+    #[serde(default = "d_skin")]
+    pub skin_fraction: f64,
+    /// Working contact law (its friction is set after the fall).
+    #[serde(default)]
+    pub contact: ContactLaw,
+    #[serde(default)]
+    pub material: Material,
+    #[serde(default)]
+    pub settle: Settle,
+    #[serde(default)]
+    pub monitor: Bounds,
+}
+fn d_grains() -> usize {
+    1500
+}
+fn d_dmin() -> f64 {
+    0.002
+}
+fn d_dmax() -> f64 {
+    0.004
+}
+fn d_gap() -> f64 {
+    0.0006
+}
+fn d_protocol() -> String {
+    "dense".into()
+}
+fn d_g() -> f64 {
+    9.81
+}
+fn d_safety() -> f64 {
+    DEFAULT_SAFETY
+}
+fn d_skin() -> f64 {
+    0.1
+}
+
+impl Default for DepositConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("defaults")
+    }
+}
+
+impl DepositConfig {
+    /// Checks every field before any work starts.
+    pub fn validate(&self) -> Result<()> {
+        if self.grains == 0 || self.grains > 10_000_000 {
+            return Err(Error::input(
+                "grains",
+                self.grains,
+                "must be in [1, 10000000]",
+            ));
+        }
+        require_positive("d_min_m", self.d_min_m)?;
+        require_positive("d_max_m", self.d_max_m)?;
+        if self.d_min_m > self.d_max_m {
+            return Err(Error::input(
+                "d_min_m",
+                self.d_min_m,
+                format!("must be <= d_max_m = {}", self.d_max_m),
+            ));
+        }
+        if let Some(w) = self.box_width_m {
+            require_in("box_width_m", w, 1.2 * self.d_max_m, 1e3)?;
+        }
+        if !(self.gap_m >= 0.0 && self.gap_m < self.d_min_m) {
+            return Err(Error::input(
+                "gap_m",
+                self.gap_m,
+                format!(
+                    "must be in [0, d_min_m = {}) so that inner radii stay positive",
+                    self.d_min_m
+                ),
+            ));
+        }
+        self.protocol()?;
+        require_in("gravity_m_s2", self.gravity_m_s2, 1e-3, 1e3)?;
+        require_in("skin_fraction", self.skin_fraction, 0.0, 2.0)?;
+        self.contact.validate("contact")?;
+        self.material.validate()?;
+        self.monitor.validate()?;
+        require_positive("settle.max_speed_m_s", self.settle.max_speed_m_s)?;
+        require_positive("settle.kinetic_per_weight", self.settle.kinetic_per_weight)?;
+        require_positive("settle.max_time_s", self.settle.max_time_s)?;
+        if self.settle.check_every_steps == 0 {
+            return Err(Error::input("settle.check_every_steps", 0, "must be >= 1"));
+        }
+        Ok(())
+    }
+
+    /// The protocol with any override applied.
+    pub fn protocol(&self) -> Result<Protocol> {
+        let mut p = Protocol::preset(&self.protocol)?;
+        if let Some(mu) = self.deposit_friction {
+            require_in("deposit_friction", mu, 0.0, 10.0)?;
+            p.deposit_friction = mu;
+        }
+        Ok(p)
+    }
+
+    pub fn sizes(&self) -> SizeDistribution {
+        SizeDistribution {
+            d_min_m: self.d_min_m,
+            d_max_m: self.d_max_m,
+        }
+    }
+
+    /// Box width, m.
+    pub fn width(&self) -> f64 {
+        self.box_width_m.unwrap_or_else(|| {
+            (self.grains as f64 * std::f64::consts::PI * self.sizes().mean_square_diameter()
+                / (4.0 * 0.8))
+                .sqrt()
+        })
+    }
+}
+
+/// Where a deposit is in its protocol.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Falling with the deposit friction.
+    Falling,
+    /// Relaxing with the working friction.
+    Relaxing,
+    /// Settled with the working friction.
+    Done,
+}
+
+/// A deposit in progress: resumable by saving `soil`, `phase` and `phase_start_s`.
+pub struct Deposit {
+    pub config: DepositConfig,
+    pub soil: Soil,
+    pub phase: Phase,
+    /// Physical time at which the current phase began, s.
+    pub phase_start_s: f64,
+    /// Free-fall time from the highest initial grain, s.
+    pub fall_time_s: f64,
+}
+
+/// Measured properties of a finished packing.
+#[derive(Clone, Debug)]
+pub struct PackingStats {
+    pub packing_fraction: f64,
+    pub window: Window,
+    pub contacts_per_grain: f64,
+    pub mean_diameter_m: f64,
+    pub surface_y_m: f64,
+}
+
+impl Deposit {
+    /// Creates the grains above the box and the soil, after validating the configuration.
+    pub fn new(config: DepositConfig) -> Result<Self> {
+        config.validate()?;
+        let protocol = config.protocol()?;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
+        let diameters = config.sizes().sample(config.grains, &mut rng);
+        let width = config.width();
+        let pitch = 1.1 * config.d_max_m;
+        let columns = ((width / pitch).floor() as usize).max(1);
+        if width < pitch {
+            return Err(Error::input(
+                "box_width_m",
+                width,
+                format!("must be >= 1.1 d_max = {pitch} m"),
+            ));
+        }
+        let x_offset = 0.5 * (width - columns as f64 * pitch);
+        let jitter = 0.04 * config.d_max_m;
+        let mut pos = Vec::with_capacity(config.grains);
+        let mut vel = Vec::with_capacity(config.grains);
+        for k in 0..config.grains {
+            let (c, r) = (k % columns, k / columns);
+            let jx = jitter * (2.0 * unit_f64(&mut rng) - 1.0);
+            let jy = jitter * (2.0 * unit_f64(&mut rng) - 1.0);
+            pos.push([
+                x_offset + (c as f64 + 0.5) * pitch + jx,
+                (r as f64 + 0.5) * pitch + jy,
+            ]);
+            let vx = 0.05 * (2.0 * unit_f64(&mut rng) - 1.0);
+            let vy = 0.05 * (2.0 * unit_f64(&mut rng) - 1.0);
+            vel.push([vx, vy]);
+        }
+        let radius: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();
+        let omega = vec![0.0; config.grains];
+        let grains = Grains::new(pos, radius, vel, omega, config.gap_m, &config.material)?;
+        let top = grains.pos.iter().map(|p| p[1]).fold(0.0, f64::max);
+        let mut law = config.contact;
+        law.friction = protocol.deposit_friction;
+        let skin = config.skin_fraction * config.sizes().mean_diameter();
+        let mut soil = Soil::new(
+            grains,
+            config.material,
+            law,
+            Some(Walls::open_box(width)),
+            Some([0.0, -config.gravity_m_s2]),
+            skin,
+        );
+        // The time step must hold for the working law as well as the deposit law.
+        let mut modes = soil.modes();
+        soil.set_law(config.contact);
+        modes.extend(soil.modes());
+        soil.set_law(law);
+        soil.dt = choose_dt(&modes, config.dt_s, config.dt_safety)?;
+        soil.prime();
+        Ok(Deposit {
+            fall_time_s: (2.0 * top / config.gravity_m_s2).sqrt(),
+            config,
+            soil,
+            phase: Phase::Falling,
+            phase_start_s: 0.0,
+        })
+    }
+
+    /// Settling measure E_k / (Σ m g ⟨d⟩).
+    pub fn kinetic_per_weight(&self) -> f64 {
+        let weight: f64 = self.soil.grains.mass.iter().sum::<f64>() * self.config.gravity_m_s2;
+        self.soil.kinetic_energy() / (weight * self.config.sizes().mean_diameter())
+    }
+
+    /// Advances by up to `max_steps` steps; returns when done or the budget is used.
+    /// Fails if the monitor trips or the deposit does not settle within `settle.max_time_s`.
+    pub fn advance(&mut self, max_steps: u64) -> Result<Phase> {
+        let every = self
+            .config
+            .settle
+            .check_every_steps
+            .min(self.config.monitor.check_interval_steps)
+            .max(1);
+        let mut taken = 0;
+        while self.phase != Phase::Done && taken < max_steps {
+            let chunk = every.min(max_steps - taken);
+            for _ in 0..chunk {
+                self.soil.step();
+            }
+            taken += chunk;
+            self.soil.check(&self.config.monitor)?;
+            if self.soil.step % self.config.settle.check_every_steps == 0 {
+                self.update_phase()?;
+            }
+        }
+        Ok(self.phase)
+    }
+
+    fn update_phase(&mut self) -> Result<()> {
+        let s = &self.config.settle;
+        let in_phase = self.soil.time - self.phase_start_s;
+        let min_time = match self.phase {
+            Phase::Falling => s.min_phase_time_s.max(self.fall_time_s),
+            _ => s.min_phase_time_s,
+        };
+        let settled = in_phase >= min_time
+            && self.soil.grains.max_speed() < s.max_speed_m_s
+            && self.kinetic_per_weight() < s.kinetic_per_weight;
+        if settled {
+            match self.phase {
+                Phase::Falling => {
+                    self.soil.set_law(self.config.contact);
+                    self.phase = Phase::Relaxing;
+                    self.phase_start_s = self.soil.time;
+                }
+                Phase::Relaxing => self.phase = Phase::Done,
+                Phase::Done => {}
+            }
+        } else if self.soil.time > s.max_time_s {
+            return Err(Error::Unstable {
+                time_s: self.soil.time,
+                step: self.soil.step,
+                cause: format!(
+                    "deposit not settled after settle.max_time_s = {} s (max speed {:.3e} m/s, E_k/(W<d>) = {:.3e}); raise max_time_s or loosen the criteria",
+                    s.max_time_s,
+                    self.soil.grains.max_speed(),
+                    self.kinetic_per_weight()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs to completion.
+    pub fn run(&mut self, mut progress: impl FnMut(&Deposit)) -> Result<()> {
+        while self.advance(20_000)? != Phase::Done {
+            progress(self);
+        }
+        progress(self);
+        Ok(())
+    }
+
+    /// Φ in the bulk window (2 d_max from the walls, the floor and the free surface), the
+    /// coordination number, ⟨d⟩.
+    pub fn stats(&self) -> PackingStats {
+        let g = &self.soil.grains;
+        let margin = 2.0 * self.config.d_max_m;
+        let window = bulk_window(&g.pos, &g.radius, 0.0, self.config.width(), 0.0, margin);
+        let surface = window.y1 + margin;
+        PackingStats {
+            packing_fraction: packing_fraction(&g.pos, &g.radius, &window),
+            window,
+            contacts_per_grain: 2.0 * self.soil.contact_count() as f64 / g.len() as f64,
+            mean_diameter_m: self.config.sizes().mean_diameter(),
+            surface_y_m: surface,
+        }
+    }
+}

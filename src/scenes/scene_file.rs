@@ -1,0 +1,282 @@
+//! Explicit scenes from a TOML file, for verifying physics: listed grains (or a saved state),
+//! walls and gravity only if given, a duration, and an optional time series.
+//!
+//! ```toml
+//! duration_s = 0.05
+//! gravity_m_s2 = [0.0, -9.81]        # omit for no gravity
+//! [walls]                            # omit for no walls; each plane optional
+//! bottom_y_m = 0.0
+//! [[grain]]
+//! position_m = [0.01, 0.0012]
+//! radius_m = 0.001
+//! velocity_m_s = [0.0, 0.0]          # optional
+//! angular_velocity_rad_s = 0.0       # optional
+//! [output]
+//! series_interval_s = 0.001          # optional time series
+//! ```
+
+use crate::engine::monitor::Bounds;
+use crate::engine::timestep::{DEFAULT_SAFETY, choose_dt};
+use crate::engine::{ContactLaw, Grains, Material, Soil, Vec2, Walls};
+use crate::error::{Error, Result, require_in, require_non_negative, require_positive};
+use crate::storage::h5util::*;
+use crate::storage::soil_file::{open_checked, read_soil, write_header, write_soil};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One listed grain.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrainSpec {
+    pub position_m: Vec2,
+    pub radius_m: f64,
+    #[serde(default)]
+    pub inner_radius_m: Option<f64>,
+    #[serde(default)]
+    pub velocity_m_s: Vec2,
+    #[serde(default)]
+    pub angular_velocity_rad_s: f64,
+}
+
+/// Output options.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Interval between time-series frames, s; no time series if absent.
+    #[serde(default)]
+    pub series_interval_s: Option<f64>,
+}
+
+/// A scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub duration_s: f64,
+    #[serde(default)]
+    pub dt_s: Option<f64>,
+    #[serde(default = "d_safety")]
+    pub dt_safety: f64,
+    #[serde(default)]
+    pub gravity_m_s2: Option<Vec2>,
+    #[serde(default)]
+    pub gap_m: f64,
+    #[serde(default)]
+    pub skin_m: Option<f64>,
+    #[serde(default)]
+    pub contact: ContactLaw,
+    #[serde(default)]
+    pub material: Material,
+    #[serde(default)]
+    pub walls: Option<Walls>,
+    /// Start from a saved packing or state instead of listed grains (its physics is kept).
+    #[serde(default)]
+    pub packing: Option<PathBuf>,
+    #[serde(default)]
+    pub grain: Vec<GrainSpec>,
+    #[serde(default)]
+    pub output: OutputSpec,
+    #[serde(default)]
+    pub monitor: Bounds,
+}
+fn d_safety() -> f64 {
+    DEFAULT_SAFETY
+}
+
+/// Parses TOML with unknown keys refused; errors name the file.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::bad_file(path.display(), format!("cannot read: {e}")))?;
+    toml::from_str(&text).map_err(|e| {
+        let msg = e.message().to_string();
+        let at = e
+            .span()
+            .map(|s| {
+                let line = text[..s.start].matches('\n').count() + 1;
+                format!(" (line {line})")
+            })
+            .unwrap_or_default();
+        Error::bad_file(path.display(), format!("{msg}{at}"))
+    })
+}
+
+impl SceneFile {
+    /// Builds the soil the scene describes, validated, with dt chosen and forces primed.
+    pub fn build(&self, base_dir: &Path) -> Result<Soil> {
+        require_positive("duration_s", self.duration_s)?;
+        require_non_negative("gap_m", self.gap_m)?;
+        self.monitor.validate()?;
+        if let Some(s) = self.output.series_interval_s {
+            require_positive("output.series_interval_s", s)?;
+        }
+        let mut soil = if let Some(p) = &self.packing {
+            if !self.grain.is_empty() {
+                return Err(Error::input(
+                    "grain",
+                    "listed",
+                    "give either `packing` or `[[grain]]`, not both",
+                ));
+            }
+            let path = base_dir.join(p);
+            let file = open_checked(&path, &["packing", "state"])?;
+            read_soil(&file, &path)?
+        } else {
+            self.contact.validate("contact")?;
+            self.material.validate()?;
+            if self.grain.is_empty() {
+                return Err(Error::input(
+                    "grain",
+                    "none",
+                    "a scene needs at least one [[grain]] or a `packing`",
+                ));
+            }
+            let pos = self.grain.iter().map(|g| g.position_m).collect();
+            let radius: Vec<f64> = self.grain.iter().map(|g| g.radius_m).collect();
+            for (i, g) in self.grain.iter().enumerate() {
+                require_positive(&format!("grain[{i}].radius_m"), g.radius_m)?;
+            }
+            let inner = self
+                .grain
+                .iter()
+                .map(|g| g.inner_radius_m.unwrap_or(g.radius_m - 0.5 * self.gap_m))
+                .collect();
+            let vel = self.grain.iter().map(|g| g.velocity_m_s).collect();
+            let omega = self
+                .grain
+                .iter()
+                .map(|g| g.angular_velocity_rad_s)
+                .collect();
+            let grains = Grains::with_inner(pos, radius, inner, vel, omega, &self.material)?;
+            if let Some(g) = self.gravity_m_s2 {
+                for (k, c) in g.iter().enumerate() {
+                    require_in(&format!("gravity_m_s2[{k}]"), *c, -1e4, 1e4)?;
+                }
+            }
+            let skin = self.skin_m.unwrap_or(0.2 * grains.max_radius());
+            require_non_negative("skin_m", skin)?;
+            let mut soil = Soil::new(
+                grains,
+                self.material,
+                self.contact,
+                self.walls,
+                self.gravity_m_s2,
+                skin,
+            );
+            soil.prime();
+            soil
+        };
+        soil.dt = choose_dt(&soil.modes(), self.dt_s, self.dt_safety)?;
+        Ok(soil)
+    }
+}
+
+/// Frames of a time series, kept in memory until the run ends.
+#[derive(Default)]
+pub struct Series {
+    pub time: Vec<f64>,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub omega: Vec<f64>,
+    pub kinetic: Vec<f64>,
+    pub elastic: Vec<f64>,
+    pub potential: Vec<f64>,
+}
+
+impl Series {
+    fn record(&mut self, soil: &Soil) {
+        self.time.push(soil.time);
+        self.position.extend(soil.grains.pos.iter().flatten());
+        self.velocity.extend(soil.grains.vel.iter().flatten());
+        self.omega.extend(&soil.grains.omega);
+        self.kinetic.push(soil.kinetic_energy());
+        self.elastic.push(soil.elastic_energy());
+        self.potential.push(soil.potential_energy());
+    }
+}
+
+/// Runs a scene to its duration; returns the final soil and the series (if asked for).
+pub fn run_scene(scene: &SceneFile, soil: &mut Soil) -> Result<Option<Series>> {
+    let steps = (scene.duration_s / soil.dt).round().max(1.0) as u64;
+    let every = scene
+        .output
+        .series_interval_s
+        .map(|s| ((s / soil.dt).round() as u64).max(1));
+    let mut series = every.map(|_| Series::default());
+    if let Some(s) = series.as_mut() {
+        s.record(soil);
+    }
+    let check = scene.monitor.check_interval_steps;
+    for k in 1..=steps {
+        soil.step();
+        if k % check == 0 || k == steps {
+            soil.check(&scene.monitor)?;
+        }
+        if let (Some(s), Some(e)) = (series.as_mut(), every) {
+            if k % e == 0 {
+                soil.check(&scene.monitor)?;
+                s.record(soil);
+            }
+        }
+    }
+    Ok(series)
+}
+
+/// Writes the final state and the optional series.
+pub fn write_state(path: &Path, soil: &Soil, series: Option<&Series>, source: &str) -> Result<()> {
+    crate::storage::atomic::write_hdf5_atomically(path, |f| {
+        write_header(f, "state")?;
+        attr_str(f, "source", source)?;
+        write_soil(f, soil)?;
+        if let Some(s) = series {
+            let n = soil.grains.len();
+            let t = s.time.len();
+            let g = f.create_group("time_series")?;
+            dataset_f64(&g, "time", &s.time, "s", "frame times")?;
+            dataset(
+                &g,
+                "position",
+                &[t, n, 2],
+                &s.position,
+                "m",
+                "grain centres per frame",
+            )?;
+            dataset(
+                &g,
+                "velocity",
+                &[t, n, 2],
+                &s.velocity,
+                "m/s",
+                "grain velocities per frame",
+            )?;
+            dataset(
+                &g,
+                "angular_velocity",
+                &[t, n],
+                &s.omega,
+                "rad/s",
+                "angular velocities per frame",
+            )?;
+            dataset_f64(
+                &g,
+                "kinetic_energy",
+                &s.kinetic,
+                "J",
+                "translational + rotational kinetic energy",
+            )?;
+            dataset_f64(
+                &g,
+                "elastic_energy",
+                &s.elastic,
+                "J",
+                "energy in contact springs (normal + tangential)",
+            )?;
+            dataset_f64(
+                &g,
+                "potential_energy",
+                &s.potential,
+                "J",
+                "gravitational potential energy, zero at the origin",
+            )?;
+        }
+        Ok(())
+    })
+}
