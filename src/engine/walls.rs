@@ -57,10 +57,10 @@ impl Walls {
             let Some(plane) = *plane else { continue };
             let n = NORMALS[k];
             let t = [-n[1], n[0]];
-            for i in 0..grains.len() {
+            for (i, hist) in history[..grains.len()].iter_mut().enumerate() {
                 let r = grains.radius[i];
                 let overlap = r - Self::gap(k, plane, grains.pos[i]);
-                let h = &mut history[i][k];
+                let h = &mut hist[k];
                 if overlap <= 0.0 {
                     *h = 0.0;
                     continue;

@@ -216,7 +216,7 @@ impl Soil {
         if let Some(w) = &self.walls {
             overlap = overlap.max(w.max_overlap(g));
         }
-        if g.len() > 0 && overlap > bounds.max_overlap_fraction * r_min {
+        if !g.is_empty() && overlap > bounds.max_overlap_fraction * r_min {
             return Err(unstable(format!(
                 "contact overlap {overlap:.3e} m exceeds monitor.max_overlap_fraction = {} of the smallest radius {r_min:.3e} m (k_n = {:.3e} N/m too soft for the load, or dt = {:.3e} s too large)",
                 bounds.max_overlap_fraction, self.law.kn_n_per_m, self.dt
