@@ -217,3 +217,28 @@ fn simulate_writes_a_time_series_readable_as_plain_hdf5() {
     assert!((y_end - expect).abs() < 1e-9, "y {y_end} vs {expect}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Friction during the fall controls the packing fraction: frictionless grains slide into
+/// denser arrangements, very frictional ones lock into arches. Φ must fall from dense to loose.
+#[test]
+fn protocols_order_the_packing_fraction() {
+    let phi: Vec<f64> = ["dense", "medium", "loose"]
+        .iter()
+        .map(|p| {
+            let cfg = DepositConfig {
+                grains: 400,
+                seed: 11,
+                protocol: p.to_string(),
+                ..Default::default()
+            };
+            let mut d = Deposit::new(cfg).unwrap();
+            d.run(|_| {}).unwrap();
+            d.stats().packing_fraction
+        })
+        .collect();
+    assert!(
+        phi[0] > phi[1] && phi[1] > phi[2],
+        "Φ dense/medium/loose = {phi:?}"
+    );
+    assert!(phi[0] - phi[2] > 0.015, "Φ span {phi:?}");
+}

@@ -363,7 +363,11 @@ impl Deposit {
             }
             taken += chunk;
             self.soil.check(&self.config.monitor)?;
-            if self.soil.step % self.config.settle.check_every_steps == 0 {
+            if self
+                .soil
+                .step
+                .is_multiple_of(self.config.settle.check_every_steps)
+            {
                 self.update_phase()?;
             }
         }

@@ -207,14 +207,14 @@ pub fn run_scene(scene: &SceneFile, soil: &mut Soil) -> Result<Option<Series>> {
     let check = scene.monitor.check_interval_steps;
     for k in 1..=steps {
         soil.step();
-        if k % check == 0 || k == steps {
+        if k.is_multiple_of(check) || k == steps {
             soil.check(&scene.monitor)?;
         }
-        if let (Some(s), Some(e)) = (series.as_mut(), every) {
-            if k % e == 0 {
-                soil.check(&scene.monitor)?;
-                s.record(soil);
-            }
+        if let (Some(s), Some(e)) = (series.as_mut(), every)
+            && k % e == 0
+        {
+            soil.check(&scene.monitor)?;
+            s.record(soil);
         }
     }
     Ok(series)

@@ -26,9 +26,7 @@ impl SizeDistribution {
         let (a, b) = (self.d_min_m, self.d_max_m);
         if d <= a {
             0.0
-        } else if d >= b {
-            1.0
-        } else if b == a {
+        } else if d >= b || b == a {
             1.0
         } else {
             b * (d - a) / (d * (b - a))
