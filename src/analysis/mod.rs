@@ -7,4 +7,6 @@
 //! - [`fit`]: least-squares line with Student-t intervals, power law S ∝ K_b^−γ, two-regime
 //!   (break-point K_b*) fit in log-log, and a data-collapse quality measure.
 
+pub mod fit;
 pub mod shape;
+pub mod stats;
