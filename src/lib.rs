@@ -12,6 +12,7 @@ pub mod analysis;
 pub mod cli;
 pub mod engine;
 pub mod error;
+pub mod root;
 pub mod scenes;
 pub mod storage;
 

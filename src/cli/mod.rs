@@ -4,6 +4,7 @@
 mod bench;
 mod commands;
 pub mod progress;
+mod root_cmds;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -42,6 +43,10 @@ pub enum Command {
         #[arg(long, default_value_t = 0.0006)]
         gap_m: f64,
     },
+    /// Grow a root in a packing.
+    Grow(root_cmds::GrowArgs),
+    /// Push a rigid rod into a packing and measure the penetration resistance H.
+    Penetrate(root_cmds::PenetrateArgs),
     /// Measure particle-steps per second on one thread.
     Bench(bench::BenchArgs),
     /// Run the built-in demo: one small packing per preparation protocol, into --out.
@@ -60,6 +65,8 @@ pub fn main() -> i32 {
         Command::Simulate { scene, out } => commands::simulate(&scene, &out),
         Command::ImportLammps { data, out, gap_m } => commands::import_lammps(&data, &out, gap_m),
         Command::Bench(a) => bench::run(a),
+        Command::Grow(a) => root_cmds::grow(a),
+        Command::Penetrate(a) => root_cmds::penetrate(a),
         Command::Run { out } => commands::demo(&out),
     };
     match result {

@@ -4,6 +4,7 @@ pub mod atomic;
 pub mod h5util;
 pub mod lammps;
 pub mod packing_file;
+pub mod root_file;
 pub mod soil_file;
 
 pub use soil_file::{Attrs, SCHEMA_VERSION, Value};

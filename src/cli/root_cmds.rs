@@ -1,0 +1,162 @@
+//! `rootdem grow` and `rootdem penetrate`.
+
+use super::commands::check_out_path;
+use super::progress::Progress;
+use crate::error::Result;
+use crate::scenes::grow::{GrowConfig, Growth};
+use crate::scenes::penetrate::{PenetrateConfig, Penetration};
+use crate::scenes::results::{growth_results, resistance_results};
+use crate::scenes::scene_file::parse_toml;
+use crate::storage::root_file::{write_growth, write_penetration};
+use crate::storage::{Attrs, Value};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct GrowArgs {
+    /// Packing file.
+    pub packing: PathBuf,
+    /// Bending stiffness K_b of the growing joint, N m/rad.
+    #[arg(long)]
+    pub kb: Option<f64>,
+    /// β = 2 R_r / d_g.
+    #[arg(long)]
+    pub beta: Option<f64>,
+    /// Settings (TOML: the fields of GrowConfig, root parameters under [root]).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output file.
+    #[arg(long, default_value = "growth.h5")]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct PenetrateArgs {
+    /// Packing file.
+    pub packing: PathBuf,
+    /// β = 2 R_r / d_g.
+    #[arg(long)]
+    pub beta: Option<f64>,
+    /// Settings (TOML: the fields of PenetrateConfig).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output file.
+    #[arg(long, default_value = "penetration.h5")]
+    pub out: PathBuf,
+}
+
+/// Run metadata common to root scenes.
+pub fn run_attrs(dt: f64, steps: u64, time: f64, wall: f64) -> Attrs {
+    vec![
+        ("dt_s".into(), Value::F64(dt)),
+        ("steps".into(), Value::U64(steps)),
+        ("physical_time_s".into(), Value::F64(time)),
+        ("wall_time_s".into(), Value::F64(wall)),
+    ]
+}
+
+pub fn grow(a: GrowArgs) -> Result<()> {
+    let mut cfg: GrowConfig = match &a.config {
+        Some(p) => parse_toml(p)?,
+        None => GrowConfig::default(),
+    };
+    if let Some(kb) = a.kb {
+        cfg.root.kb_n_m = kb;
+    }
+    if let Some(b) = a.beta {
+        cfg.root.beta = b;
+    }
+    check_out_path(&a.out)?;
+    let start = Instant::now();
+    let mut g = Growth::new(&a.packing, cfg)?;
+    let mut bar = Progress::new("grow");
+    while !g.advance(20_000)? {
+        bar.update(
+            g.progress(),
+            &format!(
+                "length {:.1} mm, depth {:.1} mm, {} elements",
+                1e3 * g.root.grown_length(),
+                1e3 * g.tip_depth(),
+                g.root.len()
+            ),
+        );
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let results = growth_results(&g);
+    bar.finish("");
+    write_growth(
+        &a.out,
+        &g,
+        &run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall),
+        &results,
+    )?;
+    let s = results
+        .iter()
+        .find(|(k, _)| k == "shape_parameter_rad")
+        .map(|(_, v)| v.clone());
+    println!(
+        "growth {}: K_b = {:.3e} N m, β = {}, length {:.1} mm, tip depth {:.1} mm, S = {:?}, λ = {:.3e}, dt = {:.3e} s ({}), {} steps, {:.1} s wall",
+        a.out.display(),
+        g.config.root.kb_n_m,
+        g.config.root.beta,
+        1e3 * g.root.grown_length(),
+        1e3 * g.tip_depth(),
+        s,
+        g.root.inertia_scale,
+        g.soil.dt,
+        g.stiffest_mode,
+        g.soil.step,
+        wall
+    );
+    Ok(())
+}
+
+pub fn penetrate(a: PenetrateArgs) -> Result<()> {
+    let mut cfg: PenetrateConfig = match &a.config {
+        Some(p) => parse_toml(p)?,
+        None => PenetrateConfig::default(),
+    };
+    if let Some(b) = a.beta {
+        cfg.beta = b;
+    }
+    check_out_path(&a.out)?;
+    let start = Instant::now();
+    let mut p = Penetration::new(&a.packing, cfg)?;
+    let mut bar = Progress::new("penetrate");
+    while !p.advance(20_000)? {
+        bar.update(
+            p.progress(),
+            &format!(
+                "depth {:.1} mm, force {:.3e} N",
+                1e3 * p.depth(),
+                p.rod.axial_force()
+            ),
+        );
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let r = p.resistance();
+    bar.finish("");
+    let results = resistance_results(&r, p.mean_diameter_m);
+    write_penetration(
+        &a.out,
+        &p,
+        &run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall),
+        &results,
+    )?;
+    crate::storage::packing_file::record_resistance(&a.packing, p.config.beta, &results)?;
+    println!(
+        "penetration {}: H = {:.4e} ± {:.1e} N over depths {:.1}-{:.1} mm ({} samples), H<d> = {:.3e} N m, {} steps, {:.1} s wall; recorded in {}",
+        a.out.display(),
+        r.h_n,
+        r.h_stderr_n,
+        1e3 * r.window_top_depth_m,
+        1e3 * r.window_bottom_depth_m,
+        r.samples,
+        r.h_n * p.mean_diameter_m,
+        p.soil.step,
+        wall,
+        Path::new(&a.packing).display()
+    );
+    Ok(())
+}

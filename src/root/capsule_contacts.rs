@@ -1,0 +1,402 @@
+//! Contacts between capsules (segments of radius R_r: root elements, the penetrometer rod) and
+//! grains, using the grains' *inner* radii R'_p.
+//!
+//! Geometry: for a segment from base b along unit u of length ℓ and a grain at p, the closest
+//! point is q = b + clamp((p − b)·u, 0, ℓ) u; overlap δ = R_r + R'_p − |p − q|, normal n from q
+//! to p. The law is the grain-grain law ([`crate::engine::contact_law`]) with its own friction
+//! μ_pr and m_eff = m_g m_e / (m_g + m_e) (m_g for a kinematic body).
+//!
+//! Candidate (segment, grain) pairs within R_r + R'_p + skin are found on a cell grid of the
+//! grains and kept until a grain or a segment end has moved more than skin/2; they are sorted by
+//! (segment, grain), and the tangential history of each pair moves across rebuilds by a merge, so
+//! it survives the creation of new elements (indices of existing elements never change).
+
+use crate::engine::contact_law::LawCoefficients;
+use crate::engine::{Grains, Vec2};
+
+/// The kinematic state of one capsule, as the contact routine needs it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Segment {
+    /// Start point of the axis, m.
+    pub base: Vec2,
+    /// Unit axis direction.
+    pub dir: Vec2,
+    /// Axis length, m.
+    pub length: f64,
+    /// Centre of mass, m (torques are taken about it).
+    pub center: Vec2,
+    /// Velocity of the centre of mass, m/s.
+    pub vel: Vec2,
+    /// Angular velocity, rad/s.
+    pub omega: f64,
+    /// Elongation rate of the axis, m/s. The base stays put while the axis grows, so material at
+    /// arc length s from the base moves with an extra (s/ℓ) v_g along `dir`.
+    pub growth_rate: f64,
+    /// sqrt(mass), kg^½; infinite for a kinematic body.
+    pub sqrt_mass: f64,
+}
+
+impl Segment {
+    fn end(&self) -> Vec2 {
+        [
+            self.base[0] + self.length * self.dir[0],
+            self.base[1] + self.length * self.dir[1],
+        ]
+    }
+}
+
+/// Candidate pairs with their tangential histories.
+#[derive(Clone, Debug, Default)]
+pub struct CapsuleContacts {
+    /// Capsule radius R_r, m.
+    pub radius_m: f64,
+    /// Search skin, m.
+    pub skin_m: f64,
+    /// Segment index of each candidate pair.
+    pub seg: Vec<u32>,
+    /// Grain index of each candidate pair.
+    pub grain: Vec<u32>,
+    /// Tangential elastic displacement of each pair, m (0 when not touching).
+    pub shear: Vec<f64>,
+    ref_grain: Vec<Vec2>,
+    ref_seg: Vec<[Vec2; 2]>,
+    /// Candidate rebuilds so far.
+    pub builds: u64,
+}
+
+/// Result of one force evaluation.
+#[derive(Clone, Debug, Default)]
+pub struct ContactSums {
+    /// Force on each segment from the grains, N.
+    pub force: Vec<Vec2>,
+    /// Torque on each segment about its centre, N m.
+    pub torque: Vec<f64>,
+    /// Largest overlap, m.
+    pub max_overlap: f64,
+    /// Touching pairs.
+    pub touching: usize,
+}
+
+fn dist2(a: Vec2, b: Vec2) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
+impl CapsuleContacts {
+    pub fn new(radius_m: f64, skin_m: f64) -> Self {
+        CapsuleContacts {
+            radius_m,
+            skin_m,
+            ..Default::default()
+        }
+    }
+
+    fn needs_rebuild(&self, segs: &[Segment], grains: &Grains) -> bool {
+        if self.ref_seg.len() != segs.len() || self.ref_grain.len() != grains.len() {
+            return true;
+        }
+        let lim = 0.25 * self.skin_m * self.skin_m;
+        segs.iter()
+            .zip(&self.ref_seg)
+            .any(|(s, r)| dist2(s.base, r[0]) > lim || dist2(s.end(), r[1]) > lim)
+            || grains
+                .pos
+                .iter()
+                .zip(&self.ref_grain)
+                .any(|(p, q)| dist2(*p, *q) > lim)
+    }
+
+    /// Rebuilds the candidate list if needed, carrying histories over.
+    pub fn update(&mut self, segs: &[Segment], grains: &Grains) {
+        if !self.needs_rebuild(segs, grains) {
+            return;
+        }
+        let (new_seg, new_grain) = self.find_candidates(segs, grains);
+        let key = |s: u32, g: u32| ((s as u64) << 32) | g as u64;
+        let mut shear = vec![0.0; new_seg.len()];
+        let mut k_old = 0;
+        for k in 0..new_seg.len() {
+            let kk = key(new_seg[k], new_grain[k]);
+            while k_old < self.seg.len() && key(self.seg[k_old], self.grain[k_old]) < kk {
+                k_old += 1;
+            }
+            if k_old < self.seg.len() && key(self.seg[k_old], self.grain[k_old]) == kk {
+                shear[k] = self.shear[k_old];
+            }
+        }
+        self.seg = new_seg;
+        self.grain = new_grain;
+        self.shear = shear;
+        self.ref_seg = segs.iter().map(|s| [s.base, s.end()]).collect();
+        self.ref_grain = grains.pos.clone();
+        self.builds += 1;
+    }
+
+    /// Sets the history of a (segment, grain) pair after `update` (loading a saved state).
+    pub fn set_shear(&mut self, seg: u32, grain: u32, value: f64) -> bool {
+        match (0..self.seg.len()).find(|&k| self.seg[k] == seg && self.grain[k] == grain) {
+            Some(k) => {
+                self.shear[k] = value;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Forgets the candidate list (forces a rebuild on the next update).
+    pub fn invalidate(&mut self) {
+        self.ref_seg.clear();
+    }
+
+    /// Candidate pairs via a cell grid of grain centres.
+    fn find_candidates(&self, segs: &[Segment], grains: &Grains) -> (Vec<u32>, Vec<u32>) {
+        let n = grains.len();
+        if n == 0 || segs.is_empty() {
+            return (Vec::new(), Vec::new());
+        }
+        let r_in_max = grains.inner_radius.iter().cloned().fold(0.0, f64::max);
+        let reach = self.radius_m + r_in_max + self.skin_m;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &grains.pos {
+            for a in 0..2 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        let mut side = reach.max(1e-12);
+        while ((hi[0] - lo[0]) / side + 1.0) * ((hi[1] - lo[1]) / side + 1.0) > (4 * n + 16) as f64
+        {
+            side *= 2.0;
+        }
+        let nx = ((hi[0] - lo[0]) / side) as usize + 1;
+        let ny = ((hi[1] - lo[1]) / side) as usize + 1;
+        let cell = |x: f64, lo: f64, n: usize| -> usize {
+            (((x - lo) / side).max(0.0) as usize).min(n - 1)
+        };
+        let mut start = vec![0u32; nx * ny + 1];
+        for p in &grains.pos {
+            start[cell(p[1], lo[1], ny) * nx + cell(p[0], lo[0], nx) + 1] += 1;
+        }
+        for c in 0..nx * ny {
+            start[c + 1] += start[c];
+        }
+        let mut items = vec![0u32; n];
+        let mut fill = start.clone();
+        for (i, p) in grains.pos.iter().enumerate() {
+            let c = cell(p[1], lo[1], ny) * nx + cell(p[0], lo[0], nx);
+            items[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        let mut out_s = Vec::new();
+        let mut out_g = Vec::new();
+        let mut row = Vec::new();
+        for (s, seg) in segs.iter().enumerate() {
+            let e = seg.end();
+            let (x0, x1) = (seg.base[0].min(e[0]) - reach, seg.base[0].max(e[0]) + reach);
+            let (y0, y1) = (seg.base[1].min(e[1]) - reach, seg.base[1].max(e[1]) + reach);
+            if x1 < lo[0] || x0 > hi[0] || y1 < lo[1] || y0 > hi[1] {
+                continue;
+            }
+            row.clear();
+            for cy in cell(y0, lo[1], ny)..=cell(y1, lo[1], ny) {
+                for cx in cell(x0, lo[0], nx)..=cell(x1, lo[0], nx) {
+                    let c = cy * nx + cx;
+                    for &g in &items[start[c] as usize..start[c + 1] as usize] {
+                        let p = grains.pos[g as usize];
+                        let range = self.radius_m + grains.inner_radius[g as usize] + self.skin_m;
+                        if dist2(p, closest_point(seg, p).0) < range * range {
+                            row.push(g);
+                        }
+                    }
+                }
+            }
+            row.sort_unstable();
+            for &g in &row {
+                out_s.push(s as u32);
+                out_g.push(g);
+            }
+        }
+        (out_s, out_g)
+    }
+
+    /// Contact forces: adds to the grains' forces and torques and returns the sums on each segment.
+    /// `dt` = 0 evaluates without advancing histories.
+    pub fn compute(
+        &mut self,
+        segs: &[Segment],
+        grains: &mut Grains,
+        law: &LawCoefficients,
+        dt: f64,
+    ) -> ContactSums {
+        self.update(segs, grains);
+        let mut sums = ContactSums {
+            force: vec![[0.0; 2]; segs.len()],
+            torque: vec![0.0; segs.len()],
+            ..Default::default()
+        };
+        let rr = self.radius_m;
+        for k in 0..self.seg.len() {
+            let s = self.seg[k] as usize;
+            let g = self.grain[k] as usize;
+            let seg = &segs[s];
+            let p = grains.pos[g];
+            let rg = grains.inner_radius[g];
+            let (q, along) = closest_point(seg, p);
+            let d = [p[0] - q[0], p[1] - q[1]];
+            let dist2 = d[0] * d[0] + d[1] * d[1];
+            let rsum = rr + rg;
+            if dist2 >= rsum * rsum || dist2 == 0.0 {
+                self.shear[k] = 0.0;
+                continue;
+            }
+            let dist = dist2.sqrt();
+            let n = [d[0] / dist, d[1] / dist];
+            let t = [-n[1], n[0]];
+            let overlap = rsum - dist;
+            sums.max_overlap = sums.max_overlap.max(overlap);
+            sums.touching += 1;
+            // Contact point on the capsule surface and its lever arm about the segment centre.
+            let xc = [q[0] + rr * n[0], q[1] + rr * n[1]];
+            let arm = [xc[0] - seg.center[0], xc[1] - seg.center[1]];
+            let grow = if seg.length > 0.0 {
+                seg.growth_rate * along / seg.length
+            } else {
+                0.0
+            };
+            let v_root = [
+                seg.vel[0] - seg.omega * arm[1] + grow * seg.dir[0],
+                seg.vel[1] + seg.omega * arm[0] + grow * seg.dir[1],
+            ];
+            let vg = grains.vel[g];
+            let v_grain = [
+                vg[0] - grains.omega[g] * rg * t[0],
+                vg[1] - grains.omega[g] * rg * t[1],
+            ];
+            let dv = [v_grain[0] - v_root[0], v_grain[1] - v_root[1]];
+            let vn = dv[0] * n[0] + dv[1] * n[1];
+            let vt = dv[0] * t[0] + dv[1] * t[1];
+            let mg = grains.mass[g];
+            let sqrt_meff = if seg.sqrt_mass.is_finite() {
+                let me = seg.sqrt_mass * seg.sqrt_mass;
+                (mg * me / (mg + me)).sqrt()
+            } else {
+                grains.sqrt_mass[g]
+            };
+            let (fn_, ft) = law.force(overlap, vn, vt, sqrt_meff, &mut self.shear[k], dt);
+            let f = [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]];
+            grains.force[g][0] += f[0];
+            grains.force[g][1] += f[1];
+            grains.torque[g] -= rg * ft;
+            sums.force[s][0] -= f[0];
+            sums.force[s][1] -= f[1];
+            sums.torque[s] -= arm[0] * f[1] - arm[1] * f[0];
+        }
+        sums
+    }
+}
+
+/// Closest point of the segment axis to `p`, and its arc length from the base.
+#[inline]
+pub fn closest_point(seg: &Segment, p: Vec2) -> (Vec2, f64) {
+    let w = [p[0] - seg.base[0], p[1] - seg.base[1]];
+    let s = (w[0] * seg.dir[0] + w[1] * seg.dir[1]).clamp(0.0, seg.length);
+    (
+        [seg.base[0] + s * seg.dir[0], seg.base[1] + s * seg.dir[1]],
+        s,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::{ContactLaw, Material};
+
+    fn grains(pos: Vec<Vec2>, r: f64, r_in: f64) -> Grains {
+        let n = pos.len();
+        Grains::with_inner(
+            pos,
+            vec![r; n],
+            vec![r_in; n],
+            vec![[0.0; 2]; n],
+            vec![0.0; n],
+            &Material::default(),
+        )
+        .unwrap()
+    }
+
+    /// A grain pressed against the side of a kinematic capsule feels k_n δ along the normal,
+    /// with δ computed from the inner radius; the capsule feels the opposite force.
+    #[test]
+    fn side_contact_uses_inner_radius_and_balances() {
+        let seg = Segment {
+            base: [0.0, 0.0],
+            dir: [0.0, 1.0],
+            length: 1.0e-2,
+            center: [0.0, 5.0e-3],
+            sqrt_mass: f64::INFINITY,
+            ..Default::default()
+        };
+        // Outer radius 1 mm, inner 0.7 mm; capsule radius 0.5 mm; centre 1.1 mm from the axis:
+        // overlap = 0.5 + 0.7 − 1.1 = 0.1 mm.
+        let mut g = grains(vec![[1.1e-3, 4.0e-3]], 1.0e-3, 0.7e-3);
+        let mut c = CapsuleContacts::new(0.5e-3, 1e-4);
+        let law = ContactLaw::default().coefficients();
+        let sums = c.compute(&[seg], &mut g, &law, 0.0);
+        let expect = law.kn * 1.0e-4;
+        assert!(
+            (g.force[0][0] - expect).abs() < 1e-9 * expect,
+            "{:?}",
+            g.force[0]
+        );
+        assert!(g.force[0][1].abs() < 1e-12);
+        assert!((sums.force[0][0] + expect).abs() < 1e-9 * expect);
+        // The force acts 1 mm below the capsule centre: torque = r × F = (0.5 mm, −1 mm) × (−F, 0) = −1e-3 F.
+        assert!(
+            (sums.torque[0] + (-1.0e-3) * expect).abs() < 1e-9 * expect * 1e-3,
+            "{}",
+            sums.torque[0]
+        );
+        assert_eq!(sums.touching, 1);
+        // Beyond the end cap the closest point is the end: a grain straight below the base.
+        let mut g2 = grains(vec![[0.0, -1.1e-3]], 1.0e-3, 0.7e-3);
+        c.invalidate();
+        c.compute(&[seg], &mut g2, &law, 0.0);
+        assert!((g2.force[0][1] + expect).abs() < 1e-9 * expect);
+    }
+
+    /// The candidate list equals a brute-force list of pairs within range on random scenes.
+    #[test]
+    fn candidates_match_brute_force() {
+        use rand_xoshiro::Xoshiro256PlusPlus;
+        use rand_xoshiro::rand_core::{Rng, SeedableRng};
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let pos: Vec<Vec2> = (0..400).map(|_| [0.05 * u(), 0.05 * u()]).collect();
+        let g = grains(pos, 1e-3, 0.8e-3);
+        let segs: Vec<Segment> = (0..30)
+            .map(|_| {
+                let a = std::f64::consts::TAU * u();
+                Segment {
+                    base: [0.05 * u(), 0.05 * u()],
+                    dir: [a.cos(), a.sin()],
+                    length: 2e-3 * u(),
+                    sqrt_mass: 1.0,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        let mut c = CapsuleContacts::new(0.5e-3, 2e-4);
+        c.update(&segs, &g);
+        let mut brute = Vec::new();
+        for (s, seg) in segs.iter().enumerate() {
+            for (i, p) in g.pos.iter().enumerate() {
+                let r = 0.5e-3 + 0.8e-3 + 2e-4;
+                if dist2(*p, closest_point(seg, *p).0) < r * r {
+                    brute.push((s as u32, i as u32));
+                }
+            }
+        }
+        let got: Vec<(u32, u32)> = c.seg.iter().cloned().zip(c.grain.iter().cloned()).collect();
+        assert_eq!(got, brute);
+        assert!(!brute.is_empty());
+    }
+}

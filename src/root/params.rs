@@ -1,0 +1,188 @@
+//! Root parameters (user-facing) and the numbers derived from them.
+
+use crate::engine::ContactLaw;
+use crate::error::{Error, Result, require_in, require_positive};
+use serde::{Deserialize, Serialize};
+
+/// How the root's inertia is scaled (the stiff-root remedy, see [`super`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum InertiaScaling {
+    /// A fixed factor λ ≥ 1 (1 = the unremedied model).
+    Factor(f64),
+    /// `"auto"`: the smallest λ ≥ 1 that makes the root's stiffest internal mode no faster than
+    /// the soil's stiffest contact mode.
+    Auto(String),
+}
+
+impl Default for InertiaScaling {
+    fn default() -> Self {
+        InertiaScaling::Auto("auto".into())
+    }
+}
+
+/// The root model's parameters. Lengths in m, stiffnesses in N/m or N m/rad.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RootConfig {
+    /// Root radius R_r, m (capsule radius of every element).
+    #[serde(default = "d_radius")]
+    pub radius_m: f64,
+    /// Full element length ℓ_r, m.
+    #[serde(default = "d_len")]
+    pub element_length_m: f64,
+    /// Growth rate v_g of the tip element, m/s.
+    #[serde(default = "d_vg")]
+    pub growth_rate_m_s: f64,
+    /// Root tissue density, kg/m³; an element's mass is ρ_r π R_r² ℓ_r (a full element's).
+    #[serde(default = "d_rho")]
+    pub density_kg_m3: f64,
+    /// Bending stiffness K_b of the growing joint, N m/rad.
+    #[serde(default = "d_kb")]
+    pub kb_n_m: f64,
+    /// Stiffening factor f_s: a joint whose child stopped growing gets f_s K_b.
+    #[serde(default = "d_fs")]
+    pub stiffening_factor: f64,
+    /// Stiffness of the joints' normal springs (ends kept together), N/m.
+    #[serde(default = "d_kj")]
+    pub joint_stiffness_n_per_m: f64,
+    /// Damping ratio of the joints' normal springs.
+    #[serde(default = "d_zeta")]
+    pub joint_damping_ratio: f64,
+    /// Damping ratio of the bending springs (relative to each joint's own stiffness).
+    #[serde(default = "d_zeta")]
+    pub bending_damping_ratio: f64,
+    /// Grain-root friction μ_pr.
+    #[serde(default = "d_mu")]
+    pub friction: f64,
+    /// β = 2 R_r / d_g: sets the gap d_g = 2 R_r / β and so the grains' inner radii.
+    #[serde(default = "d_beta")]
+    pub beta: f64,
+    /// Inertia scaling of root elements (number ≥ 1, or "auto").
+    #[serde(default)]
+    pub inertia_scaling: InertiaScaling,
+}
+fn d_radius() -> f64 {
+    0.5e-3
+}
+fn d_len() -> f64 {
+    1.0e-3
+}
+fn d_vg() -> f64 {
+    0.02
+}
+fn d_rho() -> f64 {
+    1000.0
+}
+fn d_kb() -> f64 {
+    1.0e-5
+}
+fn d_fs() -> f64 {
+    1000.0
+}
+fn d_kj() -> f64 {
+    1.0e5
+}
+fn d_zeta() -> f64 {
+    0.5
+}
+fn d_mu() -> f64 {
+    0.4
+}
+fn d_beta() -> f64 {
+    1.54
+}
+
+impl Default for RootConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("defaults")
+    }
+}
+
+impl RootConfig {
+    /// Checks every field; `r_min_m` is the smallest outer grain radius (the gap must leave the
+    /// inner radii positive).
+    pub fn validate(&self, r_min_m: f64) -> Result<()> {
+        require_in("root.radius_m", self.radius_m, 1e-6, 1.0)?;
+        require_in("root.element_length_m", self.element_length_m, 1e-6, 1.0)?;
+        require_in("root.growth_rate_m_s", self.growth_rate_m_s, 1e-9, 10.0)?;
+        require_positive("root.density_kg_m3", self.density_kg_m3)?;
+        require_in("root.kb_n_m", self.kb_n_m, 1e-12, 1e6)?;
+        require_in("root.stiffening_factor", self.stiffening_factor, 1.0, 1e9)?;
+        require_in(
+            "root.joint_stiffness_n_per_m",
+            self.joint_stiffness_n_per_m,
+            1e-3,
+            1e12,
+        )?;
+        require_in(
+            "root.joint_damping_ratio",
+            self.joint_damping_ratio,
+            0.0,
+            1.0,
+        )?;
+        require_in(
+            "root.bending_damping_ratio",
+            self.bending_damping_ratio,
+            0.0,
+            1.0,
+        )?;
+        require_in("root.friction", self.friction, 0.0, 10.0)?;
+        require_in("root.beta", self.beta, 1e-3, 1e3)?;
+        let half_gap = self.radius_m / self.beta;
+        if half_gap >= r_min_m {
+            return Err(Error::input(
+                "root.beta",
+                self.beta,
+                format!(
+                    "must exceed R_r / R_min = {:.4}: the gap d_g = 2 R_r/β = {:.3e} m would leave the smallest grain (R = {:.3e} m) no inner radius",
+                    self.radius_m / r_min_m,
+                    2.0 * half_gap,
+                    r_min_m
+                ),
+            ));
+        }
+        match &self.inertia_scaling {
+            InertiaScaling::Factor(f) => require_in("root.inertia_scaling", *f, 1.0, 1e12)?,
+            InertiaScaling::Auto(s) if s == "auto" => {}
+            InertiaScaling::Auto(s) => {
+                return Err(Error::input(
+                    "root.inertia_scaling",
+                    s,
+                    "must be a number >= 1 or \"auto\"",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Gap d_g = 2 R_r / β, m.
+    pub fn gap_m(&self) -> f64 {
+        2.0 * self.radius_m / self.beta
+    }
+
+    /// Unscaled mass of an element, kg.
+    pub fn element_mass(&self) -> f64 {
+        self.density_kg_m3
+            * std::f64::consts::PI
+            * self.radius_m
+            * self.radius_m
+            * self.element_length_m
+    }
+
+    /// Unscaled moment of inertia of an element about its centre, kg m²: a cylinder of length
+    /// ℓ_r and radius R_r rotating about a transverse axis, m (ℓ_r²/12 + R_r²/4).
+    pub fn element_inertia(&self) -> f64 {
+        let l = self.element_length_m;
+        let r = self.radius_m;
+        self.element_mass() * (l * l / 12.0 + r * r / 4.0)
+    }
+
+    /// The grain-root contact law: the soil's law with the root's friction.
+    pub fn contact_law(&self, soil_law: &ContactLaw) -> ContactLaw {
+        ContactLaw {
+            friction: self.friction,
+            ..*soil_law
+        }
+    }
+}

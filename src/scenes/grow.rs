@@ -1,0 +1,321 @@
+//! Scene `grow`: a root grows from the top centre of a packing. Parts: grains, walls and gravity
+//! as the packing has them, the root. No rod.
+//!
+//! The step interleaves the two parts in the velocity-Verlet phases: kick-drift both (the root
+//! then grows), soil forces, root forces (joints, grain contacts added to the grains, walls),
+//! kick both. Stops when the tip is `target_depth_m` below the surface or the grown length reaches
+//! `max_length_m`. Records the root's elements every `record_every_m` of growth and the contact
+//! force on the tip element averaged over every `force_sample_m` of growth.
+
+use super::soil_setup::{PreparedSoil, load_packing};
+use crate::engine::Soil;
+use crate::engine::monitor::Bounds;
+use crate::engine::timestep::{DEFAULT_SAFETY, Mode, choose_dt, stiffest};
+use crate::error::{Result, require_positive};
+use crate::root::{Root, RootConfig};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Settings of a growth run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrowConfig {
+    #[serde(default)]
+    pub root: RootConfig,
+    /// Tip depth below the surface at which growth stops, m; default: down to 3 d_max above the floor.
+    #[serde(default)]
+    pub target_depth_m: Option<f64>,
+    /// Grown length at which growth stops, m; default 3 × the target depth.
+    #[serde(default)]
+    pub max_length_m: Option<f64>,
+    /// Growth between two recorded root frames, m; default 5 ℓ_r.
+    #[serde(default)]
+    pub record_every_m: Option<f64>,
+    /// Growth between two tip-force samples, m; default 0.1 ℓ_r.
+    #[serde(default)]
+    pub force_sample_m: Option<f64>,
+    /// x of the root's axis, m; default the centre of the box.
+    #[serde(default)]
+    pub start_x_m: Option<f64>,
+    /// y of the root's start, m; default just above the first grain under `start_x_m`.
+    #[serde(default)]
+    pub start_y_m: Option<f64>,
+    #[serde(default)]
+    pub dt_s: Option<f64>,
+    #[serde(default = "d_safety")]
+    pub dt_safety: f64,
+    #[serde(default)]
+    pub monitor: Bounds,
+}
+fn d_safety() -> f64 {
+    DEFAULT_SAFETY
+}
+impl Default for GrowConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("defaults")
+    }
+}
+
+/// One recorded shape of the root.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RootFrame {
+    pub time_s: f64,
+    pub grown_length_m: f64,
+    pub center: Vec<[f64; 2]>,
+    pub angle: Vec<f64>,
+    pub length: Vec<f64>,
+    pub joint_kb: Vec<f64>,
+    pub joint_alpha0: Vec<f64>,
+}
+
+impl RootFrame {
+    pub fn of(root: &Root, time_s: f64) -> Self {
+        RootFrame {
+            time_s,
+            grown_length_m: root.grown_length(),
+            center: root.center.clone(),
+            angle: root.angle.clone(),
+            length: root.length.clone(),
+            joint_kb: root.joint_kb.clone(),
+            joint_alpha0: root.joint_alpha0.clone(),
+        }
+    }
+}
+
+/// Tip-force samples (one row per sample).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TipForces {
+    pub time_s: Vec<f64>,
+    pub grown_length_m: Vec<f64>,
+    pub tip: Vec<[f64; 2]>,
+    /// −F·u averaged over the sample: the soil's push against growth, N.
+    pub axial_n: Vec<f64>,
+    /// F·(ẑ × u) averaged over the sample, N.
+    pub lateral_n: Vec<f64>,
+}
+
+/// A growth run in progress (resumable: everything here is saved in a checkpoint).
+pub struct Growth {
+    pub config: GrowConfig,
+    pub soil: Soil,
+    pub root: Root,
+    pub surface_y_m: f64,
+    pub floor_y_m: f64,
+    pub mean_diameter_m: f64,
+    /// Largest grain diameter, m.
+    pub d_max_m: f64,
+    pub target_depth_m: f64,
+    pub max_length_m: f64,
+    pub frames: Vec<RootFrame>,
+    pub tip_forces: TipForces,
+    /// Running sums of the current force sample: (axial, lateral, steps).
+    pub accumulator: [f64; 3],
+    /// What limits the time step.
+    pub stiffest_mode: String,
+    pub done: bool,
+    /// Why growth stopped: `target_depth`, `max_length` or `emerged` (the tip came back out
+    /// above the surface by more than d_max: nothing then holds a root without gravitropism).
+    pub stop_reason: String,
+}
+
+impl Growth {
+    /// Loads the packing, sets the gap from β, places the root, chooses dt.
+    pub fn new(packing: &Path, config: GrowConfig) -> Result<Self> {
+        let gap = config.root.gap_m();
+        let prep = load_packing(packing, gap)?;
+        Self::from_prepared(prep, config)
+    }
+
+    pub fn from_prepared(prep: PreparedSoil, config: GrowConfig) -> Result<Self> {
+        let r_min = prep.soil.grains.min_radius();
+        config.root.validate(r_min)?;
+        config.monitor.validate()?;
+        let PreparedSoil {
+            mut soil,
+            surface_y_m,
+            floor_y_m,
+            d_max_m,
+            mean_diameter_m,
+        } = prep;
+        let gap = config.root.gap_m();
+        for i in 0..soil.grains.len() {
+            soil.grains.inner_radius[i] = soil.grains.radius[i] - 0.5 * gap;
+        }
+        let default_depth =
+            (surface_y_m - floor_y_m - 3.0 * d_max_m).max(config.root.element_length_m);
+        let target_depth_m = config.target_depth_m.unwrap_or(default_depth);
+        require_positive("target_depth_m", target_depth_m)?;
+        let max_length_m = config.max_length_m.unwrap_or(3.0 * target_depth_m);
+        require_positive("max_length_m", max_length_m)?;
+        for (name, v) in [
+            ("record_every_m", config.record_every_m),
+            ("force_sample_m", config.force_sample_m),
+        ] {
+            if let Some(v) = v {
+                require_positive(name, v)?;
+            }
+        }
+        let soil_modes = soil.modes();
+        let soil_crit = stiffest(&soil_modes)
+            .map(|m| m.dt_crit_s)
+            .unwrap_or(f64::INFINITY);
+        let prep = PreparedSoil {
+            soil,
+            surface_y_m,
+            floor_y_m,
+            d_max_m,
+            mean_diameter_m,
+        };
+        let mut start = prep.start_point(
+            config.start_x_m.unwrap_or_else(|| prep.centre_x()),
+            config.root.radius_m,
+        );
+        if let Some(y) = config.start_y_m {
+            start[1] = y;
+        }
+        let mut soil = prep.soil;
+        let m_min = soil.grains.min_mass();
+        let root = Root::new(
+            config.root.clone(),
+            &soil.law,
+            start,
+            soil.neighbors.skin_m,
+            soil_crit,
+            m_min,
+        );
+        let mut modes: Vec<Mode> = soil_modes;
+        modes.extend(root.modes(m_min));
+        soil.dt = choose_dt(&modes, config.dt_s, config.dt_safety)?;
+        let stiffest_mode = stiffest(&modes).map(|m| m.what.clone()).unwrap_or_default();
+        let mut g = Growth {
+            config,
+            soil,
+            root,
+            surface_y_m,
+            floor_y_m,
+            mean_diameter_m,
+            d_max_m,
+            target_depth_m,
+            max_length_m,
+            frames: Vec::new(),
+            tip_forces: TipForces::default(),
+            accumulator: [0.0; 3],
+            stiffest_mode,
+            done: false,
+            stop_reason: String::new(),
+        };
+        g.soil.prime();
+        let walls = g.soil.walls;
+        g.root
+            .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0);
+        g.frames.push(RootFrame::of(&g.root, g.soil.time));
+        Ok(g)
+    }
+
+    fn record_every(&self) -> f64 {
+        self.config
+            .record_every_m
+            .unwrap_or(5.0 * self.config.root.element_length_m)
+    }
+
+    fn force_sample(&self) -> f64 {
+        self.config
+            .force_sample_m
+            .unwrap_or(0.1 * self.config.root.element_length_m)
+    }
+
+    /// Tip depth below the surface, m.
+    pub fn tip_depth(&self) -> f64 {
+        self.surface_y_m - self.root.tip()[1]
+    }
+
+    /// Fraction of the way to the stopping condition.
+    pub fn progress(&self) -> f64 {
+        (self.tip_depth() / self.target_depth_m)
+            .max(self.root.grown_length() / self.max_length_m)
+            .clamp(0.0, 1.0)
+    }
+
+    /// One step of soil and root.
+    pub fn step(&mut self) {
+        let dt = self.soil.dt;
+        self.soil.kick_drift();
+        self.root.kick_drift(dt);
+        self.soil.compute_forces();
+        let walls = self.soil.walls;
+        self.root
+            .compute_forces(&mut self.soil.grains, walls.as_ref(), dt);
+        self.soil.kick();
+        self.root.kick(dt);
+        // Tip force sample.
+        let t = self.root.len() - 1;
+        let u = self.root.axis(t);
+        let f = self.root.contact_force[t];
+        self.accumulator[0] += -(f[0] * u[0] + f[1] * u[1]);
+        self.accumulator[1] += -f[0] * u[1] + f[1] * u[0];
+        self.accumulator[2] += 1.0;
+    }
+
+    fn record(&mut self) {
+        let grown = self.root.grown_length();
+        let sample = self.force_sample();
+        let last_f = self
+            .tip_forces
+            .grown_length_m
+            .last()
+            .copied()
+            .unwrap_or(0.0);
+        if grown - last_f >= sample && self.accumulator[2] > 0.0 {
+            let n = self.accumulator[2];
+            self.tip_forces.time_s.push(self.soil.time);
+            self.tip_forces.grown_length_m.push(grown);
+            self.tip_forces.tip.push(self.root.tip());
+            self.tip_forces.axial_n.push(self.accumulator[0] / n);
+            self.tip_forces.lateral_n.push(self.accumulator[1] / n);
+            self.accumulator = [0.0; 3];
+        }
+        let last_frame = self.frames.last().map(|f| f.grown_length_m).unwrap_or(0.0);
+        if grown - last_frame >= self.record_every() {
+            self.frames.push(RootFrame::of(&self.root, self.soil.time));
+        }
+    }
+
+    /// Advances up to `max_steps`; returns true when growth is finished. The monitor runs every
+    /// `monitor.check_interval_steps` and before returning, so no unchecked state leaves here.
+    pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
+        let every = self.config.monitor.check_interval_steps;
+        let b = self.config.monitor;
+        let mut taken = 0;
+        while !self.done && taken < max_steps {
+            let chunk = every.min(max_steps - taken);
+            for _ in 0..chunk {
+                self.step();
+                self.record();
+            }
+            taken += chunk;
+            self.soil.check(&b)?;
+            self.root.check(
+                self.soil.time,
+                self.soil.step,
+                self.soil.dt,
+                b.max_overlap_fraction,
+                b.max_speed_m_s,
+            )?;
+            let reason = if self.tip_depth() >= self.target_depth_m {
+                "target_depth"
+            } else if self.root.grown_length() >= self.max_length_m {
+                "max_length"
+            } else if self.tip_depth() < -self.d_max_m {
+                "emerged"
+            } else {
+                ""
+            };
+            if !reason.is_empty() {
+                self.done = true;
+                self.stop_reason = reason.into();
+                self.frames.push(RootFrame::of(&self.root, self.soil.time));
+            }
+        }
+        Ok(self.done)
+    }
+}

@@ -1,0 +1,334 @@
+//! Scene `penetrate`: the penetration resistance H. Parts: grains, walls and gravity as the
+//! packing has them, a rigid rod (the root's radius and rounded tip) pushed down at constant
+//! speed. No root, no growth.
+//!
+//! H is the mean axial force over a steady depth window that excludes the surface layer (the
+//! first `surface_exclusion_dmax` = 2 d_max of depth, where the free surface lets grains escape)
+//! and the bottom layer (the last `bottom_exclusion_dmax` = 3 d_max above the floor, where the
+//! floor's reaction adds in; the push stops there). Its standard error comes from batch means: the
+//! window is cut into `batches` equal depth intervals, whose means are treated as independent.
+
+use super::soil_setup::{PreparedSoil, load_packing};
+use crate::engine::Soil;
+use crate::engine::monitor::Bounds;
+use crate::engine::timestep::{DEFAULT_SAFETY, choose_dt};
+use crate::error::{Error, Result, require_in};
+use crate::root::rod::Rod;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Settings of a penetration test.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PenetrateConfig {
+    /// Rod radius, m (the root's R_r).
+    #[serde(default = "d_radius")]
+    pub radius_m: f64,
+    /// β: sets the gap d_g = 2 R_r/β as for the root.
+    #[serde(default = "d_beta")]
+    pub beta: f64,
+    /// Pushing speed, m/s (the root's growth rate by default).
+    #[serde(default = "d_speed")]
+    pub speed_m_s: f64,
+    /// Grain-rod friction.
+    #[serde(default = "d_mu")]
+    pub friction: f64,
+    /// Depth excluded below the surface, in units of d_max.
+    #[serde(default = "d_top")]
+    pub surface_exclusion_dmax: f64,
+    /// Layer excluded above the floor, in units of d_max (the rod stops there).
+    #[serde(default = "d_bottom")]
+    pub bottom_exclusion_dmax: f64,
+    /// Batches for the standard error.
+    #[serde(default = "d_batches")]
+    pub batches: usize,
+    /// Depth between two force samples, m; default R_r/5.
+    #[serde(default)]
+    pub sample_m: Option<f64>,
+    /// x of the rod's axis, m; default the centre of the box.
+    #[serde(default)]
+    pub start_x_m: Option<f64>,
+    #[serde(default)]
+    pub dt_s: Option<f64>,
+    #[serde(default = "d_safety")]
+    pub dt_safety: f64,
+    #[serde(default)]
+    pub monitor: Bounds,
+}
+fn d_radius() -> f64 {
+    0.5e-3
+}
+fn d_beta() -> f64 {
+    1.54
+}
+fn d_speed() -> f64 {
+    0.02
+}
+fn d_mu() -> f64 {
+    0.4
+}
+fn d_top() -> f64 {
+    2.0
+}
+fn d_bottom() -> f64 {
+    3.0
+}
+fn d_batches() -> usize {
+    10
+}
+fn d_safety() -> f64 {
+    DEFAULT_SAFETY
+}
+impl Default for PenetrateConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("defaults")
+    }
+}
+
+/// Force samples and the result.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PenetrationRecord {
+    pub depth_m: Vec<f64>,
+    pub axial_n: Vec<f64>,
+    pub lateral_n: Vec<f64>,
+}
+
+/// H with its uncertainty.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Resistance {
+    pub h_n: f64,
+    pub h_stderr_n: f64,
+    pub window_top_depth_m: f64,
+    pub window_bottom_depth_m: f64,
+    pub samples: usize,
+}
+
+/// A penetration test in progress.
+pub struct Penetration {
+    pub config: PenetrateConfig,
+    pub soil: Soil,
+    pub rod: Rod,
+    pub surface_y_m: f64,
+    pub floor_y_m: f64,
+    pub d_max_m: f64,
+    pub mean_diameter_m: f64,
+    pub start_y_m: f64,
+    pub record: PenetrationRecord,
+    /// (axial sum, lateral sum, steps) of the current sample.
+    pub accumulator: [f64; 3],
+    pub done: bool,
+}
+
+impl Penetration {
+    pub fn new(packing: &Path, config: PenetrateConfig) -> Result<Self> {
+        require_in("penetration.radius_m", config.radius_m, 1e-6, 1.0)?;
+        require_in("penetration.beta", config.beta, 1e-3, 1e3)?;
+        let prep = load_packing(packing, 2.0 * config.radius_m / config.beta)?;
+        Self::from_prepared(prep, config)
+    }
+
+    pub fn from_prepared(prep: PreparedSoil, config: PenetrateConfig) -> Result<Self> {
+        require_in("penetration.speed_m_s", config.speed_m_s, 1e-9, 10.0)?;
+        require_in("penetration.friction", config.friction, 0.0, 10.0)?;
+        require_in(
+            "penetration.surface_exclusion_dmax",
+            config.surface_exclusion_dmax,
+            0.0,
+            1e3,
+        )?;
+        require_in(
+            "penetration.bottom_exclusion_dmax",
+            config.bottom_exclusion_dmax,
+            0.0,
+            1e3,
+        )?;
+        if config.batches < 2 {
+            return Err(Error::input(
+                "penetration.batches",
+                config.batches,
+                "must be >= 2",
+            ));
+        }
+        config.monitor.validate()?;
+        let start = prep.start_point(
+            config.start_x_m.unwrap_or_else(|| prep.centre_x()),
+            config.radius_m,
+        );
+        let depth_total = prep.surface_y_m - prep.floor_y_m;
+        let top = config.surface_exclusion_dmax * prep.d_max_m;
+        let bottom = depth_total - config.bottom_exclusion_dmax * prep.d_max_m;
+        if bottom <= top {
+            return Err(Error::input(
+                "packing height",
+                depth_total,
+                format!(
+                    "the packing is too shallow for a steady window: need more than ({} + {}) d_max = {:.3e} m",
+                    config.surface_exclusion_dmax,
+                    config.bottom_exclusion_dmax,
+                    top + depth_total - bottom
+                ),
+            ));
+        }
+        let PreparedSoil {
+            mut soil,
+            surface_y_m,
+            floor_y_m,
+            d_max_m,
+            mean_diameter_m,
+        } = prep;
+        let law = crate::engine::ContactLaw {
+            friction: config.friction,
+            ..soil.law
+        };
+        let length = (start[1] - floor_y_m) + 4.0 * d_max_m;
+        let rod = Rod::new(
+            start,
+            length,
+            config.radius_m,
+            config.speed_m_s,
+            law.coefficients(),
+            soil.neighbors.skin_m,
+        );
+        // A kinematic rod adds a grain contact of m_eff = m_grain: softer than grain pairs, so the
+        // soil's modes set the step.
+        soil.dt = choose_dt(&soil.modes(), config.dt_s, config.dt_safety)?;
+        soil.prime();
+        let mut p = Penetration {
+            config,
+            soil,
+            rod,
+            surface_y_m,
+            floor_y_m,
+            d_max_m,
+            mean_diameter_m,
+            start_y_m: start[1],
+            record: PenetrationRecord::default(),
+            accumulator: [0.0; 3],
+            done: false,
+        };
+        p.rod.compute_forces(&mut p.soil.grains, 0.0);
+        Ok(p)
+    }
+
+    /// Tip depth below the surface, m.
+    pub fn depth(&self) -> f64 {
+        self.surface_y_m - self.rod.tip[1]
+    }
+
+    /// Depth at which the push ends, m.
+    pub fn final_depth(&self) -> f64 {
+        self.surface_y_m - self.floor_y_m - self.config.bottom_exclusion_dmax * self.d_max_m
+    }
+
+    pub fn progress(&self) -> f64 {
+        ((self.start_y_m - self.rod.tip[1])
+            / (self.start_y_m - self.surface_y_m + self.final_depth()))
+        .clamp(0.0, 1.0)
+    }
+
+    fn sample_m(&self) -> f64 {
+        self.config.sample_m.unwrap_or(0.2 * self.config.radius_m)
+    }
+
+    pub fn step(&mut self) {
+        let dt = self.soil.dt;
+        self.soil.kick_drift();
+        self.rod.drift(dt);
+        self.soil.compute_forces();
+        self.rod.compute_forces(&mut self.soil.grains, dt);
+        self.soil.kick();
+        self.accumulator[0] += self.rod.axial_force();
+        self.accumulator[1] += self.rod.force[0];
+        self.accumulator[2] += 1.0;
+        let depth = self.depth();
+        let last = self
+            .record
+            .depth_m
+            .last()
+            .copied()
+            .unwrap_or(self.surface_y_m - self.start_y_m);
+        if depth - last >= self.sample_m() {
+            let n = self.accumulator[2];
+            self.record.depth_m.push(depth);
+            self.record.axial_n.push(self.accumulator[0] / n);
+            self.record.lateral_n.push(self.accumulator[1] / n);
+            self.accumulator = [0.0; 3];
+        }
+    }
+
+    /// Advances up to `max_steps`; true when the rod has reached its final depth.
+    pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
+        let b = self.config.monitor;
+        let mut taken = 0;
+        while !self.done && taken < max_steps {
+            let chunk = b.check_interval_steps.min(max_steps - taken);
+            for _ in 0..chunk {
+                self.step();
+            }
+            taken += chunk;
+            self.soil.check(&b)?;
+            if self.rod.last_max_overlap > b.max_overlap_fraction * self.config.radius_m {
+                return Err(Error::Unstable {
+                    time_s: self.soil.time,
+                    step: self.soil.step,
+                    cause: format!(
+                        "grain-rod overlap {:.3e} m exceeds {} R_r: the rod pushes faster than the soil can respond (speed {} m/s, k_n = {:.3e} N/m)",
+                        self.rod.last_max_overlap,
+                        b.max_overlap_fraction,
+                        self.config.speed_m_s,
+                        self.soil.law.kn_n_per_m
+                    ),
+                });
+            }
+            if self.depth() >= self.final_depth() {
+                self.done = true;
+            }
+        }
+        Ok(self.done)
+    }
+
+    /// H over the steady window, with its batch-means standard error.
+    pub fn resistance(&self) -> Resistance {
+        resistance(
+            &self.record,
+            self.config.surface_exclusion_dmax * self.d_max_m,
+            self.final_depth(),
+            self.config.batches,
+        )
+    }
+}
+
+/// Mean axial force of the samples with depth in [top, bottom] and its batch-means standard error.
+pub fn resistance(rec: &PenetrationRecord, top: f64, bottom: f64, batches: usize) -> Resistance {
+    let vals: Vec<f64> = rec
+        .depth_m
+        .iter()
+        .zip(&rec.axial_n)
+        .filter(|(d, _)| **d >= top && **d <= bottom)
+        .map(|(_, f)| *f)
+        .collect();
+    let n = vals.len();
+    let mean = if n > 0 {
+        vals.iter().sum::<f64>() / n as f64
+    } else {
+        f64::NAN
+    };
+    let per = n / batches.max(1);
+    let stderr = if per >= 1 && batches >= 2 {
+        let means: Vec<f64> = (0..batches)
+            .map(|b| vals[b * per..(b + 1) * per].iter().sum::<f64>() / per as f64)
+            .collect();
+        let m = means.iter().sum::<f64>() / batches as f64;
+        let var = means.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (batches - 1) as f64;
+        (var / batches as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    Resistance {
+        h_n: mean,
+        h_stderr_n: stderr,
+        window_top_depth_m: top,
+        window_bottom_depth_m: bottom,
+        samples: n,
+    }
+}

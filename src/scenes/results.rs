@@ -1,0 +1,75 @@
+//! Result attributes of root scenes: shape statistics of a grown root, H of a penetration test.
+
+use super::grow::Growth;
+use super::penetrate::Resistance;
+use crate::analysis::shape::{redirection_angles, shape_parameter, tortuosity};
+use crate::storage::{Attrs, Value};
+
+/// Shape statistics of the root's centre line without the fixed first element: re-direction
+/// angles over windows of ⟨d⟩ (number mean of outer diameters), S, tortuosity, and tip forces.
+pub fn growth_results(g: &Growth) -> Attrs {
+    let line = g.root.centre_line();
+    let grown = &line[1..];
+    let theta = redirection_angles(grown, g.mean_diameter_m);
+    let mean_theta = if theta.is_empty() {
+        0.0
+    } else {
+        theta.iter().sum::<f64>() / theta.len() as f64
+    };
+    let s = if theta.is_empty() {
+        0.0
+    } else {
+        shape_parameter(&theta)
+    };
+    let tf = &g.tip_forces;
+    let mean_axial = if tf.axial_n.is_empty() {
+        0.0
+    } else {
+        tf.axial_n.iter().sum::<f64>() / tf.axial_n.len() as f64
+    };
+    let max_axial = tf.axial_n.iter().cloned().fold(0.0, f64::max);
+    vec![
+        ("grown_length_m".into(), Value::F64(g.root.grown_length())),
+        ("tip_depth_m".into(), Value::F64(g.tip_depth())),
+        ("elements".into(), Value::U64(g.root.len() as u64)),
+        ("redirection_window_m".into(), Value::F64(g.mean_diameter_m)),
+        ("redirection_count".into(), Value::U64(theta.len() as u64)),
+        ("redirection_mean_rad".into(), Value::F64(mean_theta)),
+        ("shape_parameter_rad".into(), Value::F64(s)),
+        (
+            "tortuosity".into(),
+            Value::F64(if grown.len() > 1 {
+                tortuosity(grown)
+            } else {
+                1.0
+            }),
+        ),
+        ("tip_axial_force_mean_n".into(), Value::F64(mean_axial)),
+        ("tip_axial_force_max_n".into(), Value::F64(max_axial)),
+    ]
+}
+
+/// H and its window as attributes.
+pub fn resistance_results(r: &Resistance, mean_diameter_m: f64) -> Attrs {
+    vec![
+        ("penetration_resistance_n".into(), Value::F64(r.h_n)),
+        (
+            "penetration_resistance_stderr_n".into(),
+            Value::F64(r.h_stderr_n),
+        ),
+        (
+            "window_top_depth_m".into(),
+            Value::F64(r.window_top_depth_m),
+        ),
+        (
+            "window_bottom_depth_m".into(),
+            Value::F64(r.window_bottom_depth_m),
+        ),
+        ("samples".into(), Value::U64(r.samples as u64)),
+        ("mean_diameter_m".into(), Value::F64(mean_diameter_m)),
+        (
+            "h_times_mean_diameter_n_m".into(),
+            Value::F64(r.h_n * mean_diameter_m),
+        ),
+    ]
+}

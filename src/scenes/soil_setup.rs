@@ -1,0 +1,98 @@
+//! What the root scenes share: a packing loaded from file, its inner radii set from the root's
+//! gap, the surface height, and where the root (or rod) starts.
+
+use crate::engine::{Soil, Vec2};
+use crate::error::{Error, Result};
+use crate::storage::soil_file::{open_checked, read_result_f64, read_soil};
+use std::path::Path;
+
+/// A packing ready for a root scene.
+pub struct PreparedSoil {
+    pub soil: Soil,
+    /// Free-surface height, m.
+    pub surface_y_m: f64,
+    /// Floor height, m.
+    pub floor_y_m: f64,
+    /// Largest grain diameter, m.
+    pub d_max_m: f64,
+    /// ⟨d⟩, the number mean of outer diameters, m.
+    pub mean_diameter_m: f64,
+}
+
+/// Loads a packing and sets R' = R − d_g/2 on every grain.
+pub fn load_packing(path: &Path, gap_m: f64) -> Result<PreparedSoil> {
+    let file = open_checked(path, &["packing", "state"])?;
+    let mut soil = read_soil(&file, path)?;
+    if soil.grains.is_empty() {
+        return Err(Error::bad_file(path.display(), "the packing has no grains"));
+    }
+    let r_min = soil.grains.min_radius();
+    if !(gap_m >= 0.0 && 0.5 * gap_m < r_min) {
+        return Err(Error::input(
+            "gap d_g",
+            gap_m,
+            format!(
+                "must be in [0, 2 R_min = {:.3e} m) for this packing",
+                2.0 * r_min
+            ),
+        ));
+    }
+    for i in 0..soil.grains.len() {
+        soil.grains.inner_radius[i] = soil.grains.radius[i] - 0.5 * gap_m;
+    }
+    let g = &soil.grains;
+    let mean_d = read_result_f64(&file, "mean_diameter_m")
+        .unwrap_or(2.0 * g.radius.iter().sum::<f64>() / g.len() as f64);
+    let surface = read_result_f64(&file, "surface_y_m").unwrap_or_else(|| {
+        let mut tops: Vec<f64> = g.pos.iter().zip(&g.radius).map(|(p, r)| p[1] + r).collect();
+        tops.sort_by(f64::total_cmp);
+        tops[((tops.len() - 1) as f64 * 0.98) as usize]
+    });
+    let floor = soil.walls.and_then(|w| w.bottom_y_m).unwrap_or_else(|| {
+        g.pos
+            .iter()
+            .zip(&g.radius)
+            .map(|(p, r)| p[1] - r)
+            .fold(f64::INFINITY, f64::min)
+    });
+    Ok(PreparedSoil {
+        d_max_m: 2.0 * g.max_radius(),
+        mean_diameter_m: mean_d,
+        surface_y_m: surface,
+        floor_y_m: floor,
+        soil,
+    })
+}
+
+impl PreparedSoil {
+    /// Horizontal centre of the box (or of the grains without side walls), m.
+    pub fn centre_x(&self) -> f64 {
+        let g = &self.soil.grains;
+        match self
+            .soil
+            .walls
+            .and_then(|w| Some((w.left_x_m?, w.right_x_m?)))
+        {
+            Some((l, r)) => 0.5 * (l + r),
+            None => g.pos.iter().map(|p| p[0]).sum::<f64>() / g.len() as f64,
+        }
+    }
+
+    /// Where a capsule of radius `radius_m` coming straight down at x first touches an inner
+    /// disk, plus a clearance of 0.05 R_r: the start of the root or rod, m.
+    pub fn start_point(&self, x: f64, radius_m: f64) -> Vec2 {
+        let g = &self.soil.grains;
+        let mut y = f64::NEG_INFINITY;
+        for i in 0..g.len() {
+            let reach = radius_m + g.inner_radius[i];
+            let dx = g.pos[i][0] - x;
+            if dx.abs() < reach {
+                y = y.max(g.pos[i][1] + (reach * reach - dx * dx).sqrt());
+            }
+        }
+        if !y.is_finite() {
+            y = self.surface_y_m + radius_m;
+        }
+        [x, y + 0.05 * radius_m]
+    }
+}
