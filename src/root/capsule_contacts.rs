@@ -350,9 +350,10 @@ mod tests {
         assert!(g.force[0][1].abs() < 1e-12);
         assert!((sums.force[0][0] + expect).abs() < 1e-9 * expect);
         // The force acts 1 mm below the capsule centre: torque = r × F = (0.5 mm, −1 mm) × (−F, 0) = −1e-3 F.
+        let torque = -1.0e-3 * expect;
         assert!(
-            (sums.torque[0] + (-1.0e-3) * expect).abs() < 1e-9 * expect * 1e-3,
-            "{}",
+            (sums.torque[0] - torque).abs() < 1e-9 * torque.abs(),
+            "{} vs {torque}",
             sums.torque[0]
         );
         assert_eq!(sums.touching, 1);
