@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod cli;
 pub mod engine;
+pub mod ensemble;
 pub mod error;
 pub mod scenes;
 pub mod storage;

@@ -187,18 +187,3 @@ pub fn import_lammps(data: &Path, out: &Path, gap_m: f64) -> Result<()> {
     );
     Ok(())
 }
-
-/// The built-in demo: a 400-grain packing for each protocol.
-pub fn demo(out: &Path) -> Result<()> {
-    std::fs::create_dir_all(out)?;
-    for protocol in ["dense", "medium", "loose"] {
-        deposit(DepositArgs {
-            config: None,
-            grains: Some(400),
-            seed: Some(1),
-            protocol: Some(protocol.into()),
-            out: out.join(format!("packing_{protocol}.h5")),
-        })?;
-    }
-    Ok(())
-}

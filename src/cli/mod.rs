@@ -2,7 +2,8 @@
 //! exit codes (2 for anything the user can fix: bad arguments, bad input files).
 
 mod bench;
-mod commands;
+pub(crate) mod commands;
+mod ensemble;
 pub mod progress;
 
 use clap::{Parser, Subcommand};
@@ -44,11 +45,19 @@ pub enum Command {
     },
     /// Measure particle-steps per second on one thread.
     Bench(bench::BenchArgs),
-    /// Run the built-in demo: one small packing per preparation protocol, into --out.
-    Run {
-        /// Output folder.
-        #[arg(long, default_value = "out/demo")]
-        out: PathBuf,
+    /// Run an ensemble job (without JOB: the built-in demo) into --out; resumable.
+    Run(ensemble::RunArgs),
+    /// Validate a job file and print its plan and estimated cost.
+    Check {
+        /// Job file (TOML).
+        job: PathBuf,
+    },
+    /// Show the runs of an output folder: done, running, failed, pending, with reasons.
+    Status(ensemble::StatusArgs),
+    /// Collect the runs of an output folder into DIR/summary.csv (after all shards).
+    Aggregate {
+        /// Output folder of `rootdem run`.
+        dir: PathBuf,
     },
 }
 
@@ -60,7 +69,10 @@ pub fn main() -> i32 {
         Command::Simulate { scene, out } => commands::simulate(&scene, &out),
         Command::ImportLammps { data, out, gap_m } => commands::import_lammps(&data, &out, gap_m),
         Command::Bench(a) => bench::run(a),
-        Command::Run { out } => commands::demo(&out),
+        Command::Run(a) => ensemble::run(a),
+        Command::Check { job } => ensemble::check(&job),
+        Command::Status(a) => ensemble::status(a),
+        Command::Aggregate { dir } => ensemble::aggregate(&dir),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,251 @@
+//! The ensemble commands: check, run, status, aggregate.
+
+use crate::ensemble::exec::{self, EXIT_INTERRUPTED, RunOptions, folder_status};
+use crate::ensemble::plan::{Plan, Shard, TaskKind};
+use crate::ensemble::{Job, Runners};
+use crate::error::{Error, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// The built-in demo job (`rootdem run` without a job file).
+pub const DEMO_JOB: &str = include_str!("../../jobs/demo.toml");
+
+/// Particle-steps per second of one thread assumed by the cost estimate (BENCHMARKS.md order).
+pub const ASSUMED_RATE: f64 = 1.5e7;
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Job file (TOML); without it, the built-in demo job.
+    pub job: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// Worker threads (default: the job's run.threads, else all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Run only shard I of N (0 <= I < N), e.g. $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long)]
+    pub shard: Option<Shard>,
+    /// Retry this failed run (repeatable); only the listed runs run.
+    #[arg(long)]
+    pub retry: Vec<String>,
+    /// Override run.checkpoint_interval_s (never changes results).
+    #[arg(long)]
+    pub checkpoint_interval_s: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+pub struct StatusArgs {
+    /// Output folder of `rootdem run`.
+    pub dir: PathBuf,
+    /// Print only the shard indices (comma-separated, for sbatch --array) of N shards that
+    /// still have runs to do (failed and blocked runs do not count).
+    #[arg(long)]
+    pub pending_shards: Option<u32>,
+}
+
+fn load(job: Option<&Path>) -> Result<(Job, String)> {
+    match job {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| Error::bad_file(p.display(), format!("cannot read: {e}")))?;
+            Ok((Job::load(p)?, text))
+        }
+        None => Ok((Job::parse(DEMO_JOB)?, DEMO_JOB.to_string())),
+    }
+}
+
+pub fn check(job: &Path) -> Result<()> {
+    let (job, _) = load(Some(job))?;
+    let plan = Plan::new(&job)?;
+    let all: Vec<usize> = (0..plan.tasks.len()).collect();
+    let (p, q, g) = plan.counts(&all);
+    println!(
+        "job valid: {} runs: {p} packings, {q} penetrations, {g} growths; physics hash {}",
+        plan.tasks.len(),
+        job.physics().hash()
+    );
+    let mut total = 0.0;
+    for t in &plan.tasks {
+        total += t.cost;
+        let deps: Vec<&str> = t.deps.iter().map(|&d| plan.tasks[d].id.as_str()).collect();
+        println!(
+            "  {:50} {:12} {:10.2e} particle-steps{}",
+            t.id,
+            t.kind_name(),
+            t.cost,
+            if deps.is_empty() {
+                String::new()
+            } else {
+                format!("  needs {}", deps.join(", "))
+            }
+        );
+    }
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    println!(
+        "estimated cost: {total:.2e} particle-steps = {:.1} core-hours at {ASSUMED_RATE:.1e} particle-steps/s per core, ~{:.2} h on {threads} cores",
+        total / ASSUMED_RATE / 3600.0,
+        total / ASSUMED_RATE / 3600.0 / threads as f64
+    );
+    println!(
+        "cost model: packing = N × (t_fall + 2 min_phase_time + 0.25 s) / dt; penetration = {} × packing, growth = {} × packing (placeholders until those scenes exist)",
+        crate::ensemble::plan::PENETRATION_COST_FACTOR,
+        crate::ensemble::plan::GROWTH_COST_FACTOR
+    );
+    Ok(())
+}
+
+pub fn run(a: RunArgs) -> Result<()> {
+    let (job, text) = load(a.job.as_deref())?;
+    if let Some(s) = a.checkpoint_interval_s
+        && !(s.is_finite() && s >= 0.0)
+    {
+        return Err(Error::input(
+            "--checkpoint-interval-s",
+            s,
+            "must be a finite number >= 0",
+        ));
+    }
+    let opts = RunOptions {
+        out: a.out.clone(),
+        threads: a.threads,
+        shard: a.shard,
+        retry: a.retry,
+        checkpoint_interval_s: a.checkpoint_interval_s,
+        quiet: false,
+    };
+    let report = exec::run(&job, &text, &Runners::builtin(), &opts)?;
+    if report.interrupted {
+        eprintln!(
+            "rootdem: stopped by a signal; active runs were checkpointed. Run the same command again to resume (exit code {EXIT_INTERRUPTED})."
+        );
+        std::process::exit(EXIT_INTERRUPTED);
+    }
+    if report.failed > 0 || report.blocked > 0 {
+        return Err(Error::Other(format!(
+            "{} runs failed and {} are blocked by them; see `rootdem status {}`, retry with --retry ID",
+            report.failed,
+            report.blocked,
+            a.out.display()
+        )));
+    }
+    println!(
+        "rootdem run: {} runs done now, {} were already done, in {}",
+        report.done,
+        report.skipped,
+        a.out.display()
+    );
+    Ok(())
+}
+
+pub fn status(a: StatusArgs) -> Result<()> {
+    if let Some(0) = a.pending_shards {
+        return Err(Error::input("--pending-shards", 0, "must be >= 1"));
+    }
+    let rows = folder_status(&a.dir, a.pending_shards)?;
+    if let Some(n) = a.pending_shards {
+        let mut shards: Vec<u32> = rows
+            .iter()
+            .filter(|r| !matches!(r.status.as_str(), "done" | "failed" | "blocked"))
+            .filter_map(|r| r.shard_of)
+            .collect();
+        shards.sort();
+        shards.dedup();
+        let _ = n;
+        println!(
+            "{}",
+            shards
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+        return Ok(());
+    }
+    let w = rows.iter().map(|r| r.id.len()).max().unwrap_or(2).max(2);
+    println!(
+        "{:w$}  {:11}  {:11}  {:>10}  {:>8}  reason",
+        "id", "kind", "status", "wall (s)", "attempts"
+    );
+    for r in &rows {
+        println!(
+            "{:w$}  {:11}  {:11}  {:>10.1}  {:>8}  {}",
+            r.id, r.kind, r.status, r.wall_s, r.attempts, r.reason
+        );
+    }
+    let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
+    println!(
+        "{} runs: {} done, {} running, {} interrupted, {} stale, {} failed, {} blocked, {} pending",
+        rows.len(),
+        count("done"),
+        count("running"),
+        count("interrupted"),
+        count("stale"),
+        count("failed"),
+        count("blocked"),
+        count("pending")
+    );
+    Ok(())
+}
+
+/// Writes DIR/summary.csv: one line per run with its status and, for packings, Φ and z.
+pub fn aggregate(dir: &Path) -> Result<()> {
+    let rows = folder_status(dir, None)?;
+    let job = Job::load(&dir.join(exec::JOB_COPY))?;
+    let plan = Plan::new(&job)?;
+    let entries = crate::ensemble::manifest::merged(dir)?;
+    let mut csv = String::from(
+        "id,kind,seed,protocol,beta,kb_n_m,status,wall_time_s,packing_fraction,contacts_per_grain\n",
+    );
+    for (t, r) in plan.tasks.iter().zip(&rows) {
+        let (seed, protocol, beta, kb) = match &t.kind {
+            TaskKind::Packing { seed, protocol } => {
+                (*seed, protocol.clone(), String::new(), String::new())
+            }
+            TaskKind::Penetration {
+                seed,
+                protocol,
+                beta,
+            } => (*seed, protocol.clone(), beta.to_string(), String::new()),
+            TaskKind::Growth {
+                seed,
+                protocol,
+                beta,
+                kb_n_m,
+            } => (
+                *seed,
+                protocol.clone(),
+                beta.to_string(),
+                kb_n_m.to_string(),
+            ),
+        };
+        let (mut phi, mut z) = (String::new(), String::new());
+        if r.status == "done"
+            && matches!(t.kind, TaskKind::Packing { .. })
+            && let Some(out) = entries.get(&t.id).and_then(|e| e.outputs.first())
+        {
+            let path = dir.join(out);
+            let f = crate::storage::soil_file::open_checked(&path, &["packing"])?;
+            phi = crate::storage::soil_file::read_result_f64(&f, "packing_fraction")
+                .map(|x| x.to_string())
+                .unwrap_or_default();
+            z = crate::storage::soil_file::read_result_f64(&f, "contacts_per_grain")
+                .map(|x| x.to_string())
+                .unwrap_or_default();
+        }
+        csv.push_str(&format!(
+            "{},{},{seed},{protocol},{beta},{kb},{},{:.3},{phi},{z}\n",
+            t.id,
+            t.kind_name(),
+            r.status,
+            r.wall_s
+        ));
+    }
+    let path = dir.join("summary.csv");
+    crate::ensemble::manifest::write_text_atomically(&path, &csv)?;
+    let done = rows.iter().filter(|r| r.status == "done").count();
+    println!("{}: {} runs, {done} done", path.display(), rows.len());
+    Ok(())
+}

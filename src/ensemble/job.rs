@@ -1,0 +1,452 @@
+//! Job files: which runs to make (`[ensemble]`), the shared physics (`[deposit]`, `[root]`,
+//! `[penetration]`) and how to run them (`[run]`). Parsed with `deny_unknown_fields` and validated
+//! before any work.
+//!
+//! The *physics* of a job (deposit, root and penetration tables) is written canonically (TOML,
+//! keys sorted) into the output folder; a later job on the same folder must have the same
+//! physics. The ensemble lists (seeds, protocols, β, K_b) are not physics: adding a value adds
+//! runs and leaves the others alone. The `[run]` table (threads, checkpoint interval) never
+//! changes a result.
+
+use crate::error::{Error, Result};
+use crate::scenes::deposit::{DepositConfig, Protocol};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A whole job file.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Job {
+    pub ensemble: EnsembleSpec,
+    /// Shared deposit settings; `seed` and `protocol` are set per run.
+    #[serde(default)]
+    pub deposit: DepositConfig,
+    /// Root settings, opaque until the root model lands (part of the physics hash).
+    #[serde(default)]
+    pub root: toml::Table,
+    /// Penetration-test settings, opaque until that scene lands (part of the physics hash).
+    #[serde(default)]
+    pub penetration: toml::Table,
+    #[serde(default)]
+    pub run: RunSettings,
+}
+
+/// The lists whose Cartesian product is the ensemble.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleSpec {
+    pub seeds: Seeds,
+    pub protocols: Vec<String>,
+    /// Root bending stiffness values K_b, N m. Empty: no growth runs.
+    #[serde(default = "empty_values")]
+    pub kb_n_m: Values,
+    /// Root-to-grain size ratios β. Empty: no penetration or growth runs.
+    #[serde(default = "empty_values")]
+    pub beta: Values,
+}
+
+fn empty_values() -> Values {
+    Values::List(Vec::new())
+}
+
+/// Seeds: a list, or `{ start, count }`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum Seeds {
+    List(Vec<u64>),
+    Range { start: u64, count: u64 },
+}
+
+/// Real values: a list, `{ log_from, log_to, count }` (log-spaced, both ends included) or
+/// `{ from, to, count }` (linear, both ends included).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(untagged, deny_unknown_fields)]
+pub enum Values {
+    List(Vec<f64>),
+    Log {
+        log_from: f64,
+        log_to: f64,
+        count: usize,
+    },
+    Linear {
+        from: f64,
+        to: f64,
+        count: usize,
+    },
+}
+
+/// How to run (never changes a result).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RunSettings {
+    /// Wall-clock seconds between two checkpoints of a run.
+    #[serde(default = "d_interval")]
+    pub checkpoint_interval_s: f64,
+    /// Worker threads; 0 = all cores.
+    #[serde(default)]
+    pub threads: usize,
+}
+
+fn d_interval() -> f64 {
+    300.0
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings {
+            checkpoint_interval_s: d_interval(),
+            threads: 0,
+        }
+    }
+}
+
+impl Seeds {
+    pub fn expand(&self) -> Vec<u64> {
+        match self {
+            Seeds::List(v) => v.clone(),
+            Seeds::Range { start, count } => (0..*count).map(|k| start + k).collect(),
+        }
+    }
+}
+
+impl Values {
+    /// The values, in the given order (ranges ascend from `from` to `to`).
+    pub fn expand(&self) -> Vec<f64> {
+        match *self {
+            Values::List(ref v) => v.clone(),
+            Values::Log {
+                log_from,
+                log_to,
+                count,
+            } => spaced(log_from.ln(), log_to.ln(), count)
+                .into_iter()
+                .map(f64::exp)
+                .collect(),
+            Values::Linear { from, to, count } => spaced(from, to, count),
+        }
+    }
+
+    fn validate(&self, field: &str, lo: f64, hi: f64) -> Result<()> {
+        let check = |name: String, x: f64| -> Result<()> {
+            if x.is_finite() && x > lo && x <= hi {
+                Ok(())
+            } else {
+                Err(Error::input(name, x, format!("must be in ({lo}, {hi}]")))
+            }
+        };
+        match *self {
+            Values::List(ref v) => {
+                for (k, &x) in v.iter().enumerate() {
+                    check(format!("ensemble.{field}[{k}]"), x)?;
+                }
+            }
+            Values::Log {
+                log_from,
+                log_to,
+                count,
+            } => {
+                check(format!("ensemble.{field}.log_from"), log_from)?;
+                check(format!("ensemble.{field}.log_to"), log_to)?;
+                check_count(field, count)?;
+            }
+            Values::Linear { from, to, count } => {
+                check(format!("ensemble.{field}.from"), from)?;
+                check(format!("ensemble.{field}.to"), to)?;
+                check_count(field, count)?;
+            }
+        }
+        let v = self.expand();
+        for (a, x) in v.iter().enumerate() {
+            if let Some(b) = v[..a]
+                .iter()
+                .position(|y| format_value(*y) == format_value(*x))
+            {
+                return Err(Error::input(
+                    format!("ensemble.{field}[{a}]"),
+                    x,
+                    format!(
+                        "must differ from entry {b} (values are compared to 4 significant digits, as in run ids)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_count(field: &str, count: usize) -> Result<()> {
+    if (1..=10_000).contains(&count) {
+        Ok(())
+    } else {
+        Err(Error::input(
+            format!("ensemble.{field}.count"),
+            count,
+            "must be in [1, 10000]",
+        ))
+    }
+}
+
+fn spaced(a: f64, b: f64, count: usize) -> Vec<f64> {
+    match count {
+        0 => Vec::new(),
+        1 => vec![a],
+        n => (0..n)
+            .map(|k| {
+                if k == n - 1 {
+                    b
+                } else {
+                    a + (b - a) * k as f64 / (n - 1) as f64
+                }
+            })
+            .collect(),
+    }
+}
+
+/// How a parameter value is written in run ids: 4 significant digits, exponent form (`1.000e-5`).
+pub fn format_value(x: f64) -> String {
+    format!("{x:.3e}")
+}
+
+/// The physics part of a job, the thing a folder is bound to.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Physics {
+    pub deposit: toml::Table,
+    pub root: toml::Table,
+    pub penetration: toml::Table,
+}
+
+impl Job {
+    /// Reads and validates a job file.
+    pub fn load(path: &Path) -> Result<Job> {
+        let job: Job = crate::scenes::scene_file::parse_toml(path)?;
+        job.validate()?;
+        Ok(job)
+    }
+
+    /// Parses and validates a job from text.
+    pub fn parse(text: &str) -> Result<Job> {
+        let job: Job =
+            toml::from_str(text).map_err(|e| Error::bad_file("job", e.message().to_string()))?;
+        job.validate()?;
+        Ok(job)
+    }
+
+    /// Checks every field before any work.
+    pub fn validate(&self) -> Result<()> {
+        let e = &self.ensemble;
+        let seeds = e.seeds.expand();
+        if seeds.is_empty() {
+            return Err(Error::input(
+                "ensemble.seeds",
+                "[]",
+                "must hold at least one seed",
+            ));
+        }
+        if let Seeds::Range { count, .. } = e.seeds
+            && count > 100_000
+        {
+            return Err(Error::input(
+                "ensemble.seeds.count",
+                count,
+                "must be in [1, 100000]",
+            ));
+        }
+        for (k, s) in seeds.iter().enumerate() {
+            if seeds[..k].contains(s) {
+                return Err(Error::input(
+                    format!("ensemble.seeds[{k}]"),
+                    s,
+                    "must not repeat",
+                ));
+            }
+        }
+        if e.protocols.is_empty() {
+            return Err(Error::input(
+                "ensemble.protocols",
+                "[]",
+                "must hold at least one of dense, medium, loose",
+            ));
+        }
+        for (k, p) in e.protocols.iter().enumerate() {
+            Protocol::preset(p).map_err(|_| {
+                Error::input(
+                    format!("ensemble.protocols[{k}]"),
+                    p,
+                    "must be one of dense, medium, loose",
+                )
+            })?;
+            if e.protocols[..k].contains(p) {
+                return Err(Error::input(
+                    format!("ensemble.protocols[{k}]"),
+                    p,
+                    "must not repeat",
+                ));
+            }
+        }
+        e.kb_n_m.validate("kb_n_m", 0.0, 1e6)?;
+        e.beta.validate("beta", 0.0, 1e3)?;
+        if !e.kb_n_m.expand().is_empty() && e.beta.expand().is_empty() {
+            return Err(Error::input(
+                "ensemble.beta",
+                "[]",
+                "must hold at least one value when kb_n_m is given (growth runs need β)",
+            ));
+        }
+        self.deposit
+            .validate()
+            .map_err(|err| prefix_field(err, "deposit."))?;
+        let r = &self.run;
+        if !(r.checkpoint_interval_s.is_finite()
+            && r.checkpoint_interval_s >= 0.0
+            && r.checkpoint_interval_s <= 1e7)
+        {
+            return Err(Error::input(
+                "run.checkpoint_interval_s",
+                r.checkpoint_interval_s,
+                "must be in [0, 1e7] s",
+            ));
+        }
+        if r.threads > 4096 {
+            return Err(Error::input(
+                "run.threads",
+                r.threads,
+                "must be in [0, 4096] (0 = all cores)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The deposit settings of one packing.
+    pub fn deposit_config(&self, seed: u64, protocol: &str) -> DepositConfig {
+        let mut c = self.deposit.clone();
+        c.seed = seed;
+        c.protocol = protocol.to_string();
+        c
+    }
+
+    /// The job's physics (deposit without seed/protocol, root, penetration).
+    pub fn physics(&self) -> Physics {
+        let mut dep = toml::Table::try_from(&self.deposit).expect("deposit config serialises");
+        dep.remove("seed");
+        dep.remove("protocol");
+        Physics {
+            deposit: dep,
+            root: self.root.clone(),
+            penetration: self.penetration.clone(),
+        }
+    }
+}
+
+impl Physics {
+    /// Canonical text: TOML with sorted keys.
+    pub fn canonical(&self) -> String {
+        toml::to_string(self).expect("physics serialises")
+    }
+
+    /// 64-bit FNV-1a hash of the canonical text, as 16 hex digits.
+    pub fn hash(&self) -> String {
+        format!("{:016x}", fnv1a(self.canonical().as_bytes()))
+    }
+
+    /// Parses a stored canonical text.
+    pub fn parse(text: &str) -> Result<Physics> {
+        toml::from_str(text).map_err(|e| Error::bad_file("job-physics.toml", e.to_string()))
+    }
+
+    /// Differences as `key: old -> new` lines (dotted keys).
+    pub fn diff(&self, other: &Physics) -> Vec<String> {
+        let a = flatten(&toml::Table::try_from(self).expect("table"));
+        let b = flatten(&toml::Table::try_from(other).expect("table"));
+        let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+        keys.sort();
+        keys.dedup();
+        keys.into_iter()
+            .filter(|k| a.get(*k) != b.get(*k))
+            .map(|k| {
+                let show = |v: Option<&String>| v.cloned().unwrap_or_else(|| "(absent)".into());
+                format!("{k}: {} -> {}", show(a.get(k)), show(b.get(k)))
+            })
+            .collect()
+    }
+}
+
+fn flatten(t: &toml::Table) -> std::collections::BTreeMap<String, String> {
+    fn go(prefix: &str, v: &toml::Value, out: &mut std::collections::BTreeMap<String, String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    go(&key, v, out);
+                }
+            }
+            other => {
+                out.insert(prefix.to_string(), other.to_string());
+            }
+        }
+    }
+    let mut out = Default::default();
+    go("", &toml::Value::Table(t.clone()), &mut out);
+    out
+}
+
+fn prefix_field(err: Error, prefix: &str) -> Error {
+    match err {
+        Error::Input {
+            field,
+            value,
+            allowed,
+        } => Error::Input {
+            field: format!("{prefix}{field}"),
+            value,
+            allowed,
+        },
+        other => other,
+    }
+}
+
+/// 64-bit FNV-1a: a small, stable, dependency-free hash for ids and the physics hash.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_range_hits_both_ends() {
+        let v = Values::Log {
+            log_from: 1e-7,
+            log_to: 1e-2,
+            count: 11,
+        }
+        .expand();
+        assert_eq!(v.len(), 11);
+        assert_eq!(v[0], 1e-7);
+        assert_eq!(v[10], 1e-2);
+        assert!((v[2] / 1e-6 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn physics_ignores_seed_and_protocol() {
+        let a = Job::parse("[ensemble]\nseeds=[1]\nprotocols=['dense']\n").unwrap();
+        let b = Job::parse(
+            "[ensemble]\nseeds=[2,3]\nprotocols=['loose']\nbeta=[1.0]\n[run]\nthreads=1\n",
+        )
+        .unwrap();
+        assert_eq!(a.physics().hash(), b.physics().hash());
+        let c = Job::parse("[ensemble]\nseeds=[1]\nprotocols=['dense']\n[deposit]\ngrains=10\n")
+            .unwrap();
+        let d = a.physics().diff(&c.physics());
+        assert_eq!(d, vec!["deposit.grains: 1500 -> 10".to_string()]);
+    }
+}

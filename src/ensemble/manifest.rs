@@ -1,0 +1,177 @@
+//! The manifest: one JSON file per runner (`manifest.json`, or `manifest-shard-I-of-N.json` for a
+//! shard) with the state of each run it has touched. A run is done only when its entry says
+//! `done`, which is written after its result files were closed and re-opened for verification.
+//! Each file is rewritten atomically (temporary, fsync, rename) and only by the runner holding
+//! its lock; readers merge all manifest files of a folder.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// State of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Pending,
+    Running,
+    Interrupted,
+    Failed,
+    Done,
+}
+
+impl Status {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Pending => "pending",
+            Status::Running => "running",
+            Status::Interrupted => "interrupted",
+            Status::Failed => "failed",
+            Status::Done => "done",
+        }
+    }
+}
+
+/// One run's entry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Entry {
+    pub id: String,
+    pub kind: String,
+    pub status: Status,
+    /// Failure reason or interruption note.
+    #[serde(default)]
+    pub reason: String,
+    /// Wall-clock seconds spent in this run, summed over sessions.
+    #[serde(default)]
+    pub wall_time_s: f64,
+    /// Number of sessions that started or resumed this run.
+    #[serde(default)]
+    pub attempts: u32,
+    /// Result files, relative to the output folder.
+    #[serde(default)]
+    pub outputs: Vec<String>,
+    /// Unix time of the last change, s.
+    #[serde(default)]
+    pub updated_unix_s: f64,
+}
+
+/// A manifest file's content.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Manifest {
+    pub schema_version: u64,
+    pub physics_hash: String,
+    pub entries: BTreeMap<String, Entry>,
+}
+
+/// Version of the manifest layout.
+pub const MANIFEST_SCHEMA_VERSION: u64 = 1;
+
+pub fn now_unix_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+impl Manifest {
+    pub fn new(physics_hash: &str) -> Self {
+        Manifest {
+            schema_version: MANIFEST_SCHEMA_VERSION,
+            physics_hash: physics_hash.into(),
+            entries: BTreeMap::new(),
+        }
+    }
+
+    /// Reads a manifest file.
+    pub fn read(path: &Path) -> Result<Manifest> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::bad_file(path.display(), format!("cannot read: {e}")))?;
+        let m: Manifest = serde_json::from_str(&text)
+            .map_err(|e| Error::bad_file(path.display(), format!("not a manifest: {e}")))?;
+        if m.schema_version != MANIFEST_SCHEMA_VERSION {
+            return Err(Error::bad_file(
+                path.display(),
+                format!(
+                    "manifest schema_version {}, this program reads {MANIFEST_SCHEMA_VERSION}",
+                    m.schema_version
+                ),
+            ));
+        }
+        Ok(m)
+    }
+
+    /// Writes atomically: temporary file, fsync, rename, fsync of the folder.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self).expect("manifest serialises");
+        write_text_atomically(path, &text)
+    }
+}
+
+/// Crash-safe replacement of a small text file.
+pub fn write_text_atomically(path: &Path, text: &str) -> Result<()> {
+    use std::io::Write;
+    let tmp = crate::storage::atomic::temp_path(path);
+    let r = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)?;
+        if let Some(dir) = path.parent()
+            && let Ok(d) = std::fs::File::open(dir)
+        {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    })();
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r.map_err(|e| Error::Other(format!("writing {}: {e}", path.display())))
+}
+
+/// The manifest file name of a runner.
+pub fn manifest_name(shard: Option<super::plan::Shard>) -> String {
+    match shard {
+        None => "manifest.json".into(),
+        Some(s) => format!("manifest-{}.json", s.tag()),
+    }
+}
+
+/// All manifest files of a folder, sorted by name.
+pub fn manifest_files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("manifest") && n.ends_with(".json"))
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// Merges every manifest of a folder: per run, a `done` entry wins, else the latest change.
+pub fn merged(dir: &Path) -> Result<BTreeMap<String, Entry>> {
+    let mut out: BTreeMap<String, Entry> = BTreeMap::new();
+    for path in manifest_files(dir) {
+        let m = Manifest::read(&path)?;
+        for (id, e) in m.entries {
+            let take = match out.get(&id) {
+                None => true,
+                Some(old) => {
+                    (e.status == Status::Done && old.status != Status::Done)
+                        || (old.status != Status::Done && e.updated_unix_s > old.updated_unix_s)
+                }
+            };
+            if take {
+                out.insert(id, e);
+            }
+        }
+    }
+    Ok(out)
+}

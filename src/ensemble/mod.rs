@@ -1,0 +1,23 @@
+//! The ensemble runner: job files, the plan of runs, their execution on a thread pool with
+//! checkpoints and exact resume, failure isolation, progress, folder lock and Slurm shards.
+//!
+//! - [`job`]: job files (`[ensemble]`, `[deposit]`, `[root]`, `[penetration]`, `[run]`),
+//!   validation, the canonical physics and its hash.
+//! - [`plan`]: runs (packing, penetration, growth), stable ids, dependencies, shards, cost.
+//! - [`runner`]: the [`runner::TaskRunner`] trait, [`runner::RunContext`] (checkpoints, progress,
+//!   logs, dependency outputs, result files), the HDF5 I/O thread, the packing runner.
+//! - [`manifest`]: per-runner manifest files, the source of truth for what is done.
+//! - [`exec`]: the scheduler, folder lock, signals, status.
+//!
+//! Folder layout and checkpoint groups: data_schema.md, section "Ensemble output folders".
+
+pub mod exec;
+pub mod job;
+pub mod manifest;
+pub mod plan;
+pub mod runner;
+
+pub use exec::{RunOptions, RunReport, run};
+pub use job::Job;
+pub use plan::{Plan, Shard, Task, TaskKind};
+pub use runner::{RunContext, Runners, TaskOutcome, TaskRunner};

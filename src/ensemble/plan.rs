@@ -1,0 +1,251 @@
+//! The plan: the job's runs, their ids, their dependencies, shards and estimated cost.
+//!
+//! Order (deterministic, documented): for each seed (job order), for each protocol (job order):
+//! the packing `Packing{seed, protocol}`; then for each β (job order) the penetration
+//! `Penetration{packing, β}`, followed by the growth runs `Growth{packing, β, K_b}` for each K_b
+//! (job order). Dependencies: penetration → its packing; growth → its packing and its
+//! penetration (H is measured there).
+//!
+//! Ids come from a run's own parameters only: `pack-s1-dense-<h>`, `pen-s1-dense-b8.600e-1-<h>`,
+//! `grow-s1-dense-b8.600e-1-kb1.000e-5-<h>`, with `<h>` the first 6 hex digits of the FNV-1a hash
+//! of the canonical parameter string (values with 17 significant digits). Adding a K_b value adds
+//! ids and renames none.
+
+use super::job::{Job, fnv1a, format_value};
+use crate::error::{Error, Result};
+use crate::scenes::deposit::Deposit;
+
+/// What a run does.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskKind {
+    Packing {
+        seed: u64,
+        protocol: String,
+    },
+    Penetration {
+        seed: u64,
+        protocol: String,
+        beta: f64,
+    },
+    Growth {
+        seed: u64,
+        protocol: String,
+        beta: f64,
+        kb_n_m: f64,
+    },
+}
+
+/// One run of the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    /// Stable id (also the run's folder name under `runs/`).
+    pub id: String,
+    pub kind: TaskKind,
+    /// Indices (into `Plan::tasks`) of the runs this one needs.
+    pub deps: Vec<usize>,
+    /// Id of the packing this run belongs to (itself for a packing); decides the shard.
+    pub packing_id: String,
+    /// Estimated cost, particle-steps.
+    pub cost: f64,
+}
+
+impl Task {
+    /// `packing`, `penetration` or `growth`.
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind {
+            TaskKind::Packing { .. } => "packing",
+            TaskKind::Penetration { .. } => "penetration",
+            TaskKind::Growth { .. } => "growth",
+        }
+    }
+
+    /// Shard (0-based) of this run among `n`.
+    pub fn shard(&self, n: u32) -> u32 {
+        (fnv1a(self.packing_id.as_bytes()) % n as u64) as u32
+    }
+}
+
+fn id_of(prefix: &str, canonical: &str) -> String {
+    format!("{prefix}-{:06x}", fnv1a(canonical.as_bytes()) & 0xff_ffff)
+}
+
+/// The packing id of (seed, protocol).
+pub fn packing_id(seed: u64, protocol: &str) -> String {
+    id_of(
+        &format!("pack-s{seed}-{protocol}"),
+        &format!("packing seed={seed} protocol={protocol}"),
+    )
+}
+
+/// The penetration id of (seed, protocol, β).
+pub fn penetration_id(seed: u64, protocol: &str, beta: f64) -> String {
+    id_of(
+        &format!("pen-s{seed}-{protocol}-b{}", format_value(beta)),
+        &format!("penetration seed={seed} protocol={protocol} beta={beta:.16e}"),
+    )
+}
+
+/// The growth id of (seed, protocol, β, K_b).
+pub fn growth_id(seed: u64, protocol: &str, beta: f64, kb: f64) -> String {
+    id_of(
+        &format!(
+            "grow-s{seed}-{protocol}-b{}-kb{}",
+            format_value(beta),
+            format_value(kb)
+        ),
+        &format!("growth seed={seed} protocol={protocol} beta={beta:.16e} kb_n_m={kb:.16e}"),
+    )
+}
+
+/// A shard selector `I/N` (0 <= I < N).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Shard> {
+        let bad = || Error::input("--shard", s, "must be I/N with integers 0 <= I < N, N >= 1");
+        let (a, b) = s.split_once('/').ok_or_else(bad)?;
+        let index: u32 = a.trim().parse().map_err(|_| bad())?;
+        let count: u32 = b.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// Suffix of this shard's manifest and lock files.
+    pub fn tag(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+}
+
+/// All runs of a job.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub tasks: Vec<Task>,
+}
+
+/// Cost model of a packing, particle-steps: N × T / dt with the simulated time
+/// T ≈ t_fall + 2 min_phase_time + 0.25 s (the fall, then the two settling phases; 0.25 s is
+/// what 300-1500-grain deposits took beyond t_fall) and dt the deposit's time step.
+pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
+    let d = Deposit::new(job.deposit_config(seed, protocol))?;
+    let t = d.fall_time_s + 2.0 * d.config.settle.min_phase_time_s + 0.25;
+    Ok(d.soil.grains.len() as f64 * t / d.soil.dt)
+}
+
+/// Placeholder cost of a penetration test relative to its packing (until that scene exists).
+pub const PENETRATION_COST_FACTOR: f64 = 0.5;
+/// Placeholder cost of a growth run relative to its packing (until the root model exists).
+pub const GROWTH_COST_FACTOR: f64 = 2.0;
+
+impl Plan {
+    /// Enumerates the job's runs in the documented order.
+    pub fn new(job: &Job) -> Result<Plan> {
+        let e = &job.ensemble;
+        let betas = e.beta.expand();
+        let kbs = e.kb_n_m.expand();
+        let mut tasks = Vec::new();
+        let mut cost_cache: Option<f64> = None;
+        for seed in e.seeds.expand() {
+            for protocol in &e.protocols {
+                // Cost depends on the seed only weakly: compute it once for the first packing.
+                let cost = match cost_cache {
+                    Some(c) => c,
+                    None => {
+                        let c = packing_cost(job, seed, protocol)?;
+                        cost_cache = Some(c);
+                        c
+                    }
+                };
+                let pid = packing_id(seed, protocol);
+                let p = tasks.len();
+                tasks.push(Task {
+                    id: pid.clone(),
+                    kind: TaskKind::Packing {
+                        seed,
+                        protocol: protocol.clone(),
+                    },
+                    deps: vec![],
+                    packing_id: pid.clone(),
+                    cost,
+                });
+                for &beta in &betas {
+                    let q = tasks.len();
+                    tasks.push(Task {
+                        id: penetration_id(seed, protocol, beta),
+                        kind: TaskKind::Penetration {
+                            seed,
+                            protocol: protocol.clone(),
+                            beta,
+                        },
+                        deps: vec![p],
+                        packing_id: pid.clone(),
+                        cost: cost * PENETRATION_COST_FACTOR,
+                    });
+                    for &kb in &kbs {
+                        tasks.push(Task {
+                            id: growth_id(seed, protocol, beta, kb),
+                            kind: TaskKind::Growth {
+                                seed,
+                                protocol: protocol.clone(),
+                                beta,
+                                kb_n_m: kb,
+                            },
+                            deps: vec![p, q],
+                            packing_id: pid.clone(),
+                            cost: cost * GROWTH_COST_FACTOR,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(Plan { tasks })
+    }
+
+    /// Index of a run by id.
+    pub fn index_of(&self, id: &str) -> Option<usize> {
+        self.tasks.iter().position(|t| t.id == id)
+    }
+
+    /// Indices of the runs in `shard` (all runs without one).
+    pub fn select(&self, shard: Option<Shard>) -> Vec<usize> {
+        (0..self.tasks.len())
+            .filter(|&i| shard.is_none_or(|s| self.tasks[i].shard(s.count) == s.index))
+            .collect()
+    }
+
+    /// Counts per kind: (packings, penetrations, growths).
+    pub fn counts(&self, sel: &[usize]) -> (usize, usize, usize) {
+        let mut c = (0, 0, 0);
+        for &i in sel {
+            match self.tasks[i].kind {
+                TaskKind::Packing { .. } => c.0 += 1,
+                TaskKind::Penetration { .. } => c.1 += 1,
+                TaskKind::Growth { .. } => c.2 += 1,
+            }
+        }
+        c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_are_stable_and_distinct() {
+        let a = growth_id(1, "dense", 0.86, 1e-5);
+        assert!(a.starts_with("grow-s1-dense-b8.600e-1-kb1.000e-5-"), "{a}");
+        assert_eq!(a, growth_id(1, "dense", 0.86, 1e-5));
+        assert_ne!(a, growth_id(1, "dense", 0.86, 1.00001e-5));
+        assert!("1/2".parse::<Shard>().is_ok());
+        assert!("2/2".parse::<Shard>().is_err());
+    }
+}

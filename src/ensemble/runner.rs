@@ -1,0 +1,625 @@
+//! Running one task: the [`TaskRunner`] trait, the [`RunContext`] it gets (checkpoints,
+//! progress, log, dependency outputs, result files), the I/O thread, and the packing runner.
+//!
+//! **HDF5 off the critical path.** The HDF5 library serialises every call, so all HDF5 work of a
+//! runner goes to one I/O thread ([`Io`]) as closures that own their data: a checkpoint is a
+//! clone of the state moved into the closure, and the compute thread goes on at once (it waits
+//! only if its previous checkpoint is still being written, i.e. never at sane intervals). Result
+//! files and checkpoint loads are synchronous calls on the same thread, once per run.
+//!
+//! **Checkpoint files** (`runs/<id>/checkpoint.h5`, previous one `checkpoint.h5.prev`): the
+//! header of every rootdem file with `file_kind = "checkpoint"`, the runner's own groups, and a
+//! `/checkpoint` group whose attributes say what it is (see data_schema.md); `complete = 1` is
+//! written last. Writing: temporary file, flush, close, fsync, rename the current one to `.prev`,
+//! rename the temporary to the current one, fsync the folder. Loading tries the current one, then
+//! `.prev`, and reports in the run's log why one was refused.
+
+use super::job::Job;
+use super::plan::{Task, TaskKind};
+use crate::error::{Error, Result};
+use crate::scenes::deposit::{Deposit, Phase};
+use crate::storage::h5util::{
+    attr_f64, attr_str, attr_u64, read_attr_f64, read_attr_str, read_attr_u64,
+};
+use crate::storage::soil_file::{open_checked, read_soil, write_header, write_soil};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Version of the `/checkpoint` layout.
+pub const CHECKPOINT_SCHEMA_VERSION: u64 = 1;
+
+type IoJob = Box<dyn FnOnce() + Send>;
+
+/// Handle to the single HDF5 I/O thread.
+#[derive(Clone)]
+pub struct Io {
+    tx: mpsc::Sender<IoJob>,
+}
+
+impl Io {
+    /// Starts the I/O thread; it ends when every handle is dropped.
+    pub fn start() -> (Io, std::thread::JoinHandle<()>) {
+        let (tx, rx) = mpsc::channel::<IoJob>();
+        let h = std::thread::Builder::new()
+            .name("rootdem-io".into())
+            .spawn(move || {
+                for job in rx {
+                    job();
+                }
+            })
+            .expect("spawn I/O thread");
+        (Io { tx }, h)
+    }
+
+    /// Runs `f` on the I/O thread and returns a receiver for its result.
+    pub fn post<T: Send + 'static>(
+        &self,
+        f: impl FnOnce() -> T + Send + 'static,
+    ) -> mpsc::Receiver<T> {
+        let (tx, rx) = mpsc::sync_channel(1);
+        let _ = self.tx.send(Box::new(move || {
+            let _ = tx.send(f());
+        }));
+        rx
+    }
+
+    /// Runs `f` on the I/O thread and waits for it.
+    pub fn call<T: Send + 'static>(
+        &self,
+        f: impl FnOnce() -> Result<T> + Send + 'static,
+    ) -> Result<T> {
+        self.post(f)
+            .recv()
+            .map_err(|_| Error::Other("the I/O thread stopped".into()))?
+    }
+}
+
+/// What a finished `run` reports.
+#[derive(Debug)]
+pub enum TaskOutcome {
+    /// Finished; the result files (already written and verified through
+    /// [`RunContext::write_output`]) and a one-line summary.
+    Done {
+        outputs: Vec<PathBuf>,
+        summary: String,
+    },
+    /// Stopped on request after saving a checkpoint.
+    Interrupted,
+}
+
+/// The outputs of a finished dependency.
+#[derive(Clone, Debug)]
+pub struct DepOutput {
+    pub id: String,
+    pub kind: TaskKind,
+    /// Absolute paths of its result files (for a packing: `[.../packing.h5]`).
+    pub outputs: Vec<PathBuf>,
+}
+
+/// Messages from runs to the coordinator.
+pub(crate) enum Event {
+    Progress {
+        index: usize,
+        fraction: f64,
+        msg: String,
+    },
+    Finished {
+        index: usize,
+        result: Result<TaskOutcome>,
+        wall_s: f64,
+    },
+}
+
+/// What a runner may use while it runs.
+pub struct RunContext {
+    index: usize,
+    job: Arc<Job>,
+    run_dir: PathBuf,
+    deps: Vec<DepOutput>,
+    io: Io,
+    physics_hash: String,
+    interval: Duration,
+    last_checkpoint: Instant,
+    stop: Arc<AtomicBool>,
+    events: mpsc::Sender<Event>,
+    log: Mutex<Option<std::fs::File>>,
+    pending: Option<mpsc::Receiver<Result<()>>>,
+    sequence: u64,
+    /// Wall seconds spent on this run in earlier sessions.
+    pub earlier_wall_s: f64,
+}
+
+/// The checkpoint file of a run folder.
+pub fn checkpoint_path(run_dir: &Path) -> PathBuf {
+    run_dir.join("checkpoint.h5")
+}
+
+/// The previous checkpoint file of a run folder.
+pub fn previous_checkpoint_path(run_dir: &Path) -> PathBuf {
+    run_dir.join("checkpoint.h5.prev")
+}
+
+impl RunContext {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        index: usize,
+        job: Arc<Job>,
+        run_dir: PathBuf,
+        deps: Vec<DepOutput>,
+        io: Io,
+        interval_s: f64,
+        stop: Arc<AtomicBool>,
+        events: mpsc::Sender<Event>,
+        earlier_wall_s: f64,
+    ) -> Result<Self> {
+        std::fs::create_dir_all(&run_dir)
+            .map_err(|e| Error::Other(format!("creating {}: {e}", run_dir.display())))?;
+        let log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(run_dir.join("log.txt"))
+            .map_err(|e| {
+                Error::Other(format!("opening the run log in {}: {e}", run_dir.display()))
+            })?;
+        let physics_hash = job.physics().hash();
+        Ok(RunContext {
+            index,
+            job,
+            run_dir,
+            deps,
+            io,
+            physics_hash,
+            interval: Duration::from_secs_f64(interval_s),
+            last_checkpoint: Instant::now(),
+            stop,
+            events,
+            log: Mutex::new(Some(log)),
+            pending: None,
+            sequence: 0,
+            earlier_wall_s,
+        })
+    }
+
+    /// The job (physics and ensemble).
+    pub fn job(&self) -> &Job {
+        &self.job
+    }
+
+    /// This run's folder (`OUT/runs/<id>`), for its result files.
+    pub fn run_dir(&self) -> &Path {
+        &self.run_dir
+    }
+
+    /// The finished dependencies, in the order of `Task::deps`.
+    pub fn dependencies(&self) -> &[DepOutput] {
+        &self.deps
+    }
+
+    /// The packing file this run is built on (None for a packing).
+    pub fn packing_file(&self) -> Option<&Path> {
+        self.deps
+            .iter()
+            .find(|d| matches!(d.kind, TaskKind::Packing { .. }))
+            .and_then(|d| d.outputs.first())
+            .map(|p| p.as_path())
+    }
+
+    /// True when the runner should save a checkpoint now: the interval has passed since the last
+    /// one (or the start), or a stop was requested.
+    pub fn checkpoint_due(&self) -> bool {
+        self.stop_requested() || self.last_checkpoint.elapsed() >= self.interval
+    }
+
+    /// True after SIGINT/SIGTERM/SIGUSR1: save a checkpoint and return `TaskOutcome::Interrupted`.
+    pub fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::SeqCst)
+    }
+
+    /// Appends a time-stamped line to the run's `log.txt`.
+    pub fn log(&self, msg: &str) {
+        if let Ok(mut g) = self.log.lock()
+            && let Some(f) = g.as_mut()
+        {
+            let _ = writeln!(f, "[{:.3}] {msg}", super::manifest::now_unix_s());
+        }
+    }
+
+    /// Shows progress (fraction of the run in [0, 1], and a short message such as steps/s).
+    pub fn report_progress(&self, fraction: f64, msg: &str) {
+        let _ = self.events.send(Event::Progress {
+            index: self.index,
+            fraction,
+            msg: msg.to_string(),
+        });
+    }
+
+    /// Runs an HDF5 read (e.g. of a dependency's file) on the I/O thread and waits for it.
+    pub fn io<T: Send + 'static>(
+        &self,
+        f: impl FnOnce() -> Result<T> + Send + 'static,
+    ) -> Result<T> {
+        self.io.call(f)
+    }
+
+    /// Saves a checkpoint without blocking the run: `fill` owns a copy of the state and writes
+    /// its groups into the new file on the I/O thread. Waits only for the previous checkpoint of
+    /// this run, and returns its error if it failed.
+    pub fn save_checkpoint(
+        &mut self,
+        fill: impl FnOnce(&hdf5::File) -> Result<()> + Send + 'static,
+    ) -> Result<()> {
+        self.wait_checkpoint()?;
+        self.sequence += 1;
+        let (path, prev) = (
+            checkpoint_path(&self.run_dir),
+            previous_checkpoint_path(&self.run_dir),
+        );
+        let hash = self.physics_hash.clone();
+        let id = self
+            .run_dir
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let seq = self.sequence;
+        self.pending = Some(
+            self.io
+                .post(move || write_checkpoint(&path, &prev, &id, &hash, seq, fill)),
+        );
+        self.last_checkpoint = Instant::now();
+        self.log(&format!("checkpoint {seq} queued"));
+        Ok(())
+    }
+
+    /// Waits until the last checkpoint is on disk.
+    pub fn wait_checkpoint(&mut self) -> Result<()> {
+        if let Some(rx) = self.pending.take() {
+            rx.recv()
+                .map_err(|_| Error::Other("the I/O thread stopped".into()))??;
+        }
+        Ok(())
+    }
+
+    /// Loads the newest valid checkpoint with `read` (on the I/O thread): `checkpoint.h5`, else
+    /// `checkpoint.h5.prev`. A refused file is reported in the log and on the progress line.
+    pub fn load_checkpoint<T: Send + 'static>(
+        &mut self,
+        read: impl Fn(&hdf5::File, &Path) -> Result<T> + Send + 'static,
+    ) -> Option<T> {
+        let dir = self.run_dir.clone();
+        let hash = self.physics_hash.clone();
+        let id = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let r = self.io.post(move || {
+            let mut notes = Vec::new();
+            for path in [checkpoint_path(&dir), previous_checkpoint_path(&dir)] {
+                if !path.exists() {
+                    continue;
+                }
+                match validate_checkpoint(&path, &id, &hash)
+                    .and_then(|(f, seq)| Ok((read(&f, &path)?, seq)))
+                {
+                    Ok((t, seq)) => return (Some((t, seq, path)), notes),
+                    Err(e) => notes.push(format!("checkpoint {} refused: {e}", path.display())),
+                }
+            }
+            (None, notes)
+        });
+        let (found, notes) = r
+            .recv()
+            .unwrap_or((None, vec!["the I/O thread stopped".into()]));
+        for n in &notes {
+            self.log(n);
+            self.report_progress(0.0, n);
+            eprintln!("rootdem: warning: {n}");
+        }
+        found.map(|(t, seq, path)| {
+            self.sequence = seq;
+            self.log(&format!(
+                "resumed from {} (checkpoint {seq})",
+                path.display()
+            ));
+            t
+        })
+    }
+
+    /// Writes a result file `name` in the run folder atomically (on the I/O thread), then
+    /// re-opens it and checks it with `verify`; returns its path.
+    pub fn write_output(
+        &mut self,
+        name: &str,
+        write: impl FnOnce(&Path) -> Result<()> + Send + 'static,
+        verify: impl FnOnce(&Path) -> Result<()> + Send + 'static,
+    ) -> Result<PathBuf> {
+        let path = self.run_dir.join(name);
+        let p = path.clone();
+        self.io.call(move || {
+            write(&p)?;
+            verify(&p)
+        })?;
+        self.log(&format!("wrote and verified {}", path.display()));
+        Ok(path)
+    }
+
+    /// Removes the checkpoints once the run's results are verified (they are no longer needed).
+    pub(crate) fn finish(&mut self, done: bool) -> Result<()> {
+        self.wait_checkpoint()?;
+        if done {
+            let _ = std::fs::remove_file(checkpoint_path(&self.run_dir));
+            let _ = std::fs::remove_file(previous_checkpoint_path(&self.run_dir));
+        }
+        Ok(())
+    }
+}
+
+fn write_checkpoint(
+    path: &Path,
+    prev: &Path,
+    id: &str,
+    hash: &str,
+    seq: u64,
+    fill: impl FnOnce(&hdf5::File) -> Result<()>,
+) -> Result<()> {
+    let tmp = crate::storage::atomic::temp_path(path);
+    let r = (|| -> Result<()> {
+        let file = hdf5::File::create(&tmp)?;
+        write_header(&file, "checkpoint")?;
+        fill(&file)?;
+        let g = file.create_group("checkpoint")?;
+        attr_u64(&g, "checkpoint_schema_version", CHECKPOINT_SCHEMA_VERSION)?;
+        attr_str(&g, "task_id", id)?;
+        attr_str(&g, "physics_hash", hash)?;
+        attr_u64(&g, "sequence", seq)?;
+        attr_f64(&g, "written_unix_s", super::manifest::now_unix_s())?;
+        attr_u64(&g, "complete", 1)?;
+        file.flush()?;
+        file.close()?;
+        std::fs::File::open(&tmp)?.sync_all()?;
+        if path.exists() {
+            std::fs::rename(path, prev)?;
+        }
+        std::fs::rename(&tmp, path)?;
+        if let Some(dir) = path.parent()
+            && let Ok(d) = std::fs::File::open(dir)
+        {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    })();
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r.map_err(|e| Error::Other(format!("writing checkpoint {}: {e}", path.display())))
+}
+
+/// Opens a checkpoint and checks schema, run id, physics hash and completeness.
+pub fn validate_checkpoint(path: &Path, id: &str, hash: &str) -> Result<(hdf5::File, u64)> {
+    let f = open_checked(path, &["checkpoint"])?;
+    let shown = path.display().to_string();
+    let g = f
+        .group("checkpoint")
+        .map_err(|_| Error::bad_file(&shown, "no /checkpoint group (incomplete)"))?;
+    let get_u = |n: &str| {
+        read_attr_u64(&g, n)
+            .map_err(|_| Error::bad_file(&shown, format!("no /checkpoint attribute {n}")))
+    };
+    let v = get_u("checkpoint_schema_version")?;
+    if v != CHECKPOINT_SCHEMA_VERSION {
+        return Err(Error::bad_file(
+            &shown,
+            format!(
+                "checkpoint_schema_version {v}, this program reads {CHECKPOINT_SCHEMA_VERSION}"
+            ),
+        ));
+    }
+    if get_u("complete")? != 1 {
+        return Err(Error::bad_file(&shown, "incomplete"));
+    }
+    let fid = read_attr_str(&g, "task_id")?;
+    if fid != id {
+        return Err(Error::bad_file(
+            &shown,
+            format!("belongs to run {fid}, not {id}"),
+        ));
+    }
+    let fh = read_attr_str(&g, "physics_hash")?;
+    if fh != hash {
+        return Err(Error::bad_file(
+            &shown,
+            format!("physics hash {fh}, the job's is {hash}"),
+        ));
+    }
+    let seq = get_u("sequence")?;
+    let _ = read_attr_f64(&g, "written_unix_s");
+    Ok((f, seq))
+}
+
+/// Runs one kind of task. Implementations must be deterministic given the task and the job
+/// (threads, checkpoint interval and interruptions must not change results): checkpoint only
+/// between whole steps and restore everything the next step reads.
+pub trait TaskRunner: Send + Sync {
+    fn run(&self, task: &Task, ctx: &mut RunContext) -> Result<TaskOutcome>;
+}
+
+/// The runner for each task kind. The lead plugs in penetration and growth here.
+#[derive(Clone)]
+pub struct Runners {
+    pub packing: Arc<dyn TaskRunner>,
+    pub penetration: Arc<dyn TaskRunner>,
+    pub growth: Arc<dyn TaskRunner>,
+}
+
+impl Runners {
+    /// The built-in runners: packings; penetration and growth not implemented yet.
+    pub fn builtin() -> Runners {
+        Runners {
+            packing: Arc::new(PackingRunner),
+            penetration: Arc::new(NotImplemented("penetration")),
+            growth: Arc::new(NotImplemented("growth")),
+        }
+    }
+
+    pub fn for_task(&self, task: &Task) -> &Arc<dyn TaskRunner> {
+        match task.kind {
+            TaskKind::Packing { .. } => &self.packing,
+            TaskKind::Penetration { .. } => &self.penetration,
+            TaskKind::Growth { .. } => &self.growth,
+        }
+    }
+}
+
+/// A runner that fails with "not implemented yet".
+pub struct NotImplemented(pub &'static str);
+
+impl TaskRunner for NotImplemented {
+    fn run(&self, _task: &Task, _ctx: &mut RunContext) -> Result<TaskOutcome> {
+        Err(Error::Other(format!(
+            "{} runs are not implemented yet",
+            self.0
+        )))
+    }
+}
+
+/// Builds a packing with [`Deposit`]. Checkpoint: the soil (as in a packing file) plus the
+/// `/deposit` group (phase, phase_start_s, fall_time_s). Checkpoints are taken only at step
+/// counts that are multiples of the deposit's check period, so the settling checks of a resumed
+/// run fall on the same steps as an uninterrupted run's.
+pub struct PackingRunner;
+
+/// Result file of a packing run.
+pub const PACKING_FILE: &str = "packing.h5";
+
+fn phase_name(p: Phase) -> &'static str {
+    match p {
+        Phase::Falling => "falling",
+        Phase::Relaxing => "relaxing",
+        Phase::Done => "done",
+    }
+}
+
+impl TaskRunner for PackingRunner {
+    fn run(&self, task: &Task, ctx: &mut RunContext) -> Result<TaskOutcome> {
+        let TaskKind::Packing { seed, protocol } = &task.kind else {
+            return Err(Error::Other(format!("{} is not a packing", task.id)));
+        };
+        let cfg = ctx.job().deposit_config(*seed, protocol);
+        let mut dep = Deposit::new(cfg)?;
+        let resumed = ctx.load_checkpoint(|f, path| {
+            let soil = read_soil(f, path)?;
+            let g = f.group("deposit")?;
+            let phase = match read_attr_str(&g, "phase")?.as_str() {
+                "falling" => Phase::Falling,
+                "relaxing" => Phase::Relaxing,
+                "done" => Phase::Done,
+                other => {
+                    return Err(Error::bad_file(
+                        path.display(),
+                        format!("unknown phase '{other}'"),
+                    ));
+                }
+            };
+            Ok((
+                soil,
+                phase,
+                read_attr_f64(&g, "phase_start_s")?,
+                read_attr_f64(&g, "fall_time_s")?,
+            ))
+        });
+        if let Some((soil, phase, start, fall)) = resumed {
+            if soil.grains.len() != dep.soil.grains.len() {
+                return Err(Error::Other(
+                    "checkpoint grain count differs from the job's".into(),
+                ));
+            }
+            dep.soil = soil;
+            dep.phase = phase;
+            dep.phase_start_s = start;
+            dep.fall_time_s = fall;
+        } else {
+            ctx.log("started from scratch");
+        }
+        let every = dep
+            .config
+            .settle
+            .check_every_steps
+            .min(dep.config.monitor.check_interval_steps)
+            .max(1);
+        let chunk = every * 5000u64.div_ceil(every);
+        let max_t = dep.config.settle.max_time_s;
+        let start = Instant::now();
+        let step0 = dep.soil.step;
+        while dep.advance(chunk)? != Phase::Done {
+            if ctx.checkpoint_due() {
+                let soil = dep.soil.clone();
+                let (phase, ps, ft) = (dep.phase, dep.phase_start_s, dep.fall_time_s);
+                ctx.save_checkpoint(move |f| {
+                    write_soil(f, &soil)?;
+                    let g = f.create_group("deposit")?;
+                    attr_str(&g, "phase", phase_name(phase))?;
+                    attr_f64(&g, "phase_start_s", ps)?;
+                    attr_f64(&g, "fall_time_s", ft)?;
+                    Ok(())
+                })?;
+                if ctx.stop_requested() {
+                    ctx.wait_checkpoint()?;
+                    ctx.log(&format!(
+                        "interrupted at step {} (t = {:.4} s)",
+                        dep.soil.step, dep.soil.time
+                    ));
+                    return Ok(TaskOutcome::Interrupted);
+                }
+            }
+            let rate = (dep.soil.step - step0) as f64 / start.elapsed().as_secs_f64().max(1e-9);
+            ctx.report_progress(
+                dep.soil.time / max_t.min(dep.fall_time_s + 0.4).max(1e-9),
+                &format!(
+                    "t = {:.3} s, {:?}, {:.0} steps/s",
+                    dep.soil.time, dep.phase, rate
+                ),
+            );
+        }
+        let stats = dep.stats();
+        let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
+        let provenance = crate::storage::packing_file::deposit_provenance(&dep.config)?;
+        let results = crate::cli::commands::packing_results(&stats, dep.soil.time, wall);
+        let soil = dep.soil.clone();
+        let (n, steps) = (soil.grains.len(), soil.step);
+        let path = ctx.write_output(
+            PACKING_FILE,
+            move |p| {
+                crate::storage::packing_file::write_packing(
+                    p,
+                    &soil,
+                    &provenance,
+                    &results,
+                    "rootdem run",
+                )
+            },
+            move |p| {
+                let f = open_checked(p, &["packing"])?;
+                let s = read_soil(&f, p)?;
+                if s.grains.len() != n || s.step != steps {
+                    return Err(Error::bad_file(
+                        p.display(),
+                        "re-read packing differs from the one written",
+                    ));
+                }
+                Ok(())
+            },
+        )?;
+        let summary = format!(
+            "Φ = {:.4}, z = {:.2}, settled at t = {:.3} s, {} steps",
+            stats.packing_fraction, stats.contacts_per_grain, dep.soil.time, dep.soil.step
+        );
+        ctx.log(&summary);
+        Ok(TaskOutcome::Done {
+            outputs: vec![path],
+            summary,
+        })
+    }
+}
