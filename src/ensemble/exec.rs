@@ -271,6 +271,7 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
         Manifest::new(&hash)
     };
     manifest.physics_hash = hash.clone();
+    manifest.write(&manifest_path)?;
     let known = merged(out)?;
     let threads = match (opts.threads, job.run.threads) {
         (0, 0) => std::thread::available_parallelism()
@@ -297,8 +298,7 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
     let mut state = vec![S::Skipped; n];
     let mut outputs: HashMap<usize, Vec<PathBuf>> = HashMap::new();
     let mut report = RunReport::default();
-    for i in 0..n {
-        let t = &plan.tasks[i];
+    for (i, t) in plan.tasks.iter().enumerate() {
         let entry = manifest.entries.get(&t.id).or_else(|| known.get(&t.id));
         if let Some(e) = entry.filter(|e| e.status == Status::Done) {
             state[i] = S::Done;
@@ -621,7 +621,7 @@ pub fn folder_status(dir: &Path, shards: Option<u32>) -> Result<Vec<StatusRow>> 
     let busy = folder_busy(dir) || shard_lock_busy(dir);
     let mut st: Vec<String> = Vec::with_capacity(plan.tasks.len());
     let mut rows = Vec::new();
-    for (i, t) in plan.tasks.iter().enumerate() {
+    for t in &plan.tasks {
         let e = entries.get(&t.id);
         let mut status = e
             .map(|e| e.status.name().to_string())
@@ -633,17 +633,15 @@ pub fn folder_status(dir: &Path, shards: Option<u32>) -> Result<Vec<StatusRow>> 
                 "marked running but no runner holds the folder (killed); resumes on the next run"
                     .into();
         }
-        if status == "pending" || status == "interrupted" || status == "stale" {
-            if let Some(&d) = t
+        if (status == "pending" || status == "interrupted" || status == "stale")
+            && let Some(&d) = t
                 .deps
                 .iter()
                 .find(|&&d| st[d] == "failed" || st[d] == "blocked")
-            {
-                status = "blocked".into();
-                reason = format!("needs {}", plan.tasks[d].id);
-            }
+        {
+            status = "blocked".into();
+            reason = format!("needs {}", plan.tasks[d].id);
         }
-        let _ = i;
         st.push(status.clone());
         rows.push(StatusRow {
             id: t.id.clone(),

@@ -118,10 +118,22 @@ impl Values {
                 log_from,
                 log_to,
                 count,
-            } => spaced(log_from.ln(), log_to.ln(), count)
-                .into_iter()
-                .map(f64::exp)
-                .collect(),
+            } => {
+                // Interior values exp(ln a + k (ln b − ln a)/(n − 1)); the ends exactly as given.
+                let mut v: Vec<f64> = spaced(log_from.ln(), log_to.ln(), count)
+                    .into_iter()
+                    .map(f64::exp)
+                    .collect();
+                if let Some(f) = v.first_mut() {
+                    *f = log_from;
+                }
+                if count > 1
+                    && let Some(l) = v.last_mut()
+                {
+                    *l = log_to;
+                }
+                v
+            }
             Values::Linear { from, to, count } => spaced(from, to, count),
         }
     }

@@ -164,8 +164,8 @@ pub fn merged(dir: &Path) -> Result<BTreeMap<String, Entry>> {
             let take = match out.get(&id) {
                 None => true,
                 Some(old) => {
-                    (e.status == Status::Done && old.status != Status::Done)
-                        || (old.status != Status::Done && e.updated_unix_s > old.updated_unix_s)
+                    old.status != Status::Done
+                        && (e.status == Status::Done || e.updated_unix_s > old.updated_unix_s)
                 }
             };
             if take {

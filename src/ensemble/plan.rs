@@ -59,9 +59,14 @@ impl Task {
         }
     }
 
-    /// Shard (0-based) of this run among `n`.
+    /// Shard (0-based) of this run among `n`: the FNV-1a hash of its packing id, put through
+    /// the splitmix64 finaliser (FNV's low bits mix poorly), modulo `n`.
     pub fn shard(&self, n: u32) -> u32 {
-        (fnv1a(self.packing_id.as_bytes()) % n as u64) as u32
+        let mut z = fnv1a(self.packing_id.as_bytes());
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+        z ^= z >> 31;
+        (z % n as u64) as u32
     }
 }
 
