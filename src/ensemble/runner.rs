@@ -158,6 +158,13 @@ impl RunContext {
     ) -> Result<Self> {
         std::fs::create_dir_all(&run_dir)
             .map_err(|e| Error::Other(format!("creating {}: {e}", run_dir.display())))?;
+        // Temporaries left by a killed session (`*.tmp<pid>`) are garbage: the run folder
+        // belongs to the runner that holds the folder lock.
+        for e in std::fs::read_dir(&run_dir).into_iter().flatten().flatten() {
+            if e.file_name().to_string_lossy().contains(".tmp") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
         let log = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
