@@ -2,7 +2,8 @@
 //! exit codes (2 for anything the user can fix: bad arguments, bad input files).
 
 mod bench;
-mod commands;
+pub(crate) mod commands;
+mod ensemble;
 pub mod progress;
 mod root_cmds;
 
@@ -49,11 +50,19 @@ pub enum Command {
     Penetrate(root_cmds::PenetrateArgs),
     /// Measure particle-steps per second on one thread.
     Bench(bench::BenchArgs),
-    /// Run the built-in demo: one small packing per preparation protocol, into --out.
-    Run {
-        /// Output folder.
-        #[arg(long, default_value = "out/demo")]
-        out: PathBuf,
+    /// Run an ensemble job (without JOB: the built-in demo) into --out; resumable.
+    Run(ensemble::RunArgs),
+    /// Validate a job file and print its plan and estimated cost.
+    Check {
+        /// Job file (TOML).
+        job: PathBuf,
+    },
+    /// Show the runs of an output folder: done, running, failed, pending, with reasons.
+    Status(ensemble::StatusArgs),
+    /// Collect the runs of an output folder into DIR/summary.csv (after all shards).
+    Aggregate {
+        /// Output folder of `rootdem run`.
+        dir: PathBuf,
     },
 }
 
@@ -67,7 +76,10 @@ pub fn main() -> i32 {
         Command::Bench(a) => bench::run(a),
         Command::Grow(a) => root_cmds::grow(a),
         Command::Penetrate(a) => root_cmds::penetrate(a),
-        Command::Run { out } => commands::demo(&out),
+        Command::Run(a) => ensemble::run(a),
+        Command::Check { job } => ensemble::check(&job),
+        Command::Status(a) => ensemble::status(a),
+        Command::Aggregate { dir } => ensemble::aggregate(&dir),
     };
     match result {
         Ok(()) => 0,
