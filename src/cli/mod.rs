@@ -5,7 +5,7 @@ mod bench;
 pub(crate) mod commands;
 mod ensemble;
 pub mod progress;
-mod root_cmds;
+pub(crate) mod root_cmds;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

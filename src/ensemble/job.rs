@@ -9,7 +9,10 @@
 //! changes a result.
 
 use crate::error::{Error, Result};
+use crate::root::RootConfig;
 use crate::scenes::deposit::{DepositConfig, Protocol};
+use crate::scenes::grow::GrowConfig;
+use crate::scenes::penetrate::PenetrateConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -21,10 +24,14 @@ pub struct Job {
     /// Shared deposit settings; `seed` and `protocol` are set per run.
     #[serde(default)]
     pub deposit: DepositConfig,
-    /// Root settings, opaque until the root model lands (part of the physics hash).
+    /// Root settings: the fields of [`RootConfig`]; `kb_n_m` and `beta` are set per run.
     #[serde(default)]
     pub root: toml::Table,
-    /// Penetration-test settings, opaque until that scene lands (part of the physics hash).
+    /// Growth-run settings: the fields of [`GrowConfig`] other than `root`.
+    #[serde(default)]
+    pub growth: toml::Table,
+    /// Penetration-test settings: the fields of [`PenetrateConfig`]; the rod takes the root's
+    /// radius and friction, and by default its growth rate as speed; `beta` is set per run.
     #[serde(default)]
     pub penetration: toml::Table,
     #[serde(default)]
@@ -224,6 +231,8 @@ pub fn format_value(x: f64) -> String {
 pub struct Physics {
     pub deposit: toml::Table,
     pub root: toml::Table,
+    #[serde(default)]
+    pub growth: toml::Table,
     pub penetration: toml::Table,
 }
 
@@ -307,6 +316,7 @@ impl Job {
         self.deposit
             .validate()
             .map_err(|err| prefix_field(err, "deposit."))?;
+        self.validate_root_tables()?;
         let r = &self.run;
         if !(r.checkpoint_interval_s.is_finite()
             && r.checkpoint_interval_s >= 0.0
@@ -344,9 +354,85 @@ impl Job {
         Physics {
             deposit: dep,
             root: self.root.clone(),
+            growth: self.growth.clone(),
             penetration: self.penetration.clone(),
         }
     }
+
+    /// The root settings with this run's K_b and β.
+    pub fn root_config(&self, kb_n_m: f64, beta: f64) -> Result<RootConfig> {
+        let mut r: RootConfig = table_into(&self.root, "root")?;
+        r.kb_n_m = kb_n_m;
+        r.beta = beta;
+        Ok(r)
+    }
+
+    /// The growth settings of one growth run.
+    pub fn grow_config(&self, kb_n_m: f64, beta: f64) -> Result<GrowConfig> {
+        if self.growth.contains_key("root") {
+            return Err(Error::input(
+                "growth.root",
+                "table",
+                "root settings belong in [root]",
+            ));
+        }
+        let mut g: GrowConfig = table_into(&self.growth, "growth")?;
+        g.root = self.root_config(kb_n_m, beta)?;
+        Ok(g)
+    }
+
+    /// The penetration settings of one penetration run: the root's radius and friction, and its
+    /// growth rate as speed unless `[penetration]` sets `speed_m_s`.
+    pub fn penetrate_config(&self, beta: f64) -> Result<PenetrateConfig> {
+        for key in ["radius_m", "friction", "beta"] {
+            if self.penetration.contains_key(key) {
+                return Err(Error::input(
+                    format!("penetration.{key}"),
+                    "set",
+                    "the rod takes the root's radius and friction ([root]) and the run's β",
+                ));
+            }
+        }
+        let mut p: PenetrateConfig = table_into(&self.penetration, "penetration")?;
+        let root = self.root_config(1.0, beta)?;
+        p.radius_m = root.radius_m;
+        p.friction = root.friction;
+        p.beta = beta;
+        if !self.penetration.contains_key("speed_m_s") {
+            p.speed_m_s = root.growth_rate_m_s;
+        }
+        Ok(p)
+    }
+
+    /// Parses the root, growth and penetration tables and validates what can be checked
+    /// without a packing (so a bad value is refused before any run starts).
+    fn validate_root_tables(&self) -> Result<()> {
+        let betas = self.ensemble.beta.expand();
+        let kbs = self.ensemble.kb_n_m.expand();
+        let r_min = 0.5 * self.deposit.d_min_m;
+        for &beta in &betas {
+            self.penetrate_config(beta)?;
+            for &kb in kbs.iter().take(1).chain(kbs.last()) {
+                let g = self.grow_config(kb, beta)?;
+                g.root.validate(r_min)?;
+            }
+        }
+        if betas.is_empty() {
+            table_into::<RootConfig>(&self.root, "root")?;
+            table_into::<GrowConfig>(&self.growth, "growth")?;
+            table_into::<PenetrateConfig>(&self.penetration, "penetration")?;
+        }
+        Ok(())
+    }
+}
+
+/// Deserialises a job table into a typed config, naming the table in errors.
+fn table_into<T: serde::de::DeserializeOwned>(t: &toml::Table, name: &str) -> Result<T> {
+    toml::Value::Table(t.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            Error::input(format!("[{name}]"), "table", e.message().to_string())
+        })
 }
 
 impl Physics {

@@ -6,6 +6,7 @@
 //! - [`plan`]: runs (packing, penetration, growth), stable ids, dependencies, shards, cost.
 //! - [`runner`]: the [`runner::TaskRunner`] trait, [`runner::RunContext`] (checkpoints, progress,
 //!   logs, dependency outputs, result files), the HDF5 I/O thread, the packing runner.
+//! - [`root_runners`]: the penetration and growth runners.
 //! - [`manifest`]: per-runner manifest files, the source of truth for what is done.
 //! - [`exec`]: the scheduler, folder lock, signals, status.
 //!
@@ -15,6 +16,7 @@ pub mod exec;
 pub mod job;
 pub mod manifest;
 pub mod plan;
+pub mod root_runners;
 pub mod runner;
 
 pub use exec::{RunOptions, RunReport, run};

@@ -462,12 +462,12 @@ pub struct Runners {
 }
 
 impl Runners {
-    /// The built-in runners: packings; penetration and growth not implemented yet.
+    /// The built-in runners: packings, penetration tests, growths.
     pub fn builtin() -> Runners {
         Runners {
             packing: Arc::new(PackingRunner),
-            penetration: Arc::new(NotImplemented("penetration")),
-            growth: Arc::new(NotImplemented("growth")),
+            penetration: Arc::new(super::root_runners::PenetrationRunner),
+            growth: Arc::new(super::root_runners::GrowthRunner),
         }
     }
 

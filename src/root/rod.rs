@@ -55,6 +55,12 @@ impl Rod {
         }
     }
 
+    /// Builds the contact candidates for the current position (before restoring histories).
+    pub fn prepare_contacts(&mut self, grains: &Grains) {
+        let segs = [self.segment()];
+        self.contacts.update(&segs, grains);
+    }
+
     /// Moves the rod by one step.
     pub fn drift(&mut self, dt: f64) {
         self.tip[1] -= self.speed_m_s * dt;

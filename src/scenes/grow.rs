@@ -25,7 +25,7 @@ pub struct GrowConfig {
     /// Tip depth below the surface at which growth stops, m; default: down to 3 d_max above the floor.
     #[serde(default)]
     pub target_depth_m: Option<f64>,
-    /// Grown length at which growth stops, m; default 3 × the target depth.
+    /// Grown length at which growth stops, m; default 2 × the target depth.
     #[serde(default)]
     pub max_length_m: Option<f64>,
     /// Growth between two recorded root frames, m; default 5 ℓ_r.
@@ -95,6 +95,7 @@ pub struct TipForces {
 }
 
 /// A growth run in progress (resumable: everything here is saved in a checkpoint).
+#[derive(Clone)]
 pub struct Growth {
     pub config: GrowConfig,
     pub soil: Soil,
@@ -145,7 +146,7 @@ impl Growth {
             (surface_y_m - floor_y_m - 3.0 * d_max_m).max(config.root.element_length_m);
         let target_depth_m = config.target_depth_m.unwrap_or(default_depth);
         require_positive("target_depth_m", target_depth_m)?;
-        let max_length_m = config.max_length_m.unwrap_or(3.0 * target_depth_m);
+        let max_length_m = config.max_length_m.unwrap_or(2.0 * target_depth_m);
         require_positive("max_length_m", max_length_m)?;
         for (name, v) in [
             ("record_every_m", config.record_every_m),
@@ -280,19 +281,25 @@ impl Growth {
         }
     }
 
-    /// Advances up to `max_steps`; returns true when growth is finished. The monitor runs every
-    /// `monitor.check_interval_steps` and before returning, so no unchecked state leaves here.
+    /// Advances up to `max_steps`; returns true when growth is finished. The monitor and the
+    /// stopping conditions are checked whenever the step count is a multiple of
+    /// `monitor.check_interval_steps`, so the trajectory and the stopping step do not depend on
+    /// how the run is cut into calls (a resumed run stops where an uninterrupted one does).
     pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
         let every = self.config.monitor.check_interval_steps;
         let b = self.config.monitor;
         let mut taken = 0;
         while !self.done && taken < max_steps {
-            let chunk = every.min(max_steps - taken);
+            let to_check = every - self.soil.step % every;
+            let chunk = to_check.min(max_steps - taken);
             for _ in 0..chunk {
                 self.step();
                 self.record();
             }
             taken += chunk;
+            if !self.soil.step.is_multiple_of(every) {
+                continue;
+            }
             self.soil.check(&b)?;
             self.root.check(
                 self.soil.time,

@@ -103,7 +103,8 @@ pub struct Resistance {
     pub samples: usize,
 }
 
-/// A penetration test in progress.
+/// A penetration test in progress (resumable: everything here is saved in a checkpoint).
+#[derive(Clone)]
 pub struct Penetration {
     pub config: PenetrateConfig,
     pub soil: Soil,
@@ -259,13 +260,18 @@ impl Penetration {
     /// Advances up to `max_steps`; true when the rod has reached its final depth.
     pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
         let b = self.config.monitor;
+        let every = b.check_interval_steps;
         let mut taken = 0;
         while !self.done && taken < max_steps {
-            let chunk = b.check_interval_steps.min(max_steps - taken);
+            // Checks fall on multiples of the interval, whatever the calls (exact resume).
+            let chunk = (every - self.soil.step % every).min(max_steps - taken);
             for _ in 0..chunk {
                 self.step();
             }
             taken += chunk;
+            if !self.soil.step.is_multiple_of(every) {
+                continue;
+            }
             self.soil.check(&b)?;
             if self.rod.last_max_overlap > b.max_overlap_fraction * self.config.radius_m {
                 return Err(Error::Unstable {

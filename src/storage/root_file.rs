@@ -235,6 +235,13 @@ pub fn write_growth(path: &Path, g: &Growth, run: &Attrs, results: &Attrs) -> Re
     super::atomic::write_hdf5_atomically(path, |f| {
         write_header(f, "growth")?;
         attr_str(f, "source", "rootdem grow")?;
+        fill_growth(f, g, run, results)
+    })
+}
+
+/// Writes a growth run's groups into an open file (a result file or a checkpoint).
+pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result<()> {
+    {
         attr_str(
             f,
             "grow_config_toml",
@@ -298,7 +305,7 @@ pub fn write_growth(path: &Path, g: &Growth, run: &Attrs, results: &Attrs) -> Re
         let res = f.create_group("results")?;
         write_attrs(&res, results)?;
         Ok(())
-    })
+    }
 }
 
 fn write_frames(g: &Group, frames: &[RootFrame]) -> Result<()> {
@@ -389,11 +396,16 @@ fn read_frames(g: &Group) -> Result<Vec<RootFrame>> {
 /// Reads a growth file back into a resumable run (bitwise: the state continues exactly).
 pub fn read_growth(path: &Path) -> Result<Growth> {
     let f: File = super::soil_file::open_checked(path, &["growth"])?;
+    load_growth(&f, path)
+}
+
+/// Reads a growth run from an open file (a result file or a checkpoint).
+pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
     let inner = || -> Result<Growth> {
-        let cfg_text = read_attr_str(&f, "grow_config_toml")?;
+        let cfg_text = read_attr_str(f, "grow_config_toml")?;
         let config: GrowConfig =
             toml::from_str(&cfg_text).map_err(|e| Error::Other(e.to_string()))?;
-        let soil = read_soil(&f, path)?;
+        let soil = read_soil(f, path)?;
         let root_g = f.group("root")?;
         let lambda = read_attr_f64(&root_g, "inertia_scale")?;
         let root = read_root_state(
@@ -444,6 +456,13 @@ pub fn write_penetration(path: &Path, p: &Penetration, run: &Attrs, results: &At
     super::atomic::write_hdf5_atomically(path, |f| {
         write_header(f, "penetration")?;
         attr_str(f, "source", "rootdem penetrate")?;
+        fill_penetration(f, p, run, results)
+    })
+}
+
+/// Writes a penetration test's groups into an open file (a result file or a checkpoint).
+pub fn fill_penetration(f: &File, p: &Penetration, run: &Attrs, results: &Attrs) -> Result<()> {
+    {
         attr_str(
             f,
             "penetrate_config_toml",
@@ -485,13 +504,114 @@ pub fn write_penetration(path: &Path, p: &Penetration, run: &Attrs, results: &At
             "N",
             "x force of the grains on the rod, averaged over the sample",
         )?;
+        dataset_f64(
+            &rod,
+            "accumulator",
+            &p.accumulator,
+            "N, N, 1",
+            "running sums of the open sample (restart state)",
+        )?;
+        dataset_vec2(
+            &rod,
+            "force",
+            &[p.rod.force],
+            "N",
+            "force of the grains on the rod at the last step",
+        )?;
+        let c = &p.rod.contacts;
+        let touching: Vec<usize> = (0..c.seg.len()).filter(|&k| c.shear[k] != 0.0).collect();
+        let tp: Vec<u32> = touching.iter().map(|&k| c.grain[k]).collect();
+        let ts: Vec<f64> = touching.iter().map(|&k| c.shear[k]).collect();
+        dataset(
+            &rod,
+            "contact_grains",
+            &[tp.len()],
+            &tp,
+            "1",
+            "grains with a tangential history on the rod",
+        )?;
+        dataset_f64(
+            &rod,
+            "contact_tangential_displacement",
+            &ts,
+            "m",
+            "their tangential displacements",
+        )?;
         let r = f.create_group("run")?;
         write_attrs(&r, run)?;
         attr_f64(&r, "surface_y_m", p.surface_y_m)?;
         attr_f64(&r, "floor_y_m", p.floor_y_m)?;
         attr_f64(&r, "mean_diameter_m", p.mean_diameter_m)?;
+        attr_f64(&r, "d_max_m", p.d_max_m)?;
+        attr_f64(&r, "start_y_m", p.start_y_m)?;
+        attr_f64(&r, "rod_length_m", p.rod.length_m)?;
+        attr_u64(&r, "done", p.done as u64)?;
         let res = f.create_group("results")?;
         write_attrs(&res, results)?;
         Ok(())
+    }
+}
+
+/// Reads a penetration test from an open file (a result file or a checkpoint), exactly.
+pub fn load_penetration(f: &File, path: &Path) -> Result<Penetration> {
+    let inner = || -> Result<Penetration> {
+        let text = read_attr_str(f, "penetrate_config_toml")?;
+        let config: crate::scenes::penetrate::PenetrateConfig =
+            toml::from_str(&text).map_err(|e| Error::Other(e.to_string()))?;
+        let soil = read_soil(f, path)?;
+        let rod_g = f.group("rod")?;
+        let r = f.group("run")?;
+        let tip = read_vec2(&rod_g, "tip", 1)?[0];
+        let depth_m: Vec<f64> = read_flat(&rod_g, "depth", &[usize::MAX])?;
+        let n = depth_m.len();
+        let record = PenetrationRecord {
+            axial_n: read_f64(&rod_g, "axial_force", n)?,
+            lateral_n: read_f64(&rod_g, "lateral_force", n)?,
+            depth_m,
+        };
+        let acc = read_f64(&rod_g, "accumulator", 3)?;
+        let law = crate::engine::ContactLaw {
+            friction: config.friction,
+            ..soil.law
+        };
+        let mut rod = crate::root::rod::Rod::new(
+            tip,
+            read_attr_f64(&r, "rod_length_m")?,
+            config.radius_m,
+            config.speed_m_s,
+            law.coefficients(),
+            soil.neighbors.skin_m,
+        );
+        rod.force = read_vec2(&rod_g, "force", 1)?[0];
+        let grains: Vec<u32> = read_flat(&rod_g, "contact_grains", &[usize::MAX])?;
+        let shear = read_f64(&rod_g, "contact_tangential_displacement", grains.len())?;
+        rod.prepare_contacts(&soil.grains);
+        for (g, s) in grains.iter().zip(&shear) {
+            if !rod.contacts.set_shear(0, *g, *s) {
+                return Err(Error::Other(format!(
+                    "rod contact with grain {g} is not a candidate pair"
+                )));
+            }
+        }
+        Ok(Penetration {
+            config,
+            soil,
+            rod,
+            surface_y_m: read_attr_f64(&r, "surface_y_m")?,
+            floor_y_m: read_attr_f64(&r, "floor_y_m")?,
+            d_max_m: read_attr_f64(&r, "d_max_m")?,
+            mean_diameter_m: read_attr_f64(&r, "mean_diameter_m")?,
+            start_y_m: read_attr_f64(&r, "start_y_m")?,
+            record,
+            accumulator: [acc[0], acc[1], acc[2]],
+            done: read_attr_u64(&r, "done")? != 0,
+        })
+    };
+    inner().map_err(|e| match e {
+        Error::BadFile { .. } | Error::Input { .. } => e,
+        other => Error::bad_file(
+            path.display(),
+            format!("incomplete penetration file: {other}"),
+        ),
     })
 }

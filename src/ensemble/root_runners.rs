@@ -1,0 +1,216 @@
+//! The penetration and growth runners: load the run's packing, resume from the last checkpoint
+//! if there is one, advance in chunks, checkpoint between whole steps, write the result file.
+//! A growth run also reads H from its penetration run (K_b / (H⟨d⟩) goes into its results).
+
+use super::plan::{Task, TaskKind};
+use super::runner::{RunContext, TaskOutcome, TaskRunner};
+use crate::cli::root_cmds::run_attrs;
+use crate::error::{Error, Result};
+use crate::scenes::grow::Growth;
+use crate::scenes::penetrate::Penetration;
+use crate::scenes::results::{growth_results, resistance_results};
+use crate::storage::root_file::{
+    fill_growth, fill_penetration, load_growth, load_penetration, write_growth, write_penetration,
+};
+use crate::storage::soil_file::open_checked;
+use crate::storage::{Attrs, Value};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Result file of a penetration run.
+pub const PENETRATION_FILE: &str = "penetration.h5";
+/// Result file of a growth run.
+pub const GROWTH_FILE: &str = "growth.h5";
+/// Steps between two looks at the clock (checkpoint, stop, progress).
+const CHUNK_STEPS: u64 = 20_000;
+
+fn packing(ctx: &RunContext) -> Result<PathBuf> {
+    ctx.packing_file()
+        .map(|p| p.to_path_buf())
+        .ok_or_else(|| Error::Other("the run's packing is missing".into()))
+}
+
+/// Runs penetration tests.
+pub struct PenetrationRunner;
+
+impl TaskRunner for PenetrationRunner {
+    fn run(&self, task: &Task, ctx: &mut RunContext) -> Result<TaskOutcome> {
+        let TaskKind::Penetration { beta, .. } = &task.kind else {
+            return Err(Error::Other(format!(
+                "{} is not a penetration run",
+                task.id
+            )));
+        };
+        let cfg = ctx.job().penetrate_config(*beta)?;
+        let pack = packing(ctx)?;
+        let mut p = match ctx.load_checkpoint(load_penetration) {
+            Some(p) => p,
+            None => {
+                ctx.log("started from scratch");
+                ctx.io(move || Penetration::new(&pack, cfg))?
+            }
+        };
+        let start = Instant::now();
+        while !p.advance(CHUNK_STEPS)? {
+            if ctx.checkpoint_due() {
+                let snapshot = p.clone();
+                ctx.save_checkpoint(move |f| {
+                    fill_penetration(f, &snapshot, &Attrs::new(), &Attrs::new())
+                })?;
+                if ctx.stop_requested() {
+                    ctx.wait_checkpoint()?;
+                    ctx.log(&format!(
+                        "interrupted at step {} (depth {:.2} mm)",
+                        p.soil.step,
+                        1e3 * p.depth()
+                    ));
+                    return Ok(TaskOutcome::Interrupted);
+                }
+            }
+            ctx.report_progress(
+                p.progress(),
+                &format!(
+                    "depth {:.1} mm, F = {:.2e} N",
+                    1e3 * p.depth(),
+                    p.rod.axial_force()
+                ),
+            );
+        }
+        let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
+        let r = p.resistance();
+        let results = resistance_results(&r, p.mean_diameter_m);
+        let run = run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall);
+        let steps = p.soil.step;
+        let path = ctx.write_output(
+            PENETRATION_FILE,
+            move |path| write_penetration(path, &p, &run, &results),
+            move |path| {
+                let f = open_checked(path, &["penetration"])?;
+                let q = load_penetration(&f, path)?;
+                if q.soil.step != steps {
+                    return Err(Error::bad_file(
+                        path.display(),
+                        "re-read file differs from the one written",
+                    ));
+                }
+                Ok(())
+            },
+        )?;
+        let summary = format!(
+            "H = {:.4e} ± {:.1e} N ({} samples)",
+            r.h_n, r.h_stderr_n, r.samples
+        );
+        ctx.log(&summary);
+        Ok(TaskOutcome::Done {
+            outputs: vec![path],
+            summary,
+        })
+    }
+}
+
+/// H and ⟨d⟩ from a penetration result file.
+fn read_h(path: &std::path::Path) -> Result<(f64, f64, f64)> {
+    let f = open_checked(path, &["penetration"])?;
+    let r = f.group("results")?;
+    use crate::storage::h5util::read_attr_f64;
+    Ok((
+        read_attr_f64(&r, "penetration_resistance_n")?,
+        read_attr_f64(&r, "penetration_resistance_stderr_n")?,
+        read_attr_f64(&r, "mean_diameter_m")?,
+    ))
+}
+
+/// Runs root growths.
+pub struct GrowthRunner;
+
+impl TaskRunner for GrowthRunner {
+    fn run(&self, task: &Task, ctx: &mut RunContext) -> Result<TaskOutcome> {
+        let TaskKind::Growth { beta, kb_n_m, .. } = &task.kind else {
+            return Err(Error::Other(format!("{} is not a growth run", task.id)));
+        };
+        let cfg = ctx.job().grow_config(*kb_n_m, *beta)?;
+        let pack = packing(ctx)?;
+        let pen = ctx
+            .dependencies()
+            .iter()
+            .find(|d| matches!(d.kind, TaskKind::Penetration { .. }))
+            .and_then(|d| d.outputs.first().cloned());
+        let h = match pen {
+            Some(p) => Some(ctx.io(move || read_h(&p))?),
+            None => None,
+        };
+        let mut g = match ctx.load_checkpoint(load_growth) {
+            Some(g) => g,
+            None => {
+                ctx.log("started from scratch");
+                ctx.io(move || Growth::new(&pack, cfg))?
+            }
+        };
+        let start = Instant::now();
+        while !g.advance(CHUNK_STEPS)? {
+            if ctx.checkpoint_due() {
+                let snapshot = g.clone();
+                ctx.save_checkpoint(move |f| {
+                    fill_growth(f, &snapshot, &Attrs::new(), &Attrs::new())
+                })?;
+                if ctx.stop_requested() {
+                    ctx.wait_checkpoint()?;
+                    ctx.log(&format!(
+                        "interrupted at step {} (length {:.2} mm)",
+                        g.soil.step,
+                        1e3 * g.root.grown_length()
+                    ));
+                    return Ok(TaskOutcome::Interrupted);
+                }
+            }
+            ctx.report_progress(
+                g.progress(),
+                &format!(
+                    "length {:.1} mm, depth {:.1} mm",
+                    1e3 * g.root.grown_length(),
+                    1e3 * g.tip_depth()
+                ),
+            );
+        }
+        let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
+        let mut results = growth_results(&g);
+        if let Some((h, h_err, d)) = h {
+            results.push(("penetration_resistance_n".into(), Value::F64(h)));
+            results.push(("penetration_resistance_stderr_n".into(), Value::F64(h_err)));
+            results.push((
+                "kb_over_h_d".into(),
+                Value::F64(g.config.root.kb_n_m / (h * d)),
+            ));
+        }
+        results.push(("stop_reason".into(), Value::Str(g.stop_reason.clone())));
+        let run = run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall);
+        let steps = g.soil.step;
+        let summary = format!(
+            "length {:.1} mm, depth {:.1} mm, {} ({} steps)",
+            1e3 * g.root.grown_length(),
+            1e3 * g.tip_depth(),
+            g.stop_reason,
+            steps
+        );
+        let path = ctx.write_output(
+            GROWTH_FILE,
+            move |path| write_growth(path, &g, &run, &results),
+            move |path| {
+                let f = open_checked(path, &["growth"])?;
+                let q = load_growth(&f, path)?;
+                if q.soil.step != steps {
+                    return Err(Error::bad_file(
+                        path.display(),
+                        "re-read file differs from the one written",
+                    ));
+                }
+                Ok(())
+            },
+        )?;
+        ctx.log(&summary);
+        Ok(TaskOutcome::Done {
+            outputs: vec![path],
+            summary,
+        })
+    }
+}
