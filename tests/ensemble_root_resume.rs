@@ -1,0 +1,175 @@
+//! Exact resume of penetration and growth runs: a job killed with SIGKILL at pseudo-random
+//! moments (checkpointing after every chunk, so kills land during checkpoint writes too) and then
+//! resumed gives bitwise the files of an uninterrupted run; and 1 thread equals 2 threads.
+
+use rootdem::ensemble::exec::{RunOptions, run};
+use rootdem::ensemble::manifest::{Status, merged};
+use rootdem::ensemble::{Job, Runners};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+const JOB: &str = r#"
+[ensemble]
+seeds = [5]
+protocols = ["dense"]
+beta = [1.54]
+kb_n_m = [1e-5, 1e-3]
+[deposit]
+grains = 150
+[root]
+growth_rate_m_s = 0.05
+[growth]
+max_length_m = 0.008
+[penetration]
+speed_m_s = 0.1
+"#;
+
+const BIN: &str = env!("CARGO_BIN_EXE_rootdem");
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rootdem-rootres-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every dataset of a file as bits, plus the /results attributes (wall time excluded). Groups
+/// holding wall-clock data (/run) are skipped.
+fn fingerprint(path: &Path) -> Vec<(String, Vec<u64>)> {
+    fn walk(g: &hdf5::Group, prefix: &str, out: &mut Vec<(String, Vec<u64>)>) {
+        for name in g.member_names().unwrap() {
+            let full = format!("{prefix}/{name}");
+            if full == "/run" || full == "/checkpoint" {
+                continue;
+            }
+            if let Ok(sub) = g.group(&name) {
+                walk(&sub, &full, out);
+            } else if let Ok(ds) = g.dataset(&name) {
+                let bits: Vec<u64> = if let Ok(v) = ds.read_raw::<f64>() {
+                    v.iter().map(|x| x.to_bits()).collect()
+                } else if let Ok(v) = ds.read_raw::<u64>() {
+                    v
+                } else {
+                    ds.read_raw::<u32>()
+                        .unwrap()
+                        .iter()
+                        .map(|&x| x as u64)
+                        .collect()
+                };
+                out.push((full, bits));
+            }
+        }
+    }
+    let f = hdf5::File::open(path).unwrap();
+    let mut out = Vec::new();
+    walk(&f, "", &mut out);
+    if let Ok(r) = f.group("results") {
+        for a in r.attr_names().unwrap() {
+            if a == "wall_time_s" {
+                continue;
+            }
+            if let Ok(x) = r.attr(&a).unwrap().read_scalar::<f64>() {
+                out.push((format!("results@{a}"), vec![x.to_bits()]));
+            }
+        }
+    }
+    out
+}
+
+fn folder(dir: &Path) -> Vec<(String, Vec<(String, Vec<u64>)>)> {
+    merged(dir)
+        .unwrap()
+        .values()
+        .map(|e| {
+            assert_eq!(
+                e.status,
+                Status::Done,
+                "{}: {:?} {}",
+                e.id,
+                e.status,
+                e.reason
+            );
+            (e.id.clone(), fingerprint(&dir.join(&e.outputs[0])))
+        })
+        .collect()
+}
+
+fn opts(out: &Path, threads: usize) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
+        threads,
+        quiet: true,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn killed_root_runs_resume_bitwise_and_threads_do_not_matter() {
+    let job = Job::parse(JOB).unwrap();
+    let reference_dir = tmpdir("reference");
+    let r = run(&job, JOB, &Runners::builtin(), &opts(&reference_dir, 2)).unwrap();
+    assert_eq!(r.done, 4);
+    let reference = folder(&reference_dir);
+    assert_eq!(reference.len(), 4);
+    assert!(reference.iter().any(|(id, _)| id.starts_with("grow-")));
+
+    let one = tmpdir("one-thread");
+    run(&job, JOB, &Runners::builtin(), &opts(&one, 1)).unwrap();
+    assert_eq!(folder(&one), reference);
+
+    let job_path = tmpdir("job").join("job.toml");
+    std::fs::write(&job_path, JOB).unwrap();
+    let out = tmpdir("killed");
+    let mut x: u64 = 0x2545f4914f6cdd1d;
+    let mut kills = 0;
+    for _ in 0..8 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let ms = 300 + x % 1500;
+        let mut child = Command::new(BIN)
+            .arg("run")
+            .arg(&job_path)
+            .arg("--out")
+            .arg(&out)
+            .args(["--checkpoint-interval-s", "0"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(ms));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        child.wait().unwrap();
+    }
+    assert!(kills >= 4, "only {kills} kills landed");
+    let st = Command::new(BIN)
+        .arg("run")
+        .arg(&job_path)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert_eq!(st.code(), Some(0));
+    let mut resumed = 0;
+    for e in std::fs::read_dir(out.join("runs")).unwrap().flatten() {
+        let id = e.file_name().to_string_lossy().to_string();
+        let log = std::fs::read_to_string(e.path().join("log.txt")).unwrap_or_default();
+        if !id.starts_with("pack-") {
+            resumed += log.matches("resumed from").count();
+        }
+    }
+    assert!(
+        resumed >= 1,
+        "no penetration or growth run resumed from a checkpoint"
+    );
+    assert_eq!(folder(&out), reference);
+    for d in [reference_dir, one, out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
