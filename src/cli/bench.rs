@@ -26,6 +26,9 @@ pub struct BenchArgs {
     /// Also measure 1.5k to ~100k grains.
     #[arg(long)]
     pub scaling: bool,
+    /// Also measure the cost of a root-growth step against a soil-only step on the same packing.
+    #[arg(long)]
+    pub root: bool,
 }
 
 /// Tiles the packing `k` times along x (each copy shifted by the box width).
@@ -92,6 +95,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
         z,
         soil.neighbors.builds
     );
+    if a.root {
+        root_cost(&data, a.steps, a.repeats)?;
+    }
     if a.scaling {
         let budget = a.steps as f64 * data.pos.len() as f64;
         for k in [1usize, 4, 16, 64] {
@@ -107,5 +113,60 @@ pub fn run(a: BenchArgs) -> Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+/// Median time per step of `step` over `repeats` runs of `steps` steps, s.
+fn time_steps(mut step: impl FnMut(), steps: u64, repeats: usize) -> f64 {
+    let mut t: Vec<f64> = (0..repeats)
+        .map(|_| {
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                step();
+            }
+            t0.elapsed().as_secs_f64() / steps as f64
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// A root grown to 20 mm in the dense packing (K_b = 1e-5 N m, β = 1.54, defaults otherwise, the
+/// benchmark's dt), then soil-only and soil + root steps timed alternately on the same state.
+fn root_cost(data: &LammpsData, steps: u64, repeats: usize) -> Result<()> {
+    use crate::scenes::grow::{GrowConfig, Growth};
+    use crate::scenes::soil_setup::PreparedSoil;
+    let soil = soil_for(data)?;
+    let dt = soil.dt;
+    let g = &soil.grains;
+    let mut tops: Vec<f64> = g.pos.iter().zip(&g.radius).map(|(p, r)| p[1] + r).collect();
+    tops.sort_by(f64::total_cmp);
+    let surface = tops[((tops.len() - 1) as f64 * 0.98) as usize];
+    let d_max = 2.0 * g.max_radius();
+    let mean_d = 2.0 * g.radius.iter().sum::<f64>() / g.len() as f64;
+    let prep = PreparedSoil {
+        soil,
+        surface_y_m: surface,
+        floor_y_m: 0.0,
+        d_max_m: d_max,
+        mean_diameter_m: mean_d,
+    };
+    let mut cfg = GrowConfig::default();
+    cfg.root.kb_n_m = 1e-5;
+    cfg.dt_s = Some(dt);
+    let mut growth = Growth::from_prepared(prep, cfg)?;
+    while growth.root.grown_length() < 0.02 && !growth.advance(10_000)? {}
+    let mut soil_only = growth.soil.clone();
+    let t_root = time_steps(|| growth.step(), steps, repeats);
+    let t_soil = time_steps(|| soil_only.step(), steps, repeats);
+    println!(
+        "root step cost: soil only {:.3} µs/step, soil + root ({} elements, {} touching grains, λ = {:.2e}) {:.3} µs/step: ratio {:.3}",
+        1e6 * t_soil,
+        growth.root.len(),
+        growth.root.last_touching,
+        growth.root.inertia_scale,
+        1e6 * t_root,
+        t_root / t_soil
+    );
     Ok(())
 }
