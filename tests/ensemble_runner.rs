@@ -318,7 +318,7 @@ fn a_failed_run_blocks_only_its_dependents_and_can_be_retried_alone() {
     let mut o = opts(&out, 2);
     o.retry = vec![failed[0].id.clone()];
     let r = run(&job, text, &runners(true), &o).unwrap();
-    assert_eq!((r.done, r.failed), (1, 0));
+    assert_eq!((r.done, r.failed), (1, 0), "{r:?} {:?}", merged(&out).unwrap());
     let r = run(&job, text, &runners(true), &opts(&out, 2)).unwrap();
     assert_eq!(r.done, 1);
     assert!(
@@ -408,7 +408,7 @@ fn bad_job_files_are_refused_with_exit_code_2() {
         .unwrap();
     let s = String::from_utf8_lossy(&o.stdout);
     assert!(
-        s.contains("375 runs: 15 packings, 30 penetrations, 330 growths"),
+        s.contains("189 runs: 9 packings, 18 penetrations, 162 growths"),
         "{s}"
     );
 }

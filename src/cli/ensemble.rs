@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 /// The built-in demo job (`rootdem run` without a job file).
 pub const DEMO_JOB: &str = include_str!("../../jobs/demo.toml");
 
-/// Particle-steps per second of one thread assumed by the cost estimate (BENCHMARKS.md order).
-pub const ASSUMED_RATE: f64 = 1.5e7;
+/// Particle-steps per second of one thread assumed by the cost estimate: the dense-packing
+/// benchmark with a root (BENCHMARKS.md: ~3.7e7 soil only, ×1/1.2 with a root).
+pub const ASSUMED_RATE: f64 = 3.0e7;
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -90,9 +91,7 @@ pub fn check(job: &Path) -> Result<()> {
         total / ASSUMED_RATE / 3600.0 / threads as f64
     );
     println!(
-        "cost model: packing = N × (t_fall + 2 min_phase_time + 0.25 s) / dt; penetration = {} × packing, growth = {} × packing (placeholders until those scenes exist)",
-        crate::ensemble::plan::PENETRATION_COST_FACTOR,
-        crate::ensemble::plan::GROWTH_COST_FACTOR
+        "cost model: N × T / dt with T = t_fall + 2 min_phase_time + 0.25 s (packing), travel depth / speed (penetration), 1.5 × travel depth / v_g (growth); travel depth = settled height − 3 d_max"
     );
     Ok(())
 }

@@ -145,10 +145,34 @@ pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
     Ok(d.soil.grains.len() as f64 * t / d.soil.dt)
 }
 
-/// Placeholder cost of a penetration test relative to its packing (until that scene exists).
-pub const PENETRATION_COST_FACTOR: f64 = 0.5;
-/// Placeholder cost of a growth run relative to its packing (until the root model exists).
-pub const GROWTH_COST_FACTOR: f64 = 2.0;
+/// Depth a rod or root travels in a packing of the job, m: the settled height
+/// h ≈ N π⟨d²⟩ / (4 Φ W) with Φ ≈ 0.82, less the 3 d_max bottom layer.
+fn travel_depth(job: &Job) -> f64 {
+    let d = &job.deposit;
+    let h = d.grains as f64 * std::f64::consts::PI * d.sizes().mean_square_diameter() / (4.0 * 0.82 * d.width());
+    (h - 3.0 * d.d_max_m).max(d.d_max_m)
+}
+
+/// Cost model of a penetration test, particle-steps: N × (travel depth / speed) / dt, with the
+/// packing's dt (the rod adds no faster mode).
+pub fn penetration_cost(job: &Job, beta: f64, packing_cost: f64, packing_time_s: f64) -> Result<f64> {
+    let p = job.penetrate_config(beta)?;
+    Ok(packing_cost * (travel_depth(job) / p.speed_m_s) / packing_time_s)
+}
+
+/// Cost model of a growth run, particle-steps: N × (1.5 × travel depth / v_g) / dt (a root's
+/// length runs from the depth, straight, to twice it, tortuous), at the packing's dt (the
+/// inertia scaling keeps the root's modes no faster than the soil's).
+pub fn growth_cost(job: &Job, beta: f64, kb: f64, packing_cost: f64, packing_time_s: f64) -> Result<f64> {
+    let g = job.grow_config(kb, beta)?;
+    Ok(packing_cost * (1.5 * travel_depth(job) / g.root.growth_rate_m_s) / packing_time_s)
+}
+
+/// Simulated time of a packing in the cost model, s.
+fn packing_time(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
+    let d = Deposit::new(job.deposit_config(seed, protocol))?;
+    Ok(d.fall_time_s + 2.0 * d.config.settle.min_phase_time_s + 0.25)
+}
 
 impl Plan {
     /// Enumerates the job's runs in the documented order.
@@ -158,6 +182,7 @@ impl Plan {
         let kbs = e.kb_n_m.expand();
         let mut tasks = Vec::new();
         let mut cost_cache: Option<f64> = None;
+        let mut t_pack = 1.0;
         for seed in e.seeds.expand() {
             for protocol in &e.protocols {
                 // Cost depends on the seed only weakly: compute it once for the first packing.
@@ -165,6 +190,7 @@ impl Plan {
                     Some(c) => c,
                     None => {
                         let c = packing_cost(job, seed, protocol)?;
+                        t_pack = packing_time(job, seed, protocol)?;
                         cost_cache = Some(c);
                         c
                     }
@@ -192,7 +218,7 @@ impl Plan {
                         },
                         deps: vec![p],
                         packing_id: pid.clone(),
-                        cost: cost * PENETRATION_COST_FACTOR,
+                        cost: penetration_cost(job, beta, cost, t_pack)?,
                     });
                     for &kb in &kbs {
                         tasks.push(Task {
@@ -205,7 +231,7 @@ impl Plan {
                             },
                             deps: vec![p, q],
                             packing_id: pid.clone(),
-                            cost: cost * GROWTH_COST_FACTOR,
+                            cost: growth_cost(job, beta, kb, cost, t_pack)?,
                         });
                     }
                 }
