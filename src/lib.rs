@@ -8,6 +8,7 @@
 //! - [`analysis`]: re-direction angles, shape parameter, statistics and fits.
 //! - [`error`]: the error type; user-input errors map to exit code 2.
 
+pub mod aggregate;
 pub mod analysis;
 pub mod cli;
 pub mod engine;

@@ -117,6 +117,10 @@ pub fn run(a: RunArgs) -> Result<()> {
         quiet: false,
     };
     let report = exec::run(&job, &text, &Runners::builtin(), &opts)?;
+    // Aggregate what is there (also after failures); shards leave it to the aggregation step.
+    if !report.interrupted && a.shard.is_none() {
+        aggregate(&a.out)?;
+    }
     if report.interrupted {
         eprintln!(
             "rootdem: stopped by a signal; active runs were checkpointed. Run the same command again to resume (exit code {EXIT_INTERRUPTED})."
@@ -190,8 +194,17 @@ pub fn status(a: StatusArgs) -> Result<()> {
     Ok(())
 }
 
-/// Writes DIR/summary.csv: one line per run with its status and, for packings, Φ and z.
+/// Writes DIR/summary.csv (one line per run with its status and, for packings, Φ and z), then
+/// DIR/aggregate.h5, DIR/figures, DIR/report.md and the runs' XDMF sidecars
+/// ([`crate::aggregate::aggregate`]).
 pub fn aggregate(dir: &Path) -> Result<()> {
+    summary_csv(dir)?;
+    crate::aggregate::aggregate(dir)?;
+    Ok(())
+}
+
+/// Writes DIR/summary.csv: one line per run with its status and, for packings, Φ and z.
+pub fn summary_csv(dir: &Path) -> Result<()> {
     let rows = folder_status(dir, None)?;
     let job = Job::load(&dir.join(exec::JOB_COPY))?;
     let plan = Plan::new(&job)?;

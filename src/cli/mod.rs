@@ -59,7 +59,8 @@ pub enum Command {
     },
     /// Show the runs of an output folder: done, running, failed, pending, with reasons.
     Status(ensemble::StatusArgs),
-    /// Collect the runs of an output folder into DIR/summary.csv (after all shards).
+    /// Collect the runs of an output folder (after all shards): summary.csv, aggregate.h5,
+    /// figures/, report.md, runs/<id>/growth.xmf.
     Aggregate {
         /// Output folder of `rootdem run`.
         dir: PathBuf,

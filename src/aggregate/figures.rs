@@ -1,0 +1,460 @@
+//! Figures of the aggregate (PNG and SVG, plotters): analogues of the paper's figures 2, 4, 5
+//! and 6. PNG text uses the DejaVu Sans font embedded from assets/fonts (Bitstream Vera
+//! licence, redistribution allowed; see assets/fonts/LICENSE-DejaVu.txt), so no system font is
+//! needed.
+
+use super::*;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+const W: u32 = 800;
+const H: u32 = 600;
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+fn color(i: usize) -> RGBColor {
+    const C: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(255, 127, 14),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(23, 190, 207),
+    ];
+    C[i % C.len()]
+}
+
+fn log_range(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+    if !(lo.is_finite() && hi > 0.0) {
+        return None;
+    }
+    let (lo, hi) = if hi / lo < 1.5 {
+        (lo / 2.0, hi * 2.0)
+    } else {
+        (lo, hi)
+    };
+    Some((lo / 1.5, hi * 1.5))
+}
+
+fn lin_range(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    if !lo.is_finite() {
+        return None;
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-3 * hi.abs().max(1.0));
+    Some((lo - pad, hi + pad))
+}
+
+fn fmt_g(x: f64) -> String {
+    if x == 0.0 || (1e-2..1e3).contains(&x.abs()) {
+        format!("{x:.3}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// Data of a figure, drawn identically on both backends.
+enum Fig<'a> {
+    Trajectories(&'a Collected, f64),
+    PTheta(&'a Collected, &'a Summary, f64, &'a str),
+    SvsKb(&'a Summary),
+    SvsKbLinear(&'a Collected, &'a Summary, f64),
+    Collapsed(&'a Summary, f64),
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Fig) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    match *fig {
+        Fig::Trajectories(c, beta) => {
+            let protocol = c
+                .protocols
+                .iter()
+                .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p));
+            let Some(protocol) = protocol else {
+                return Ok(());
+            };
+            let seed = c
+                .growth
+                .iter()
+                .filter(|g| g.beta == beta && &g.protocol == protocol)
+                .map(|g| g.seed)
+                .min()
+                .unwrap_or(0);
+            let mut runs: Vec<&GrowthRun> = c
+                .growth
+                .iter()
+                .filter(|g| g.beta == beta && &g.protocol == protocol && g.seed == seed)
+                .collect();
+            runs.sort_by(|a, b| a.kb_n_m.total_cmp(&b.kb_n_m));
+            let lines: Vec<Vec<(f64, f64)>> = runs
+                .iter()
+                .map(|g| {
+                    let x0 = g.line.first().map(|p| p[0]).unwrap_or(0.0);
+                    g.line
+                        .iter()
+                        .map(|p| {
+                            (
+                                (p[0] - x0) / g.mean_diameter_m,
+                                (p[1] - g.surface_y_m) / g.mean_diameter_m,
+                            )
+                        })
+                        .collect()
+                })
+                .collect();
+            let (x0, x1) = lin_range(lines.iter().flatten().map(|p| p.0)).unwrap_or((-1.0, 1.0));
+            let (y0, y1) = lin_range(lines.iter().flatten().map(|p| p.1)).unwrap_or((-1.0, 1.0));
+            let half = (x1 - x0).max(y1 - y0) * 0.5;
+            let xm = 0.5 * (x0 + x1);
+            let mut ch = ChartBuilder::on(root)
+                .caption(
+                    format!("Root trajectories, β = {beta}, {protocol}, seed {seed}"),
+                    ("sans-serif", 22),
+                )
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d(xm - half..xm + half, y1 - 2.0 * half..y1)?;
+            ch.configure_mesh()
+                .x_desc("x / ⟨d⟩ (from the root's start)")
+                .y_desc("(y − y_surface) / ⟨d⟩")
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            for (i, (g, l)) in runs.iter().zip(&lines).enumerate() {
+                let col = color(i);
+                ch.draw_series(LineSeries::new(l.clone(), col.stroke_width(2)))?
+                    .label(format!(
+                        "K_b = {} N m{}",
+                        fmt_g(g.kb_n_m),
+                        if g.emerged { " (emerged)" } else { "" }
+                    ))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+            }
+            ch.configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
+        }
+        Fig::PTheta(_c, s, beta, protocol) => {
+            let cells: Vec<&Cell> = s
+                .cells
+                .iter()
+                .filter(|k| k.beta == beta && k.protocol == protocol && k.theta_count > 0)
+                .collect();
+            let e = &s.hist_edges_rad;
+            let centres: Vec<f64> = e.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+            let ymax = cells
+                .iter()
+                .flat_map(|k| k.hist_density.iter().copied())
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max)
+                .max(0.1)
+                * 1.1;
+            let mut ch = ChartBuilder::on(root)
+                .caption(
+                    format!("P(θ), β = {beta}, {protocol} (pooled over seeds)"),
+                    ("sans-serif", 22),
+                )
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d(e[0]..e[e.len() - 1], 0.0..ymax)?;
+            ch.configure_mesh()
+                .x_desc("θ (rad)")
+                .y_desc("P(θ) (1/rad)")
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            for (i, k) in cells.iter().enumerate() {
+                let col = color(i);
+                let pts: Vec<(f64, f64)> = centres
+                    .iter()
+                    .copied()
+                    .zip(k.hist_density.iter().copied())
+                    .collect();
+                ch.draw_series(LineSeries::new(pts, col.stroke_width(2)))?
+                    .label(format!(
+                        "K_b = {} N m ({} θ)",
+                        fmt_g(k.kb_n_m),
+                        k.theta_count
+                    ))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+            }
+            ch.configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
+        }
+        Fig::SvsKb(s) => {
+            let curves: Vec<&Curve> = s
+                .curves
+                .iter()
+                .filter(|c| c.protocol != COLLAPSED && !c.x.is_empty())
+                .collect();
+            log_log(
+                root,
+                "S against K_b (error bars: bootstrap over seeds; lines: power-law fits below K_b*)",
+                "K_b (N m/rad)",
+                &curves,
+                |c| format!("β = {}, {}", c.beta, c.protocol),
+                None,
+            )?;
+        }
+        Fig::SvsKbLinear(c, s, beta) => {
+            let curves: Vec<&Curve> = s
+                .curves
+                .iter()
+                .filter(|k| k.beta == beta && k.protocol != COLLAPSED && !k.x.is_empty())
+                .collect();
+            let Some((x0, x1)) = log_range(curves.iter().flat_map(|k| k.x.iter().copied())) else {
+                return Ok(());
+            };
+            let ymax = curves
+                .iter()
+                .flat_map(|k| k.s_hi.iter().chain(&k.s))
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max)
+                * 1.1;
+            let mut ch = ChartBuilder::on(root)
+                .caption(
+                    format!("(a) S against K_b for each Φ, β = {beta}"),
+                    ("sans-serif", 22),
+                )
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d((x0..x1).log_scale(), 0.0..ymax.max(0.1))?;
+            ch.configure_mesh()
+                .x_desc("K_b (N m/rad)")
+                .y_desc("S (rad)")
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            for (i, k) in curves.iter().enumerate() {
+                let col = color(i);
+                let phi = nan_mean(
+                    c.packings
+                        .iter()
+                        .filter(|p| p.protocol == k.protocol)
+                        .map(|p| p.packing_fraction),
+                );
+                let pts: Vec<(f64, f64)> = k.x.iter().copied().zip(k.s.iter().copied()).collect();
+                ch.draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
+                    .label(format!("{} (Φ = {:.3})", k.protocol, phi))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+                ch.draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))?;
+                ch.draw_series((0..k.x.len()).filter(|&j| k.s_lo[j].is_finite()).map(|j| {
+                    ErrorBar::new_vertical(k.x[j], k.s_lo[j], k.s[j], k.s_hi[j], col.filled(), 8)
+                }))?;
+            }
+            ch.configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
+        }
+        Fig::Collapsed(s, beta) => {
+            let mut curves: Vec<Curve> = s
+                .curves
+                .iter()
+                .filter(|k| k.beta == beta && k.protocol != COLLAPSED && !k.x.is_empty())
+                .cloned()
+                .collect();
+            for k in curves.iter_mut() {
+                let hd = k.h_d;
+                k.x.iter_mut().for_each(|x| *x /= hd);
+                k.gamma_fit = None;
+            }
+            let collapsed = s
+                .curves
+                .iter()
+                .find(|k| k.beta == beta && k.protocol == COLLAPSED);
+            let refs: Vec<&Curve> = curves.iter().collect();
+            log_log(
+                root,
+                &format!("(b) S against K_b/(H⟨d⟩), β = {beta} (line: fit of all Φ)"),
+                "K_b / (H⟨d⟩)",
+                &refs,
+                |c| c.protocol.clone(),
+                collapsed,
+            )?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Log-log S curves with error bars and the fits of each curve (and optionally a pooled fit).
+fn log_log<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    xdesc: &str,
+    curves: &[&Curve],
+    label: impl Fn(&Curve) -> String,
+    pooled: Option<&Curve>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let Some((x0, x1)) = log_range(curves.iter().flat_map(|k| k.x.iter().copied()).chain([1.0]))
+    else {
+        return Ok(());
+    };
+    let Some((y0, y1)) = log_range(
+        curves
+            .iter()
+            .flat_map(|k| k.s.iter().chain(&k.s_lo).chain(&k.s_hi))
+            .copied(),
+    ) else {
+        return Ok(());
+    };
+    let mut ch = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 18))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+    ch.configure_mesh()
+        .x_desc(xdesc)
+        .y_desc("S (rad)")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    let fit_line = |k: &Curve| -> Option<Vec<(f64, f64)>> {
+        let f = k.gamma_fit?;
+        let lo = k.x.first().copied()?;
+        let hi = k.gamma_x_max.min(k.x.last().copied()?);
+        Some(
+            (0..=20)
+                .map(|i| {
+                    let x = lo * (hi / lo).powf(i as f64 / 20.0);
+                    (x, f.predict(x))
+                })
+                .collect(),
+        )
+    };
+    for (i, k) in curves.iter().enumerate() {
+        let col = color(i);
+        let pts: Vec<(f64, f64)> = k.x.iter().copied().zip(k.s.iter().copied()).collect();
+        let g = k
+            .gamma_fit
+            .map(|g| {
+                let (lo, hi) = g.gamma_ci(LEVEL);
+                format!(": γ = {:.3} [{:.2}, {:.2}]", g.gamma, lo, hi)
+            })
+            .unwrap_or_default();
+        ch.draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))?
+            .label(format!("{}{g}", label(k)))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+        ch.draw_series(
+            (0..k.x.len())
+                .filter(|&j| k.s_lo[j] > 0.0 && k.s_hi[j].is_finite())
+                .map(|j| {
+                    ErrorBar::new_vertical(k.x[j], k.s_lo[j], k.s[j], k.s_hi[j], col.filled(), 8)
+                }),
+        )?;
+        if let Some(l) = fit_line(k) {
+            ch.draw_series(LineSeries::new(l, col.stroke_width(2)))?;
+        }
+    }
+    if let Some(p) = pooled
+        && let Some(l) = fit_line(p)
+    {
+        let g = p.gamma_fit.unwrap();
+        let (lo, hi) = g.gamma_ci(LEVEL);
+        ch.draw_series(LineSeries::new(l, BLACK.stroke_width(2)))?
+            .label(format!("all Φ: γ = {:.3} [{:.2}, {:.2}]", g.gamma, lo, hi))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        ch.draw_series(LineSeries::new(
+            vec![(1.0, y0), (1.0, y1)],
+            RGBColor(150, 150, 150).stroke_width(1),
+        ))?;
+    }
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    Ok(())
+}
+
+fn both(dir: &Path, stem: &str, fig: &Fig) -> Result<String> {
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    let e = |e: Box<dyn std::error::Error>| Error::Other(format!("figure {stem}: {e}"));
+    {
+        let root = BitMapBackend::new(&png, (W, H)).into_drawing_area();
+        draw(&root, fig).map_err(e)?;
+    }
+    {
+        let root = SVGBackend::new(&svg, (W, H)).into_drawing_area();
+        draw(&root, fig).map_err(e)?;
+    }
+    Ok(stem.to_string())
+}
+
+/// Writes the figures into `dir`; returns their stems (each has a .png and a .svg).
+pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<String>> {
+    register_font();
+    std::fs::create_dir_all(dir)?;
+    let mut out = Vec::new();
+    if c.growth.is_empty() {
+        return Ok(out);
+    }
+    let tag = |b: f64| format!("b{b}");
+    for &beta in &c.betas {
+        if !c.growth.iter().any(|g| g.beta == beta) {
+            continue;
+        }
+        out.push(both(
+            dir,
+            &format!("fig2_trajectories_{}", tag(beta)),
+            &Fig::Trajectories(c, beta),
+        )?);
+        for p in &c.protocols {
+            if c.growth.iter().any(|g| g.beta == beta && &g.protocol == p) {
+                out.push(both(
+                    dir,
+                    &format!("fig4_p_theta_{}_{p}", tag(beta)),
+                    &Fig::PTheta(c, s, beta, p),
+                )?);
+            }
+        }
+    }
+    out.push(both(dir, "fig5_s_vs_kb", &Fig::SvsKb(s))?);
+    for &beta in &c.betas {
+        if !c.growth.iter().any(|g| g.beta == beta) {
+            continue;
+        }
+        out.push(both(
+            dir,
+            &format!("fig6a_s_vs_kb_{}", tag(beta)),
+            &Fig::SvsKbLinear(c, s, beta),
+        )?);
+        out.push(both(
+            dir,
+            &format!("fig6b_s_vs_kb_over_hd_{}", tag(beta)),
+            &Fig::Collapsed(s, beta),
+        )?);
+    }
+    Ok(out)
+}

@@ -1,0 +1,623 @@
+//! Aggregation of an ensemble output folder (`rootdem aggregate DIR`, also run at the end of
+//! `rootdem run`): per-run re-direction angles from each growth file's final centre line,
+//! per-cell (β, protocol, K_b) statistics over seeds, per-curve (β, protocol) fits of S against
+//! K_b, the H⟨d⟩ collapse, and the outputs DIR/aggregate.h5, DIR/figures/*.{png,svg},
+//! DIR/report.md and one XDMF sidecar per growth run. Layout in data_schema.md.
+//!
+//! Decisions (also in data_schema.md and the report):
+//! - θ_i are recomputed here from /root/elements of the growth file (the run files are not
+//!   changed): the centre line without the fixed first element, windows of ⟨d⟩ = the number
+//!   mean of the outer grain diameters (/run/mean_diameter_m).
+//! - Runs whose stop_reason is `emerged` (the root grew back out through the soil surface) are
+//!   kept: their centre line is cut where it first crosses the surface from below (linear
+//!   interpolation), and θ comes from the in-soil part only. The emerged fraction is reported
+//!   per cell; the whole-line S of the growth file is kept beside it for comparison.
+//! - A run counts only when its manifest entry is `done` and its file reads; everything else
+//!   of the plan is listed as missing with its status and reason.
+
+pub mod figures;
+pub mod report;
+pub mod write;
+pub mod xdmf;
+
+use crate::analysis::fit::{PowerLawFit, TwoRegimeFit, collapse_quality, power_law_fit};
+use crate::analysis::shape::{mean, redirection_angles, shape_parameter, tortuosity};
+use crate::analysis::stats::{bootstrap_ci, density, histogram, mean_std_err};
+use crate::ensemble::job::fnv1a;
+use crate::ensemble::manifest::{Entry, Status, merged};
+use crate::ensemble::plan::{Plan, TaskKind};
+use crate::ensemble::{Job, exec};
+use crate::error::{Error, Result};
+use crate::storage::h5util::{read_attr_f64, read_attr_str, read_flat, read_vec2};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Confidence level of every interval in the aggregate (bootstrap over seeds, Student-t on fits,
+/// profile interval of the break).
+pub const LEVEL: f64 = 0.95;
+/// Bootstrap resamples of the seeds of a cell.
+pub const RESAMPLES: usize = 2000;
+/// Bins of the P(θ) histograms over [−π, π].
+pub const THETA_BINS: usize = 36;
+/// Name of the pooled, K_b/(H⟨d⟩)-normalised curve of a β in the curve table.
+pub const COLLAPSED: &str = "collapsed";
+
+/// One finished growth run, as read and re-analysed.
+#[derive(Clone, Debug)]
+pub struct GrowthRun {
+    pub id: String,
+    pub seed: u64,
+    pub protocol: String,
+    pub beta: f64,
+    pub kb_n_m: f64,
+    pub stop_reason: String,
+    /// The line was cut at the soil surface (stop_reason `emerged`, or any crossing).
+    pub emerged: bool,
+    /// Grown centre line (without the fixed element), in-soil part, m.
+    pub line: Vec<[f64; 2]>,
+    pub surface_y_m: f64,
+    /// Window ⟨d⟩ (number mean of outer diameters), m.
+    pub mean_diameter_m: f64,
+    pub theta_rad: Vec<f64>,
+    pub theta_mean_rad: f64,
+    pub shape_parameter_rad: f64,
+    /// S of the whole grown line, as stored in the growth file's /results.
+    pub shape_parameter_file_rad: f64,
+    pub tortuosity: f64,
+    pub tip_axial_mean_n: f64,
+    pub tip_axial_max_n: f64,
+    pub tip_lateral_rms_n: f64,
+    /// H of the run's penetration test (its file, else the growth file's copy), N.
+    pub h_n: f64,
+    pub wall_time_s: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct PackingRun {
+    pub id: String,
+    pub seed: u64,
+    pub protocol: String,
+    pub packing_fraction: f64,
+    pub mean_diameter_m: f64,
+    pub wall_time_s: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct PenetrationRun {
+    pub id: String,
+    pub seed: u64,
+    pub protocol: String,
+    pub beta: f64,
+    pub h_n: f64,
+    pub h_stderr_n: f64,
+    pub mean_diameter_m: f64,
+    pub wall_time_s: f64,
+}
+
+/// A planned run that is not (usable and) done.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MissingRun {
+    pub id: String,
+    pub kind: String,
+    pub status: String,
+    pub reason: String,
+}
+
+/// Everything read from a folder.
+#[derive(Clone, Debug, Default)]
+pub struct Collected {
+    pub planned: usize,
+    pub seeds: Vec<u64>,
+    pub protocols: Vec<String>,
+    pub betas: Vec<f64>,
+    pub kbs: Vec<f64>,
+    pub growth: Vec<GrowthRun>,
+    pub packings: Vec<PackingRun>,
+    pub penetrations: Vec<PenetrationRun>,
+    pub missing: Vec<MissingRun>,
+}
+
+/// Statistics of one (β, protocol, K_b) cell over its seeds.
+#[derive(Clone, Debug)]
+pub struct Cell {
+    pub beta: f64,
+    pub protocol: String,
+    pub kb_n_m: f64,
+    /// Indices into `Collected::growth`.
+    pub runs: Vec<usize>,
+    pub seeds_planned: usize,
+    pub emerged: usize,
+    pub theta_count: usize,
+    pub theta_mean_rad: f64,
+    /// S of the pooled θ of all seeds, with its bootstrap interval over seeds.
+    pub s_rad: f64,
+    pub s_lo_rad: f64,
+    pub s_hi_rad: f64,
+    /// Mean and standard error over seeds of the per-run S.
+    pub s_seed_mean_rad: f64,
+    pub s_seed_stderr_rad: f64,
+    pub hist_counts: Vec<u64>,
+    pub hist_density: Vec<f64>,
+    /// θ outside [−π, π] (not in the histogram).
+    pub hist_outside: u64,
+    pub h_mean_n: f64,
+    pub mean_diameter_m: f64,
+    /// Mean over the cell's packings of H⟨d⟩, N m.
+    pub h_d_n_m: f64,
+    pub packing_fraction_mean: f64,
+    pub kb_over_h_d: f64,
+    pub tortuosity_mean: f64,
+    pub tip_axial_mean_n: f64,
+}
+
+/// Fits of one S curve: (β, protocol) against K_b, or (β, collapsed) against K_b/(H⟨d⟩).
+#[derive(Clone, Debug)]
+pub struct Curve {
+    pub beta: f64,
+    pub protocol: String,
+    /// K_b (N m) or K_b/(H⟨d⟩) (1) for the collapsed curve.
+    pub x: Vec<f64>,
+    pub s: Vec<f64>,
+    pub s_lo: Vec<f64>,
+    pub s_hi: Vec<f64>,
+    /// H⟨d⟩ of the curve (mean over its cells), N m; 1 for the collapsed curve.
+    pub h_d: f64,
+    pub two_regime: Option<TwoRegimeFit>,
+    pub gamma_fit: Option<PowerLawFit>,
+    /// x of the points used by the γ fit: all x ≤ this.
+    pub gamma_x_max: f64,
+    pub gamma_points: usize,
+    pub gamma_regime: String,
+}
+
+/// Collapse measure of one β's protocol curves ([`collapse_quality`]; smaller = better).
+#[derive(Clone, Debug)]
+pub struct Collapse {
+    pub beta: f64,
+    pub curves: usize,
+    pub normalized: f64,
+    pub raw: f64,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Summary {
+    pub cells: Vec<Cell>,
+    pub curves: Vec<Curve>,
+    pub collapses: Vec<Collapse>,
+    pub hist_edges_rad: Vec<f64>,
+}
+
+/// The grown centre line of a growth file's final root (element bases 1..n and the tip), m.
+pub fn grown_centre_line(base: &[[f64; 2]], end: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut line: Vec<[f64; 2]> = base.iter().skip(1).copied().collect();
+    if let Some(t) = end.last()
+        && !base.is_empty()
+    {
+        line.push(*t);
+    }
+    line
+}
+
+/// The part of `line` before it first crosses `surface_y` upwards after having been below it
+/// (cut at the crossing by linear interpolation), and whether it was cut.
+pub fn in_soil_part(line: &[[f64; 2]], surface_y: f64) -> (Vec<[f64; 2]>, bool) {
+    let mut below = false;
+    for (i, p) in line.iter().enumerate() {
+        if p[1] < surface_y {
+            below = true;
+        } else if below && p[1] > surface_y && i > 0 {
+            let a = line[i - 1];
+            let t = (surface_y - a[1]) / (p[1] - a[1]);
+            let mut out = line[..i].to_vec();
+            out.push([a[0] + t * (p[0] - a[0]), surface_y]);
+            return (out, true);
+        }
+    }
+    (line.to_vec(), false)
+}
+
+fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
+    let path = dir.join(rel);
+    let f = crate::storage::soil_file::open_checked(&path, &["growth"])?;
+    let el = f.group("root/elements")?;
+    let n = crate::storage::h5util::read_attr_u64(&el, "count")? as usize;
+    let base = read_vec2(&el, "base", n)?;
+    let end = read_vec2(&el, "end", n)?;
+    let run = f.group("run")?;
+    let res = f.group("results")?;
+    let root = f.group("root")?;
+    let surface = read_attr_f64(&run, "surface_y_m")?;
+    let d = read_attr_f64(&run, "mean_diameter_m")?;
+    let stop = read_attr_str(&run, "stop_reason")?;
+    let full = grown_centre_line(&base, &end);
+    let (line, cut) = in_soil_part(&full, surface);
+    let theta = redirection_angles(&line, d);
+    let tf = f.group("tip_force")?;
+    let lateral: Vec<f64> = read_flat(&tf, "lateral", &[usize::MAX])?;
+    let axial: Vec<f64> = read_flat(&tf, "axial", &[usize::MAX])?;
+    let rms = if lateral.is_empty() {
+        f64::NAN
+    } else {
+        (lateral.iter().map(|v| v * v).sum::<f64>() / lateral.len() as f64).sqrt()
+    };
+    Ok(GrowthRun {
+        id: String::new(),
+        seed: 0,
+        protocol: String::new(),
+        beta: read_attr_f64(&root, "beta")?,
+        kb_n_m: read_attr_f64(&root, "kb_n_m")?,
+        emerged: cut || stop == "emerged",
+        stop_reason: stop,
+        surface_y_m: surface,
+        mean_diameter_m: d,
+        theta_mean_rad: mean(&theta),
+        shape_parameter_rad: shape_parameter(&theta),
+        shape_parameter_file_rad: read_attr_f64(&res, "shape_parameter_rad").unwrap_or(f64::NAN),
+        tortuosity: if line.len() > 1 {
+            tortuosity(&line)
+        } else {
+            f64::NAN
+        },
+        tip_axial_mean_n: mean(&axial),
+        tip_axial_max_n: axial.iter().cloned().fold(f64::NAN, f64::max),
+        tip_lateral_rms_n: rms,
+        h_n: read_attr_f64(&res, "penetration_resistance_n").unwrap_or(f64::NAN),
+        wall_time_s: read_attr_f64(&run, "wall_time_s").unwrap_or(f64::NAN),
+        theta_rad: theta,
+        line,
+    })
+}
+
+fn result_f64(f: &hdf5::File, name: &str) -> Result<f64> {
+    crate::storage::soil_file::read_result_f64(f, name)
+        .ok_or_else(|| Error::Other(format!("no /results/{name}")))
+}
+
+fn push_unique<T: PartialEq + Clone>(v: &mut Vec<T>, x: &T) {
+    if !v.contains(x) {
+        v.push(x.clone());
+    }
+}
+
+/// Reads every planned run of the folder (its job.toml and merged manifests).
+pub fn collect(dir: &Path) -> Result<Collected> {
+    let job_path = dir.join(exec::JOB_COPY);
+    if !job_path.exists() {
+        return Err(Error::input(
+            "DIR",
+            dir.display(),
+            "must be an output folder of rootdem run (no job.toml in it)",
+        ));
+    }
+    let plan = Plan::new(&Job::load(&job_path)?)?;
+    let entries: BTreeMap<String, Entry> = merged(dir)?;
+    let mut c = Collected {
+        planned: plan.tasks.len(),
+        ..Default::default()
+    };
+    for t in &plan.tasks {
+        let e = entries.get(&t.id);
+        let (seed, protocol) = match &t.kind {
+            TaskKind::Packing { seed, protocol }
+            | TaskKind::Penetration { seed, protocol, .. }
+            | TaskKind::Growth { seed, protocol, .. } => (*seed, protocol.clone()),
+        };
+        push_unique(&mut c.seeds, &seed);
+        push_unique(&mut c.protocols, &protocol);
+        if let TaskKind::Growth { beta, kb_n_m, .. } = &t.kind {
+            push_unique(&mut c.betas, beta);
+            push_unique(&mut c.kbs, kb_n_m);
+        }
+        let missing = |status: &str, reason: String| MissingRun {
+            id: t.id.clone(),
+            kind: t.kind_name().into(),
+            status: status.into(),
+            reason,
+        };
+        let Some(e) = e.filter(|e| e.status == Status::Done) else {
+            let (s, r) = e
+                .map(|e| (e.status.name(), e.reason.clone()))
+                .unwrap_or(("pending", "not started".into()));
+            c.missing.push(missing(s, r));
+            continue;
+        };
+        let Some(rel) = e.outputs.first() else {
+            c.missing.push(missing(
+                "unreadable",
+                "done but lists no output file".into(),
+            ));
+            continue;
+        };
+        let wall = e.wall_time_s;
+        let read: Result<()> = (|| {
+            match &t.kind {
+                TaskKind::Packing { .. } => {
+                    let f = crate::storage::soil_file::open_checked(&dir.join(rel), &["packing"])?;
+                    c.packings.push(PackingRun {
+                        id: t.id.clone(),
+                        seed,
+                        protocol: protocol.clone(),
+                        packing_fraction: result_f64(&f, "packing_fraction")?,
+                        mean_diameter_m: result_f64(&f, "mean_diameter_m").unwrap_or(f64::NAN),
+                        wall_time_s: wall,
+                    });
+                }
+                TaskKind::Penetration { beta, .. } => {
+                    let f =
+                        crate::storage::soil_file::open_checked(&dir.join(rel), &["penetration"])?;
+                    c.penetrations.push(PenetrationRun {
+                        id: t.id.clone(),
+                        seed,
+                        protocol: protocol.clone(),
+                        beta: *beta,
+                        h_n: result_f64(&f, "penetration_resistance_n")?,
+                        h_stderr_n: result_f64(&f, "penetration_resistance_stderr_n")
+                            .unwrap_or(f64::NAN),
+                        mean_diameter_m: result_f64(&f, "mean_diameter_m")?,
+                        wall_time_s: wall,
+                    });
+                }
+                TaskKind::Growth { beta, kb_n_m, .. } => {
+                    let mut g = read_growth_run(dir, rel)?;
+                    g.id = t.id.clone();
+                    g.seed = seed;
+                    g.protocol = protocol.clone();
+                    g.beta = *beta;
+                    g.kb_n_m = *kb_n_m;
+                    g.wall_time_s = wall;
+                    c.growth.push(g);
+                }
+            }
+            Ok(())
+        })();
+        if let Err(err) = read {
+            c.missing.push(missing("unreadable", err.to_string()));
+        }
+    }
+    // H from the penetration file of the same (seed, protocol, β) when it is there.
+    for g in c.growth.iter_mut() {
+        if let Some(p) = c
+            .penetrations
+            .iter()
+            .find(|p| p.seed == g.seed && p.protocol == g.protocol && p.beta == g.beta)
+        {
+            g.h_n = p.h_n;
+        }
+    }
+    Ok(c)
+}
+
+fn nan_mean(v: impl Iterator<Item = f64>) -> f64 {
+    let x: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    mean(&x)
+}
+
+/// S of the pooled θ of `runs`, with a percentile-bootstrap interval over runs (seeds).
+pub fn pooled_s_ci(thetas: &[&[f64]], level: f64, resamples: usize, seed: u64) -> (f64, f64, f64) {
+    let idx: Vec<f64> = (0..thetas.len()).map(|i| i as f64).collect();
+    let stat = |sel: &[f64]| {
+        let pooled: Vec<f64> = sel
+            .iter()
+            .flat_map(|&i| thetas[i as usize].iter().copied())
+            .collect();
+        shape_parameter(&pooled)
+    };
+    bootstrap_ci(&idx, stat, level, resamples, seed)
+}
+
+fn fit_curve(
+    beta: f64,
+    protocol: &str,
+    pts: Vec<(f64, f64, f64, f64)>,
+    h_d: f64,
+    hd_name: &str,
+) -> Curve {
+    let mut pts: Vec<_> = pts
+        .into_iter()
+        .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.1.is_finite())
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let s: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let two = crate::analysis::fit::two_regime_fit_with_level(&x, &s, LEVEL);
+    let (x_max, regime) = match &two {
+        Some(t) => (
+            t.x_break,
+            "x <= break of the two-regime fit (K_b*)".to_string(),
+        ),
+        None => (
+            h_d,
+            format!("x <= {hd_name} (two-regime fit needs >= 5 points with >= 4 distinct x)"),
+        ),
+    };
+    let sel: Vec<usize> = (0..x.len())
+        .filter(|&i| x[i] <= x_max * (1.0 + 1e-9))
+        .collect();
+    let fx: Vec<f64> = sel.iter().map(|&i| x[i]).collect();
+    let fy: Vec<f64> = sel.iter().map(|&i| s[i]).collect();
+    Curve {
+        beta,
+        protocol: protocol.into(),
+        s_lo: pts.iter().map(|p| p.2).collect(),
+        s_hi: pts.iter().map(|p| p.3).collect(),
+        x,
+        s,
+        h_d,
+        two_regime: two,
+        gamma_fit: power_law_fit(&fx, &fy),
+        gamma_x_max: x_max,
+        gamma_points: fx.len(),
+        gamma_regime: regime,
+    }
+}
+
+/// Cell statistics, curve fits and collapse measures.
+pub fn summarize(c: &Collected) -> Summary {
+    let (edges, _) = histogram(&[], -std::f64::consts::PI, std::f64::consts::PI, THETA_BINS);
+    let mut sum = Summary {
+        hist_edges_rad: edges.clone(),
+        ..Default::default()
+    };
+    for &beta in &c.betas {
+        for protocol in &c.protocols {
+            for &kb in &c.kbs {
+                let runs: Vec<usize> = (0..c.growth.len())
+                    .filter(|&i| {
+                        let g = &c.growth[i];
+                        g.beta == beta && &g.protocol == protocol && g.kb_n_m == kb
+                    })
+                    .collect();
+                let thetas: Vec<&[f64]> = runs
+                    .iter()
+                    .map(|&i| c.growth[i].theta_rad.as_slice())
+                    .collect();
+                let pooled: Vec<f64> = thetas.iter().flat_map(|t| t.iter().copied()).collect();
+                let key = format!("cell beta={beta:.16e} protocol={protocol} kb={kb:.16e}");
+                let (s, lo, hi) = if runs.is_empty() {
+                    (f64::NAN, f64::NAN, f64::NAN)
+                } else {
+                    pooled_s_ci(&thetas, LEVEL, RESAMPLES, fnv1a(key.as_bytes()))
+                };
+                let per_run_s: Vec<f64> = runs
+                    .iter()
+                    .map(|&i| c.growth[i].shape_parameter_rad)
+                    .filter(|s| s.is_finite())
+                    .collect();
+                let (sm, se) = mean_std_err(&per_run_s);
+                let (_, counts) = histogram(&pooled, edges[0], edges[THETA_BINS], THETA_BINS);
+                let inside: usize = counts.iter().sum();
+                let g =
+                    |f: &dyn Fn(&GrowthRun) -> f64| nan_mean(runs.iter().map(|&i| f(&c.growth[i])));
+                let h_d = g(&|r| r.h_n * r.mean_diameter_m);
+                let phi = nan_mean(
+                    c.packings
+                        .iter()
+                        .filter(|p| {
+                            &p.protocol == protocol
+                                && runs.iter().any(|&i| c.growth[i].seed == p.seed)
+                        })
+                        .map(|p| p.packing_fraction),
+                );
+                sum.cells.push(Cell {
+                    beta,
+                    protocol: protocol.clone(),
+                    kb_n_m: kb,
+                    seeds_planned: c.seeds.len(),
+                    emerged: runs.iter().filter(|&&i| c.growth[i].emerged).count(),
+                    theta_count: pooled.len(),
+                    theta_mean_rad: mean(&pooled),
+                    s_rad: s,
+                    s_lo_rad: lo,
+                    s_hi_rad: hi,
+                    s_seed_mean_rad: sm,
+                    s_seed_stderr_rad: se,
+                    hist_density: density(&edges, &counts),
+                    hist_counts: counts.iter().map(|&k| k as u64).collect(),
+                    hist_outside: (pooled.len() - inside) as u64,
+                    h_mean_n: g(&|r| r.h_n),
+                    mean_diameter_m: g(&|r| r.mean_diameter_m),
+                    h_d_n_m: h_d,
+                    packing_fraction_mean: phi,
+                    kb_over_h_d: kb / h_d,
+                    tortuosity_mean: g(&|r| r.tortuosity),
+                    tip_axial_mean_n: g(&|r| r.tip_axial_mean_n),
+                    runs,
+                });
+            }
+        }
+    }
+    for &beta in &c.betas {
+        let mut norm_curves = Vec::new();
+        let mut raw_curves = Vec::new();
+        let mut pooled = Vec::new();
+        for protocol in &c.protocols {
+            let cells: Vec<&Cell> = sum
+                .cells
+                .iter()
+                .filter(|k| k.beta == beta && &k.protocol == protocol && !k.runs.is_empty())
+                .collect();
+            if cells.is_empty() {
+                continue;
+            }
+            let h_d = nan_mean(cells.iter().map(|k| k.h_d_n_m));
+            let pts: Vec<_> = cells
+                .iter()
+                .map(|k| (k.kb_n_m, k.s_rad, k.s_lo_rad, k.s_hi_rad))
+                .collect();
+            raw_curves.push((
+                cells.iter().map(|k| k.kb_n_m).collect::<Vec<_>>(),
+                cells.iter().map(|k| k.s_rad).collect::<Vec<_>>(),
+            ));
+            norm_curves.push((
+                cells.iter().map(|k| k.kb_n_m / h_d).collect::<Vec<_>>(),
+                cells.iter().map(|k| k.s_rad).collect::<Vec<_>>(),
+            ));
+            pooled.extend(
+                cells
+                    .iter()
+                    .map(|k| (k.kb_n_m / h_d, k.s_rad, k.s_lo_rad, k.s_hi_rad)),
+            );
+            sum.curves
+                .push(fit_curve(beta, protocol, pts, h_d, "H<d> of the curve"));
+        }
+        if !pooled.is_empty() {
+            sum.curves
+                .push(fit_curve(beta, COLLAPSED, pooled, 1.0, "1 (K_b = H<d>)"));
+        }
+        sum.collapses.push(Collapse {
+            beta,
+            curves: norm_curves.len(),
+            normalized: collapse_quality(&norm_curves),
+            raw: collapse_quality(&raw_curves),
+        });
+    }
+    sum
+}
+
+/// `rootdem aggregate DIR`: reads the folder, writes aggregate.h5, figures, report.md, XDMF
+/// sidecars and (as before) summary.csv; prints what is missing.
+pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
+    let c = collect(dir)?;
+    let s = summarize(&c);
+    write::write_aggregate(&dir.join("aggregate.h5"), &c, &s)?;
+    let figs = figures::write_figures(&dir.join("figures"), &c, &s)?;
+    for g in &c.growth {
+        xdmf::write_growth_xdmf(&dir.join("runs").join(&g.id))?;
+    }
+    report::write_report(dir, &c, &s, &figs)?;
+    println!(
+        "{}: {} of {} planned runs usable, {} missing",
+        dir.join("aggregate.h5").display(),
+        c.planned - c.missing.len(),
+        c.planned,
+        c.missing.len()
+    );
+    for m in &c.missing {
+        println!("  missing {} ({}): {} {}", m.id, m.kind, m.status, m.reason);
+    }
+    Ok((c, s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_soil_cut_at_surface() {
+        let line = vec![[0.0, 1.0], [0.0, -1.0], [1.0, -1.0], [1.0, 1.0], [2.0, 2.0]];
+        let (cut, was) = in_soil_part(&line, 0.0);
+        assert!(was);
+        assert_eq!(cut, vec![[0.0, 1.0], [0.0, -1.0], [1.0, -1.0], [1.0, 0.0]]);
+        let (all, was) = in_soil_part(&line[..3], 0.0);
+        assert!(!was);
+        assert_eq!(all.len(), 3);
+    }
+
+    #[test]
+    fn pooled_bootstrap_of_identical_seeds_is_degenerate() {
+        let a = [0.1, -0.1, 0.2];
+        let (s, lo, hi) = pooled_s_ci(&[&a, &a, &a], 0.95, 200, 1);
+        assert!((s - shape_parameter(&a)).abs() < 1e-15);
+        assert!((lo - s).abs() < 1e-15 && (hi - s).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,619 @@
+//! DIR/aggregate.h5: flat tables (one 1-D dataset per column) so that h5py / pandas read them
+//! directly. Layout in data_schema.md ("Aggregate file").
+
+use super::*;
+use crate::storage::h5util::{attr_f64, attr_str, attr_u64, dataset, dataset_f64};
+use crate::storage::soil_file::write_header;
+use hdf5::Group;
+use hdf5::types::VarLenUnicode;
+
+fn strings(g: &Group, name: &str, v: &[String], desc: &str) -> Result<()> {
+    let data: Vec<VarLenUnicode> = v
+        .iter()
+        .map(|s| s.parse().map_err(|e| Error::Other(format!("{name}: {e}"))))
+        .collect::<Result<_>>()?;
+    dataset(g, name, &[data.len()], &data, "1", desc)
+}
+
+fn col(g: &Group, name: &str, v: Vec<f64>, units: &str, desc: &str) -> Result<()> {
+    dataset_f64(g, name, &v, units, desc)
+}
+
+fn ucol(g: &Group, name: &str, v: Vec<u64>, desc: &str) -> Result<()> {
+    dataset(g, name, &[v.len()], &v, "1", desc)
+}
+
+fn opt(v: Option<f64>) -> f64 {
+    v.unwrap_or(f64::NAN)
+}
+
+pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
+    crate::storage::atomic::write_hdf5_atomically(path, |f| {
+        write_header(f, "aggregate")?;
+        attr_str(f, "source", "rootdem aggregate")?;
+        attr_f64(f, "confidence_level", LEVEL)?;
+        attr_u64(f, "bootstrap_resamples", RESAMPLES as u64)?;
+        attr_str(
+            f,
+            "bootstrap",
+            "percentile bootstrap over the seeds of a cell (resampling whole runs), statistic = S of the pooled θ; Xoshiro256++ seeded with FNV-1a of 'cell beta=<β> protocol=<p> kb=<K_b>'",
+        )?;
+        attr_str(
+            f,
+            "theta_definition",
+            "θ_i = change of the root direction over consecutive arc-length windows of ⟨d⟩ (number mean outer grain diameter, /run/mean_diameter_m of the growth file) along the final centre line without the fixed first element (analysis::shape::redirection_angles)",
+        )?;
+        attr_str(
+            f,
+            "emerged_policy",
+            "runs that grew back out of the soil are kept; their centre line is cut where it first crosses the surface from below and θ comes from the in-soil part; cells report emerged_count",
+        )?;
+        attr_u64(f, "runs_planned", c.planned as u64)?;
+        attr_u64(f, "runs_missing", c.missing.len() as u64)?;
+
+        let m = f.create_group("missing")?;
+        strings(
+            &m,
+            "id",
+            &c.missing.iter().map(|x| x.id.clone()).collect::<Vec<_>>(),
+            "run id",
+        )?;
+        strings(
+            &m,
+            "kind",
+            &c.missing.iter().map(|x| x.kind.clone()).collect::<Vec<_>>(),
+            "packing, penetration or growth",
+        )?;
+        strings(
+            &m,
+            "status",
+            &c.missing
+                .iter()
+                .map(|x| x.status.clone())
+                .collect::<Vec<_>>(),
+            "pending, running, interrupted, failed, unreadable",
+        )?;
+        strings(
+            &m,
+            "reason",
+            &c.missing
+                .iter()
+                .map(|x| x.reason.clone())
+                .collect::<Vec<_>>(),
+            "manifest reason or read error",
+        )?;
+
+        let p = f.create_group("packings")?;
+        let pk = &c.packings;
+        strings(
+            &p,
+            "id",
+            &pk.iter().map(|x| x.id.clone()).collect::<Vec<_>>(),
+            "run id",
+        )?;
+        ucol(&p, "seed", pk.iter().map(|x| x.seed).collect(), "seed")?;
+        strings(
+            &p,
+            "protocol",
+            &pk.iter().map(|x| x.protocol.clone()).collect::<Vec<_>>(),
+            "packing protocol",
+        )?;
+        col(
+            &p,
+            "packing_fraction",
+            pk.iter().map(|x| x.packing_fraction).collect(),
+            "1",
+            "Φ",
+        )?;
+        col(
+            &p,
+            "mean_diameter_m",
+            pk.iter().map(|x| x.mean_diameter_m).collect(),
+            "m",
+            "⟨d⟩",
+        )?;
+        col(
+            &p,
+            "wall_time_s",
+            pk.iter().map(|x| x.wall_time_s).collect(),
+            "s",
+            "run time (manifest)",
+        )?;
+
+        let q = f.create_group("penetrations")?;
+        let pe = &c.penetrations;
+        strings(
+            &q,
+            "id",
+            &pe.iter().map(|x| x.id.clone()).collect::<Vec<_>>(),
+            "run id",
+        )?;
+        ucol(&q, "seed", pe.iter().map(|x| x.seed).collect(), "seed")?;
+        strings(
+            &q,
+            "protocol",
+            &pe.iter().map(|x| x.protocol.clone()).collect::<Vec<_>>(),
+            "packing protocol",
+        )?;
+        col(&q, "beta", pe.iter().map(|x| x.beta).collect(), "1", "β")?;
+        col(
+            &q,
+            "penetration_resistance_n",
+            pe.iter().map(|x| x.h_n).collect(),
+            "N",
+            "H",
+        )?;
+        col(
+            &q,
+            "penetration_resistance_stderr_n",
+            pe.iter().map(|x| x.h_stderr_n).collect(),
+            "N",
+            "standard error of H",
+        )?;
+        col(
+            &q,
+            "mean_diameter_m",
+            pe.iter().map(|x| x.mean_diameter_m).collect(),
+            "m",
+            "⟨d⟩",
+        )?;
+        col(
+            &q,
+            "h_times_mean_diameter_n_m",
+            pe.iter().map(|x| x.h_n * x.mean_diameter_m).collect(),
+            "N m",
+            "H⟨d⟩",
+        )?;
+        col(
+            &q,
+            "wall_time_s",
+            pe.iter().map(|x| x.wall_time_s).collect(),
+            "s",
+            "run time (manifest)",
+        )?;
+
+        let r = f.create_group("runs")?;
+        let g = &c.growth;
+        strings(
+            &r,
+            "id",
+            &g.iter().map(|x| x.id.clone()).collect::<Vec<_>>(),
+            "run id",
+        )?;
+        ucol(&r, "seed", g.iter().map(|x| x.seed).collect(), "seed")?;
+        strings(
+            &r,
+            "protocol",
+            &g.iter().map(|x| x.protocol.clone()).collect::<Vec<_>>(),
+            "packing protocol",
+        )?;
+        col(&r, "beta", g.iter().map(|x| x.beta).collect(), "1", "β")?;
+        col(
+            &r,
+            "kb_n_m",
+            g.iter().map(|x| x.kb_n_m).collect(),
+            "N m/rad",
+            "K_b",
+        )?;
+        strings(
+            &r,
+            "stop_reason",
+            &g.iter().map(|x| x.stop_reason.clone()).collect::<Vec<_>>(),
+            "why the growth stopped",
+        )?;
+        ucol(
+            &r,
+            "emerged",
+            g.iter().map(|x| x.emerged as u64).collect(),
+            "1 = line cut at the soil surface",
+        )?;
+        ucol(
+            &r,
+            "theta_count",
+            g.iter().map(|x| x.theta_rad.len() as u64).collect(),
+            "number of θ_i",
+        )?;
+        col(
+            &r,
+            "theta_mean_rad",
+            g.iter().map(|x| x.theta_mean_rad).collect(),
+            "rad",
+            "⟨θ⟩",
+        )?;
+        col(
+            &r,
+            "shape_parameter_rad",
+            g.iter().map(|x| x.shape_parameter_rad).collect(),
+            "rad",
+            "S of the in-soil θ_i",
+        )?;
+        col(
+            &r,
+            "shape_parameter_file_rad",
+            g.iter().map(|x| x.shape_parameter_file_rad).collect(),
+            "rad",
+            "S of the whole grown line (growth file /results)",
+        )?;
+        col(
+            &r,
+            "tortuosity",
+            g.iter().map(|x| x.tortuosity).collect(),
+            "1",
+            "arc length / end-to-end distance of the in-soil line",
+        )?;
+        col(
+            &r,
+            "tip_axial_force_mean_n",
+            g.iter().map(|x| x.tip_axial_mean_n).collect(),
+            "N",
+            "mean of /tip_force/axial",
+        )?;
+        col(
+            &r,
+            "tip_axial_force_max_n",
+            g.iter().map(|x| x.tip_axial_max_n).collect(),
+            "N",
+            "max of /tip_force/axial",
+        )?;
+        col(
+            &r,
+            "tip_lateral_force_rms_n",
+            g.iter().map(|x| x.tip_lateral_rms_n).collect(),
+            "N",
+            "rms of /tip_force/lateral",
+        )?;
+        col(
+            &r,
+            "penetration_resistance_n",
+            g.iter().map(|x| x.h_n).collect(),
+            "N",
+            "H of the run's packing and β",
+        )?;
+        col(
+            &r,
+            "mean_diameter_m",
+            g.iter().map(|x| x.mean_diameter_m).collect(),
+            "m",
+            "⟨d⟩ = θ window",
+        )?;
+        col(
+            &r,
+            "kb_over_h_d",
+            g.iter()
+                .map(|x| x.kb_n_m / (x.h_n * x.mean_diameter_m))
+                .collect(),
+            "1",
+            "K_b/(H⟨d⟩)",
+        )?;
+        col(
+            &r,
+            "wall_time_s",
+            g.iter().map(|x| x.wall_time_s).collect(),
+            "s",
+            "run time (manifest)",
+        )?;
+        let mut off = vec![0u64];
+        let mut all = Vec::new();
+        for x in g {
+            all.extend_from_slice(&x.theta_rad);
+            off.push(all.len() as u64);
+        }
+        dataset(
+            &r,
+            "theta_offset",
+            &[off.len()],
+            &off,
+            "1",
+            "run k's θ_i are theta_rad[theta_offset[k]:theta_offset[k+1]]",
+        )?;
+        col(
+            &r,
+            "theta_rad",
+            all,
+            "rad",
+            "re-direction angles θ_i of all runs, concatenated (ragged)",
+        )?;
+
+        let k = f.create_group("cells")?;
+        let cs = &s.cells;
+        col(&k, "beta", cs.iter().map(|x| x.beta).collect(), "1", "β")?;
+        strings(
+            &k,
+            "protocol",
+            &cs.iter().map(|x| x.protocol.clone()).collect::<Vec<_>>(),
+            "packing protocol",
+        )?;
+        col(
+            &k,
+            "kb_n_m",
+            cs.iter().map(|x| x.kb_n_m).collect(),
+            "N m/rad",
+            "K_b",
+        )?;
+        ucol(
+            &k,
+            "seeds",
+            cs.iter().map(|x| x.runs.len() as u64).collect(),
+            "finished seeds (runs) in the cell",
+        )?;
+        ucol(
+            &k,
+            "seeds_planned",
+            cs.iter().map(|x| x.seeds_planned as u64).collect(),
+            "planned seeds",
+        )?;
+        ucol(
+            &k,
+            "emerged_count",
+            cs.iter().map(|x| x.emerged as u64).collect(),
+            "runs that emerged from the surface",
+        )?;
+        ucol(
+            &k,
+            "theta_count",
+            cs.iter().map(|x| x.theta_count as u64).collect(),
+            "pooled θ_i",
+        )?;
+        col(
+            &k,
+            "theta_mean_rad",
+            cs.iter().map(|x| x.theta_mean_rad).collect(),
+            "rad",
+            "mean of the pooled θ",
+        )?;
+        col(
+            &k,
+            "shape_parameter_rad",
+            cs.iter().map(|x| x.s_rad).collect(),
+            "rad",
+            "S of the pooled θ",
+        )?;
+        col(
+            &k,
+            "shape_parameter_lo_rad",
+            cs.iter().map(|x| x.s_lo_rad).collect(),
+            "rad",
+            "bootstrap lower bound (confidence_level)",
+        )?;
+        col(
+            &k,
+            "shape_parameter_hi_rad",
+            cs.iter().map(|x| x.s_hi_rad).collect(),
+            "rad",
+            "bootstrap upper bound",
+        )?;
+        col(
+            &k,
+            "shape_parameter_seed_mean_rad",
+            cs.iter().map(|x| x.s_seed_mean_rad).collect(),
+            "rad",
+            "mean over seeds of the per-run S",
+        )?;
+        col(
+            &k,
+            "shape_parameter_seed_stderr_rad",
+            cs.iter().map(|x| x.s_seed_stderr_rad).collect(),
+            "rad",
+            "its standard error",
+        )?;
+        col(
+            &k,
+            "penetration_resistance_mean_n",
+            cs.iter().map(|x| x.h_mean_n).collect(),
+            "N",
+            "mean H of the cell's packings",
+        )?;
+        col(
+            &k,
+            "mean_diameter_m",
+            cs.iter().map(|x| x.mean_diameter_m).collect(),
+            "m",
+            "mean ⟨d⟩",
+        )?;
+        col(
+            &k,
+            "h_times_mean_diameter_n_m",
+            cs.iter().map(|x| x.h_d_n_m).collect(),
+            "N m",
+            "mean over packings of H⟨d⟩",
+        )?;
+        col(
+            &k,
+            "kb_over_h_d",
+            cs.iter().map(|x| x.kb_over_h_d).collect(),
+            "1",
+            "K_b / H⟨d⟩",
+        )?;
+        col(
+            &k,
+            "packing_fraction_mean",
+            cs.iter().map(|x| x.packing_fraction_mean).collect(),
+            "1",
+            "mean Φ of the cell's packings",
+        )?;
+        col(
+            &k,
+            "tortuosity_mean",
+            cs.iter().map(|x| x.tortuosity_mean).collect(),
+            "1",
+            "mean tortuosity",
+        )?;
+        col(
+            &k,
+            "tip_axial_force_mean_n",
+            cs.iter().map(|x| x.tip_axial_mean_n).collect(),
+            "N",
+            "mean over runs of the mean tip axial force",
+        )?;
+        col(
+            &k,
+            "hist_edges_rad",
+            s.hist_edges_rad.clone(),
+            "rad",
+            "P(θ) bin edges over [−π, π]",
+        )?;
+        let nb = THETA_BINS;
+        let counts: Vec<u64> = cs
+            .iter()
+            .flat_map(|x| x.hist_counts.iter().copied())
+            .collect();
+        dataset(
+            &k,
+            "hist_counts",
+            &[cs.len(), nb],
+            &counts,
+            "1",
+            "pooled θ counts per bin (row = cell)",
+        )?;
+        let dens: Vec<f64> = cs
+            .iter()
+            .flat_map(|x| x.hist_density.iter().copied())
+            .collect();
+        dataset(
+            &k,
+            "hist_density",
+            &[cs.len(), nb],
+            &dens,
+            "1/rad",
+            "P(θ): counts / (N_inside · bin width); NaN rows for empty cells",
+        )?;
+        ucol(
+            &k,
+            "hist_outside",
+            cs.iter().map(|x| x.hist_outside).collect(),
+            "θ outside [−π, π], not in the histogram",
+        )?;
+
+        let v = f.create_group("curves")?;
+        let cv = &s.curves;
+        col(&v, "beta", cv.iter().map(|x| x.beta).collect(), "1", "β")?;
+        strings(
+            &v,
+            "protocol",
+            &cv.iter().map(|x| x.protocol.clone()).collect::<Vec<_>>(),
+            "protocol, or 'collapsed' = all protocols against K_b/(H⟨d⟩)",
+        )?;
+        ucol(
+            &v,
+            "points",
+            cv.iter().map(|x| x.x.len() as u64).collect(),
+            "cells with S > 0 on the curve",
+        )?;
+        col(
+            &v,
+            "h_times_mean_diameter_n_m",
+            cv.iter().map(|x| x.h_d).collect(),
+            "N m",
+            "H⟨d⟩ of the curve (1 for collapsed: x is already normalised)",
+        )?;
+        col(
+            &v,
+            "gamma",
+            cv.iter()
+                .map(|x| opt(x.gamma_fit.map(|g| g.gamma)))
+                .collect(),
+            "1",
+            "γ of S ∝ x^−γ below the break",
+        )?;
+        col(
+            &v,
+            "gamma_lo",
+            cv.iter()
+                .map(|x| opt(x.gamma_fit.map(|g| g.gamma_ci(LEVEL).0)))
+                .collect(),
+            "1",
+            "Student-t lower bound",
+        )?;
+        col(
+            &v,
+            "gamma_hi",
+            cv.iter()
+                .map(|x| opt(x.gamma_fit.map(|g| g.gamma_ci(LEVEL).1)))
+                .collect(),
+            "1",
+            "Student-t upper bound",
+        )?;
+        ucol(
+            &v,
+            "gamma_points",
+            cv.iter().map(|x| x.gamma_points as u64).collect(),
+            "points in the γ fit",
+        )?;
+        col(
+            &v,
+            "gamma_x_max",
+            cv.iter().map(|x| x.gamma_x_max).collect(),
+            "x",
+            "γ fit uses x <= this",
+        )?;
+        strings(
+            &v,
+            "gamma_regime",
+            &cv.iter()
+                .map(|x| x.gamma_regime.clone())
+                .collect::<Vec<_>>(),
+            "how the fit range was chosen",
+        )?;
+        col(
+            &v,
+            "kb_star",
+            cv.iter()
+                .map(|x| opt(x.two_regime.map(|t| t.x_break)))
+                .collect(),
+            "x",
+            "break of the two-regime fit (N m/rad, or 1 for collapsed)",
+        )?;
+        col(
+            &v,
+            "kb_star_lo",
+            cv.iter()
+                .map(|x| opt(x.two_regime.map(|t| t.x_break_lo)))
+                .collect(),
+            "x",
+            "profile interval lower bound",
+        )?;
+        col(
+            &v,
+            "kb_star_hi",
+            cv.iter()
+                .map(|x| opt(x.two_regime.map(|t| t.x_break_hi)))
+                .collect(),
+            "x",
+            "profile interval upper bound",
+        )?;
+        col(
+            &v,
+            "kb_star_over_h_d",
+            cv.iter()
+                .map(|x| opt(x.two_regime.map(|t| t.x_break / x.h_d)))
+                .collect(),
+            "1",
+            "K_b*/(H⟨d⟩) (paper: ≈ 1)",
+        )?;
+
+        let o = f.create_group("collapse")?;
+        let co = &s.collapses;
+        col(&o, "beta", co.iter().map(|x| x.beta).collect(), "1", "β")?;
+        ucol(
+            &o,
+            "curves",
+            co.iter().map(|x| x.curves as u64).collect(),
+            "protocol curves compared",
+        )?;
+        col(
+            &o,
+            "quality_normalized",
+            co.iter().map(|x| x.normalized).collect(),
+            "1",
+            "analysis::fit::collapse_quality of S vs K_b/(H⟨d⟩) (mean squared ln-distance; 0 = perfect)",
+        )?;
+        col(
+            &o,
+            "quality_raw",
+            co.iter().map(|x| x.raw).collect(),
+            "1",
+            "the same for S vs raw K_b",
+        )?;
+        Ok(())
+    })
+}
