@@ -1,5 +1,5 @@
 //! Figures of the aggregate (PNG and SVG, plotters): analogues of the paper's figures 2, 4, 5
-//! and 6. PNG text uses the DejaVu Sans font embedded from assets/fonts (Bitstream Vera
+//! and 6 (labels write ⟨d⟩ as <d>: the font has no ⟨⟩ glyphs). PNG text uses the DejaVu Sans font embedded from assets/fonts (Bitstream Vera
 //! licence, redistribution allowed; see assets/fonts/LICENSE-DejaVu.txt), so no system font is
 //! needed.
 
@@ -135,8 +135,8 @@ where
                 .y_label_area_size(60)
                 .build_cartesian_2d(xm - half..xm + half, y1 - 2.0 * half..y1)?;
             ch.configure_mesh()
-                .x_desc("x / ⟨d⟩ (from the root's start)")
-                .y_desc("(y − y_surface) / ⟨d⟩")
+                .x_desc("x / <d> (from the root's start)")
+                .y_desc("(y − y_surface) / <d>")
                 .label_style(("sans-serif", 14))
                 .draw()?;
             for (i, (g, l)) in runs.iter().zip(&lines).enumerate() {
@@ -248,6 +248,7 @@ where
             ch.configure_mesh()
                 .x_desc("K_b (N m/rad)")
                 .y_desc("S (rad)")
+                .x_label_formatter(&|x| format!("{x:.0e}"))
                 .label_style(("sans-serif", 14))
                 .draw()?;
             for (i, k) in curves.iter().enumerate() {
@@ -292,8 +293,8 @@ where
             let refs: Vec<&Curve> = curves.iter().collect();
             log_log(
                 root,
-                &format!("(b) S against K_b/(H⟨d⟩), β = {beta} (line: fit of all Φ)"),
-                "K_b / (H⟨d⟩)",
+                &format!("(b) S against K_b/(H<d>), β = {beta} (line: fit of all Φ)"),
+                "K_b / (H<d>)",
                 &refs,
                 |c| c.protocol.clone(),
                 collapsed,
@@ -316,7 +317,8 @@ fn log_log<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let Some((x0, x1)) = log_range(curves.iter().flat_map(|k| k.x.iter().copied()).chain([1.0]))
+    let one = pooled.map(|_| 1.0);
+    let Some((x0, x1)) = log_range(curves.iter().flat_map(|k| k.x.iter().copied()).chain(one))
     else {
         return Ok(());
     };
@@ -337,12 +339,18 @@ where
     ch.configure_mesh()
         .x_desc(xdesc)
         .y_desc("S (rad)")
+        .x_label_formatter(&|x| format!("{x:.0e}"))
+        .y_label_formatter(&|y| format!("{y:.2}"))
         .label_style(("sans-serif", 14))
         .draw()?;
     let fit_line = |k: &Curve| -> Option<Vec<(f64, f64)>> {
         let f = k.gamma_fit?;
         let lo = k.x.first().copied()?;
-        let hi = k.gamma_x_max.min(k.x.last().copied()?);
+        let hi =
+            k.x.iter()
+                .copied()
+                .filter(|&x| x <= k.gamma_x_max * (1.0 + 1e-9))
+                .fold(lo, f64::max);
         Some(
             (0..=20)
                 .map(|i| {

@@ -1,0 +1,327 @@
+//! Aggregation of a partial, synthetic output folder: the demo job's plan, a manifest where some
+//! runs are done, one failed, one done but without its file, the rest never started, and tiny
+//! hand-made result files (known centre lines). Checks that the missing runs are reported and
+//! that the per-run and per-cell numbers equal an independent recomputation; then runs the
+//! collaborator script scripts/plot_run.py (h5py + matplotlib) on a growth file and parses the
+//! XDMF sidecar.
+
+use rootdem::analysis::shape::{redirection_angles, shape_parameter};
+use rootdem::ensemble::manifest::{Entry, Manifest, Status};
+use rootdem::ensemble::{Job, Plan, TaskKind};
+use rootdem::storage::h5util::{attr_f64, attr_str, attr_u64, dataset_f64, dataset_vec2};
+use rootdem::storage::soil_file::write_header;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+const D: f64 = 2.5e-3;
+const DEMO_JOB: &str = include_str!("../jobs/demo.toml");
+const SURFACE: f64 = 0.05;
+
+/// Root of `n` elements of 1 mm from (0.02, surface + 1 mm) downwards, curving with radius `r`;
+/// `emerge` bends it back up through the surface.
+fn root_line(n: usize, r: f64, emerge: bool) -> Vec<[f64; 2]> {
+    let mut p = vec![[0.02, SURFACE + 1e-3]];
+    let mut phi = -std::f64::consts::FRAC_PI_2;
+    for k in 0..n {
+        if k > 0 {
+            phi += if emerge { 0.35 } else { 1e-3 / r };
+        }
+        let a = *p.last().unwrap();
+        p.push([a[0] + 1e-3 * phi.cos(), a[1] + 1e-3 * phi.sin()]);
+    }
+    p
+}
+
+fn write_growth(path: &Path, line: &[[f64; 2]], beta: f64, kb: f64, stop: &str) {
+    let f = hdf5::File::create(path).unwrap();
+    write_header(&f, "growth").unwrap();
+    let n = line.len() - 1;
+    let g = f.create_group("grains").unwrap();
+    attr_u64(&g, "count", 3).unwrap();
+    let pos = [[0.01, 0.01], [0.03, 0.01], [0.02, 0.03]];
+    dataset_vec2(&g, "position", &pos, "m", "").unwrap();
+    dataset_vec2(&g, "velocity", &[[0.0; 2]; 3], "m/s", "").unwrap();
+    for name in ["radius", "inner_radius"] {
+        dataset_f64(&g, name, &[1e-3; 3], "m", "").unwrap();
+    }
+    dataset_f64(&g, "angular_velocity", &[0.0; 3], "rad/s", "").unwrap();
+    let s = f.create_group("state").unwrap();
+    attr_f64(&s, "time_s", 1.0).unwrap();
+    let root = f.create_group("root").unwrap();
+    attr_f64(&root, "beta", beta).unwrap();
+    attr_f64(&root, "kb_n_m", kb).unwrap();
+    let el = root.create_group("elements").unwrap();
+    attr_u64(&el, "count", n as u64).unwrap();
+    dataset_vec2(&el, "base", &line[..n], "m", "").unwrap();
+    dataset_vec2(&el, "end", &line[1..], "m", "").unwrap();
+    let fr = root.create_group("frames").unwrap();
+    dataset_f64(&fr, "time", &[0.5], "s", "").unwrap();
+    rootdem::storage::h5util::dataset(&fr, "offset", &[2], &[0u64, 2], "1", "").unwrap();
+    dataset_vec2(&fr, "base", &line[..2], "m", "").unwrap();
+    dataset_vec2(&fr, "end", &line[1..3], "m", "").unwrap();
+    let run = f.create_group("run").unwrap();
+    attr_f64(&run, "surface_y_m", SURFACE).unwrap();
+    attr_f64(&run, "mean_diameter_m", D).unwrap();
+    attr_str(&run, "stop_reason", stop).unwrap();
+    attr_f64(&run, "wall_time_s", 1.0).unwrap();
+    let res = f.create_group("results").unwrap();
+    attr_f64(&res, "shape_parameter_rad", 0.0).unwrap();
+    attr_f64(&res, "penetration_resistance_n", 0.0).unwrap();
+    let t = f.create_group("tip_force").unwrap();
+    dataset_f64(&t, "axial", &[1.0, 3.0], "N", "").unwrap();
+    dataset_f64(&t, "lateral", &[3.0, 4.0], "N", "").unwrap();
+}
+
+fn write_results(path: &Path, kind: &str, attrs: &[(&str, f64)]) {
+    let f = hdf5::File::create(path).unwrap();
+    write_header(&f, kind).unwrap();
+    let r = f.create_group("results").unwrap();
+    for (k, v) in attrs {
+        attr_f64(&r, k, *v).unwrap();
+    }
+}
+
+fn strings(f: &hdf5::File, name: &str) -> Vec<String> {
+    let v: Vec<hdf5::types::VarLenUnicode> = f.dataset(name).unwrap().read_raw().unwrap();
+    v.iter().map(|s| s.as_str().to_string()).collect()
+}
+
+fn f64s(f: &hdf5::File, name: &str) -> Vec<f64> {
+    f.dataset(name).unwrap().read_raw().unwrap()
+}
+
+#[test]
+fn partial_folder_aggregates_and_reports_missing() {
+    let dir = std::env::temp_dir().join(format!("rootdem-agg-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("job.toml"), DEMO_JOB).unwrap();
+    let plan = Plan::new(&Job::parse(DEMO_JOB).unwrap()).unwrap();
+    let mut m = Manifest::new("test");
+    let mut expect_missing = Vec::new();
+    let mut lines: BTreeMap<String, (Vec<[f64; 2]>, bool)> = BTreeMap::new();
+    let h = |seed: u64, protocol: &str| if protocol == "dense" { 0.04 } else { 0.03 } + 0.001 * seed as f64;
+    for t in &plan.tasks {
+        let (status, file): (Status, Option<String>) = match &t.kind {
+            TaskKind::Packing { seed, protocol } => {
+                let rel = format!("runs/{}/packing.h5", t.id);
+                std::fs::create_dir_all(dir.join("runs").join(&t.id)).unwrap();
+                let phi = if protocol == "dense" { 0.84 } else { 0.80 } + 0.001 * *seed as f64;
+                write_results(
+                    &dir.join(&rel),
+                    "packing",
+                    &[("packing_fraction", phi), ("mean_diameter_m", D)],
+                );
+                (Status::Done, Some(rel))
+            }
+            TaskKind::Penetration { seed, protocol, .. } => {
+                if *seed == 2 && protocol == "loose" {
+                    (Status::Failed, None)
+                } else {
+                    let rel = format!("runs/{}/penetration.h5", t.id);
+                    std::fs::create_dir_all(dir.join("runs").join(&t.id)).unwrap();
+                    write_results(
+                        &dir.join(&rel),
+                        "penetration",
+                        &[
+                            ("penetration_resistance_n", h(*seed, protocol)),
+                            ("penetration_resistance_stderr_n", 0.001),
+                            ("mean_diameter_m", D),
+                        ],
+                    );
+                    (Status::Done, Some(rel))
+                }
+            }
+            TaskKind::Growth {
+                seed,
+                protocol,
+                beta,
+                kb_n_m,
+            } => {
+                if *seed == 2 && protocol == "loose" {
+                    (Status::Pending, None)
+                } else if *seed == 2 && *kb_n_m < 1e-6 {
+                    // done in the manifest, but the file is gone
+                    (Status::Done, Some(format!("runs/{}/growth.h5", t.id)))
+                } else {
+                    let emerge = *seed == 1 && protocol == "dense" && *kb_n_m < 1e-6;
+                    let r = 0.01
+                        * (*kb_n_m / 1e-7).powf(0.2)
+                        * if protocol == "dense" { 1.0 } else { 1.3 }
+                        * (1.0 + 0.1 * *seed as f64);
+                    let line = root_line(40, r, emerge);
+                    let rel = format!("runs/{}/growth.h5", t.id);
+                    std::fs::create_dir_all(dir.join("runs").join(&t.id)).unwrap();
+                    write_growth(
+                        &dir.join(&rel),
+                        &line,
+                        *beta,
+                        *kb_n_m,
+                        if emerge { "emerged" } else { "target_depth" },
+                    );
+                    lines.insert(t.id.clone(), (line, emerge));
+                    (Status::Done, Some(rel))
+                }
+            }
+        };
+        let unreadable = matches!(t.kind, TaskKind::Growth { seed: 2, kb_n_m, .. } if kb_n_m < 1e-6)
+            && matches!(&t.kind, TaskKind::Growth { protocol, .. } if protocol == "dense");
+        if status != Status::Done || unreadable {
+            expect_missing.push(t.id.clone());
+        }
+        if status == Status::Pending {
+            continue;
+        }
+        m.entries.insert(
+            t.id.clone(),
+            Entry {
+                id: t.id.clone(),
+                kind: t.kind_name().into(),
+                status,
+                reason: if status == Status::Failed {
+                    "synthetic failure".into()
+                } else {
+                    String::new()
+                },
+                wall_time_s: 2.0,
+                attempts: 1,
+                outputs: file.into_iter().collect(),
+                updated_unix_s: 0.0,
+            },
+        );
+    }
+    m.write(&dir.join("manifest.json")).unwrap();
+
+    rootdem::aggregate::aggregate(&dir).unwrap();
+
+    let f = hdf5::File::open(dir.join("aggregate.h5")).unwrap();
+    let mut missing = strings(&f, "missing/id");
+    missing.sort();
+    expect_missing.sort();
+    assert_eq!(missing, expect_missing);
+    let status = strings(&f, "missing/status");
+    assert!(
+        status.contains(&"failed".to_string())
+            && status.contains(&"unreadable".to_string())
+            && status.contains(&"pending".to_string())
+    );
+
+    // Per run: θ and S of the in-soil line, recomputed independently.
+    let ids = strings(&f, "runs/id");
+    assert_eq!(ids.len(), lines.len());
+    let off: Vec<u64> = f.dataset("runs/theta_offset").unwrap().read_raw().unwrap();
+    let theta = f64s(&f, "runs/theta_rad");
+    let s_run = f64s(&f, "runs/shape_parameter_rad");
+    let emerged: Vec<u64> = f.dataset("runs/emerged").unwrap().read_raw().unwrap();
+    let mut expected_theta: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for (k, id) in ids.iter().enumerate() {
+        let (line, emerge) = &lines[id];
+        let mut grown = line[1..].to_vec();
+        if *emerge {
+            // cut at the first upward crossing of the surface, by hand
+            let i = (1..grown.len())
+                .find(|&i| grown[i][1] > SURFACE && grown[..i].iter().any(|p| p[1] < SURFACE))
+                .unwrap();
+            let (a, b) = (grown[i - 1], grown[i]);
+            let t = (SURFACE - a[1]) / (b[1] - a[1]);
+            grown.truncate(i);
+            grown.push([a[0] + t * (b[0] - a[0]), SURFACE]);
+        }
+        let th = redirection_angles(&grown, D);
+        let got = &theta[off[k] as usize..off[k + 1] as usize];
+        assert_eq!(got.len(), th.len(), "{id}");
+        for (a, b) in got.iter().zip(&th) {
+            assert!((a - b).abs() < 1e-12, "{id}");
+        }
+        assert!((s_run[k] - shape_parameter(&th)).abs() < 1e-12 || th.is_empty());
+        assert_eq!(emerged[k] == 1, *emerge, "{id}");
+        expected_theta.insert(id.clone(), th);
+    }
+
+    // Per cell: pooled S, seeds, H<d> and K_b/(H<d>).
+    let kb = f64s(&f, "cells/kb_n_m");
+    let prot = strings(&f, "cells/protocol");
+    let s_cell = f64s(&f, "cells/shape_parameter_rad");
+    let lo = f64s(&f, "cells/shape_parameter_lo_rad");
+    let hi = f64s(&f, "cells/shape_parameter_hi_rad");
+    let seeds: Vec<u64> = f.dataset("cells/seeds").unwrap().read_raw().unwrap();
+    let hd = f64s(&f, "cells/h_times_mean_diameter_n_m");
+    let ratio = f64s(&f, "cells/kb_over_h_d");
+    assert_eq!(kb.len(), 8);
+    for c in 0..kb.len() {
+        let members: Vec<&Task> = plan
+            .tasks
+            .iter()
+            .filter(|t| matches!(&t.kind, TaskKind::Growth { protocol, kb_n_m, .. } if *protocol == prot[c] && *kb_n_m == kb[c]))
+            .filter(|t| lines.contains_key(&t.id))
+            .collect();
+        assert_eq!(seeds[c] as usize, members.len());
+        if members.is_empty() {
+            assert!(s_cell[c].is_nan());
+            continue;
+        }
+        let pooled: Vec<f64> = members
+            .iter()
+            .flat_map(|t| expected_theta[&t.id].clone())
+            .collect();
+        assert!((s_cell[c] - shape_parameter(&pooled)).abs() < 1e-12);
+        assert!(lo[c] <= s_cell[c] + 1e-12 && s_cell[c] <= hi[c] + 1e-12);
+        let hs: Vec<f64> = members
+            .iter()
+            .map(|t| match &t.kind {
+                TaskKind::Growth { seed, protocol, .. } => h(*seed, protocol) * D,
+                _ => unreachable!(),
+            })
+            .collect();
+        let e = hs.iter().sum::<f64>() / hs.len() as f64;
+        assert!((hd[c] - e).abs() < 1e-15 && (ratio[c] - kb[c] / e).abs() < 1e-9 * ratio[c]);
+    }
+    let gamma = f64s(&f, "curves/gamma");
+    assert!(gamma.iter().any(|g| g.is_finite()));
+    for stem in [
+        "fig5_s_vs_kb",
+        "fig2_trajectories_b1.54",
+        "fig6b_s_vs_kb_over_hd_b1.54",
+    ] {
+        assert!(dir.join("figures").join(format!("{stem}.png")).exists());
+        assert!(dir.join("figures").join(format!("{stem}.svg")).exists());
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for id in &expect_missing {
+        assert!(report.contains(id.as_str()), "report does not list {id}");
+    }
+
+    // Collaborator access: the Python example and the XDMF sidecar.
+    let any = ids.iter().find(|id| !lines[*id].1).unwrap();
+    let run = dir.join("runs").join(any);
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/plot_run.py");
+    let png = dir.join("traj.png");
+    let out = Command::new("python3")
+        .arg(script)
+        .arg(run.join("growth.h5"))
+        .arg(&png)
+        .output()
+        .expect("python3");
+    assert!(
+        out.status.success(),
+        "plot_run.py failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("40 centre-line points"));
+    assert!(png.exists());
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg("import sys, xml.etree.ElementTree as E; r = E.parse(sys.argv[1]).getroot(); print(len(r.iter('Grid').__next__()) , sum(1 for g in r.iter('Grid')))")
+        .arg(run.join("growth.xmf"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "growth.xmf is not well-formed XML: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+use rootdem::ensemble::Task;
