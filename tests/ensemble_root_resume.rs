@@ -36,7 +36,7 @@ fn tmpdir(name: &str) -> PathBuf {
 
 /// Every dataset of a file as bits, plus the /results attributes (wall time excluded). Groups
 /// holding wall-clock data (/run) are skipped.
-fn fingerprint(path: &Path) -> Vec<(String, Vec<u64>)> {
+fn fingerprint(path: &Path) -> FilePrint {
     fn walk(g: &hdf5::Group, prefix: &str, out: &mut Vec<(String, Vec<u64>)>) {
         for name in g.member_names().unwrap() {
             let full = format!("{prefix}/{name}");
@@ -77,7 +77,10 @@ fn fingerprint(path: &Path) -> Vec<(String, Vec<u64>)> {
     out
 }
 
-fn folder(dir: &Path) -> Vec<(String, Vec<(String, Vec<u64>)>)> {
+/// (dataset or attribute, bits) of one file.
+type FilePrint = Vec<(String, Vec<u64>)>;
+
+fn folder(dir: &Path) -> Vec<(String, FilePrint)> {
     merged(dir)
         .unwrap()
         .values()

@@ -318,7 +318,12 @@ fn a_failed_run_blocks_only_its_dependents_and_can_be_retried_alone() {
     let mut o = opts(&out, 2);
     o.retry = vec![failed[0].id.clone()];
     let r = run(&job, text, &runners(true), &o).unwrap();
-    assert_eq!((r.done, r.failed), (1, 0), "{r:?} {:?}", merged(&out).unwrap());
+    assert_eq!(
+        (r.done, r.failed),
+        (1, 0),
+        "{r:?} {:?}",
+        merged(&out).unwrap()
+    );
     let r = run(&job, text, &runners(true), &opts(&out, 2)).unwrap();
     assert_eq!(r.done, 1);
     assert!(

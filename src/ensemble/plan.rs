@@ -149,13 +149,19 @@ pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
 /// h ≈ N π⟨d²⟩ / (4 Φ W) with Φ ≈ 0.82, less the 3 d_max bottom layer.
 fn travel_depth(job: &Job) -> f64 {
     let d = &job.deposit;
-    let h = d.grains as f64 * std::f64::consts::PI * d.sizes().mean_square_diameter() / (4.0 * 0.82 * d.width());
+    let h = d.grains as f64 * std::f64::consts::PI * d.sizes().mean_square_diameter()
+        / (4.0 * 0.82 * d.width());
     (h - 3.0 * d.d_max_m).max(d.d_max_m)
 }
 
 /// Cost model of a penetration test, particle-steps: N × (travel depth / speed) / dt, with the
 /// packing's dt (the rod adds no faster mode).
-pub fn penetration_cost(job: &Job, beta: f64, packing_cost: f64, packing_time_s: f64) -> Result<f64> {
+pub fn penetration_cost(
+    job: &Job,
+    beta: f64,
+    packing_cost: f64,
+    packing_time_s: f64,
+) -> Result<f64> {
     let p = job.penetrate_config(beta)?;
     Ok(packing_cost * (travel_depth(job) / p.speed_m_s) / packing_time_s)
 }
@@ -163,7 +169,13 @@ pub fn penetration_cost(job: &Job, beta: f64, packing_cost: f64, packing_time_s:
 /// Cost model of a growth run, particle-steps: N × (1.5 × travel depth / v_g) / dt (a root's
 /// length runs from the depth, straight, to twice it, tortuous), at the packing's dt (the
 /// inertia scaling keeps the root's modes no faster than the soil's).
-pub fn growth_cost(job: &Job, beta: f64, kb: f64, packing_cost: f64, packing_time_s: f64) -> Result<f64> {
+pub fn growth_cost(
+    job: &Job,
+    beta: f64,
+    kb: f64,
+    packing_cost: f64,
+    packing_time_s: f64,
+) -> Result<f64> {
     let g = job.grow_config(kb, beta)?;
     Ok(packing_cost * (1.5 * travel_depth(job) / g.root.growth_rate_m_s) / packing_time_s)
 }
