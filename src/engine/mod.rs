@@ -2,10 +2,11 @@
 //! with Coulomb friction and Cundall-Strack tangential history, plane walls, gravity,
 //! velocity-Verlet integration and a cell-built Verlet neighbour list.
 //!
-//! Split after rapier: geometry ([`neighbors`]), dynamics ([`contact_law`], [`grains`],
+//! Split after rapier: geometry ([`cells`], [`neighbors`]), dynamics ([`contact_law`], [`grains`],
 //! [`walls`]), pipeline ([`world`], [`timestep`], [`monitor`]). A scene composes a [`world::Soil`]
 //! with whatever other parts (a root, a rod) it needs and calls the step phases itself.
 
+pub mod cells;
 pub mod contact_law;
 pub mod grains;
 pub mod material;

@@ -7,6 +7,7 @@
 //! Cells have side 2 R_max + skin: a pair within range lies in the same or adjacent cells.
 
 use super::Vec2;
+use super::cells::CellGrid;
 
 /// The neighbour list and the contact histories it carries.
 #[derive(Clone, Debug, Default)]
@@ -23,9 +24,8 @@ pub struct NeighborList {
     ref_pos: Vec<Vec2>,
     /// Number of builds so far (statistics only).
     pub builds: u64,
-    // Scratch for building.
-    cell_start: Vec<u32>,
-    cell_items: Vec<u32>,
+    /// Cell grid used for building (kept to reuse its buffers).
+    grid: CellGrid,
 }
 
 impl NeighborList {
@@ -121,78 +121,31 @@ impl NeighborList {
             .collect()
     }
 
-    /// All pairs (i < j) with |x_i − x_j| < r_i + r_j + skin, sorted by (i, j), via a cell grid.
+    /// All pairs (i < j) with |x_i − x_j| < r_i + r_j + skin, sorted by (i, j), via a cell grid
+    /// of side 2 R_max + skin (a pair in range lies in the same or adjacent cells).
     fn find_pairs(&mut self, pos: &[Vec2], radius: &[f64]) -> (Vec<u32>, Vec<u32>) {
         let n = pos.len();
         if n < 2 {
             return (Vec::new(), Vec::new());
         }
         let r_max = radius.iter().cloned().fold(0.0, f64::max);
-        let reach = 2.0 * r_max + self.skin_m;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in pos {
-            for a in 0..2 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
-        // Cell side at least `reach`; the grid is capped at ~4 cells per grain so that a stray
-        // far-away grain cannot make it huge.
-        let mut side = reach;
-        let cap = (4 * n + 16) as f64;
-        while ((hi[0] - lo[0]) / side + 1.0) * ((hi[1] - lo[1]) / side + 1.0) > cap {
-            side *= 2.0;
-        }
-        let nx = ((hi[0] - lo[0]) / side) as usize + 1;
-        let ny = ((hi[1] - lo[1]) / side) as usize + 1;
-        let cell_of = |p: &Vec2| -> (usize, usize) {
-            let cx = (((p[0] - lo[0]) / side) as usize).min(nx - 1);
-            let cy = (((p[1] - lo[1]) / side) as usize).min(ny - 1);
-            (cx, cy)
-        };
-        // Counting sort of grains into cells.
-        self.cell_start.clear();
-        self.cell_start.resize(nx * ny + 1, 0);
-        for p in pos {
-            let (cx, cy) = cell_of(p);
-            self.cell_start[cy * nx + cx + 1] += 1;
-        }
-        for c in 0..nx * ny {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
-        self.cell_items.clear();
-        self.cell_items.resize(n, 0);
-        let mut fill = self.cell_start.clone();
-        for (i, p) in pos.iter().enumerate() {
-            let (cx, cy) = cell_of(p);
-            let c = cy * nx + cx;
-            self.cell_items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
+        self.grid.build(pos, 2.0 * r_max + self.skin_m);
         let mut first = Vec::with_capacity(3 * n);
         let mut second = Vec::with_capacity(3 * n);
         let mut row: Vec<u32> = Vec::with_capacity(32);
         for i in 0..n {
-            let (cx, cy) = cell_of(&pos[i]);
             row.clear();
-            for gy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                for gx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                    let c = gy * nx + gx;
-                    for &j in &self.cell_items
-                        [self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
-                    {
-                        if j as usize <= i {
-                            continue;
-                        }
-                        let dx = pos[j as usize][0] - pos[i][0];
-                        let dy = pos[j as usize][1] - pos[i][1];
-                        let range = radius[i] + radius[j as usize] + self.skin_m;
-                        if dx * dx + dy * dy < range * range {
-                            row.push(j);
-                        }
+            self.grid.for_each_near(pos[i], |j| {
+                let ju = j as usize;
+                if ju > i {
+                    let dx = pos[ju][0] - pos[i][0];
+                    let dy = pos[ju][1] - pos[i][1];
+                    let range = radius[i] + radius[ju] + self.skin_m;
+                    if dx * dx + dy * dy < range * range {
+                        row.push(j);
                     }
                 }
-            }
+            });
             row.sort_unstable();
             for &j in &row {
                 first.push(i as u32);

@@ -11,6 +11,7 @@
 //! (segment, grain), and the tangential history of each pair moves across rebuilds by a merge, so
 //! it survives the creation of new elements (indices of existing elements never change).
 
+use crate::engine::cells::CellGrid;
 use crate::engine::contact_law::LawCoefficients;
 use crate::engine::{Grains, Vec2};
 
@@ -62,6 +63,7 @@ pub struct CapsuleContacts {
     ref_seg: Vec<[Vec2; 2]>,
     /// Candidate rebuilds so far.
     pub builds: u64,
+    grid: CellGrid,
 }
 
 /// Result of one force evaluation.
@@ -147,68 +149,30 @@ impl CapsuleContacts {
         self.ref_seg.clear();
     }
 
-    /// Candidate pairs via a cell grid of grain centres.
-    fn find_candidates(&self, segs: &[Segment], grains: &Grains) -> (Vec<u32>, Vec<u32>) {
-        let n = grains.len();
-        if n == 0 || segs.is_empty() {
+    /// Candidate pairs via a cell grid of grain centres: each segment's bounding box, grown by
+    /// R_r + R'_max + skin, selects the cells to look in.
+    fn find_candidates(&mut self, segs: &[Segment], grains: &Grains) -> (Vec<u32>, Vec<u32>) {
+        if grains.is_empty() || segs.is_empty() {
             return (Vec::new(), Vec::new());
         }
         let r_in_max = grains.inner_radius.iter().cloned().fold(0.0, f64::max);
         let reach = self.radius_m + r_in_max + self.skin_m;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in &grains.pos {
-            for a in 0..2 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
-        let mut side = reach.max(1e-12);
-        while ((hi[0] - lo[0]) / side + 1.0) * ((hi[1] - lo[1]) / side + 1.0) > (4 * n + 16) as f64
-        {
-            side *= 2.0;
-        }
-        let nx = ((hi[0] - lo[0]) / side) as usize + 1;
-        let ny = ((hi[1] - lo[1]) / side) as usize + 1;
-        let cell = |x: f64, lo: f64, n: usize| -> usize {
-            (((x - lo) / side).max(0.0) as usize).min(n - 1)
-        };
-        let mut start = vec![0u32; nx * ny + 1];
-        for p in &grains.pos {
-            start[cell(p[1], lo[1], ny) * nx + cell(p[0], lo[0], nx) + 1] += 1;
-        }
-        for c in 0..nx * ny {
-            start[c + 1] += start[c];
-        }
-        let mut items = vec![0u32; n];
-        let mut fill = start.clone();
-        for (i, p) in grains.pos.iter().enumerate() {
-            let c = cell(p[1], lo[1], ny) * nx + cell(p[0], lo[0], nx);
-            items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
+        self.grid.build(&grains.pos, reach);
         let mut out_s = Vec::new();
         let mut out_g = Vec::new();
         let mut row = Vec::new();
         for (s, seg) in segs.iter().enumerate() {
             let e = seg.end();
-            let (x0, x1) = (seg.base[0].min(e[0]) - reach, seg.base[0].max(e[0]) + reach);
-            let (y0, y1) = (seg.base[1].min(e[1]) - reach, seg.base[1].max(e[1]) + reach);
-            if x1 < lo[0] || x0 > hi[0] || y1 < lo[1] || y0 > hi[1] {
-                continue;
-            }
+            let lo = [seg.base[0].min(e[0]) - reach, seg.base[1].min(e[1]) - reach];
+            let hi = [seg.base[0].max(e[0]) + reach, seg.base[1].max(e[1]) + reach];
             row.clear();
-            for cy in cell(y0, lo[1], ny)..=cell(y1, lo[1], ny) {
-                for cx in cell(x0, lo[0], nx)..=cell(x1, lo[0], nx) {
-                    let c = cy * nx + cx;
-                    for &g in &items[start[c] as usize..start[c + 1] as usize] {
-                        let p = grains.pos[g as usize];
-                        let range = self.radius_m + grains.inner_radius[g as usize] + self.skin_m;
-                        if dist2(p, closest_point(seg, p).0) < range * range {
-                            row.push(g);
-                        }
-                    }
+            self.grid.for_each_in_box(lo, hi, |g| {
+                let p = grains.pos[g as usize];
+                let range = self.radius_m + grains.inner_radius[g as usize] + self.skin_m;
+                if dist2(p, closest_point(seg, p).0) < range * range {
+                    row.push(g);
                 }
-            }
+            });
             row.sort_unstable();
             for &g in &row {
                 out_s.push(s as u32);
