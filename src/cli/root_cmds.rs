@@ -109,6 +109,16 @@ pub fn grow(a: GrowArgs) -> Result<()> {
         g.soil.step,
         wall
     );
+    match g.energy_warning() {
+        Some(w) => println!("WARNING: {w}"),
+        None => println!(
+            "energy balance: W_growth = {:.3e} J, D = {:.3e} J, error {:.3e} J ({:.2}% at worst)",
+            g.energy_account[crate::scenes::grow::account::GROWTH_WORK],
+            g.energy_account[crate::scenes::grow::account::DISSIPATED],
+            g.balance_error(),
+            100.0 * g.max_relative_balance_error()
+        ),
+    }
     Ok(())
 }
 

@@ -10,6 +10,10 @@
 //!   elastic displacement s grows by v_t dt each step; if |F_t| > μ max(F_n, 0) the force is set to
 //!   the Coulomb limit and s rescaled to match (s = −(F_t + c_t v_t)/k_t).
 //! - s is reset to zero when the contact opens.
+//! - Energy dissipated in the step (returned beside the forces, for the energy balance):
+//!   D = c_n v_n² dt (normal dashpot) + [−F_t v_t dt − ½ k_t (s_new² − s_old²)] (tangential: the
+//!   work the bodies do on the tangential element minus what its spring stores; this is the dashpot
+//!   c_t v_t² dt (+ ½ k_t (v_t dt)²) when sticking and the Coulomb slip work when sliding).
 //!
 //! Units: k in N/m, c in N s/m, forces in N, s in m.
 
@@ -127,7 +131,8 @@ impl LawCoefficients {
     ///
     /// `overlap` δ > 0 (m); `vn`, `vt` the normal (positive when separating) and tangential
     /// relative velocities (m/s); `sqrt_meff` = sqrt(m_eff) (kg^½); `dt` (s).
-    /// Returns (F_n, F_t): F_n along n pushing the bodies apart, F_t along t on the second body.
+    /// Returns (F_n, F_t, D): F_n along n pushing the bodies apart, F_t along t on the second
+    /// body, D the energy dissipated over this step (J; 0 when `dt` = 0).
     #[inline(always)]
     pub fn force(
         &self,
@@ -137,8 +142,9 @@ impl LawCoefficients {
         sqrt_meff: f64,
         shear: &mut f64,
         dt: f64,
-    ) -> (f64, f64) {
+    ) -> (f64, f64, f64) {
         let cn = self.two_xi_sqrt_kn * sqrt_meff;
+        let s_old = *shear;
         let fn_ = self.kn * overlap - cn * vn;
         let ct = self.ct_ratio * cn;
         let s = *shear + vt * dt;
@@ -154,6 +160,12 @@ impl LawCoefficients {
         } else {
             *shear = s;
         }
-        (fn_, ft)
+        let s_new = *shear;
+        let dissipated = if dt > 0.0 {
+            dt * (cn * vn * vn - ft * vt) - 0.5 * self.kt * (s_new * s_new - s_old * s_old)
+        } else {
+            0.0
+        };
+        (fn_, ft, dissipated)
     }
 }

@@ -44,14 +44,16 @@ impl Walls {
         }
     }
 
-    /// Adds wall forces to every grain; `history` holds one tangential displacement per grain and wall.
+    /// Adds wall forces to every grain; `history` holds one tangential displacement per grain and
+    /// wall. Returns the energy dissipated in the step, J.
     pub fn add_forces(
         &self,
         grains: &mut Grains,
         history: &mut [[f64; 4]],
         law: &LawCoefficients,
         dt: f64,
-    ) {
+    ) -> f64 {
+        let mut dissipated = 0.0;
         let planes = self.planes();
         for (k, plane) in planes.iter().enumerate() {
             let Some(plane) = *plane else { continue };
@@ -62,18 +64,21 @@ impl Walls {
                 let overlap = r - Self::gap(k, plane, grains.pos[i]);
                 let h = &mut hist[k];
                 if overlap <= 0.0 {
+                    dissipated += 0.5 * law.kt * *h * *h;
                     *h = 0.0;
                     continue;
                 }
                 let v = grains.vel[i];
                 let vn = v[0] * n[0] + v[1] * n[1];
                 let vt = v[0] * t[0] + v[1] * t[1] - grains.omega[i] * r;
-                let (fn_, ft) = law.force(overlap, vn, vt, grains.sqrt_mass[i], h, dt);
+                let (fn_, ft, de) = law.force(overlap, vn, vt, grains.sqrt_mass[i], h, dt);
+                dissipated += de;
                 grains.force[i][0] += fn_ * n[0] + ft * t[0];
                 grains.force[i][1] += fn_ * n[1] + ft * t[1];
                 grains.torque[i] -= r * ft;
             }
         }
+        dissipated
     }
 
     /// Largest overlap of any grain with any wall, m.

@@ -37,6 +37,9 @@ pub struct Soil {
     pub step: u64,
     /// Largest grain-grain overlap seen in the last force computation, m.
     pub last_max_overlap: f64,
+    /// Energy dissipated by grain-grain and grain-wall contacts (dashpots and Coulomb slip) in the
+    /// last force computation, J (0 when histories were not advanced).
+    pub last_dissipated_j: f64,
 }
 
 impl Soil {
@@ -69,6 +72,7 @@ impl Soil {
             time: 0.0,
             step: 0,
             last_max_overlap: 0.0,
+            last_dissipated_j: 0.0,
         }
     }
 
@@ -158,10 +162,12 @@ impl Soil {
         }
         g.torque.iter_mut().for_each(|t| *t = 0.0);
         self.neighbors.update(&g.pos, &g.radius);
-        self.last_max_overlap = pair_forces(g, &mut self.neighbors, &self.coeffs, dt);
+        let (max_overlap, mut dissipated) = pair_forces(g, &mut self.neighbors, &self.coeffs, dt);
+        self.last_max_overlap = max_overlap;
         if let Some(walls) = &self.walls {
-            walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
+            dissipated += walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
         }
+        self.last_dissipated_j = dissipated;
     }
 
     /// Phase 2 with history advancing (the normal case).
@@ -300,10 +306,16 @@ impl Soil {
     }
 }
 
-/// Grain-grain forces over the neighbour list; returns the largest overlap, m.
-/// The hot loop: plain arrays, one pass, no allocation.
-fn pair_forces(g: &mut Grains, nl: &mut NeighborList, law: &LawCoefficients, dt: f64) -> f64 {
+/// Grain-grain forces over the neighbour list; returns the largest overlap, m, and the energy
+/// dissipated in the step, J. The hot loop: plain arrays, one pass, no allocation.
+fn pair_forces(
+    g: &mut Grains,
+    nl: &mut NeighborList,
+    law: &LawCoefficients,
+    dt: f64,
+) -> (f64, f64) {
     let mut max_overlap: f64 = 0.0;
+    let mut dissipated = 0.0;
     let pos = &g.pos;
     let vel = &g.vel;
     for k in 0..nl.first.len() {
@@ -315,6 +327,9 @@ fn pair_forces(g: &mut Grains, nl: &mut NeighborList, law: &LawCoefficients, dt:
         let rsum = ri + rj;
         let d2 = dx * dx + dy * dy;
         if d2 >= rsum * rsum {
+            // An opening contact gives up its tangential spring energy.
+            let s = nl.shear[k];
+            dissipated += 0.5 * law.kt * s * s;
             nl.shear[k] = 0.0;
             continue;
         }
@@ -329,7 +344,8 @@ fn pair_forces(g: &mut Grains, nl: &mut NeighborList, law: &LawCoefficients, dt:
         let vt = -dvx * ny + dvy * nx - (g.omega[i] * ri + g.omega[j] * rj);
         let (mi, mj) = (g.mass[i], g.mass[j]);
         let sqrt_meff = (mi * mj / (mi + mj)).sqrt();
-        let (fn_, ft) = law.force(overlap, vn, vt, sqrt_meff, &mut nl.shear[k], dt);
+        let (fn_, ft, de) = law.force(overlap, vn, vt, sqrt_meff, &mut nl.shear[k], dt);
+        dissipated += de;
         let fx = fn_ * nx - ft * ny;
         let fy = fn_ * ny + ft * nx;
         g.force[j][0] += fx;
@@ -339,5 +355,5 @@ fn pair_forces(g: &mut Grains, nl: &mut NeighborList, law: &LawCoefficients, dt:
         g.torque[i] -= ri * ft;
         g.torque[j] -= rj * ft;
     }
-    max_overlap
+    (max_overlap, dissipated)
 }

@@ -185,13 +185,17 @@ impl TaskRunner for GrowthRunner {
         results.push(("stop_reason".into(), Value::Str(g.stop_reason.clone())));
         let run = run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall);
         let steps = g.soil.step;
-        let summary = format!(
+        let mut summary = format!(
             "length {:.1} mm, depth {:.1} mm, {} ({} steps)",
             1e3 * g.root.grown_length(),
             1e3 * g.tip_depth(),
             g.stop_reason,
             steps
         );
+        if let Some(w) = g.energy_warning() {
+            ctx.log(&format!("WARNING: {w}"));
+            summary.push_str(&format!("; WARNING: {w}"));
+        }
         let path = ctx.write_output(
             GROWTH_FILE,
             move |path| write_growth(path, &g, &run, &results),

@@ -75,6 +75,12 @@ pub struct ContactSums {
     pub max_overlap: f64,
     /// Touching pairs.
     pub touching: usize,
+    /// Energy dissipated by the contacts in this step (dashpots, Coulomb slip), J.
+    pub dissipated_j: f64,
+    /// Elastic energy stored in the touching pairs after this step, ½ k_n δ² + ½ k_t s², J.
+    pub elastic_j: f64,
+    /// Power of the kinematic growth on the grains, Σ F_grain · (s/ℓ) v_g u, W.
+    pub growth_power_w: f64,
 }
 
 fn dist2(a: Vec2, b: Vec2) -> f64 {
@@ -245,6 +251,8 @@ impl CapsuleContacts {
             let dist2 = d[0] * d[0] + d[1] * d[1];
             let rsum = rr + rg;
             if dist2 >= rsum * rsum || dist2 == 0.0 {
+                let sh = self.shear[k];
+                sums.dissipated_j += 0.5 * law.kt * sh * sh;
                 self.shear[k] = 0.0;
                 continue;
             }
@@ -281,8 +289,12 @@ impl CapsuleContacts {
             } else {
                 grains.sqrt_mass[g]
             };
-            let (fn_, ft) = law.force(overlap, vn, vt, sqrt_meff, &mut self.shear[k], dt);
+            let (fn_, ft, de) = law.force(overlap, vn, vt, sqrt_meff, &mut self.shear[k], dt);
+            let sh = self.shear[k];
+            sums.dissipated_j += de;
+            sums.elastic_j += 0.5 * (law.kn * overlap * overlap + law.kt * sh * sh);
             let f = [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]];
+            sums.growth_power_w += grow * (f[0] * seg.dir[0] + f[1] * seg.dir[1]);
             grains.force[g][0] += f[0];
             grains.force[g][1] += f[1];
             grains.torque[g] -= rg * ft;

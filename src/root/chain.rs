@@ -61,6 +61,17 @@ pub struct Root {
     pub last_touching: usize,
     /// An external force applied at the tip point, N (zero unless a test or scene sets it).
     pub tip_load: Vec2,
+    /// Energy dissipated in the last force evaluation by grain and wall contacts and by the
+    /// joints' dashpots, J.
+    pub last_dissipated_j: f64,
+    /// Elastic energy in the root's grain and wall contacts at the last evaluation, J.
+    pub last_contact_elastic_j: f64,
+    /// Power of the kinematic growth on what the tip element touches (grains, walls), W.
+    pub last_growth_power_w: f64,
+    /// Net energy put in by the last step's discrete growth events, J: the kinetic energy a new
+    /// element is born with, minus the bending energy ½ K_b (α − α0)² a maturing joint gives up
+    /// when its rest angle is reset to its current angle.
+    pub last_event_energy_j: f64,
 }
 
 fn dir(phi: f64) -> Vec2 {
@@ -104,6 +115,10 @@ impl Root {
             last_max_joint_gap: 0.0,
             last_touching: 0,
             tip_load: [0.0; 2],
+            last_dissipated_j: 0.0,
+            last_contact_elastic_j: 0.0,
+            last_growth_power_w: 0.0,
+            last_event_energy_j: 0.0,
             cfg,
         };
         let lambda = match root.cfg.inertia_scaling {
@@ -298,6 +313,7 @@ impl Root {
     }
 
     fn grow(&mut self, dt: f64) {
+        self.last_event_energy_j = 0.0;
         let t = self.len() - 1;
         let u = self.axis(t);
         let dl = self.cfg.growth_rate_m_s * dt;
@@ -310,7 +326,10 @@ impl Root {
             self.length[t] = full;
             self.center[t][0] -= 0.5 * excess * u[0];
             self.center[t][1] -= 0.5 * excess * u[1];
-            // Maturation: the joint to the parent stiffens and memorises its angle.
+            // Maturation: the joint to the parent stiffens and memorises its angle (its bending
+            // energy is given up).
+            let da = self.joint_alpha(t - 1) - self.joint_alpha0[t - 1];
+            self.last_event_energy_j -= 0.5 * self.joint_kb[t - 1] * da * da;
             self.joint_kb[t - 1] = self.cfg.stiffening_factor * self.cfg.kb_n_m;
             self.joint_alpha0[t - 1] = self.joint_alpha(t - 1);
             // A new element starts at the end, along the old tip, moving with the material there.
@@ -318,6 +337,8 @@ impl Root {
             let arm = [end[0] - self.center[t][0], end[1] - self.center[t][1]];
             let w = self.omega[t];
             let v = [self.vel[t][0] - w * arm[1], self.vel[t][1] + w * arm[0]];
+            self.last_event_energy_j +=
+                0.5 * self.mass * (v[0] * v[0] + v[1] * v[1]) + 0.5 * self.inertia * w * w;
             self.center
                 .push([end[0] + 0.5 * excess * u[0], end[1] + 0.5 * excess * u[1]]);
             self.angle.push(self.angle[t]);
@@ -339,14 +360,20 @@ impl Root {
         let n = self.len();
         self.force.iter_mut().for_each(|f| *f = [0.0; 2]);
         self.torque.iter_mut().for_each(|t| *t = 0.0);
-        self.joint_forces();
+        self.joint_forces(dt);
         let segs = self.segments();
         let ContactSums {
             force,
             torque,
             max_overlap,
             touching,
+            dissipated_j,
+            elastic_j,
+            growth_power_w,
         } = self.contacts.compute(&segs, grains, &self.law, dt);
+        self.last_dissipated_j += dissipated_j;
+        self.last_contact_elastic_j = elastic_j;
+        self.last_growth_power_w = growth_power_w;
         self.contact_force.clone_from(&force);
         self.last_max_overlap = max_overlap;
         self.last_touching = touching;
@@ -368,10 +395,12 @@ impl Root {
         }
     }
 
-    fn joint_forces(&mut self) {
+    /// Joint springs and dashpots; sets `last_dissipated_j` to the dashpots' c |Δv|² dt.
+    fn joint_forces(&mut self, dt: f64) {
         let kj = self.cfg.joint_stiffness_n_per_m;
         let cj = 2.0 * self.cfg.joint_damping_ratio * (kj * 0.5 * self.mass).sqrt();
         let mut max_gap: f64 = 0.0;
+        let mut dissipated = 0.0;
         for k in 0..self.len() - 1 {
             let (a, b) = (k, k + 1);
             let ua = self.axis(a);
@@ -390,10 +419,8 @@ impl Root {
             ];
             let gap = [pb[0] - pa[0], pb[1] - pa[1]];
             max_gap = max_gap.max((gap[0] * gap[0] + gap[1] * gap[1]).sqrt());
-            let fb = [
-                -kj * gap[0] - cj * (vb[0] - va[0]),
-                -kj * gap[1] - cj * (vb[1] - va[1]),
-            ];
+            let dv = [vb[0] - va[0], vb[1] - va[1]];
+            let fb = [-kj * gap[0] - cj * dv[0], -kj * gap[1] - cj * dv[1]];
             self.force[b][0] += fb[0];
             self.force[b][1] += fb[1];
             self.force[a][0] -= fb[0];
@@ -402,12 +429,14 @@ impl Root {
             self.torque[a] -= ra[0] * fb[1] - ra[1] * fb[0];
             let kb = self.joint_kb[k];
             let cb = 2.0 * self.cfg.bending_damping_ratio * (kb * 0.5 * self.inertia).sqrt();
-            let m = kb * (self.joint_alpha(k) - self.joint_alpha0[k])
-                + cb * (self.omega[b] - self.omega[a]);
+            let dw = self.omega[b] - self.omega[a];
+            let m = kb * (self.joint_alpha(k) - self.joint_alpha0[k]) + cb * dw;
             self.torque[b] -= m;
             self.torque[a] += m;
+            dissipated += dt * (cj * (dv[0] * dv[0] + dv[1] * dv[1]) + cb * dw * dw);
         }
         self.last_max_joint_gap = max_gap;
+        self.last_dissipated_j = dissipated;
     }
 
     /// Capsule-wall contacts: each element's end closest to a wall touches it like a disk of
@@ -436,6 +465,7 @@ impl Root {
                 let overlap = r - gap(p);
                 let h = &mut self.wall_shear[k][w];
                 if overlap <= 0.0 || k == 0 {
+                    self.last_dissipated_j += 0.5 * self.law.kt * *h * *h;
                     *h = 0.0;
                     continue;
                 }
@@ -452,8 +482,14 @@ impl Root {
                 ];
                 let vn = v[0] * n[0] + v[1] * n[1];
                 let vt = v[0] * t[0] + v[1] * t[1];
-                let (fn_, ft) = self.law.force(overlap, vn, vt, seg.sqrt_mass, h, dt);
+                let (fn_, ft, de) = self.law.force(overlap, vn, vt, seg.sqrt_mass, h, dt);
+                let sh = *h;
+                self.last_dissipated_j += de;
+                self.last_contact_elastic_j +=
+                    0.5 * (self.law.kn * overlap * overlap + self.law.kt * sh * sh);
                 let f = [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]];
+                // f acts on the root; growth moves the contact point at `grow` along the axis.
+                self.last_growth_power_w -= grow * (f[0] * seg.dir[0] + f[1] * seg.dir[1]);
                 self.force[k][0] += f[0];
                 self.force[k][1] += f[1];
                 self.torque[k] += arm[0] * f[1] - arm[1] * f[0];

@@ -105,6 +105,16 @@ impl RootConfig {
     pub fn validate(&self, r_min_m: f64) -> Result<()> {
         require_in("root.radius_m", self.radius_m, 1e-6, 1.0)?;
         require_in("root.element_length_m", self.element_length_m, 1e-6, 1.0)?;
+        if self.element_length_m < 0.1 * self.radius_m {
+            return Err(Error::input(
+                "root.element_length_m",
+                self.element_length_m,
+                format!(
+                    "must be >= 0.1 R_r = {:.3e} m: shorter capsules are disks, and the chain would need thousands of elements per grain",
+                    0.1 * self.radius_m
+                ),
+            ));
+        }
         require_in("root.growth_rate_m_s", self.growth_rate_m_s, 1e-9, 10.0)?;
         require_positive("root.density_kg_m3", self.density_kg_m3)?;
         require_in("root.kb_n_m", self.kb_n_m, 1e-12, 1e6)?;

@@ -94,6 +94,60 @@ pub struct TipForces {
     pub lateral_n: Vec<f64>,
 }
 
+/// The energy balance's time series (one row per sample, J unless stated).
+///
+/// E = kinetic (grains + root) + elastic (contacts: grain-grain, grain-wall, root-grain,
+/// root-wall; root: joints' normal and bending springs) + gravitational potential of the grains.
+/// The balance error is E(t) − E(0) − W_growth − W_events + D(t): zero for exact integration
+/// (velocity-Verlet leaves an O(dt²) error; anything unaccounted shows up here too).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnergyLog {
+    pub time_s: Vec<f64>,
+    pub grown_length_m: Vec<f64>,
+    pub kinetic_grains_j: Vec<f64>,
+    pub kinetic_root_j: Vec<f64>,
+    pub elastic_contacts_j: Vec<f64>,
+    pub elastic_root_j: Vec<f64>,
+    pub potential_j: Vec<f64>,
+    /// W_growth: work of the kinematic elongation on what the tip element touches, Σ ∫ F·v_g dt.
+    pub growth_work_j: Vec<f64>,
+    /// W_events: energy put in by discrete growth events (new elements' kinetic energy minus
+    /// bending energy released at maturation).
+    pub event_work_j: Vec<f64>,
+    /// D: energy dissipated by contact dashpots, Coulomb slip and joint dashpots.
+    pub dissipated_j: Vec<f64>,
+    pub balance_error_j: Vec<f64>,
+}
+
+/// Indices into [`Growth::energy_account`] (the running sums, restart state).
+pub mod account {
+    /// E(0), J.
+    pub const INITIAL: usize = 0;
+    /// W_growth so far, J.
+    pub const GROWTH_WORK: usize = 1;
+    /// W_events so far, J.
+    pub const EVENT_WORK: usize = 2;
+    /// D so far, J.
+    pub const DISSIPATED: usize = 3;
+    /// Growth power at the last step (for the trapezoidal rule), W.
+    pub const GROWTH_POWER: usize = 4;
+    /// Largest grain-root overlap seen at the checks, m.
+    pub const MAX_ROOT_OVERLAP: usize = 5;
+    /// Largest grain-grain or grain-wall overlap seen at the checks, m.
+    pub const MAX_GRAIN_OVERLAP: usize = 6;
+    /// Number of entries.
+    pub const LEN: usize = 7;
+}
+
+/// Relative balance error |E − E0 − W + D| / max(W_growth + |W_events|, D, |E − E0|) above which a
+/// run's results carry `energy_balance_warning`.
+pub const ENERGY_WARNING_RELATIVE: f64 = 0.05;
+/// Energy scale below which the relative error is not meaningful (nothing happened), J.
+pub const ENERGY_FLOOR_J: f64 = 1e-12;
+
+/// Largest growth per time step as a fraction of ℓ_r.
+pub const MAX_GROWTH_PER_STEP: f64 = 0.01;
+
 /// A growth run in progress (resumable: everything here is saved in a checkpoint).
 #[derive(Clone)]
 pub struct Growth {
@@ -111,11 +165,16 @@ pub struct Growth {
     pub tip_forces: TipForces,
     /// Running sums of the current force sample: (axial, lateral, steps).
     pub accumulator: [f64; 3],
+    /// Energy balance time series.
+    pub energy: EnergyLog,
+    /// Running sums of the energy balance and overlap maxima, see [`account`].
+    pub energy_account: [f64; account::LEN],
     /// What limits the time step.
     pub stiffest_mode: String,
     pub done: bool,
-    /// Why growth stopped: `target_depth`, `max_length` or `emerged` (the tip came back out
-    /// above the surface by more than d_max: nothing then holds a root without gravitropism).
+    /// Why growth stopped: `target_depth`, `max_length`, `emerged` (the tip came back out
+    /// above the surface by more than d_max: nothing then holds a root without gravitropism) or
+    /// `floor` (the tip's cap reached the box's floor wall: the domain ends there).
     pub stop_reason: String,
 }
 
@@ -187,6 +246,21 @@ impl Growth {
         let mut modes: Vec<Mode> = soil_modes;
         modes.extend(root.modes(m_min));
         soil.dt = choose_dt(&modes, config.dt_s, config.dt_safety)?;
+        // Growth per step must be a small part of an element (else an element would be born
+        // longer than ℓ_r, and contacts would be hit rather than loaded).
+        let per_step = config.root.growth_rate_m_s * soil.dt;
+        if per_step > MAX_GROWTH_PER_STEP * config.root.element_length_m {
+            return Err(crate::Error::input(
+                "root.growth_rate_m_s",
+                config.root.growth_rate_m_s,
+                format!(
+                    "grows v_g dt = {per_step:.3e} m per step (dt = {:.3e} s): must be <= {MAX_GROWTH_PER_STEP} ℓ_r = {:.3e} m, i.e. v_g <= {:.3e} m/s",
+                    soil.dt,
+                    MAX_GROWTH_PER_STEP * config.root.element_length_m,
+                    MAX_GROWTH_PER_STEP * config.root.element_length_m / soil.dt
+                ),
+            ));
+        }
         let stiffest_mode = stiffest(&modes).map(|m| m.what.clone()).unwrap_or_default();
         let mut g = Growth {
             config,
@@ -201,6 +275,8 @@ impl Growth {
             frames: Vec::new(),
             tip_forces: TipForces::default(),
             accumulator: [0.0; 3],
+            energy: EnergyLog::default(),
+            energy_account: [0.0; account::LEN],
             stiffest_mode,
             done: false,
             stop_reason: String::new(),
@@ -210,7 +286,116 @@ impl Growth {
         g.root
             .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0);
         g.frames.push(RootFrame::of(&g.root, g.soil.time));
+        g.energy_account[account::INITIAL] = g.total_energy();
+        g.energy_account[account::GROWTH_POWER] = g.root.last_growth_power_w;
+        g.record_energy();
         Ok(g)
+    }
+
+    /// Kinetic energy of grains and root, J.
+    pub fn kinetic_energies(&self) -> (f64, f64) {
+        (self.soil.kinetic_energy(), self.root.kinetic_energy())
+    }
+
+    /// Total mechanical energy E (kinetic + elastic + potential), J.
+    pub fn total_energy(&self) -> f64 {
+        self.soil.kinetic_energy()
+            + self.root.kinetic_energy()
+            + self.soil.elastic_energy()
+            + self.root.last_contact_elastic_j
+            + self.root.elastic_energy()
+            + self.soil.potential_energy()
+    }
+
+    /// E(t) − E(0) − W_growth − W_events + D(t), J.
+    pub fn balance_error(&self) -> f64 {
+        let a = &self.energy_account;
+        self.total_energy() - a[account::INITIAL] - a[account::GROWTH_WORK] - a[account::EVENT_WORK]
+            + a[account::DISSIPATED]
+    }
+
+    /// The energy scale the balance error is compared with: max(W_growth + |W_events|, D, |E − E0|), J.
+    pub fn energy_scale(&self) -> f64 {
+        let a = &self.energy_account;
+        (a[account::GROWTH_WORK].abs() + a[account::EVENT_WORK].abs())
+            .max(a[account::DISSIPATED].abs())
+            .max((self.total_energy() - a[account::INITIAL]).abs())
+    }
+
+    /// Largest |balance error| / scale over the recorded rows, the scale being the largest so far
+    /// of W_growth + |W_events|, D, |E − E0| and the kinetic + elastic energy present (0 while it
+    /// is below [`ENERGY_FLOOR_J`]).
+    pub fn max_relative_balance_error(&self) -> f64 {
+        let e = &self.energy;
+        let mut running: f64 = 0.0;
+        (0..e.time_s.len())
+            .map(|k| {
+                let present = e.kinetic_grains_j[k]
+                    + e.kinetic_root_j[k]
+                    + e.elastic_contacts_j[k]
+                    + e.elastic_root_j[k];
+                let scale = (e.growth_work_j[k].abs() + e.event_work_j[k].abs())
+                    .max(present)
+                    .max(e.dissipated_j[k].abs())
+                    .max(
+                        (e.kinetic_grains_j[k]
+                            + e.kinetic_root_j[k]
+                            + e.elastic_contacts_j[k]
+                            + e.elastic_root_j[k]
+                            + e.potential_j[k]
+                            - self.energy_account[account::INITIAL])
+                            .abs(),
+                    );
+                running = running.max(scale);
+                if running > ENERGY_FLOOR_J {
+                    e.balance_error_j[k].abs() / running
+                } else {
+                    0.0
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The warning a run carries if its balance is off by more than [`ENERGY_WARNING_RELATIVE`].
+    pub fn energy_warning(&self) -> Option<String> {
+        let rel = self.max_relative_balance_error();
+        (rel > ENERGY_WARNING_RELATIVE).then(|| {
+            format!(
+                "energy balance off by {:.1}% of the energy exchanged (limit {:.0}%): final error {:.3e} J, W_growth = {:.3e} J, D = {:.3e} J; lower dt_safety (dt = {:.3e} s)",
+                100.0 * rel,
+                100.0 * ENERGY_WARNING_RELATIVE,
+                self.balance_error(),
+                self.energy_account[account::GROWTH_WORK],
+                self.energy_account[account::DISSIPATED],
+                self.soil.dt
+            )
+        })
+    }
+
+    /// Appends a row to the energy series.
+    fn record_energy(&mut self) {
+        let (kg, kr) = self.kinetic_energies();
+        let ec = self.soil.elastic_energy() + self.root.last_contact_elastic_j;
+        let er = self.root.elastic_energy();
+        let pot = self.soil.potential_energy();
+        let a = self.energy_account;
+        let err = kg + kr + ec + er + pot
+            - a[account::INITIAL]
+            - a[account::GROWTH_WORK]
+            - a[account::EVENT_WORK]
+            + a[account::DISSIPATED];
+        let e = &mut self.energy;
+        e.time_s.push(self.soil.time);
+        e.grown_length_m.push(self.root.grown_length());
+        e.kinetic_grains_j.push(kg);
+        e.kinetic_root_j.push(kr);
+        e.elastic_contacts_j.push(ec);
+        e.elastic_root_j.push(er);
+        e.potential_j.push(pot);
+        e.growth_work_j.push(a[account::GROWTH_WORK]);
+        e.event_work_j.push(a[account::EVENT_WORK]);
+        e.dissipated_j.push(a[account::DISSIPATED]);
+        e.balance_error_j.push(err);
     }
 
     fn record_every(&self) -> f64 {
@@ -248,6 +433,13 @@ impl Growth {
             .compute_forces(&mut self.soil.grains, walls.as_ref(), dt);
         self.soil.kick();
         self.root.kick(dt);
+        // Energy balance: trapezoidal growth work, dissipation and growth events of the step.
+        let a = &mut self.energy_account;
+        let p = self.root.last_growth_power_w;
+        a[account::GROWTH_WORK] += 0.5 * dt * (a[account::GROWTH_POWER] + p);
+        a[account::GROWTH_POWER] = p;
+        a[account::DISSIPATED] += self.soil.last_dissipated_j + self.root.last_dissipated_j;
+        a[account::EVENT_WORK] += self.root.last_event_energy_j;
         // Tip force sample.
         let t = self.root.len() - 1;
         let u = self.root.axis(t);
@@ -300,6 +492,14 @@ impl Growth {
             if !self.soil.step.is_multiple_of(every) {
                 continue;
             }
+            let a = &mut self.energy_account;
+            a[account::MAX_ROOT_OVERLAP] =
+                a[account::MAX_ROOT_OVERLAP].max(self.root.last_max_overlap);
+            let mut grain_overlap = self.soil.last_max_overlap;
+            if let Some(w) = &self.soil.walls {
+                grain_overlap = grain_overlap.max(w.max_overlap(&self.soil.grains));
+            }
+            a[account::MAX_GRAIN_OVERLAP] = a[account::MAX_GRAIN_OVERLAP].max(grain_overlap);
             self.soil.check(&b)?;
             self.root.check(
                 self.soil.time,
@@ -312,6 +512,13 @@ impl Growth {
                 "target_depth"
             } else if self.root.grown_length() >= self.max_length_m {
                 "max_length"
+            } else if self
+                .soil
+                .walls
+                .and_then(|w| w.bottom_y_m)
+                .is_some_and(|floor| self.root.tip()[1] - self.root.cfg.radius_m <= floor)
+            {
+                "floor"
             } else if self.tip_depth() < -self.d_max_m {
                 "emerged"
             } else {
@@ -321,6 +528,10 @@ impl Growth {
                 self.done = true;
                 self.stop_reason = reason.into();
                 self.frames.push(RootFrame::of(&self.root, self.soil.time));
+            }
+            let last = self.energy.grown_length_m.last().copied().unwrap_or(0.0);
+            if self.done || self.root.grown_length() - last >= self.force_sample() {
+                self.record_energy();
             }
         }
         Ok(self.done)

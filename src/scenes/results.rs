@@ -1,6 +1,6 @@
 //! Result attributes of root scenes: shape statistics of a grown root, H of a penetration test.
 
-use super::grow::Growth;
+use super::grow::{Growth, account};
 use super::penetrate::Resistance;
 use crate::analysis::shape::{redirection_angles, shape_parameter, tortuosity};
 use crate::storage::{Attrs, Value};
@@ -28,6 +28,7 @@ pub fn growth_results(g: &Growth) -> Attrs {
         tf.axial_n.iter().sum::<f64>() / tf.axial_n.len() as f64
     };
     let max_axial = tf.axial_n.iter().cloned().fold(0.0, f64::max);
+    let a = &g.energy_account;
     vec![
         ("grown_length_m".into(), Value::F64(g.root.grown_length())),
         ("tip_depth_m".into(), Value::F64(g.tip_depth())),
@@ -46,6 +47,32 @@ pub fn growth_results(g: &Growth) -> Attrs {
         ),
         ("tip_axial_force_mean_n".into(), Value::F64(mean_axial)),
         ("tip_axial_force_max_n".into(), Value::F64(max_axial)),
+        ("growth_work_j".into(), Value::F64(a[account::GROWTH_WORK])),
+        (
+            "growth_event_work_j".into(),
+            Value::F64(a[account::EVENT_WORK]),
+        ),
+        ("dissipated_j".into(), Value::F64(a[account::DISSIPATED])),
+        (
+            "energy_balance_error_j".into(),
+            Value::F64(g.balance_error()),
+        ),
+        (
+            "energy_balance_relative_error".into(),
+            Value::F64(g.max_relative_balance_error()),
+        ),
+        (
+            "energy_balance_warning".into(),
+            Value::Str(g.energy_warning().unwrap_or_default()),
+        ),
+        (
+            "max_root_overlap_m".into(),
+            Value::F64(a[account::MAX_ROOT_OVERLAP]),
+        ),
+        (
+            "max_grain_overlap_m".into(),
+            Value::F64(a[account::MAX_GRAIN_OVERLAP]),
+        ),
     ]
 }
 

@@ -7,7 +7,7 @@ use super::soil_file::{Attrs, Value, read_soil, write_attrs, write_header, write
 use crate::error::{Error, Result};
 use crate::root::params::InertiaScaling;
 use crate::root::{Root, RootConfig};
-use crate::scenes::grow::{GrowConfig, Growth, RootFrame, TipForces};
+use crate::scenes::grow::{EnergyLog, GrowConfig, Growth, RootFrame, TipForces, account};
 use crate::scenes::penetrate::{Penetration, PenetrationRecord};
 use hdf5::{File, Group};
 use std::path::Path;
@@ -291,6 +291,7 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
             "N, N, 1",
             "running sums of the open sample (restart state)",
         )?;
+        write_energy(&f.create_group("energy")?, &g.energy, &g.energy_account)?;
         let r = f.create_group("run")?;
         write_attrs(&r, run)?;
         attr_f64(&r, "surface_y_m", g.surface_y_m)?;
@@ -306,6 +307,111 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
         write_attrs(&res, results)?;
         Ok(())
     }
+}
+
+/// The energy columns: (dataset name, description).
+const ENERGY_COLUMNS: [(&str, &str); 11] = [
+    ("time", "time of each sample (s)"),
+    ("grown_length", "grown root length at each sample (m)"),
+    (
+        "kinetic_grains",
+        "kinetic energy of the grains, translation + rotation",
+    ),
+    (
+        "kinetic_root",
+        "kinetic energy of the root elements (with the inertia scaling λ)",
+    ),
+    (
+        "elastic_contacts",
+        "elastic energy of grain-grain, grain-wall, grain-root and root-wall contacts, ½ k_n δ² + ½ k_t s²",
+    ),
+    (
+        "elastic_root",
+        "elastic energy of the root's joints, ½ k_j |gap|² + ½ K (α − α0)²",
+    ),
+    (
+        "potential",
+        "gravitational potential energy of the grains relative to y = 0",
+    ),
+    (
+        "growth_work",
+        "W_growth: work of the kinematic elongation on what the tip element touches, ∫ Σ F·(s/ℓ) v_g u dt (trapezoidal)",
+    ),
+    (
+        "event_work",
+        "W_events: kinetic energy of new elements minus bending energy released when maturing joints reset α0",
+    ),
+    (
+        "dissipated",
+        "D: energy dissipated by contact dashpots, Coulomb slip and joint dashpots",
+    ),
+    (
+        "balance_error",
+        "E(t) − E(0) − W_growth − W_events + D(t), E = kinetic + elastic + potential",
+    ),
+];
+
+fn energy_columns(e: &EnergyLog) -> [&Vec<f64>; 11] {
+    [
+        &e.time_s,
+        &e.grown_length_m,
+        &e.kinetic_grains_j,
+        &e.kinetic_root_j,
+        &e.elastic_contacts_j,
+        &e.elastic_root_j,
+        &e.potential_j,
+        &e.growth_work_j,
+        &e.event_work_j,
+        &e.dissipated_j,
+        &e.balance_error_j,
+    ]
+}
+
+fn write_energy(g: &Group, e: &EnergyLog, acc: &[f64; account::LEN]) -> Result<()> {
+    for (k, ((name, what), col)) in ENERGY_COLUMNS.iter().zip(energy_columns(e)).enumerate() {
+        let unit = match k {
+            0 => "s",
+            1 => "m",
+            _ => "J",
+        };
+        dataset_f64(g, name, col, unit, what)?;
+    }
+    dataset_f64(
+        g,
+        "account",
+        acc,
+        "J, J, J, J, W, m, m",
+        "running sums (restart state): E(0), W_growth, W_events, D, growth power of the last step, largest grain-root overlap, largest grain-grain/grain-wall overlap seen at the monitor checks",
+    )?;
+    Ok(())
+}
+
+fn read_energy(g: &Group) -> Result<(EnergyLog, [f64; account::LEN])> {
+    let time_s: Vec<f64> = read_flat(g, "time", &[usize::MAX])?;
+    let n = time_s.len();
+    let mut cols: Vec<Vec<f64>> = vec![time_s];
+    for (name, _) in &ENERGY_COLUMNS[1..] {
+        cols.push(read_f64(g, name, n)?);
+    }
+    let mut it = cols.into_iter();
+    let mut next = || it.next().unwrap_or_default();
+    let log = EnergyLog {
+        time_s: next(),
+        grown_length_m: next(),
+        kinetic_grains_j: next(),
+        kinetic_root_j: next(),
+        elastic_contacts_j: next(),
+        elastic_root_j: next(),
+        potential_j: next(),
+        growth_work_j: next(),
+        event_work_j: next(),
+        dissipated_j: next(),
+        balance_error_j: next(),
+    };
+    let a = read_f64(g, "account", account::LEN)?;
+    let mut acc = [0.0; account::LEN];
+    acc.copy_from_slice(&a);
+    Ok((log, acc))
 }
 
 fn write_frames(g: &Group, frames: &[RootFrame]) -> Result<()> {
@@ -426,8 +532,11 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
             time_s,
         };
         let acc = read_f64(&t, "accumulator", 3)?;
+        let (energy, energy_account) = read_energy(&f.group("energy")?)?;
         let r = f.group("run")?;
         Ok(Growth {
+            energy,
+            energy_account,
             config,
             soil,
             root,
