@@ -6,6 +6,7 @@ pub(crate) mod commands;
 mod ensemble;
 pub mod progress;
 pub(crate) mod root_cmds;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -59,6 +60,9 @@ pub enum Command {
     },
     /// Show the runs of an output folder: done, running, failed, pending, with reasons.
     Status(ensemble::StatusArgs),
+    /// Work-precision study: a reference growth at tight settings and the same case with each
+    /// accuracy-for-speed setting loosened; writes error and wall time (HDF5 + CSV).
+    Study(study::StudyArgs),
     /// Collect the runs of an output folder into DIR/summary.csv (after all shards).
     Aggregate {
         /// Output folder of `rootdem run`.
@@ -80,6 +84,7 @@ pub fn main() -> i32 {
         Command::Check { job } => ensemble::check(&job),
         Command::Status(a) => ensemble::status(a),
         Command::Aggregate { dir } => ensemble::aggregate(&dir),
+        Command::Study(a) => study::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -10,3 +10,4 @@ pub mod results;
 pub mod scene_file;
 pub mod size_distribution;
 pub mod soil_setup;
+pub mod study;

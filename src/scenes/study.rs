@@ -1,0 +1,371 @@
+//! Work-precision study (issue 6, item 1): one growth case at tight settings (the reference) and
+//! the same case with each accuracy-for-speed setting loosened in turn, measuring the error
+//! against the reference and the wall time.
+//!
+//! The packing is made by the deposit scene (default 200 grains, seed 1). Every run starts from
+//! the same packing and root start point and grows `grow_length_m` (default 10 mm ≈ 3.6 ⟨d⟩). Settings varied (one at a
+//! time, the others at their reference values):
+//! - `dt_safety` (dt = safety × the stiffest mode's critical step),
+//! - `growth_rate_m_s` (v_g),
+//! - `kn_factor` (k_n and k_t of the growth phase × factor; dt ∝ 1/sqrt(k_n)),
+//! - `inertia_factor` (λ as a multiple of the automatic λ: below 1 is tighter and costs
+//!   dt ∝ sqrt(λ); above 1 buys nothing once the soil sets dt, and measures λ's effect).
+//!
+//! One more run uses the code's defaults (dt_safety 0.1, v_g 0.02 m/s, k_n as deposited, λ auto):
+//! its errors are the discretisation error of the default settings, the number to quote beside
+//! the statistical error over seeds.
+//!
+//! Errors against the reference: tip deviation = max over the reference's tip samples of
+//! |tip − tip_ref| at the same grown length (linear interpolation in grown length), in ⟨d⟩;
+//! |ΔS| = |S − S_ref| (rad); max overlaps (grain-root / R_r, grain-grain / R_min); the
+//! energy balance error.
+
+use super::deposit::{Deposit, DepositConfig};
+use super::grow::{GrowConfig, Growth, account};
+use super::results::growth_results;
+use super::soil_setup::PreparedSoil;
+use crate::engine::Soil;
+use crate::error::{Error, Result, require_positive};
+use crate::root::params::InertiaScaling;
+use crate::storage::Value;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The study's settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyConfig {
+    /// The packing (defaults: 200 grains, seed 1, the deposit's other defaults).
+    #[serde(default = "d_deposit")]
+    pub deposit: DepositConfig,
+    /// The growth case (root parameters, monitor); its dt_safety, growth rate and inertia
+    /// scaling are replaced by the reference's or a variant's.
+    #[serde(default)]
+    pub grow: GrowConfig,
+    /// Grown length of every run, m.
+    #[serde(default = "d_len")]
+    pub grow_length_m: f64,
+    #[serde(default = "d_ref_safety")]
+    pub reference_dt_safety: f64,
+    #[serde(default = "d_ref_vg")]
+    pub reference_growth_rate_m_s: f64,
+    /// λ of the reference as a multiple of the automatic λ.
+    #[serde(default = "d_ref_lambda")]
+    pub reference_inertia_factor: f64,
+    #[serde(default = "d_safeties")]
+    pub dt_safety: Vec<f64>,
+    #[serde(default = "d_rates")]
+    pub growth_rate_m_s: Vec<f64>,
+    #[serde(default = "d_kn")]
+    pub kn_factor: Vec<f64>,
+    #[serde(default = "d_lambdas")]
+    pub inertia_factor: Vec<f64>,
+}
+
+fn d_deposit() -> DepositConfig {
+    DepositConfig {
+        grains: 200,
+        seed: 1,
+        ..Default::default()
+    }
+}
+fn d_len() -> f64 {
+    10.0e-3
+}
+fn d_ref_safety() -> f64 {
+    0.05
+}
+fn d_ref_vg() -> f64 {
+    0.01
+}
+fn d_ref_lambda() -> f64 {
+    0.5
+}
+fn d_safeties() -> Vec<f64> {
+    vec![0.1, 0.2, 0.4]
+}
+fn d_rates() -> Vec<f64> {
+    vec![0.02, 0.05, 0.1]
+}
+fn d_kn() -> Vec<f64> {
+    vec![0.3, 0.1]
+}
+fn d_lambdas() -> Vec<f64> {
+    vec![1.0, 10.0, 100.0]
+}
+
+impl Default for StudyConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("defaults")
+    }
+}
+
+/// One run of the study and its errors against the reference.
+#[derive(Clone, Debug, Default)]
+pub struct StudyRun {
+    /// `reference`, `defaults`, `dt_safety`, `growth_rate_m_s`, `kn_factor` or `inertia_factor`.
+    pub setting: String,
+    pub value: f64,
+    pub wall_time_s: f64,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub inertia_scale: f64,
+    pub shape_parameter_rad: f64,
+    /// max |tip − tip_ref| at equal grown length / ⟨d⟩.
+    pub tip_deviation_d: f64,
+    pub abs_delta_s_rad: f64,
+    pub max_root_overlap_r: f64,
+    pub max_grain_overlap_r: f64,
+    pub energy_relative_error: f64,
+    /// Tip samples (grown length, x, y) for the deviation.
+    pub tip_track: Vec<[f64; 3]>,
+}
+
+/// The finished study.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub config: StudyConfig,
+    pub mean_diameter_m: f64,
+    pub automatic_inertia_scale: f64,
+    pub runs: Vec<StudyRun>,
+}
+
+impl StudyConfig {
+    pub fn validate(&self) -> Result<()> {
+        self.deposit.validate()?;
+        require_positive("grow_length_m", self.grow_length_m)?;
+        require_positive("reference_growth_rate_m_s", self.reference_growth_rate_m_s)?;
+        require_positive("reference_inertia_factor", self.reference_inertia_factor)?;
+        for (name, list) in [
+            ("dt_safety", &self.dt_safety),
+            ("growth_rate_m_s", &self.growth_rate_m_s),
+            ("kn_factor", &self.kn_factor),
+            ("inertia_factor", &self.inertia_factor),
+        ] {
+            for &v in list {
+                require_positive(name, v)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The reference and variant settings of one run.
+#[derive(Clone, Copy, Debug)]
+struct Settings {
+    dt_safety: f64,
+    growth_rate: f64,
+    kn_factor: f64,
+    /// λ as a multiple of the automatic λ; `None`: "auto".
+    inertia_factor: Option<f64>,
+}
+
+fn prepared(soil: &Soil, surface: f64, d_max: f64, mean_d: f64, kn_factor: f64) -> PreparedSoil {
+    let mut soil = soil.clone();
+    let mut law = soil.law;
+    law.kn_n_per_m *= kn_factor;
+    law.kt_n_per_m *= kn_factor;
+    soil.set_law(law);
+    soil.time = 0.0;
+    soil.step = 0;
+    soil.prime();
+    PreparedSoil {
+        soil,
+        surface_y_m: surface,
+        floor_y_m: 0.0,
+        d_max_m: d_max,
+        mean_diameter_m: mean_d,
+    }
+}
+
+/// Linear interpolation of the tip track at grown length `l`.
+fn tip_at(track: &[[f64; 3]], l: f64) -> Option<[f64; 2]> {
+    let k = track.iter().position(|p| p[0] >= l)?;
+    if k == 0 {
+        return Some([track[0][1], track[0][2]]);
+    }
+    let (a, b) = (track[k - 1], track[k]);
+    let w = if b[0] > a[0] {
+        (l - a[0]) / (b[0] - a[0])
+    } else {
+        1.0
+    };
+    Some([a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])])
+}
+
+/// Runs the study; `log` receives one line per finished run.
+pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study> {
+    config.validate()?;
+    let t0 = Instant::now();
+    let mut dep = Deposit::new(config.deposit.clone())?;
+    dep.run(|_| {})?;
+    let stats = dep.stats();
+    let soil = dep.soil;
+    let d_max = 2.0 * soil.grains.max_radius();
+    let mean_d = stats.mean_diameter_m;
+    let surface = stats.surface_y_m;
+    log(&format!(
+        "packing: {} grains, Φ = {:.3}, surface {:.1} mm, ⟨d⟩ = {:.3} mm ({:.1} s)",
+        soil.grains.len(),
+        stats.packing_fraction,
+        1e3 * surface,
+        1e3 * mean_d,
+        t0.elapsed().as_secs_f64()
+    ));
+    let base = |s: &Settings, lambda_auto: f64| -> GrowConfig {
+        let mut g = config.grow.clone();
+        g.dt_safety = s.dt_safety;
+        g.dt_s = None;
+        g.root.growth_rate_m_s = s.growth_rate;
+        g.root.inertia_scaling = match s.inertia_factor {
+            Some(f) => InertiaScaling::Factor((f * lambda_auto).max(1.0)),
+            None => InertiaScaling::Auto("auto".into()),
+        };
+        g.max_length_m = Some(config.grow_length_m);
+        g.target_depth_m = Some(10.0);
+        g
+    };
+    // The automatic λ of the reference soil.
+    let probe = Settings {
+        dt_safety: config.reference_dt_safety,
+        growth_rate: config.reference_growth_rate_m_s,
+        kn_factor: 1.0,
+        inertia_factor: None,
+    };
+    let lambda_auto = Growth::from_prepared(
+        prepared(&soil, surface, d_max, mean_d, 1.0),
+        base(&probe, 1.0),
+    )?
+    .root
+    .inertia_scale;
+    let reference = Settings {
+        inertia_factor: Some(config.reference_inertia_factor),
+        ..probe
+    };
+    let mut plan: Vec<(String, f64, Settings)> = vec![
+        ("reference".into(), 0.0, reference),
+        (
+            "defaults".into(),
+            0.0,
+            Settings {
+                dt_safety: crate::engine::timestep::DEFAULT_SAFETY,
+                growth_rate: crate::root::RootConfig::default().growth_rate_m_s,
+                kn_factor: 1.0,
+                inertia_factor: None,
+            },
+        ),
+    ];
+    for &v in &config.dt_safety {
+        plan.push((
+            "dt_safety".into(),
+            v,
+            Settings {
+                dt_safety: v,
+                ..reference
+            },
+        ));
+    }
+    for &v in &config.growth_rate_m_s {
+        plan.push((
+            "growth_rate_m_s".into(),
+            v,
+            Settings {
+                growth_rate: v,
+                ..reference
+            },
+        ));
+    }
+    for &v in &config.kn_factor {
+        plan.push((
+            "kn_factor".into(),
+            v,
+            Settings {
+                kn_factor: v,
+                ..reference
+            },
+        ));
+    }
+    for &v in &config.inertia_factor {
+        plan.push((
+            "inertia_factor".into(),
+            v,
+            Settings {
+                inertia_factor: Some(v),
+                ..reference
+            },
+        ));
+    }
+    let mut runs: Vec<StudyRun> = Vec::new();
+    for (setting, value, s) in plan {
+        let start = Instant::now();
+        let p = prepared(&soil, surface, d_max, mean_d, s.kn_factor);
+        let mut g = Growth::from_prepared(p, base(&s, lambda_auto))?;
+        while !g.advance(50_000)? {}
+        let wall = start.elapsed().as_secs_f64();
+        let res = growth_results(&g);
+        let shape = res
+            .iter()
+            .find(|(k, _)| k == "shape_parameter_rad")
+            .and_then(|(_, v)| match v {
+                Value::F64(x) => Some(*x),
+                _ => None,
+            })
+            .unwrap_or(0.0);
+        let tf = &g.tip_forces;
+        let tip_track: Vec<[f64; 3]> = (0..tf.tip.len())
+            .map(|k| [tf.grown_length_m[k], tf.tip[k][0], tf.tip[k][1]])
+            .collect();
+        let a = &g.energy_account;
+        let mut run = StudyRun {
+            setting: setting.clone(),
+            value: if setting == "reference" || setting == "defaults" {
+                0.0
+            } else {
+                value
+            },
+            wall_time_s: wall,
+            steps: g.soil.step,
+            dt_s: g.soil.dt,
+            inertia_scale: g.root.inertia_scale,
+            shape_parameter_rad: shape,
+            max_root_overlap_r: a[account::MAX_ROOT_OVERLAP] / g.root.cfg.radius_m,
+            max_grain_overlap_r: a[account::MAX_GRAIN_OVERLAP] / g.soil.grains.min_radius(),
+            energy_relative_error: g.max_relative_balance_error(),
+            tip_track,
+            ..Default::default()
+        };
+        if let Some(r) = runs.first() {
+            let mut dev: f64 = 0.0;
+            for p in &r.tip_track {
+                if let Some(q) = tip_at(&run.tip_track, p[0]) {
+                    dev = dev.max(((q[0] - p[1]).powi(2) + (q[1] - p[2]).powi(2)).sqrt());
+                }
+            }
+            run.tip_deviation_d = dev / mean_d;
+            run.abs_delta_s_rad = (run.shape_parameter_rad - r.shape_parameter_rad).abs();
+        }
+        log(&format!(
+            "{setting} {value}: {:.1} s wall, {} steps, dt = {:.3e} s, λ = {:.3e}, S = {:.4} rad, tip deviation {:.3e} ⟨d⟩, |ΔS| = {:.3e} rad, max overlap root {:.3e} R_r grain {:.3e} R_min, energy error {:.2e}",
+            run.wall_time_s,
+            run.steps,
+            run.dt_s,
+            run.inertia_scale,
+            run.shape_parameter_rad,
+            run.tip_deviation_d,
+            run.abs_delta_s_rad,
+            run.max_root_overlap_r,
+            run.max_grain_overlap_r,
+            run.energy_relative_error
+        ));
+        runs.push(run);
+    }
+    if runs.is_empty() {
+        return Err(Error::Other("the study has no runs".into()));
+    }
+    Ok(Study {
+        config,
+        mean_diameter_m: mean_d,
+        automatic_inertia_scale: lambda_auto,
+        runs,
+    })
+}
