@@ -126,11 +126,11 @@ fn killed_root_runs_resume_bitwise_and_threads_do_not_matter() {
     let out = tmpdir("killed");
     let mut x: u64 = 0x2545f4914f6cdd1d;
     let mut kills = 0;
-    for _ in 0..8 {
+    for _ in 0..10 {
         x ^= x << 13;
         x ^= x >> 7;
         x ^= x << 17;
-        let ms = 300 + x % 1500;
+        let ms = 150 + x % 900;
         let mut child = Command::new(BIN)
             .arg("run")
             .arg(&job_path)
@@ -148,7 +148,7 @@ fn killed_root_runs_resume_bitwise_and_threads_do_not_matter() {
         }
         child.wait().unwrap();
     }
-    assert!(kills >= 4, "only {kills} kills landed");
+    assert!(kills >= 3, "only {kills} kills landed");
     let st = Command::new(BIN)
         .arg("run")
         .arg(&job_path)

@@ -40,6 +40,9 @@ pub struct Soil {
     /// Energy dissipated by grain-grain and grain-wall contacts (dashpots and Coulomb slip) in the
     /// last force computation, J (0 when histories were not advanced).
     pub last_dissipated_j: f64,
+    /// Whether force evaluations add up the dissipated energy (growth runs' energy balance);
+    /// off, the hot loop skips that work.
+    pub account_energy: bool,
 }
 
 impl Soil {
@@ -73,6 +76,7 @@ impl Soil {
             step: 0,
             last_max_overlap: 0.0,
             last_dissipated_j: 0.0,
+            account_energy: false,
         }
     }
 
@@ -162,7 +166,11 @@ impl Soil {
         }
         g.torque.iter_mut().for_each(|t| *t = 0.0);
         self.neighbors.update(&g.pos, &g.radius);
-        let (max_overlap, mut dissipated) = pair_forces(g, &mut self.neighbors, &self.coeffs, dt);
+        let (max_overlap, mut dissipated) = if self.account_energy {
+            pair_forces::<true>(g, &mut self.neighbors, &self.coeffs, dt)
+        } else {
+            pair_forces::<false>(g, &mut self.neighbors, &self.coeffs, dt)
+        };
         self.last_max_overlap = max_overlap;
         if let Some(walls) = &self.walls {
             dissipated += walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
@@ -306,9 +314,10 @@ impl Soil {
     }
 }
 
-/// Grain-grain forces over the neighbour list; returns the largest overlap, m, and the energy
-/// dissipated in the step, J. The hot loop: plain arrays, one pass, no allocation.
-fn pair_forces(
+/// Grain-grain forces over the neighbour list; returns the largest overlap, m, and (if `ACCOUNT`)
+/// the energy dissipated in the step, J. The hot loop: plain arrays, one pass, no allocation;
+/// without accounting the dissipation terms compile away.
+fn pair_forces<const ACCOUNT: bool>(
     g: &mut Grains,
     nl: &mut NeighborList,
     law: &LawCoefficients,
@@ -328,8 +337,10 @@ fn pair_forces(
         let d2 = dx * dx + dy * dy;
         if d2 >= rsum * rsum {
             // An opening contact gives up its tangential spring energy.
-            let s = nl.shear[k];
-            dissipated += 0.5 * law.kt * s * s;
+            if ACCOUNT {
+                let s = nl.shear[k];
+                dissipated += 0.5 * law.kt * s * s;
+            }
             nl.shear[k] = 0.0;
             continue;
         }
@@ -345,7 +356,9 @@ fn pair_forces(
         let (mi, mj) = (g.mass[i], g.mass[j]);
         let sqrt_meff = (mi * mj / (mi + mj)).sqrt();
         let (fn_, ft, de) = law.force(overlap, vn, vt, sqrt_meff, &mut nl.shear[k], dt);
-        dissipated += de;
+        if ACCOUNT {
+            dissipated += de;
+        }
         let fx = fn_ * nx - ft * ny;
         let fy = fn_ * ny + ft * nx;
         g.force[j][0] += fx;

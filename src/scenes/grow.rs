@@ -281,6 +281,7 @@ impl Growth {
             done: false,
             stop_reason: String::new(),
         };
+        g.soil.account_energy = true;
         g.soil.prime();
         let walls = g.soil.walls;
         g.root

@@ -511,7 +511,8 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
         let cfg_text = read_attr_str(f, "grow_config_toml")?;
         let config: GrowConfig =
             toml::from_str(&cfg_text).map_err(|e| Error::Other(e.to_string()))?;
-        let soil = read_soil(f, path)?;
+        let mut soil = read_soil(f, path)?;
+        soil.account_energy = true;
         let root_g = f.group("root")?;
         let lambda = read_attr_f64(&root_g, "inertia_scale")?;
         let root = read_root_state(
