@@ -40,12 +40,21 @@ pub struct GrowConfig {
     /// y of the root's start, m; default just above the first grain under `start_x_m`.
     #[serde(default)]
     pub start_y_m: Option<f64>,
+    /// A root-only plane at the soil surface (R_r above the higher of the start point and the
+    /// free surface): the root cannot grow out of the soil. The model has no gravitropism, so
+    /// without it a soft root that curls upwards leaves the packing and growth stops with
+    /// `emerged`. Grains do not see the lid.
+    #[serde(default = "d_lid")]
+    pub surface_lid: bool,
     #[serde(default)]
     pub dt_s: Option<f64>,
     #[serde(default = "d_safety")]
     pub dt_safety: f64,
     #[serde(default)]
     pub monitor: Bounds,
+}
+fn d_lid() -> bool {
+    true
 }
 fn d_safety() -> f64 {
     DEFAULT_SAFETY
@@ -176,6 +185,8 @@ pub struct Growth {
     /// above the surface by more than d_max: nothing then holds a root without gravitropism) or
     /// `floor` (the tip's cap reached the box's floor wall: the domain ends there).
     pub stop_reason: String,
+    /// Height of the root-only lid, m (None without a lid).
+    pub lid_y_m: Option<f64>,
 }
 
 impl Growth {
@@ -233,6 +244,9 @@ impl Growth {
         if let Some(y) = config.start_y_m {
             start[1] = y;
         }
+        let config_lid = config
+            .surface_lid
+            .then(|| start[1].max(surface_y_m) + config.root.radius_m);
         let mut soil = prep.soil;
         let m_min = soil.grains.min_mass();
         let root = Root::new(
@@ -280,10 +294,11 @@ impl Growth {
             stiffest_mode,
             done: false,
             stop_reason: String::new(),
+            lid_y_m: config_lid,
         };
         g.soil.account_energy = true;
         g.soil.prime();
-        let walls = g.soil.walls;
+        let walls = g.root_walls();
         g.root
             .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0);
         g.frames.push(RootFrame::of(&g.root, g.soil.time));
@@ -423,13 +438,27 @@ impl Growth {
             .clamp(0.0, 1.0)
     }
 
+    /// The planes the root touches: the soil's walls and, if set, the lid as a top wall.
+    pub fn root_walls(&self) -> Option<crate::engine::Walls> {
+        match (self.soil.walls, self.lid_y_m) {
+            (w, None) => w,
+            (Some(w), Some(y)) => Some(crate::engine::Walls { top_y_m: Some(y), ..w }),
+            (None, Some(y)) => Some(crate::engine::Walls {
+                left_x_m: None,
+                right_x_m: None,
+                bottom_y_m: None,
+                top_y_m: Some(y),
+            }),
+        }
+    }
+
     /// One step of soil and root.
     pub fn step(&mut self) {
         let dt = self.soil.dt;
         self.soil.kick_drift();
         self.root.kick_drift(dt);
         self.soil.compute_forces();
-        let walls = self.soil.walls;
+        let walls = self.root_walls();
         self.root
             .compute_forces(&mut self.soil.grains, walls.as_ref(), dt);
         self.soil.kick();

@@ -302,6 +302,9 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
         attr_str(&r, "stiffest_mode", &g.stiffest_mode)?;
         attr_u64(&r, "done", g.done as u64)?;
         attr_str(&r, "stop_reason", &g.stop_reason)?;
+        if let Some(y) = g.lid_y_m {
+            attr_f64(&r, "lid_y_m", y)?;
+        }
         attr_f64(&r, "d_max_m", g.d_max_m)?;
         let res = f.create_group("results")?;
         write_attrs(&res, results)?;
@@ -552,6 +555,7 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
             stiffest_mode: read_attr_str(&r, "stiffest_mode")?,
             done: read_attr_u64(&r, "done")? != 0,
             stop_reason: read_attr_str(&r, "stop_reason")?,
+            lid_y_m: if has_attr(&r, "lid_y_m") { Some(read_attr_f64(&r, "lid_y_m")?) } else { None },
             d_max_m: read_attr_f64(&r, "d_max_m")?,
         })
     };
