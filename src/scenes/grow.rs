@@ -442,7 +442,10 @@ impl Growth {
     pub fn root_walls(&self) -> Option<crate::engine::Walls> {
         match (self.soil.walls, self.lid_y_m) {
             (w, None) => w,
-            (Some(w), Some(y)) => Some(crate::engine::Walls { top_y_m: Some(y), ..w }),
+            (Some(w), Some(y)) => Some(crate::engine::Walls {
+                top_y_m: Some(y),
+                ..w
+            }),
             (None, Some(y)) => Some(crate::engine::Walls {
                 left_x_m: None,
                 right_x_m: None,

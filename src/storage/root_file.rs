@@ -555,7 +555,11 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
             stiffest_mode: read_attr_str(&r, "stiffest_mode")?,
             done: read_attr_u64(&r, "done")? != 0,
             stop_reason: read_attr_str(&r, "stop_reason")?,
-            lid_y_m: if has_attr(&r, "lid_y_m") { Some(read_attr_f64(&r, "lid_y_m")?) } else { None },
+            lid_y_m: if has_attr(&r, "lid_y_m") {
+                Some(read_attr_f64(&r, "lid_y_m")?)
+            } else {
+                None
+            },
             d_max_m: read_attr_f64(&r, "d_max_m")?,
         })
     };
