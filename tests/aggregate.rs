@@ -141,11 +141,11 @@ fn partial_folder_aggregates_and_reports_missing() {
             } => {
                 if *seed == 2 && protocol == "loose" {
                     (Status::Pending, None)
-                } else if *seed == 2 && *kb_n_m < 1e-6 {
+                } else if *seed == 2 && *kb_n_m < 2e-6 {
                     // done in the manifest, but the file is gone
                     (Status::Done, Some(format!("runs/{}/growth.h5", t.id)))
                 } else {
-                    let emerge = *seed == 1 && protocol == "dense" && *kb_n_m < 1e-6;
+                    let emerge = *seed == 1 && protocol == "dense" && *kb_n_m < 2e-6;
                     let r = 0.01
                         * (*kb_n_m / 1e-7).powf(0.2)
                         * if protocol == "dense" { 1.0 } else { 1.3 }
@@ -165,7 +165,7 @@ fn partial_folder_aggregates_and_reports_missing() {
                 }
             }
         };
-        let unreadable = matches!(t.kind, TaskKind::Growth { seed: 2, kb_n_m, .. } if kb_n_m < 1e-6)
+        let unreadable = matches!(t.kind, TaskKind::Growth { seed: 2, kb_n_m, .. } if kb_n_m < 2e-6)
             && matches!(&t.kind, TaskKind::Growth { protocol, .. } if protocol == "dense");
         if status != Status::Done || unreadable {
             expect_missing.push(t.id.clone());
@@ -248,7 +248,17 @@ fn partial_folder_aggregates_and_reports_missing() {
     let seeds: Vec<u64> = f.dataset("cells/seeds").unwrap().read_raw().unwrap();
     let hd = f64s(&f, "cells/h_times_mean_diameter_n_m");
     let ratio = f64s(&f, "cells/kb_over_h_d");
-    assert_eq!(kb.len(), 8);
+    let cells: std::collections::BTreeSet<(String, u64)> = plan
+        .tasks
+        .iter()
+        .filter_map(|t| match &t.kind {
+            TaskKind::Growth {
+                protocol, kb_n_m, ..
+            } => Some((protocol.clone(), kb_n_m.to_bits())),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(kb.len(), cells.len());
     for c in 0..kb.len() {
         let members: Vec<&Task> = plan
             .tasks
