@@ -31,7 +31,8 @@ pub struct BenchArgs {
     pub root: bool,
 }
 
-/// Tiles the packing `k` times along x (each copy shifted by the box width).
+/// Tiles the packing `k` times along x; every other copy is mirrored so that grains pressed on a
+/// side wall meet their mirror image at the seam (nearly in equilibrium, so the seams barely move).
 fn tile(d: &LammpsData, k: usize) -> LammpsData {
     let w = d.x_bounds[1] - d.x_bounds[0];
     let mut out = d.clone();
@@ -42,7 +43,9 @@ fn tile(d: &LammpsData, k: usize) -> LammpsData {
     out.omega.clear();
     for c in 0..k {
         for i in 0..d.pos.len() {
-            out.pos.push([d.pos[i][0] + c as f64 * w, d.pos[i][1]]);
+            let x = d.pos[i][0] - d.x_bounds[0];
+            let x = if c % 2 == 1 { w - x } else { x };
+            out.pos.push([d.x_bounds[0] + x + c as f64 * w, d.pos[i][1]]);
             out.radius.push(d.radius[i]);
             out.density.push(d.density[i]);
             out.vel.push(d.vel[i]);
@@ -62,9 +65,9 @@ fn soil_for(d: &LammpsData) -> Result<Soil> {
     Ok(soil)
 }
 
-/// Median particle-steps/s over `repeats` runs of `steps` steps after a warm-up.
-fn measure(soil: &mut Soil, steps: u64, repeats: usize) -> (f64, f64) {
-    for _ in 0..steps.min(2000) {
+/// Median particle-steps/s over `repeats` runs of `steps` steps after `warmup` steps.
+fn measure(soil: &mut Soil, steps: u64, repeats: usize, warmup: u64) -> (f64, f64) {
+    for _ in 0..warmup {
         soil.step();
     }
     let mut rates: Vec<f64> = (0..repeats)
@@ -84,7 +87,7 @@ fn measure(soil: &mut Soil, steps: u64, repeats: usize) -> (f64, f64) {
 pub fn run(a: BenchArgs) -> Result<()> {
     let data = read_lammps_data(&a.data)?;
     let mut soil = soil_for(&data)?;
-    let (rate, z) = measure(&mut soil, a.steps, a.repeats);
+    let (rate, z) = measure(&mut soil, a.steps, a.repeats, a.steps.min(2000));
     println!(
         "dense {} grains: {:.3e} particle-steps/s (median of {}, {} steps each, dt = {:.4e} s, z = {:.2}, {} list builds)",
         soil.grains.len(),
@@ -104,12 +107,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
             let d = tile(&data, k);
             let mut s = soil_for(&d)?;
             let steps = ((budget / d.pos.len() as f64) as u64).max(200);
-            let (r, _) = measure(&mut s, steps, a.repeats);
+            // Let the seams settle before timing (5000 steps).
+            let (r, _) = measure(&mut s, steps, a.repeats, 5000);
             println!(
-                "scaling {:>6} grains: {:.3e} particle-steps/s, {:.2} ns per particle-step",
+                "scaling {:>6} grains: {:.3e} particle-steps/s, {:.2} ns per particle-step ({} steps per repeat, {} list builds)",
                 d.pos.len(),
                 r,
-                1e9 / r
+                1e9 / r,
+                steps,
+                s.neighbors.builds
             );
         }
     }
@@ -156,7 +162,9 @@ fn root_cost(data: &LammpsData, steps: u64, repeats: usize) -> Result<()> {
     cfg.dt_s = Some(dt);
     let mut growth = Growth::from_prepared(prep, cfg)?;
     while growth.root.grown_length() < 0.02 && !growth.advance(10_000)? {}
+    // The soil-only baseline is a plain soil step (no energy accounting, which growth runs add).
     let mut soil_only = growth.soil.clone();
+    soil_only.account_energy = false;
     let t_root = time_steps(|| growth.step(), steps, repeats);
     let t_soil = time_steps(|| soil_only.step(), steps, repeats);
     println!(
