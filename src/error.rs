@@ -25,6 +25,12 @@ pub enum Error {
         step: u64,
         cause: String,
     },
+    /// Writing a checkpoint or a result file failed (disk full, permissions): the runner stops
+    /// cleanly; files already on disk stay valid.
+    #[error(
+        "storage error writing {path}: {reason} (files already written are intact; free space or fix permissions and run again)"
+    )]
+    Storage { path: String, reason: String },
     /// An HDF5 library error.
     #[error("HDF5: {0}")]
     Hdf5(#[from] hdf5::Error),

@@ -45,7 +45,8 @@ fn tile(d: &LammpsData, k: usize) -> LammpsData {
         for i in 0..d.pos.len() {
             let x = d.pos[i][0] - d.x_bounds[0];
             let x = if c % 2 == 1 { w - x } else { x };
-            out.pos.push([d.x_bounds[0] + x + c as f64 * w, d.pos[i][1]]);
+            out.pos
+                .push([d.x_bounds[0] + x + c as f64 * w, d.pos[i][1]]);
             out.radius.push(d.radius[i]);
             out.density.push(d.density[i]);
             out.vel.push(d.vel[i]);

@@ -532,6 +532,18 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
                         report.interrupted = true;
                         ("interrupted", "checkpointed".to_string())
                     }
+                    Err(e @ Error::Storage { .. }) => {
+                        // Disk full or permissions: not the run's fault. It stays resumable from
+                        // its last good checkpoint; every active run is asked to stop.
+                        entry.status = Status::Interrupted;
+                        entry.reason = e.to_string();
+                        state[index] = S::Todo;
+                        report.interrupted = true;
+                        stop.store(true, Ordering::SeqCst);
+                        let note = e.to_string();
+                        first_error.get_or_insert(e);
+                        ("interrupted", note)
+                    }
                     Err(e) => {
                         entry.status = Status::Failed;
                         entry.reason = e.to_string();

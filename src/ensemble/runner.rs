@@ -345,10 +345,25 @@ impl RunContext {
     ) -> Result<PathBuf> {
         let path = self.run_dir.join(name);
         let p = path.clone();
-        self.io.call(move || {
-            write(&p)?;
-            verify(&p)
-        })?;
+        let shown = path.display().to_string();
+        self.io
+            .call(move || {
+                write(&p).map_err(|e| match e {
+                    Error::Storage { .. } => e,
+                    other => Error::Storage {
+                        path: p.display().to_string(),
+                        reason: other.to_string(),
+                    },
+                })?;
+                verify(&p)
+            })
+            .map_err(|e| match e {
+                Error::Io(io) => Error::Storage {
+                    path: shown.clone(),
+                    reason: io.to_string(),
+                },
+                other => other,
+            })?;
         self.log(&format!("wrote and verified {}", path.display()));
         Ok(path)
     }
@@ -401,7 +416,10 @@ fn write_checkpoint(
     if r.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    r.map_err(|e| Error::Other(format!("writing checkpoint {}: {e}", path.display())))
+    r.map_err(|e| Error::Storage {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
 }
 
 /// Opens a checkpoint and checks schema, run id, physics hash and completeness.
