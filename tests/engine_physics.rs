@@ -87,18 +87,23 @@ fn rel(a: f64, b: f64) -> f64 {
 // 1. Restitution of a head-on collision.
 // ---------------------------------------------------------------------------------------------
 
-/// The damping force reads the half-step velocity v_{n+1/2}, dt/2 behind the positions (as
-/// LAMMPS's nve/sphere does): to first order this adds −c (dt/2) a to the force, i.e. lowers
-/// the effective mass by c dt / 2, so the measured e converges to the configured one only
-/// linearly in dt, and at the default step (0.1 dt_crit, ~27 steps per contact at e = 0.2) it
-/// is 8 % low for e = 0.2 and 4 % low for e = 0.5. The law itself is checked at 0.005 dt_crit,
-/// where the first-order error (ξ ω dt/2 in relative terms) is below 1e-3 and the phase of the
-/// contact onset within a step moves e by a few 1e-3 at most.
-const RESTITUTION_SAFETY: f64 = 0.005;
+/// The dashpots read the velocity predicted at the force evaluation time, v_{n+1/2} + ½ dt a_n,
+/// so the measured e converges to the configured one as dt shrinks (the half-step velocity of
+/// LAMMPS's nve/sphere lags by dt/2 and gives a first-order error, 8 % at e = 0.2 at our default
+/// step). Measured with the predictor at the default step, 0.1 dt_crit (about t_c/16): +4.6 %,
+/// −1.5 %, −0.01 % for e = 0.2, 0.5, 0.9; at 0.05 dt_crit: within 0.9 % for equal disks, 1.9 %
+/// for unequal ones, where the phase of the contact onset within a step still matters. The law
+/// itself is checked at 0.01 dt_crit (about t_c/160); what remains there is the first-order
+/// error of a contact ending within a step (relative size ~ ξ ω dt / 2).
+const RESTITUTION_SAFETY: f64 = 0.01;
 
 /// Collides disks of radii r1, r2 head-on along x (velocities +v, −v) and returns the measured
 /// restitution −(v2' − v1')/(v2 − v1) once they have separated.
 fn measured_restitution(e: f64, r1: f64, r2: f64, material: Material) -> f64 {
+    measured_restitution_at(e, r1, r2, material, RESTITUTION_SAFETY)
+}
+
+fn measured_restitution_at(e: f64, r1: f64, r2: f64, material: Material, safety: f64) -> f64 {
     let law = ContactLaw {
         restitution: e,
         ..ContactLaw::default()
@@ -112,7 +117,7 @@ fn measured_restitution(e: f64, r1: f64, r2: f64, material: Material) -> f64 {
         law,
     );
     setup.material = material;
-    let mut soil = setup.build(RESTITUTION_SAFETY);
+    let mut soil = setup.build(safety);
     let mut touched = false;
     for _ in 0..1_000_000 {
         soil.step();

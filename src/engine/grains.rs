@@ -24,6 +24,12 @@ pub struct Grains {
     pub inv_inertia: Vec<f64>,
     /// sqrt(m), kg^½ (contact damping uses sqrt(m_eff)).
     pub sqrt_mass: Vec<f64>,
+    /// Velocities predicted at the force evaluation time t + dt, v + ½ dt F(t)/m (m/s): the
+    /// contact dashpots and tangential springs read these rather than the half-step velocities,
+    /// which lag by dt/2 and would make the restitution depend on dt at first order.
+    pub vel_pred: Vec<Vec2>,
+    /// Angular velocities predicted the same way, rad/s.
+    pub omega_pred: Vec<f64>,
     /// Force accumulator, N.
     pub force: Vec<Vec2>,
     /// Torque accumulator, N m.
@@ -95,6 +101,8 @@ impl Grains {
         let sqrt_mass = mass.iter().map(|m| m.sqrt()).collect();
         Ok(Grains {
             pos,
+            vel_pred: vel.clone(),
+            omega_pred: omega.clone(),
             vel,
             omega,
             radius,

@@ -68,9 +68,9 @@ impl Walls {
                     *h = 0.0;
                     continue;
                 }
-                let v = grains.vel[i];
+                let v = grains.vel_pred[i];
                 let vn = v[0] * n[0] + v[1] * n[1];
-                let vt = v[0] * t[0] + v[1] * t[1] - grains.omega[i] * r;
+                let vt = v[0] * t[0] + v[1] * t[1] - grains.omega_pred[i] * r;
                 let (fn_, ft, de) = law.force(overlap, vn, vt, grains.sqrt_mass[i], h, dt);
                 dissipated += de;
                 grains.force[i][0] += fn_ * n[0] + ft * t[0];

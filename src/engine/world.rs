@@ -134,6 +134,9 @@ impl Soil {
             g.omega[i] += h * g.torque[i] * g.inv_inertia[i];
             g.pos[i][0] += dt * g.vel[i][0];
             g.pos[i][1] += dt * g.vel[i][1];
+            g.vel_pred[i][0] = g.vel[i][0] + h * g.force[i][0] * im;
+            g.vel_pred[i][1] = g.vel[i][1] + h * g.force[i][1] * im;
+            g.omega_pred[i] = g.omega[i] + h * g.torque[i] * g.inv_inertia[i];
         }
     }
 
@@ -185,6 +188,8 @@ impl Soil {
 
     /// Evaluates forces on a fresh state without advancing histories, so the first kick is valid.
     pub fn prime(&mut self) {
+        self.grains.vel_pred.clone_from(&self.grains.vel);
+        self.grains.omega_pred.clone_from(&self.grains.omega);
         self.compute_forces_with(false);
     }
 
@@ -326,7 +331,9 @@ fn pair_forces<const ACCOUNT: bool>(
     let mut max_overlap: f64 = 0.0;
     let mut dissipated = 0.0;
     let pos = &g.pos;
-    let vel = &g.vel;
+    // Dashpots and tangential springs see the velocities predicted at t + dt.
+    let vel = &g.vel_pred;
+    let omega = &g.omega_pred;
     for k in 0..nl.first.len() {
         let i = nl.first[k] as usize;
         let j = nl.second[k] as usize;
@@ -352,7 +359,7 @@ fn pair_forces<const ACCOUNT: bool>(
         let dvx = vel[j][0] - vel[i][0];
         let dvy = vel[j][1] - vel[i][1];
         let vn = dvx * nx + dvy * ny;
-        let vt = -dvx * ny + dvy * nx - (g.omega[i] * ri + g.omega[j] * rj);
+        let vt = -dvx * ny + dvy * nx - (omega[i] * ri + omega[j] * rj);
         let (mi, mj) = (g.mass[i], g.mass[j]);
         let sqrt_meff = (mi * mj / (mi + mj)).sqrt();
         let (fn_, ft, de) = law.force(overlap, vn, vt, sqrt_meff, &mut nl.shear[k], dt);

@@ -238,10 +238,10 @@ impl CapsuleContacts {
                 seg.vel[0] - seg.omega * arm[1] + grow * seg.dir[0],
                 seg.vel[1] + seg.omega * arm[0] + grow * seg.dir[1],
             ];
-            let vg = grains.vel[g];
+            let vg = grains.vel_pred[g];
             let v_grain = [
-                vg[0] - grains.omega[g] * rg * t[0],
-                vg[1] - grains.omega[g] * rg * t[1],
+                vg[0] - grains.omega_pred[g] * rg * t[0],
+                vg[1] - grains.omega_pred[g] * rg * t[1],
             ];
             let dv = [v_grain[0] - v_root[0], v_grain[1] - v_root[1]];
             let vn = dv[0] * n[0] + dv[1] * n[1];

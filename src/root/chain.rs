@@ -61,6 +61,9 @@ pub struct Root {
     pub last_touching: usize,
     /// An external force applied at the tip point, N (zero unless a test or scene sets it).
     pub tip_load: Vec2,
+    /// Scratch: velocities predicted at the force evaluation time (derived, not state).
+    vel_pred: Vec<Vec2>,
+    omega_pred: Vec<f64>,
     /// Energy dissipated in the last force evaluation by grain and wall contacts and by the
     /// joints' dashpots, J.
     pub last_dissipated_j: f64,
@@ -115,6 +118,8 @@ impl Root {
             last_max_joint_gap: 0.0,
             last_touching: 0,
             tip_load: [0.0; 2],
+            vel_pred: vec![[0.0; 2]; 2],
+            omega_pred: vec![0.0; 2],
             last_dissipated_j: 0.0,
             last_contact_elastic_j: 0.0,
             last_growth_power_w: 0.0,
@@ -263,7 +268,9 @@ impl Root {
         PI + self.angle[k + 1] - self.angle[k]
     }
 
-    /// Capsule segments for the contact routine (the fixed element has infinite mass).
+    /// Capsule segments for the contact routine (the fixed element has infinite mass), with the
+    /// velocities predicted at the last force evaluation (the current ones for an element born
+    /// since).
     pub fn segments(&self) -> Vec<Segment> {
         let tip = self.len() - 1;
         (0..self.len())
@@ -272,8 +279,8 @@ impl Root {
                 dir: self.axis(k),
                 length: self.length[k],
                 center: self.center[k],
-                vel: self.vel[k],
-                omega: self.omega[k],
+                vel: self.vel_pred.get(k).copied().unwrap_or(self.vel[k]),
+                omega: self.omega_pred.get(k).copied().unwrap_or(self.omega[k]),
                 growth_rate: if k == tip {
                     self.cfg.growth_rate_m_s
                 } else {
@@ -358,6 +365,26 @@ impl Root {
     /// contact histories (0 to evaluate without advancing).
     pub fn compute_forces(&mut self, grains: &mut Grains, walls: Option<&Walls>, dt: f64) {
         let n = self.len();
+        // Velocities predicted at t + dt, v + ½ dt F(t)/m, for the dashpots and tangential
+        // springs (as for the grains; see `Grains::vel_pred`). The fixed element stays at rest.
+        let h = 0.5 * dt;
+        self.vel_pred.clear();
+        self.omega_pred.clear();
+        for k in 0..n {
+            let (v, w) = if k == 0 {
+                ([0.0; 2], 0.0)
+            } else {
+                (
+                    [
+                        self.vel[k][0] + h * self.force[k][0] / self.mass,
+                        self.vel[k][1] + h * self.force[k][1] / self.mass,
+                    ],
+                    self.omega[k] + h * self.torque[k] / self.inertia,
+                )
+            };
+            self.vel_pred.push(v);
+            self.omega_pred.push(w);
+        }
         self.force.iter_mut().for_each(|f| *f = [0.0; 2]);
         self.torque.iter_mut().for_each(|t| *t = 0.0);
         self.joint_forces(dt);
@@ -409,14 +436,10 @@ impl Root {
             let rb = [-0.5 * self.length[b] * ub[0], -0.5 * self.length[b] * ub[1]];
             let pa = [self.center[a][0] + ra[0], self.center[a][1] + ra[1]];
             let pb = [self.center[b][0] + rb[0], self.center[b][1] + rb[1]];
-            let va = [
-                self.vel[a][0] - self.omega[a] * ra[1],
-                self.vel[a][1] + self.omega[a] * ra[0],
-            ];
-            let vb = [
-                self.vel[b][0] - self.omega[b] * rb[1],
-                self.vel[b][1] + self.omega[b] * rb[0],
-            ];
+            let (vpa, wa) = (self.vel_pred[a], self.omega_pred[a]);
+            let (vpb, wb) = (self.vel_pred[b], self.omega_pred[b]);
+            let va = [vpa[0] - wa * ra[1], vpa[1] + wa * ra[0]];
+            let vb = [vpb[0] - wb * rb[1], vpb[1] + wb * rb[0]];
             let gap = [pb[0] - pa[0], pb[1] - pa[1]];
             max_gap = max_gap.max((gap[0] * gap[0] + gap[1] * gap[1]).sqrt());
             let dv = [vb[0] - va[0], vb[1] - va[1]];
@@ -429,7 +452,7 @@ impl Root {
             self.torque[a] -= ra[0] * fb[1] - ra[1] * fb[0];
             let kb = self.joint_kb[k];
             let cb = 2.0 * self.cfg.bending_damping_ratio * (kb * 0.5 * self.inertia).sqrt();
-            let dw = self.omega[b] - self.omega[a];
+            let dw = wb - wa;
             let m = kb * (self.joint_alpha(k) - self.joint_alpha0[k]) + cb * dw;
             self.torque[b] -= m;
             self.torque[a] += m;
