@@ -30,6 +30,77 @@ fn packing(ctx: &RunContext) -> Result<PathBuf> {
         .ok_or_else(|| Error::Other("the run's packing is missing".into()))
 }
 
+/// A scene that advances in chunks and can be written into a checkpoint.
+trait Resumable: Clone + Send + 'static {
+    /// Advances up to `steps`; true when finished.
+    fn advance_by(&mut self, steps: u64) -> Result<bool>;
+    /// Writes the whole state into an open checkpoint file.
+    fn fill(f: &hdf5::File, state: &Self) -> Result<()>;
+    /// Fraction done and a one-line status, for progress bars and logs.
+    fn status(&self) -> (f64, String);
+    /// Steps taken.
+    fn steps(&self) -> u64;
+}
+
+impl Resumable for Penetration {
+    fn advance_by(&mut self, steps: u64) -> Result<bool> {
+        self.advance(steps)
+    }
+    fn fill(f: &hdf5::File, p: &Self) -> Result<()> {
+        fill_penetration(f, p, &Attrs::new(), &Attrs::new())
+    }
+    fn status(&self) -> (f64, String) {
+        let msg = format!(
+            "depth {:.1} mm, F = {:.2e} N",
+            1e3 * self.depth(),
+            self.rod.axial_force()
+        );
+        (self.progress(), msg)
+    }
+    fn steps(&self) -> u64 {
+        self.soil.step
+    }
+}
+
+impl Resumable for Growth {
+    fn advance_by(&mut self, steps: u64) -> Result<bool> {
+        self.advance(steps)
+    }
+    fn fill(f: &hdf5::File, g: &Self) -> Result<()> {
+        fill_growth(f, g, &Attrs::new(), &Attrs::new())
+    }
+    fn status(&self) -> (f64, String) {
+        let msg = format!(
+            "length {:.1} mm, depth {:.1} mm",
+            1e3 * self.root.grown_length(),
+            1e3 * self.tip_depth()
+        );
+        (self.progress(), msg)
+    }
+    fn steps(&self) -> u64 {
+        self.soil.step
+    }
+}
+
+/// Advances a scene to its end, checkpointing between whole chunks when due; returns false if a
+/// stop was requested (the state is then checkpointed and on disk).
+fn drive<S: Resumable>(state: &mut S, ctx: &mut RunContext) -> Result<bool> {
+    while !state.advance_by(CHUNK_STEPS)? {
+        let (fraction, msg) = state.status();
+        if ctx.checkpoint_due() {
+            let snapshot = state.clone();
+            ctx.save_checkpoint(move |f| S::fill(f, &snapshot))?;
+            if ctx.stop_requested() {
+                ctx.wait_checkpoint()?;
+                ctx.log(&format!("interrupted at step {} ({msg})", state.steps()));
+                return Ok(false);
+            }
+        }
+        ctx.report_progress(fraction, &msg);
+    }
+    Ok(true)
+}
+
 /// Runs penetration tests.
 pub struct PenetrationRunner;
 
@@ -51,30 +122,8 @@ impl TaskRunner for PenetrationRunner {
             }
         };
         let start = Instant::now();
-        while !p.advance(CHUNK_STEPS)? {
-            if ctx.checkpoint_due() {
-                let snapshot = p.clone();
-                ctx.save_checkpoint(move |f| {
-                    fill_penetration(f, &snapshot, &Attrs::new(), &Attrs::new())
-                })?;
-                if ctx.stop_requested() {
-                    ctx.wait_checkpoint()?;
-                    ctx.log(&format!(
-                        "interrupted at step {} (depth {:.2} mm)",
-                        p.soil.step,
-                        1e3 * p.depth()
-                    ));
-                    return Ok(TaskOutcome::Interrupted);
-                }
-            }
-            ctx.report_progress(
-                p.progress(),
-                &format!(
-                    "depth {:.1} mm, F = {:.2e} N",
-                    1e3 * p.depth(),
-                    p.rod.axial_force()
-                ),
-            );
+        if !drive(&mut p, ctx)? {
+            return Ok(TaskOutcome::Interrupted);
         }
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
         let r = p.resistance();
@@ -147,30 +196,8 @@ impl TaskRunner for GrowthRunner {
             }
         };
         let start = Instant::now();
-        while !g.advance(CHUNK_STEPS)? {
-            if ctx.checkpoint_due() {
-                let snapshot = g.clone();
-                ctx.save_checkpoint(move |f| {
-                    fill_growth(f, &snapshot, &Attrs::new(), &Attrs::new())
-                })?;
-                if ctx.stop_requested() {
-                    ctx.wait_checkpoint()?;
-                    ctx.log(&format!(
-                        "interrupted at step {} (length {:.2} mm)",
-                        g.soil.step,
-                        1e3 * g.root.grown_length()
-                    ));
-                    return Ok(TaskOutcome::Interrupted);
-                }
-            }
-            ctx.report_progress(
-                g.progress(),
-                &format!(
-                    "length {:.1} mm, depth {:.1} mm",
-                    1e3 * g.root.grown_length(),
-                    1e3 * g.tip_depth()
-                ),
-            );
+        if !drive(&mut g, ctx)? {
+            return Ok(TaskOutcome::Interrupted);
         }
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
         let mut results = growth_results(&g);
