@@ -3,7 +3,8 @@
 use super::progress::Progress;
 use crate::engine::{ContactLaw, MassModel};
 use crate::error::{Error, Result};
-use crate::scenes::deposit::{Deposit, DepositConfig, PackingStats};
+use crate::scenes::deposit::{Deposit, DepositConfig};
+use crate::scenes::results::packing_results;
 use crate::scenes::scene_file::{SceneFile, parse_toml, run_scene, write_state};
 use crate::storage::packing_file::{deposit_provenance, write_packing};
 use crate::storage::{Attrs, Value};
@@ -44,28 +45,6 @@ pub fn check_out_path(out: &Path) -> Result<()> {
         ));
     }
     Ok(())
-}
-
-/// Packing measurements as attributes.
-pub fn packing_results(stats: &PackingStats, settle_time_s: f64, wall_s: f64) -> Attrs {
-    vec![
-        (
-            "packing_fraction".into(),
-            Value::F64(stats.packing_fraction),
-        ),
-        ("window_x0_m".into(), Value::F64(stats.window.x0)),
-        ("window_x1_m".into(), Value::F64(stats.window.x1)),
-        ("window_y0_m".into(), Value::F64(stats.window.y0)),
-        ("window_y1_m".into(), Value::F64(stats.window.y1)),
-        ("surface_y_m".into(), Value::F64(stats.surface_y_m)),
-        (
-            "contacts_per_grain".into(),
-            Value::F64(stats.contacts_per_grain),
-        ),
-        ("mean_diameter_m".into(), Value::F64(stats.mean_diameter_m)),
-        ("settled_time_s".into(), Value::F64(settle_time_s)),
-        ("wall_time_s".into(), Value::F64(wall_s)),
-    ]
 }
 
 pub fn deposit(a: DepositArgs) -> Result<()> {

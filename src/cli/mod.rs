@@ -2,10 +2,10 @@
 //! exit codes (2 for anything the user can fix: bad arguments, bad input files).
 
 mod bench;
-pub(crate) mod commands;
+mod commands;
 mod ensemble;
 pub mod progress;
-pub(crate) mod root_cmds;
+mod root_cmds;
 mod study;
 
 use clap::{Parser, Subcommand};

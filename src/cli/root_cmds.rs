@@ -5,10 +5,10 @@ use super::progress::Progress;
 use crate::error::Result;
 use crate::scenes::grow::{GrowConfig, Growth};
 use crate::scenes::penetrate::{PenetrateConfig, Penetration};
+use crate::scenes::results::run_attrs;
 use crate::scenes::results::{growth_results, resistance_results};
 use crate::scenes::scene_file::parse_toml;
 use crate::storage::root_file::{write_growth, write_penetration};
-use crate::storage::{Attrs, Value};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -44,16 +44,6 @@ pub struct PenetrateArgs {
     /// Output file.
     #[arg(long, default_value = "penetration.h5")]
     pub out: PathBuf,
-}
-
-/// Run metadata common to root scenes.
-pub fn run_attrs(dt: f64, steps: u64, time: f64, wall: f64) -> Attrs {
-    vec![
-        ("dt_s".into(), Value::F64(dt)),
-        ("steps".into(), Value::U64(steps)),
-        ("physical_time_s".into(), Value::F64(time)),
-        ("wall_time_s".into(), Value::F64(wall)),
-    ]
 }
 
 pub fn grow(a: GrowArgs) -> Result<()> {

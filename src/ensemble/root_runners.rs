@@ -4,11 +4,10 @@
 
 use super::plan::{Task, TaskKind};
 use super::runner::{RunContext, TaskOutcome, TaskRunner};
-use crate::cli::root_cmds::run_attrs;
 use crate::error::{Error, Result};
 use crate::scenes::grow::Growth;
 use crate::scenes::penetrate::Penetration;
-use crate::scenes::results::{growth_results, resistance_results};
+use crate::scenes::results::{growth_results, resistance_results, run_attrs};
 use crate::storage::root_file::{
     fill_growth, fill_penetration, load_growth, load_penetration, write_growth, write_penetration,
 };

@@ -611,7 +611,7 @@ impl TaskRunner for PackingRunner {
         let stats = dep.stats();
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
         let provenance = crate::storage::packing_file::deposit_provenance(&dep.config)?;
-        let results = crate::cli::commands::packing_results(&stats, dep.soil.time, wall);
+        let results = crate::scenes::results::packing_results(&stats, dep.soil.time, wall);
         let soil = dep.soil.clone();
         let (n, steps) = (soil.grains.len(), soil.step);
         let path = ctx.write_output(

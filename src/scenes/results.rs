@@ -100,3 +100,39 @@ pub fn resistance_results(r: &Resistance, mean_diameter_m: f64) -> Attrs {
         ),
     ]
 }
+
+/// Packing measurements as attributes.
+pub fn packing_results(
+    stats: &super::deposit::PackingStats,
+    settle_time_s: f64,
+    wall_s: f64,
+) -> Attrs {
+    vec![
+        (
+            "packing_fraction".into(),
+            Value::F64(stats.packing_fraction),
+        ),
+        ("window_x0_m".into(), Value::F64(stats.window.x0)),
+        ("window_x1_m".into(), Value::F64(stats.window.x1)),
+        ("window_y0_m".into(), Value::F64(stats.window.y0)),
+        ("window_y1_m".into(), Value::F64(stats.window.y1)),
+        ("surface_y_m".into(), Value::F64(stats.surface_y_m)),
+        (
+            "contacts_per_grain".into(),
+            Value::F64(stats.contacts_per_grain),
+        ),
+        ("mean_diameter_m".into(), Value::F64(stats.mean_diameter_m)),
+        ("settled_time_s".into(), Value::F64(settle_time_s)),
+        ("wall_time_s".into(), Value::F64(wall_s)),
+    ]
+}
+
+/// Run metadata common to root scenes.
+pub fn run_attrs(dt: f64, steps: u64, time: f64, wall: f64) -> Attrs {
+    vec![
+        ("dt_s".into(), Value::F64(dt)),
+        ("steps".into(), Value::U64(steps)),
+        ("physical_time_s".into(), Value::F64(time)),
+        ("wall_time_s".into(), Value::F64(wall)),
+    ]
+}
