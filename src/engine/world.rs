@@ -43,6 +43,8 @@ pub struct Soil {
     /// Whether force evaluations add up the dissipated energy (growth runs' energy balance);
     /// off, the hot loop skips that work.
     pub account_energy: bool,
+    /// Viscous drag rate γ on every grain, 1/s (0: none). Only a preparation protocol uses it.
+    pub drag_per_s: f64,
 }
 
 impl Soil {
@@ -77,6 +79,7 @@ impl Soil {
             last_max_overlap: 0.0,
             last_dissipated_j: 0.0,
             account_energy: false,
+            drag_per_s: 0.0,
         }
     }
 
@@ -166,6 +169,14 @@ impl Soil {
                 }
             }
             None => g.force.iter_mut().for_each(|f| *f = [0.0; 2]),
+        }
+        if self.drag_per_s > 0.0 {
+            // Viscous drag −m γ v (a deposition fluid): grains rain down at g/γ at most.
+            for i in 0..g.pos.len() {
+                let c = g.mass[i] * self.drag_per_s;
+                g.force[i][0] -= c * g.vel_pred[i][0];
+                g.force[i][1] -= c * g.vel_pred[i][1];
+            }
         }
         g.torque.iter_mut().for_each(|t| *t = 0.0);
         self.neighbors.update(&g.pos, &g.radius);

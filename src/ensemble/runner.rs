@@ -562,6 +562,10 @@ impl TaskRunner for PackingRunner {
                 ));
             }
             dep.soil = soil;
+            // The protocol's fall-time drag is part of the physics of the falling phase.
+            if phase == Phase::Falling {
+                dep.soil.drag_per_s = dep.config.protocol()?.deposit_drag_per_s;
+            }
             dep.phase = phase;
             dep.phase_start_s = start;
             dep.fall_time_s = fall;

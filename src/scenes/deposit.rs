@@ -3,9 +3,10 @@
 //!
 //! Protocol: n diameters from [`SizeDistribution`] (seeded Xoshiro256++ stream), placed without
 //! overlap on a jittered square lattice of pitch 1.1 d_max above the floor, given small random
-//! velocities, and let fall with the protocol's deposit friction μ_dep until settled; then the
-//! friction is reset to the working μ and the packing relaxed until settled again. Different
-//! μ_dep give different packing fractions Φ (lower μ_dep, denser packing).
+//! velocities, and let fall with the protocol's deposit friction μ_dep (and, for `loose`, through
+//! a viscous drag) until settled; then the friction is reset to the working μ, the drag removed,
+//! and the packing relaxed until settled again. Lower μ_dep and harder impacts give denser
+//! packings.
 //!
 //! Settled means, checked every `check_every_steps`: at least `min_phase_time_s` (and, while
 //! falling, the free-fall time from the highest grain) has passed, the largest grain speed is
@@ -30,11 +31,16 @@ pub struct Protocol {
     pub name: String,
     /// Grain-grain and grain-wall friction during the fall.
     pub deposit_friction: f64,
+    /// Viscous drag rate γ during the fall, 1/s: grains rain down at most at g/γ, so they arrive
+    /// gently and lock where they land (0: free fall).
+    #[serde(default)]
+    pub deposit_drag_per_s: f64,
 }
 
 impl Protocol {
-    /// The built-in protocols: `dense` (μ_dep = 0), `medium` (0.4, the working friction), `loose` (2.0).
-    /// Measured on 1500 grains (seed 1): Φ = 0.845, 0.825, 0.813.
+    /// The built-in protocols: `dense` (free fall, μ_dep = 0), `medium` (free fall, μ_dep = 0.4,
+    /// the working friction), `loose` (μ_dep = 2.0, falling through a viscous drag γ = 30 /s).
+    /// Measured on 1500 grains (seeds 1-3): Φ ≈ 0.845, 0.823, 0.806.
     pub fn preset(name: &str) -> Result<Protocol> {
         let mu = match name {
             "dense" => 0.0,
@@ -44,13 +50,16 @@ impl Protocol {
                 return Err(Error::input(
                     "protocol",
                     other,
-                    "must be one of dense (μ_dep = 0), medium (0.4), loose (2.0), or a table {name, deposit_friction}",
+                    "must be one of dense (μ_dep = 0), medium (0.4), loose (2.0 with drag 30 /s)",
                 ));
             }
         };
         Ok(Protocol {
             name: name.into(),
             deposit_friction: mu,
+            // The loose packing rains down gently through a viscous fluid (terminal speed
+            // g/γ ≈ 0.33 m/s) and locks where it lands.
+            deposit_drag_per_s: if name == "loose" { 30.0 } else { 0.0 },
         })
     }
 }
@@ -120,6 +129,9 @@ pub struct DepositConfig {
     /// Overrides the preset's deposit friction.
     #[serde(default)]
     pub deposit_friction: Option<f64>,
+    /// Overrides the preset's deposit drag rate, 1/s.
+    #[serde(default)]
+    pub deposit_drag_per_s: Option<f64>,
     #[serde(default = "d_g")]
     pub gravity_m_s2: f64,
     #[serde(default)]
@@ -223,6 +235,10 @@ impl DepositConfig {
         if let Some(mu) = self.deposit_friction {
             require_in("deposit_friction", mu, 0.0, 10.0)?;
             p.deposit_friction = mu;
+        }
+        if let Some(d) = self.deposit_drag_per_s {
+            require_in("deposit_drag_per_s", d, 0.0, 1e4)?;
+            p.deposit_drag_per_s = d;
         }
         Ok(p)
     }
@@ -330,6 +346,7 @@ impl Deposit {
         modes.extend(soil.modes());
         soil.set_law(law);
         soil.dt = choose_dt(&modes, config.dt_s, config.dt_safety)?;
+        soil.drag_per_s = protocol.deposit_drag_per_s;
         soil.prime();
         Ok(Deposit {
             fall_time_s: (2.0 * top / config.gravity_m_s2).sqrt(),
@@ -388,6 +405,7 @@ impl Deposit {
             match self.phase {
                 Phase::Falling => {
                     self.soil.set_law(self.config.contact);
+                    self.soil.drag_per_s = 0.0;
                     self.phase = Phase::Relaxing;
                     self.phase_start_s = self.soil.time;
                 }

@@ -44,6 +44,10 @@ pub fn deposit_provenance(cfg: &crate::scenes::deposit::DepositConfig) -> Result
         ("box_width_m".into(), Value::F64(cfg.width())),
         ("protocol".into(), Value::Str(p.name)),
         ("deposit_friction".into(), Value::F64(p.deposit_friction)),
+        (
+            "deposit_drag_per_s".into(),
+            Value::F64(p.deposit_drag_per_s),
+        ),
         ("working_friction".into(), Value::F64(cfg.contact.friction)),
         ("gravity_m_s2".into(), Value::F64(cfg.gravity_m_s2)),
         ("dt_safety".into(), Value::F64(cfg.dt_safety)),
