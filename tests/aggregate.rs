@@ -301,6 +301,79 @@ fn partial_folder_aggregates_and_reports_missing() {
     for id in &expect_missing {
         assert!(report.contains(id.as_str()), "report does not list {id}");
     }
+    // No study.h5: the report says how to get the discretisation error; aggregate.h5 says absent.
+    assert!(report.contains("No study.h5 in this folder"), "{report}");
+    assert!(report.contains("rootdem study --out DIR/study.h5"));
+    assert!(report.contains("## Penetration resistance H"));
+    {
+        let d = f.group("discretisation").unwrap();
+        let st: hdf5::types::VarLenUnicode = d.attr("status").unwrap().read_scalar().unwrap();
+        assert_eq!(st.as_str(), "absent");
+        let e: f64 = d
+            .attr("s_discretisation_error_rad")
+            .unwrap()
+            .read_scalar()
+            .unwrap();
+        assert!(e.is_nan());
+    }
+    drop(f);
+
+    // A (synthetic) study.h5, written by the study's own writer: the report quotes its errors
+    // beside the statistical intervals and says which dominates; aggregate.h5 has the numbers.
+    write_synthetic_study(&dir.join("study.h5"));
+    rootdem::aggregate::aggregate(&dir).unwrap();
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(!report.contains("No study.h5"), "{report}");
+    assert!(report.contains("|ΔS| = 0.300 rad"), "{report}");
+    assert!(
+        report.contains("|ΔH| = 2.000e-3 N = 0.100 H_ref"),
+        "{report}"
+    );
+    assert!(report.contains("- S: the discretisation error at the default settings (0.300 rad)"));
+    assert!(report.contains(
+        "- H (relative to H): the discretisation error at the default settings (0.100 × H)"
+    ));
+    assert!(report.contains("dominates."));
+    // The cells table: ± disc. column filled with |ΔS| and a dominance verdict on usable cells.
+    let cell_rows: Vec<&str> = report
+        .lines()
+        .skip_while(|l| !l.starts_with("## Cells"))
+        .filter(|l| l.starts_with("| 1.54 |"))
+        .collect();
+    assert!(!cell_rows.is_empty());
+    assert!(
+        cell_rows.iter().all(|l| l.contains("| 0.300 |")),
+        "{cell_rows:?}"
+    );
+    assert!(
+        cell_rows
+            .iter()
+            .any(|l| l.contains("| statistical |") || l.contains("| discretisation |"))
+    );
+    // The H table: mean over seeds with interval, and the relative error × H beside it.
+    let h_rows: Vec<&str> = report
+        .lines()
+        .skip_while(|l| !l.starts_with("## Penetration resistance H"))
+        .take_while(|l| !l.starts_with("## Cells"))
+        .filter(|l| l.starts_with("| 1.54 |"))
+        .collect();
+    assert_eq!(h_rows.len(), 2, "{h_rows:?}");
+    // dense: seeds 0..? with H = 0.04 + 0.001 seed; disc = 0.1 × mean H.
+    let f = hdf5::File::open(dir.join("aggregate.h5")).unwrap();
+    let d = f.group("discretisation").unwrap();
+    let st: hdf5::types::VarLenUnicode = d.attr("status").unwrap().read_scalar().unwrap();
+    assert_eq!(st.as_str(), "present");
+    let a = |n: &str| -> f64 { d.attr(n).unwrap().read_scalar().unwrap() };
+    assert_eq!(a("s_discretisation_error_rad"), 0.3);
+    assert_eq!(a("h_discretisation_error_n"), 2e-3);
+    assert!((a("h_relative_discretisation_error") - 0.1).abs() < 1e-12);
+    let hm = f64s(&f, "discretisation/h_mean_n");
+    let hdisc = f64s(&f, "discretisation/h_discretisation_n");
+    assert_eq!(hm.len(), 2);
+    for (m, e) in hm.iter().zip(&hdisc) {
+        assert!((e - 0.1 * m).abs() < 1e-12);
+    }
+    drop(f);
 
     // Collaborator access: the Python example and the XDMF sidecar.
     let any = ids.iter().find(|id| !lines[*id].1).unwrap();
@@ -335,3 +408,134 @@ fn partial_folder_aggregates_and_reports_missing() {
 }
 
 use rootdem::ensemble::Task;
+
+/// A study file with known numbers: S_ref = 0.2, |ΔS| = 0.3 rad at the defaults; H_ref = 0.02 ±
+/// 0.004 N, |ΔH| = 0.002 N.
+fn write_synthetic_study(path: &Path) {
+    use rootdem::scenes::study::{HRun, Study, StudyConfig, StudyRun};
+    let h = |h_n: f64, d: f64| HRun {
+        h_n,
+        h_stderr_n: 0.004,
+        abs_delta_h_n: d,
+        wall_time_s: 1.0,
+        steps: 10,
+        dt_s: 1e-6,
+    };
+    let run = |setting: &str, s: f64, ds: f64, hr: Option<HRun>| StudyRun {
+        setting: setting.into(),
+        wall_time_s: 1.0,
+        shape_parameter_rad: s,
+        abs_delta_s_rad: ds,
+        h: hr,
+        ..Default::default()
+    };
+    let study = Study {
+        config: StudyConfig::default(),
+        mean_diameter_m: D,
+        automatic_inertia_scale: 30.0,
+        depth_over_dmax: 9.0,
+        runs: vec![
+            run("reference", 0.2, 0.0, Some(h(0.02, 0.0))),
+            run("defaults", 0.5, 0.3, Some(h(0.022, 0.002))),
+            run("inertia_factor", 0.25, 0.05, None),
+        ],
+    };
+    rootdem::cli::study::write_study(path, &study).unwrap();
+}
+
+/// A study small enough for a test (60 grains, 3 mm of growth, one value per setting, a short
+/// penetration window): every run has finite errors, the H rows are finite where a penetration
+/// test applies, and the figure is written beside the HDF5 file.
+#[test]
+fn tiny_study_has_finite_h_errors() {
+    use rootdem::scenes::study::{StudyConfig, run_study};
+    let cfg: StudyConfig = toml::from_str(
+        r#"
+grow_length_m = 0.003
+reference_growth_rate_m_s = 0.03
+dt_safety = [0.2]
+growth_rate_m_s = [0.06]
+kn_factor = [0.3]
+inertia_factor = [10.0]
+[deposit]
+grains = 60
+seed = 1
+d_min_m = 0.002
+d_max_m = 0.003
+box_width_m = 0.02
+[penetration]
+surface_exclusion_dmax = 1.0
+bottom_exclusion_dmax = 1.5
+batches = 5
+"#,
+    )
+    .unwrap();
+    let study = run_study(cfg, |_| {}).unwrap();
+    let dir = std::env::temp_dir().join(format!("rootdem-study-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("study.h5");
+    rootdem::cli::study::write_study(&out, &study).unwrap();
+    rootdem::cli::study::write_csv(&dir.join("study.csv"), &study).unwrap();
+    rootdem::cli::study::write_figure(&out, &study).unwrap();
+    let f = hdf5::File::open(&out).unwrap();
+    let settings: hdf5::types::VarLenUnicode = f
+        .group("runs")
+        .unwrap()
+        .attr("setting")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    let settings: Vec<String> = settings.as_str().split(',').map(String::from).collect();
+    assert_eq!(
+        settings,
+        [
+            "reference",
+            "defaults",
+            "dt_safety",
+            "growth_rate_m_s",
+            "kn_factor",
+            "inertia_factor"
+        ]
+    );
+    let h = f64s(&f, "runs/penetration_resistance");
+    let se = f64s(&f, "runs/penetration_resistance_stderr");
+    let dh = f64s(&f, "runs/abs_delta_h");
+    let hw = f64s(&f, "runs/h_wall_time");
+    for (k, name) in settings.iter().enumerate() {
+        if name == "inertia_factor" {
+            assert!(h[k].is_nan() && dh[k].is_nan(), "no penetration test for λ");
+        } else {
+            assert!(h[k].is_finite() && h[k] > 0.0, "{name}: H = {}", h[k]);
+            assert!(
+                se[k].is_finite() && dh[k].is_finite() && hw[k] > 0.0,
+                "{name}"
+            );
+            assert!((dh[k] - (h[k] - h[0]).abs()).abs() <= 1e-15 * h[0].abs().max(1.0));
+        }
+    }
+    assert_eq!(dh[0], 0.0);
+    let res = f.group("results").unwrap();
+    let a = |n: &str| -> f64 { res.attr(n).unwrap().read_scalar().unwrap() };
+    assert!(a("h_discretisation_error_n").is_finite());
+    assert_eq!(a("h_discretisation_error_n"), dh[1]);
+    assert_eq!(a("h_reference_n"), h[0]);
+    assert!(a("h_reference_stderr_n").is_finite());
+    for col in ["tip_deviation", "abs_delta_s", "wall_time"] {
+        assert!(
+            f64s(&f, &format!("runs/{col}"))
+                .iter()
+                .all(|v| v.is_finite()),
+            "{col}"
+        );
+    }
+    for ext in ["png", "svg"] {
+        assert!(dir.join(format!("study_work_precision.{ext}")).exists());
+    }
+    // The same file read by the aggregation's reader.
+    let e = rootdem::aggregate::study::read_study(&dir)
+        .unwrap()
+        .unwrap();
+    assert_eq!(e.h_error_n, dh[1]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

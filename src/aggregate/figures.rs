@@ -7,20 +7,23 @@ use super::*;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+/// Result of drawing on a plotters backend.
+pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
 const W: u32 = 800;
 const H: u32 = 600;
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
-fn register_font() {
+/// Registers the embedded font as "sans-serif" (once); call before drawing text.
+pub fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
 }
 
-fn color(i: usize) -> RGBColor {
+/// The i-th colour of the figures' palette.
+pub fn color(i: usize) -> RGBColor {
     const C: [RGBColor; 8] = [
         RGBColor(31, 119, 180),
         RGBColor(214, 39, 40),
@@ -34,7 +37,8 @@ fn color(i: usize) -> RGBColor {
     C[i % C.len()]
 }
 
-fn log_range(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+/// A padded range of the finite positive values, for a log axis.
+pub fn log_range(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (lo, hi) = v
         .filter(|x| x.is_finite() && *x > 0.0)
         .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
@@ -77,6 +81,22 @@ enum Fig<'a> {
     SvsKb(&'a Summary),
     SvsKbLinear(&'a Collected, &'a Summary, f64),
     Collapsed(&'a Summary, f64),
+}
+
+/// A figure that draws identically on any backend (see [`save_png_svg`]).
+pub trait Figure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static;
+}
+
+impl Figure for Fig<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, self)
+    }
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Fig) -> DrawResult
@@ -405,19 +425,25 @@ where
     Ok(())
 }
 
-fn both(dir: &Path, stem: &str, fig: &Fig) -> Result<String> {
+/// Draws `fig` into DIR/STEM.png and DIR/STEM.svg (size w × h pixels), with the embedded font.
+pub fn save_png_svg(dir: &Path, stem: &str, size: (u32, u32), fig: &impl Figure) -> Result<String> {
+    register_font();
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     let e = |e: Box<dyn std::error::Error>| Error::Other(format!("figure {stem}: {e}"));
     {
-        let root = BitMapBackend::new(&png, (W, H)).into_drawing_area();
-        draw(&root, fig).map_err(e)?;
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        fig.draw(&root).map_err(e)?;
     }
     {
-        let root = SVGBackend::new(&svg, (W, H)).into_drawing_area();
-        draw(&root, fig).map_err(e)?;
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        fig.draw(&root).map_err(e)?;
     }
     Ok(stem.to_string())
+}
+
+fn both(dir: &Path, stem: &str, fig: &Fig) -> Result<String> {
+    save_png_svg(dir, stem, (W, H), fig)
 }
 
 /// Writes the figures into `dir`; returns their stems (each has a .png and a .svg).

@@ -18,6 +18,7 @@
 
 pub mod figures;
 pub mod report;
+pub mod study;
 pub mod write;
 pub mod xdmf;
 
@@ -186,6 +187,8 @@ pub struct Summary {
     pub curves: Vec<Curve>,
     pub collapses: Vec<Collapse>,
     pub hist_edges_rad: Vec<f64>,
+    /// The discretisation error from DIR/study.h5, when there is one.
+    pub discretisation: study::Discretisation,
 }
 
 /// The grown centre line of a growth file's final root (element bases 1..n and the tip), m.
@@ -586,7 +589,8 @@ pub fn summarize(c: &Collected) -> Summary {
 /// sidecars and (as before) summary.csv; prints what is missing.
 pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     let c = collect(dir)?;
-    let s = summarize(&c);
+    let mut s = summarize(&c);
+    s.discretisation = study::Discretisation::load(dir);
     write::write_aggregate(&dir.join("aggregate.h5"), &c, &s)?;
     let figs = figures::write_figures(&dir.join("figures"), &c, &s)?;
     for g in &c.growth {
@@ -602,6 +606,20 @@ pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     );
     for m in &c.missing {
         println!("  missing {} ({}): {} {}", m.id, m.kind, m.status, m.reason);
+    }
+    match &s.discretisation {
+        study::Discretisation::Present(e) => println!(
+            "discretisation error at the default settings from {}: |ΔS| = {:.3e} rad, |ΔH|/H = {:.3e} (in report.md)",
+            e.path, e.s_error_rad, e.h_relative_error
+        ),
+        study::Discretisation::Absent => println!(
+            "no {} in the folder: the report has no discretisation error; to add it, {}",
+            study::STUDY_FILE,
+            study::HOW_TO_GET
+        ),
+        study::Discretisation::Unreadable(m) => {
+            println!("warning: {} unreadable: {m}", study::STUDY_FILE)
+        }
     }
     Ok((c, s))
 }

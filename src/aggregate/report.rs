@@ -1,8 +1,98 @@
 //! DIR/report.md: plan, what ran, fitted γ and K_b* next to the paper's values, run times,
 //! figures.
 
+use super::study::{Discretisation, HOW_TO_GET, STUDY_FILE, dominant, h_groups, t_half_width};
 use super::*;
 use std::fmt::Write as _;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    crate::analysis::stats::quantile_sorted(&v, 0.5)
+}
+
+/// "which dominates" sentence for one quantity.
+fn dominance_sentence(name: &str, disc: f64, half: &[f64], unit: &str) -> String {
+    let n = half.iter().filter(|h| h.is_finite()).count();
+    if !disc.is_finite() {
+        return format!("{name}: the study has no discretisation error for it.");
+    }
+    if n == 0 {
+        return format!(
+            "{name}: no statistical interval to compare with (no cell or group with 2 or more seeds)."
+        );
+    }
+    let larger = half.iter().filter(|h| h.is_finite() && disc > **h).count();
+    let m = median(half.to_vec());
+    let which = if 2 * larger > n {
+        "the discretisation error dominates"
+    } else {
+        "the statistical error (over seeds) dominates"
+    };
+    format!(
+        "{name}: the discretisation error at the default settings ({} {unit}) exceeds the half-width of the 95 % statistical interval over seeds in {larger} of {n} cases with ≥ 2 seeds (median half-width {} {unit}): {which}.",
+        g(disc),
+        g(m)
+    )
+}
+
+fn discretisation_section(r: &mut String, c: &Collected, s: &Summary) {
+    r.push_str("## Discretisation error (work-precision study)\n\n");
+    match &s.discretisation {
+        Discretisation::Absent => {
+            let _ = writeln!(
+                r,
+                "No {STUDY_FILE} in this folder, so only statistical intervals are shown. To add the discretisation error of the default settings beside them, {HOW_TO_GET}.\n"
+            );
+        }
+        Discretisation::Unreadable(m) => {
+            let _ = writeln!(
+                r,
+                "{STUDY_FILE} is in this folder but could not be read ({m}); only statistical intervals are shown. To replace it, {HOW_TO_GET}.\n"
+            );
+        }
+        Discretisation::Present(e) => {
+            let _ = writeln!(
+                r,
+                "From {} (`rootdem study`: one packing, the code's default settings against tight reference settings): \
+                 |ΔS| = {} rad (S_ref = {} rad), tip deviation {} ⟨d⟩; H_ref = {} ± {} N (batch-means standard error), \
+                 |ΔH| = {} N = {} H_ref. The columns \"± disc.\" below quote |ΔS| for S and |ΔH|/H_ref × H for H, beside the \
+                 half-width of the 95 % statistical interval over seeds. The study's error is one packing's: a change of \
+                 setting can send the root round the other side of a grain, so it is itself noisy at the level of the \
+                 seed-to-seed spread (BENCHMARKS.md, \"Work-precision study\").\n",
+                e.path,
+                g(e.s_error_rad),
+                g(e.s_reference_rad),
+                g(e.tip_error_d),
+                g(e.h_reference_n),
+                g(e.h_reference_stderr_n),
+                g(e.h_error_n),
+                g(e.h_relative_error)
+            );
+            let s_half: Vec<f64> = s
+                .cells
+                .iter()
+                .filter(|k| k.runs.len() >= 2)
+                .map(|k| 0.5 * (k.s_hi_rad - k.s_lo_rad))
+                .collect();
+            let hg = h_groups(c);
+            let h_half: Vec<f64> = hg
+                .iter()
+                .map(|h| t_half_width(h.h_seed_stderr_n, h.n, LEVEL) / h.h_mean_n.abs())
+                .collect();
+            let _ = writeln!(
+                r,
+                "- {}\n- {}\n",
+                dominance_sentence("S", e.s_error_rad, &s_half, "rad"),
+                dominance_sentence("H (relative to H)", e.h_relative_error, &h_half, "× H")
+            );
+            r.push_str("γ and K_b* are fitted from S and H⟨d⟩, so they carry these errors too; the study does not measure them separately.\n\n");
+        }
+    }
+}
 
 fn paper_gamma(beta: f64, protocol: &str) -> &'static str {
     if protocol == COLLAPSED {
@@ -119,11 +209,34 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
             g(k.raw)
         );
     }
-    r.push_str("\n## Cells\n\n| β | protocol | K_b (N m/rad) | seeds | emerged | θ count | S (rad) [95 % bootstrap] | H⟨d⟩ (N m) | K_b/(H⟨d⟩) |\n|---|---|---|---|---|---|---|---|---|\n");
-    for k in &s.cells {
+    r.push('\n');
+    discretisation_section(&mut r, c, s);
+    let disc_s = s.discretisation.s_error_rad();
+    let disc_h = s.discretisation.h_relative_error();
+    r.push_str("## Penetration resistance H (per β and protocol, over seeds)\n\n| β | protocol | tests | H (N) [95 % t-interval over seeds] | mean batch-means SE of one test (N) | ± disc. (study, N) | dominates |\n|---|---|---|---|---|---|---|\n");
+    for h in h_groups(c) {
+        let half = t_half_width(h.h_seed_stderr_n, h.n, LEVEL);
+        let d = disc_h * h.h_mean_n.abs();
         let _ = writeln!(
             r,
-            "| {} | {} | {} | {}/{} | {} | {} | {} [{}, {}] | {} | {} |",
+            "| {} | {} | {} | {} [{}, {}] | {} | {} | {} |",
+            h.beta,
+            h.protocol,
+            h.n,
+            g(h.h_mean_n),
+            g(h.h_mean_n - half),
+            g(h.h_mean_n + half),
+            g(h.h_batch_stderr_n),
+            g(d),
+            dominant(d, half)
+        );
+    }
+    r.push_str("\n## Cells\n\n| β | protocol | K_b (N m/rad) | seeds | emerged | θ count | S (rad) [95 % bootstrap] | ± disc. (study, rad) | dominates | H⟨d⟩ (N m) | K_b/(H⟨d⟩) |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for k in &s.cells {
+        let half = 0.5 * (k.s_hi_rad - k.s_lo_rad);
+        let _ = writeln!(
+            r,
+            "| {} | {} | {} | {}/{} | {} | {} | {} [{}, {}] | {} | {} | {} | {} |",
             k.beta,
             k.protocol,
             g(k.kb_n_m),
@@ -134,6 +247,13 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
             g(k.s_rad),
             g(k.s_lo_rad),
             g(k.s_hi_rad),
+            g(disc_s),
+            // One seed gives a degenerate bootstrap interval: nothing to compare.
+            if k.runs.len() < 2 {
+                "—"
+            } else {
+                dominant(disc_s, half)
+            },
             g(k.h_d_n_m),
             g(k.kb_over_h_d)
         );
@@ -155,7 +275,7 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     for f in figs {
         let _ = writeln!(r, "![{f}](figures/{f}.png)  ([SVG](figures/{f}.svg))\n");
     }
-    r.push_str("Data: aggregate.h5 (layout in the program's data_schema.md); each growth run has a ParaView sidecar runs/<id>/growth.xmf.\n");
+    r.push_str("Data: aggregate.h5 (layout in the program's data_schema.md; the discretisation error is in its /discretisation group); each growth run has a ParaView sidecar runs/<id>/growth.xmf.\n");
     r
 }
 

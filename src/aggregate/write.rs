@@ -614,6 +614,92 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             "1",
             "the same for S vs raw K_b",
         )?;
+
+        let d = f.create_group("discretisation")?;
+        use super::study::{Discretisation, HOW_TO_GET, STUDY_FILE};
+        let (status, note) = match &s.discretisation {
+            Discretisation::Absent => (
+                "absent",
+                format!("no {STUDY_FILE}; to add it, {HOW_TO_GET}"),
+            ),
+            Discretisation::Unreadable(m) => {
+                ("unreadable", format!("{STUDY_FILE}: {m}; {HOW_TO_GET}"))
+            }
+            Discretisation::Present(e) => ("present", e.path.clone()),
+        };
+        attr_str(&d, "status", status)?;
+        attr_str(&d, "source", &note)?;
+        let e = s.discretisation.errors();
+        let nan = f64::NAN;
+        for (name, v) in [
+            ("s_discretisation_error_rad", e.map(|e| e.s_error_rad)),
+            ("s_reference_rad", e.map(|e| e.s_reference_rad)),
+            ("tip_discretisation_error_d", e.map(|e| e.tip_error_d)),
+            ("h_discretisation_error_n", e.map(|e| e.h_error_n)),
+            (
+                "h_relative_discretisation_error",
+                e.map(|e| e.h_relative_error),
+            ),
+            ("h_reference_n", e.map(|e| e.h_reference_n)),
+            ("h_reference_stderr_n", e.map(|e| e.h_reference_stderr_n)),
+        ] {
+            attr_f64(&d, name, v.unwrap_or(nan))?;
+        }
+        let hg = super::study::h_groups(c);
+        col(
+            &d,
+            "h_beta",
+            hg.iter().map(|h| h.beta).collect(),
+            "1",
+            "β of each (β, protocol) H group",
+        )?;
+        strings(
+            &d,
+            "h_protocol",
+            &hg.iter().map(|h| h.protocol.clone()).collect::<Vec<_>>(),
+            "protocol of the group",
+        )?;
+        ucol(
+            &d,
+            "h_tests",
+            hg.iter().map(|h| h.n as u64).collect(),
+            "penetration tests in the group",
+        )?;
+        col(
+            &d,
+            "h_mean_n",
+            hg.iter().map(|h| h.h_mean_n).collect(),
+            "N",
+            "mean H over seeds",
+        )?;
+        col(
+            &d,
+            "h_statistical_half_width_n",
+            hg.iter()
+                .map(|h| super::study::t_half_width(h.h_seed_stderr_n, h.n, LEVEL))
+                .collect(),
+            "N",
+            "half-width of the Student-t interval (confidence_level) of the mean H over seeds",
+        )?;
+        col(
+            &d,
+            "h_discretisation_n",
+            hg.iter()
+                .map(|h| s.discretisation.h_relative_error() * h.h_mean_n.abs())
+                .collect(),
+            "N",
+            "h_relative_discretisation_error × mean H (NaN without a study)",
+        )?;
+        col(
+            &d,
+            "cell_s_statistical_half_width_rad",
+            s.cells
+                .iter()
+                .map(|k| 0.5 * (k.s_hi_rad - k.s_lo_rad))
+                .collect(),
+            "rad",
+            "per cell (rows of /cells): half-width of the bootstrap interval of S",
+        )?;
         Ok(())
     })
 }

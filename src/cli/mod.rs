@@ -6,7 +6,7 @@ pub(crate) mod commands;
 mod ensemble;
 pub mod progress;
 pub(crate) mod root_cmds;
-mod study;
+pub mod study;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

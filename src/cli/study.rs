@@ -1,11 +1,13 @@
 //! `rootdem study [JOB.toml]`: the work-precision study (see [`crate::scenes::study`]). Writes
-//! OUT.h5 (layout in data_schema.md) and OUT.csv beside it; `scripts/plot_study.py OUT.csv`
-//! draws error against wall time, log-log, one curve per setting.
+//! OUT.h5 (layout in data_schema.md), OUT.csv and the figure OUT_work_precision.{png,svg}
+//! (error against wall time, log-log, one curve per setting; plotters with the aggregate's
+//! embedded font) beside it; `scripts/plot_study.py OUT.csv` draws the same from the CSV.
 
 use super::commands::check_out_path;
+use crate::aggregate::figures::{DrawResult, Figure, color, log_range, save_png_svg};
 use crate::error::Result;
 use crate::scenes::scene_file::parse_toml;
-use crate::scenes::study::{Study, StudyConfig, run_study};
+use crate::scenes::study::{Study, StudyConfig, StudyRun, run_study};
 use crate::storage::h5util::{attr_f64, attr_str, dataset, dataset_f64};
 use crate::storage::soil_file::write_header;
 use clap::Args;
@@ -31,30 +33,254 @@ pub fn run(a: StudyArgs) -> Result<()> {
     write_study(&a.out, &study)?;
     let csv = a.out.with_extension("csv");
     write_csv(&csv, &study)?;
-    if let Some(d) = study.runs.iter().find(|r| r.setting == "defaults") {
+    let fig = write_figure(&a.out, &study)?;
+    if let Some(d) = study.defaults() {
         println!(
             "defaults vs reference: |ΔS| = {:.3e} rad (S_ref = {:.4} rad), tip deviation {:.3e} ⟨d⟩",
             d.abs_delta_s_rad, study.runs[0].shape_parameter_rad, d.tip_deviation_d
         );
+        if let (Some(h), Some(r)) = (d.h, study.reference().h) {
+            println!(
+                "defaults vs reference: |ΔH| = {:.3e} N (H_ref = {:.4e} ± {:.1e} N batch-means standard error)",
+                h.abs_delta_h_n, r.h_n, r.h_stderr_n
+            );
+        }
     }
     println!(
-        "study {} and {} written; plot: python3 scripts/plot_study.py {}",
+        "study {}, {} and {}.{{png,svg}} written; also: python3 scripts/plot_study.py {}",
         a.out.display(),
         csv.display(),
+        fig.display(),
         csv.display()
     );
     Ok(())
 }
 
-const HEADER: &str = "setting,value,wall_time_s,steps,dt_s,inertia_scale,shape_parameter_rad,tip_deviation_d,abs_delta_s_rad,max_root_overlap_r,max_grain_overlap_r,energy_relative_error";
+/// Stem (without extension) of the study figure beside `out`: OUT_work_precision.
+pub fn figure_stem(out: &Path) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "study".into());
+    out.with_file_name(format!("{stem}_work_precision"))
+}
 
-fn write_csv(path: &Path, s: &Study) -> Result<()> {
+/// One panel of the study figure: an error of each run against its wall time.
+struct Panel {
+    title: &'static str,
+    error: fn(&StudyRun) -> Option<f64>,
+    wall: fn(&StudyRun) -> Option<f64>,
+    /// A horizontal reference line (value, label).
+    line: Option<(f64, String)>,
+}
+
+struct StudyFigure<'a> {
+    study: &'a Study,
+    panels: Vec<Panel>,
+}
+
+impl Figure for StudyFigure<'_> {
+    fn draw<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    ) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        use plotters::prelude::*;
+        root.fill(&WHITE)?;
+        let (top, body) = root.split_vertically(40);
+        top.draw(&Text::new(
+            "Work-precision study: error against wall time (one curve per loosened setting; error 0 drawn at the floor)",
+            (10, 12),
+            ("sans-serif", 16),
+        ))?;
+        let areas = body.split_evenly((2, 2));
+        let runs = &self.study.runs;
+        let mut settings: Vec<&str> = Vec::new();
+        for r in runs.iter().skip(1) {
+            if r.setting != "defaults" && !settings.contains(&r.setting.as_str()) {
+                settings.push(&r.setting);
+            }
+        }
+        for (area, p) in areas.iter().zip(&self.panels) {
+            let pts: Vec<(f64, f64, &StudyRun)> = runs
+                .iter()
+                .filter_map(|r| Some(((p.wall)(r)?, (p.error)(r)?, r)))
+                .filter(|(w, e, _)| w.is_finite() && e.is_finite())
+                .collect();
+            let Some((x0, x1)) = log_range(pts.iter().map(|q| q.0)) else {
+                continue;
+            };
+            let positive = pts.iter().map(|q| q.1).chain(p.line.as_ref().map(|l| l.0));
+            let Some((y0, y1)) = log_range(positive) else {
+                area.draw(&Text::new(
+                    format!("{}: every error is 0 (or not finite)", p.title),
+                    (20, 40),
+                    ("sans-serif", 14),
+                ))?;
+                continue;
+            };
+            let floor = y0 * 1.2;
+            let mut ch = ChartBuilder::on(area)
+                .caption(p.title, ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(65)
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+            ch.configure_mesh()
+                .x_desc("wall time (s)")
+                .x_labels(6)
+                .y_labels(6)
+                .x_label_formatter(&|x| format!("{x:.3}"))
+                .y_label_formatter(&|y| format!("{y:.0e}"))
+                .light_line_style(RGBColor(238, 238, 238))
+                .label_style(("sans-serif", 12))
+                .draw()?;
+            let reference = pts.iter().find(|q| q.2.setting == "reference");
+            for (i, name) in settings.iter().enumerate() {
+                let col = color(i);
+                let mut curve: Vec<(f64, f64)> =
+                    reference.iter().map(|q| (q.0, q.1.max(floor))).collect();
+                let mut rows: Vec<&(f64, f64, &StudyRun)> =
+                    pts.iter().filter(|q| q.2.setting == *name).collect();
+                if rows.is_empty() {
+                    continue;
+                }
+                curve.extend(rows.iter().map(|q| (q.0, q.1.max(floor))));
+                // From the slowest (the reference) to the fastest run.
+                curve.sort_by(|a, b| b.0.total_cmp(&a.0));
+                rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+                ch.draw_series(LineSeries::new(curve.clone(), col.stroke_width(2)))?
+                    .label(*name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+                ch.draw_series(curve.iter().map(|&q| Circle::new(q, 4, col.filled())))?;
+                ch.draw_series(rows.iter().map(|q| {
+                    Text::new(
+                        format!("{}", q.2.value),
+                        (q.0, q.1.max(floor)),
+                        ("sans-serif", 11),
+                    )
+                }))?;
+            }
+            if let Some(d) = pts.iter().find(|q| q.2.setting == "defaults") {
+                ch.draw_series(std::iter::once(TriangleMarker::new(
+                    (d.0, d.1.max(floor)),
+                    9,
+                    BLACK.filled(),
+                )))?
+                .label("defaults")
+                .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+            }
+            if let Some((v, label)) = &p.line {
+                ch.draw_series(LineSeries::new(
+                    vec![(x0, *v), (x1, *v)],
+                    RGBColor(120, 120, 120).stroke_width(1),
+                ))?
+                .label(label.clone())
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(120, 120, 120))
+                });
+            }
+            ch.configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 11))
+                .draw()?;
+        }
+        root.present()?;
+        Ok(())
+    }
+}
+
+/// Writes OUT_work_precision.png and .svg beside `out`; returns the stem path.
+pub fn write_figure(out: &Path, s: &Study) -> Result<PathBuf> {
+    let stem = figure_stem(out);
+    let dir = match stem.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = stem
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let href = s.reference().h;
+    let h_line = href
+        .filter(|h| h.h_stderr_n.is_finite() && h.h_n != 0.0)
+        .map(|h| {
+            (
+                (h.h_stderr_n / h.h_n).abs(),
+                "SE(H_ref)/H_ref (batch means)".to_string(),
+            )
+        });
+    let mut panels = vec![
+        Panel {
+            title: "tip deviation / <d> (growth)",
+            error: |r| Some(r.tip_deviation_d),
+            wall: |r| Some(r.wall_time_s),
+            line: None,
+        },
+        Panel {
+            title: "|ΔS| (rad) (growth)",
+            error: |r| Some(r.abs_delta_s_rad),
+            wall: |r| Some(r.wall_time_s),
+            line: None,
+        },
+    ];
+    if href.is_some() {
+        // |ΔH| relative to H_ref (the runs' copy below is scaled).
+        panels.push(Panel {
+            title: "|ΔH| / H_ref (penetration test)",
+            error: |r| r.h.map(|h| h.abs_delta_h_n),
+            wall: |r| r.h.map(|h| h.wall_time_s),
+            line: h_line,
+        });
+    }
+    panels.push(Panel {
+        title: "max grain-root overlap / R_r (growth)",
+        error: |r| Some(r.max_root_overlap_r),
+        wall: |r| Some(r.wall_time_s),
+        line: None,
+    });
+    let rel = relative_h(s);
+    let fig = StudyFigure {
+        study: &rel,
+        panels,
+    };
+    save_png_svg(&dir, &name, (1200, 900), &fig)?;
+    Ok(stem)
+}
+
+/// A copy of the study with abs_delta_h_n divided by H_ref (for the relative-H panel).
+fn relative_h(s: &Study) -> Study {
+    let mut c = s.clone();
+    let h0 = s.reference().h.map(|h| h.h_n.abs()).unwrap_or(1.0);
+    for r in c.runs.iter_mut() {
+        if let Some(h) = r.h.as_mut() {
+            h.abs_delta_h_n /= h0;
+        }
+    }
+    c
+}
+
+const HEADER: &str = "setting,value,wall_time_s,steps,dt_s,inertia_scale,shape_parameter_rad,tip_deviation_d,abs_delta_s_rad,max_root_overlap_r,max_grain_overlap_r,energy_relative_error,h_n,h_stderr_n,abs_delta_h_n,h_wall_time_s,h_steps,h_dt_s";
+
+/// OUT.csv: one row per run (H columns `nan` where no penetration test applies).
+pub fn write_csv(path: &Path, s: &Study) -> Result<()> {
     let mut f = std::fs::File::create(path)?;
     writeln!(f, "{HEADER}")?;
     for r in &s.runs {
+        let h = r.h.unwrap_or(crate::scenes::study::HRun {
+            h_n: f64::NAN,
+            h_stderr_n: f64::NAN,
+            abs_delta_h_n: f64::NAN,
+            wall_time_s: f64::NAN,
+            steps: 0,
+            dt_s: f64::NAN,
+        });
         writeln!(
             f,
-            "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e}",
             r.setting,
             r.value,
             r.wall_time_s,
@@ -66,13 +292,20 @@ fn write_csv(path: &Path, s: &Study) -> Result<()> {
             r.abs_delta_s_rad,
             r.max_root_overlap_r,
             r.max_grain_overlap_r,
-            r.energy_relative_error
+            r.energy_relative_error,
+            h.h_n,
+            h.h_stderr_n,
+            h.abs_delta_h_n,
+            h.wall_time_s,
+            h.steps,
+            h.dt_s
         )?;
     }
     Ok(())
 }
 
-fn write_study(path: &Path, s: &Study) -> Result<()> {
+/// OUT.h5 (layout in data_schema.md, "Study files").
+pub fn write_study(path: &Path, s: &Study) -> Result<()> {
     crate::storage::atomic::write_hdf5_atomically(path, |f| {
         write_header(f, "study")?;
         attr_str(f, "source", "rootdem study")?;
@@ -143,6 +376,53 @@ fn write_study(path: &Path, s: &Study) -> Result<()> {
         for (name, data, units, what) in &cols {
             dataset_f64(&g, name, data, units, what)?;
         }
+        let hcol = |f: &dyn Fn(&crate::scenes::study::HRun) -> f64| -> Vec<f64> {
+            s.runs
+                .iter()
+                .map(|r| r.h.as_ref().map(f).unwrap_or(f64::NAN))
+                .collect()
+        };
+        let hcols: [(&str, Vec<f64>, &str, &str); 6] = [
+            (
+                "penetration_resistance",
+                hcol(&|h| h.h_n),
+                "N",
+                "H of the row's penetration test on the study packing (NaN: not applicable, inertia_factor rows, or measure_h = false)",
+            ),
+            (
+                "penetration_resistance_stderr",
+                hcol(&|h| h.h_stderr_n),
+                "N",
+                "batch-means standard error of that H",
+            ),
+            (
+                "abs_delta_h",
+                hcol(&|h| h.abs_delta_h_n),
+                "N",
+                "|H − H_ref|",
+            ),
+            (
+                "h_wall_time",
+                hcol(&|h| h.wall_time_s),
+                "s",
+                "wall time of the penetration test (one thread)",
+            ),
+            (
+                "h_steps",
+                hcol(&|h| h.steps as f64),
+                "1",
+                "time steps of the penetration test",
+            ),
+            (
+                "h_dt",
+                hcol(&|h| h.dt_s),
+                "s",
+                "time step of the penetration test",
+            ),
+        ];
+        for (name, data, units, what) in &hcols {
+            dataset_f64(&g, name, data, units, what)?;
+        }
         let idx: Vec<u64> = (0..s.runs.len() as u64).collect();
         dataset(
             &g,
@@ -163,10 +443,38 @@ fn write_study(path: &Path, s: &Study) -> Result<()> {
             attr_f64(&res, "defaults_wall_time_s", d.wall_time_s)?;
             attr_f64(&res, "reference_wall_time_s", r0.wall_time_s)?;
         }
-        attr_str(
+        attr_f64(&res, "depth_over_dmax", s.depth_over_dmax)?;
+        let nan = f64::NAN;
+        let h0 = r0.h;
+        let hd = s.defaults().and_then(|d| d.h);
+        attr_f64(&res, "h_reference_n", h0.map(|h| h.h_n).unwrap_or(nan))?;
+        attr_f64(
+            &res,
+            "h_reference_stderr_n",
+            h0.map(|h| h.h_stderr_n).unwrap_or(nan),
+        )?;
+        attr_f64(
             &res,
             "h_discretisation_error_n",
-            "not measured (the study has no penetration part yet)",
+            hd.map(|h| h.abs_delta_h_n).unwrap_or(nan),
+        )?;
+        attr_f64(
+            &res,
+            "h_relative_discretisation_error",
+            match (h0, hd) {
+                (Some(a), Some(b)) => b.abs_delta_h_n / a.h_n.abs(),
+                _ => nan,
+            },
+        )?;
+        attr_f64(
+            &res,
+            "h_reference_wall_time_s",
+            h0.map(|h| h.wall_time_s).unwrap_or(nan),
+        )?;
+        attr_f64(
+            &res,
+            "h_defaults_wall_time_s",
+            hd.map(|h| h.wall_time_s).unwrap_or(nan),
         )?;
         Ok(())
     })

@@ -19,9 +19,18 @@
 //! |tip − tip_ref| at the same grown length (linear interpolation in grown length), in ⟨d⟩;
 //! |ΔS| = |S − S_ref| (rad); max overlaps (grain-root / R_r, grain-grain / R_min); the
 //! energy balance error.
+//!
+//! H (`measure_h`, default on): for the reference, the defaults and each loosened setting that
+//! applies to a penetration test (`dt_safety`, `growth_rate_m_s` = push speed, `kn_factor`; not
+//! `inertia_factor`, the rod has no inertia), the penetration test of [`super::penetrate`] runs
+//! on the same packing (rod radius, friction and β of the growth case, inner radii from its gap,
+//! window and batches from `penetration`), and |ΔH| = |H − H_ref| is reported beside the
+//! reference's batch-means standard error. The default window needs the packing deeper than
+//! (2 + 3) d_max; the default 200-grain packing is ≈ 10 d_max deep.
 
 use super::deposit::{Deposit, DepositConfig};
 use super::grow::{GrowConfig, Growth, account};
+use super::penetrate::{PenetrateConfig, Penetration};
 use super::results::growth_results;
 use super::soil_setup::PreparedSoil;
 use crate::engine::Soil;
@@ -60,6 +69,18 @@ pub struct StudyConfig {
     pub kn_factor: Vec<f64>,
     #[serde(default = "d_lambdas")]
     pub inertia_factor: Vec<f64>,
+    /// Also measure H (penetration tests of the reference, the defaults and the dt_safety,
+    /// growth-rate and k_n variants).
+    #[serde(default = "d_true")]
+    pub measure_h: bool,
+    /// The penetration test's window, batches and sampling; its radius, friction and β are the
+    /// growth case's root's, its speed and dt_safety the run's growth rate and dt_safety.
+    #[serde(default)]
+    pub penetration: PenetrateConfig,
+}
+
+fn d_true() -> bool {
+    true
 }
 
 fn d_deposit() -> DepositConfig {
@@ -119,6 +140,21 @@ pub struct StudyRun {
     pub energy_relative_error: f64,
     /// Tip samples (grown length, x, y) for the deviation.
     pub tip_track: Vec<[f64; 3]>,
+    /// The penetration test of this setting (None: not measured or not applicable).
+    pub h: Option<HRun>,
+}
+
+/// A penetration test of the study.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HRun {
+    pub h_n: f64,
+    /// Batch-means standard error of H, N.
+    pub h_stderr_n: f64,
+    /// |H − H_ref|, N (0 for the reference).
+    pub abs_delta_h_n: f64,
+    pub wall_time_s: f64,
+    pub steps: u64,
+    pub dt_s: f64,
 }
 
 /// The finished study.
@@ -127,7 +163,18 @@ pub struct Study {
     pub config: StudyConfig,
     pub mean_diameter_m: f64,
     pub automatic_inertia_scale: f64,
+    /// Packing depth (surface − floor) in units of d_max.
+    pub depth_over_dmax: f64,
     pub runs: Vec<StudyRun>,
+}
+
+impl Study {
+    pub fn reference(&self) -> &StudyRun {
+        &self.runs[0]
+    }
+    pub fn defaults(&self) -> Option<&StudyRun> {
+        self.runs.iter().find(|r| r.setting == "defaults")
+    }
 }
 
 impl StudyConfig {
@@ -145,6 +192,13 @@ impl StudyConfig {
             for &v in list {
                 require_positive(name, v)?;
             }
+        }
+        if self.measure_h && self.penetration.batches < 2 {
+            return Err(Error::input(
+                "penetration.batches",
+                self.penetration.batches,
+                "must be >= 2",
+            ));
         }
         Ok(())
     }
@@ -204,14 +258,30 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
     let d_max = 2.0 * soil.grains.max_radius();
     let mean_d = stats.mean_diameter_m;
     let surface = stats.surface_y_m;
+    let floor = soil.walls.and_then(|w| w.bottom_y_m).unwrap_or(0.0);
+    let depth_over_dmax = (surface - floor) / d_max;
     log(&format!(
-        "packing: {} grains, Φ = {:.3}, surface {:.1} mm, ⟨d⟩ = {:.3} mm ({:.1} s)",
+        "packing: {} grains, Φ = {:.3}, surface {:.1} mm = {:.1} d_max, ⟨d⟩ = {:.3} mm ({:.1} s)",
         soil.grains.len(),
         stats.packing_fraction,
         1e3 * surface,
+        depth_over_dmax,
         1e3 * mean_d,
         t0.elapsed().as_secs_f64()
     ));
+    if config.measure_h {
+        let need =
+            config.penetration.surface_exclusion_dmax + config.penetration.bottom_exclusion_dmax;
+        if depth_over_dmax <= need {
+            return Err(Error::input(
+                "deposit.grains",
+                config.deposit.grains,
+                format!(
+                    "the packing is {depth_over_dmax:.2} d_max deep; measuring H needs more than {need} d_max (more grains, a narrower box, or measure_h = false)"
+                ),
+            ));
+        }
+    }
     let base = |s: &Settings, lambda_auto: f64| -> GrowConfig {
         let mut g = config.grow.clone();
         g.dt_safety = s.dt_safety;
@@ -357,6 +427,46 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
             run.max_grain_overlap_r,
             run.energy_relative_error
         ));
+        if config.measure_h && setting != "inertia_factor" {
+            let start = Instant::now();
+            let mut pc = config.penetration.clone();
+            pc.radius_m = config.grow.root.radius_m;
+            pc.friction = config.grow.root.friction;
+            pc.beta = config.grow.root.beta;
+            pc.speed_m_s = s.growth_rate;
+            pc.dt_safety = s.dt_safety;
+            pc.dt_s = None;
+            let mut p = prepared(&soil, surface, d_max, mean_d, s.kn_factor);
+            let gap = config.grow.root.gap_m();
+            for i in 0..p.soil.grains.len() {
+                p.soil.grains.inner_radius[i] = p.soil.grains.radius[i] - 0.5 * gap;
+            }
+            let mut pen = Penetration::from_prepared(p, pc)?;
+            while !pen.advance(50_000)? {}
+            let r = pen.resistance();
+            let h_ref = runs.first().and_then(|r| r.h).map(|h| h.h_n);
+            run.h = Some(HRun {
+                h_n: r.h_n,
+                h_stderr_n: r.h_stderr_n,
+                abs_delta_h_n: h_ref.map(|h| (r.h_n - h).abs()).unwrap_or(0.0),
+                wall_time_s: start.elapsed().as_secs_f64(),
+                steps: pen.soil.step,
+                dt_s: pen.soil.dt,
+            });
+            let h = run.h.unwrap();
+            log(&format!(
+                "{setting} {value}: penetration {:.1} s wall, {} steps, dt = {:.3e} s, H = {:.4e} ± {:.1e} N ({} samples, depths {:.1}-{:.1} mm), |ΔH| = {:.3e} N",
+                h.wall_time_s,
+                h.steps,
+                h.dt_s,
+                h.h_n,
+                h.h_stderr_n,
+                r.samples,
+                1e3 * r.window_top_depth_m,
+                1e3 * r.window_bottom_depth_m,
+                h.abs_delta_h_n
+            ));
+        }
         runs.push(run);
     }
     if runs.is_empty() {
@@ -366,6 +476,7 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
         config,
         mean_diameter_m: mean_d,
         automatic_inertia_scale: lambda_auto,
+        depth_over_dmax,
         runs,
     })
 }
