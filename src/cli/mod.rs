@@ -6,7 +6,7 @@ mod commands;
 mod ensemble;
 pub mod progress;
 mod root_cmds;
-mod study;
+pub mod study;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
