@@ -417,3 +417,38 @@ fn bad_job_files_are_refused_with_exit_code_2() {
         "{s}"
     );
 }
+
+/// A packing stand-in that finishes with a warning in its summary.
+struct Warns;
+impl TaskRunner for Warns {
+    fn run(&self, task: &Task, ctx: &mut RunContext) -> rootdem::Result<TaskOutcome> {
+        let out = PackingRunner.run(task, ctx)?;
+        match out {
+            TaskOutcome::Done { outputs, summary } => Ok(TaskOutcome::Done {
+                outputs,
+                summary: format!("{summary}; WARNING: energy balance off by 9.9%"),
+            }),
+            other => Ok(other),
+        }
+    }
+}
+
+#[test]
+fn warnings_of_finished_runs_show_in_status() {
+    let text = "[ensemble]\nseeds = [1]\nprotocols = ['dense']\n[deposit]\ngrains = 40\n";
+    let job = Job::parse(text).unwrap();
+    let out = tmpdir("warn");
+    let runners = Runners {
+        packing: Arc::new(Warns),
+        ..Runners::builtin()
+    };
+    run(&job, text, &runners, &opts(&out, 1)).unwrap();
+    let rows = rootdem::ensemble::exec::folder_status(&out, None).unwrap();
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0].status, "done");
+    assert!(
+        rows[0].reason.contains("WARNING: energy balance"),
+        "{:?}",
+        rows[0].reason
+    );
+}

@@ -516,6 +516,11 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
                         summary,
                     }) => {
                         entry.status = Status::Done;
+                        // A finished run's warnings (e.g. its energy balance) show in `status`.
+                        entry.reason = summary
+                            .find("WARNING")
+                            .map(|k| summary[k..].to_string())
+                            .unwrap_or_default();
                         entry.outputs = o
                             .iter()
                             .map(|p| p.strip_prefix(out).unwrap_or(p).display().to_string())
