@@ -439,6 +439,7 @@ fn write_synthetic_study(path: &Path) {
             run("defaults", 0.5, 0.3, Some(h(0.022, 0.002))),
             run("inertia_factor", 0.25, 0.05, None),
         ],
+        unstable: Vec::new(),
     };
     rootdem::cli::study::write_study(path, &study).unwrap();
 }

@@ -448,6 +448,7 @@ pub fn write_study(path: &Path, s: &Study) -> Result<()> {
         let h0 = r0.h;
         let hd = s.defaults().and_then(|d| d.h);
         attr_f64(&res, "h_reference_n", h0.map(|h| h.h_n).unwrap_or(nan))?;
+        attr_str(&res, "unstable_settings", &s.unstable.join("; "))?;
         attr_f64(
             &res,
             "h_reference_stderr_n",

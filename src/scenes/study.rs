@@ -166,6 +166,9 @@ pub struct Study {
     /// Packing depth (surface − floor) in units of d_max.
     pub depth_over_dmax: f64,
     pub runs: Vec<StudyRun>,
+    /// Loosened settings that went unstable ("setting value: cause"): a data point of the
+    /// study (that setting is too loose), not a failure of it.
+    pub unstable: Vec<String>,
 }
 
 impl Study {
@@ -366,11 +369,27 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
         ));
     }
     let mut runs: Vec<StudyRun> = Vec::new();
+    let mut unstable = Vec::new();
     for (setting, value, s) in plan {
         let start = Instant::now();
         let p = prepared(&soil, surface, d_max, mean_d, s.kn_factor);
         let mut g = Growth::from_prepared(p, base(&s, lambda_auto))?;
-        while !g.advance(50_000)? {}
+        let outcome = loop {
+            match g.advance(50_000) {
+                Ok(true) => break Ok(()),
+                Ok(false) => {}
+                Err(e) => break Err(e),
+            }
+        };
+        match outcome {
+            Ok(()) => {}
+            Err(e @ crate::Error::Unstable { .. }) if !runs.is_empty() => {
+                log(&format!("{setting} {value}: unstable, left out: {e}"));
+                unstable.push(format!("{setting} {value}: {e}"));
+                continue;
+            }
+            Err(e) => return Err(e),
+        }
         let wall = start.elapsed().as_secs_f64();
         let res = growth_results(&g);
         let shape = res
@@ -478,5 +497,6 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
         automatic_inertia_scale: lambda_auto,
         depth_over_dmax,
         runs,
+        unstable,
     })
 }
