@@ -39,9 +39,53 @@ trait Resumable: Clone + Send + 'static {
     fn status(&self) -> (f64, String);
     /// Steps taken.
     fn steps(&self) -> u64;
+    /// `file_kind` of its result file.
+    const KIND: &'static str;
+    /// Writes the result file (crash-safe).
+    fn write_result(
+        path: &std::path::Path,
+        state: &Self,
+        run: &Attrs,
+        results: &Attrs,
+    ) -> Result<()>;
+    /// Reads a result file or checkpoint back.
+    fn load(f: &hdf5::File, path: &std::path::Path) -> Result<Self>;
+}
+
+/// Writes the result file `name` of a finished scene on the I/O thread, then re-reads it and
+/// checks it holds the same number of steps (a write that went wrong is caught here).
+fn write_verified<S: Resumable>(
+    ctx: &mut RunContext,
+    name: &str,
+    state: S,
+    run: Attrs,
+    results: Attrs,
+) -> Result<PathBuf> {
+    let steps = state.steps();
+    ctx.write_output(
+        name,
+        move |path| S::write_result(path, &state, &run, &results),
+        move |path| {
+            let f = open_checked(path, &[S::KIND])?;
+            if S::load(&f, path)?.steps() != steps {
+                return Err(Error::bad_file(
+                    path.display(),
+                    "re-read file differs from the one written",
+                ));
+            }
+            Ok(())
+        },
+    )
 }
 
 impl Resumable for Penetration {
+    const KIND: &'static str = "penetration";
+    fn write_result(path: &std::path::Path, p: &Self, run: &Attrs, results: &Attrs) -> Result<()> {
+        write_penetration(path, p, run, results)
+    }
+    fn load(f: &hdf5::File, path: &std::path::Path) -> Result<Self> {
+        load_penetration(f, path)
+    }
     fn advance_by(&mut self, steps: u64) -> Result<bool> {
         self.advance(steps)
     }
@@ -62,6 +106,13 @@ impl Resumable for Penetration {
 }
 
 impl Resumable for Growth {
+    const KIND: &'static str = "growth";
+    fn write_result(path: &std::path::Path, g: &Self, run: &Attrs, results: &Attrs) -> Result<()> {
+        write_growth(path, g, run, results)
+    }
+    fn load(f: &hdf5::File, path: &std::path::Path) -> Result<Self> {
+        load_growth(f, path)
+    }
     fn advance_by(&mut self, steps: u64) -> Result<bool> {
         self.advance(steps)
     }
@@ -128,22 +179,7 @@ impl TaskRunner for PenetrationRunner {
         let r = p.resistance();
         let results = resistance_results(&r, p.mean_diameter_m);
         let run = run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall);
-        let steps = p.soil.step;
-        let path = ctx.write_output(
-            PENETRATION_FILE,
-            move |path| write_penetration(path, &p, &run, &results),
-            move |path| {
-                let f = open_checked(path, &["penetration"])?;
-                let q = load_penetration(&f, path)?;
-                if q.soil.step != steps {
-                    return Err(Error::bad_file(
-                        path.display(),
-                        "re-read file differs from the one written",
-                    ));
-                }
-                Ok(())
-            },
-        )?;
+        let path = write_verified(ctx, PENETRATION_FILE, p, run, results)?;
         let summary = format!(
             "H = {:.4e} ± {:.1e} N ({} samples)",
             r.h_n, r.h_stderr_n, r.samples
@@ -222,21 +258,7 @@ impl TaskRunner for GrowthRunner {
             ctx.log(&format!("WARNING: {w}"));
             summary.push_str(&format!("; WARNING: {w}"));
         }
-        let path = ctx.write_output(
-            GROWTH_FILE,
-            move |path| write_growth(path, &g, &run, &results),
-            move |path| {
-                let f = open_checked(path, &["growth"])?;
-                let q = load_growth(&f, path)?;
-                if q.soil.step != steps {
-                    return Err(Error::bad_file(
-                        path.display(),
-                        "re-read file differs from the one written",
-                    ));
-                }
-                Ok(())
-            },
-        )?;
+        let path = write_verified(ctx, GROWTH_FILE, g, run, results)?;
         ctx.log(&summary);
         Ok(TaskOutcome::Done {
             outputs: vec![path],
