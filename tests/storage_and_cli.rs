@@ -242,3 +242,32 @@ fn protocols_order_the_packing_fraction() {
     );
     assert!(phi[0] - phi[2] > 0.015, "Φ span {phi:?}");
 }
+
+#[test]
+fn root_commands_refuse_bad_input_naming_the_field() {
+    let dir = tmpdir("rootcli");
+    let pack = dir.join("p.h5");
+    let d = small_deposit(9);
+    rootdem::storage::packing_file::write_packing(&pack, &d.soil, &Vec::new(), &Vec::new(), "test")
+        .unwrap();
+    let p = pack.to_str().unwrap();
+    let out = dir.join("o.h5");
+    let o = out.to_str().unwrap();
+    // β must exceed R_r/R_min (the gap must leave every grain an inner radius); K_b must be > 0.
+    let cases: [(&[&str], &str); 4] = [
+        (&["grow", p, "--beta", "0.2", "--out", o], "root.beta"),
+        (&["grow", p, "--kb=-1", "--out", o], "root.kb_n_m"),
+        (
+            &["penetrate", p, "--beta", "0.2", "--out", o],
+            "penetration.beta",
+        ),
+        (&["grow", "missing.h5", "--out", o], "no such file"),
+    ];
+    for (args, field) in cases {
+        let (code, err) = rootdem(args, &dir);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}: output left behind");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -192,8 +192,9 @@ pub struct Growth {
 impl Growth {
     /// Loads the packing, sets the gap from β, places the root, chooses dt.
     pub fn new(packing: &Path, config: GrowConfig) -> Result<Self> {
-        let gap = config.root.gap_m();
-        let prep = load_packing(packing, gap)?;
+        // Load with no gap; `from_prepared` validates β against this packing's smallest grain
+        // (naming root.beta) and then sets the inner radii from the root's gap.
+        let prep = load_packing(packing, 0.0)?;
         Self::from_prepared(prep, config)
     }
 

@@ -124,7 +124,24 @@ impl Penetration {
     pub fn new(packing: &Path, config: PenetrateConfig) -> Result<Self> {
         require_in("penetration.radius_m", config.radius_m, 1e-6, 1.0)?;
         require_in("penetration.beta", config.beta, 1e-3, 1e3)?;
-        let prep = load_packing(packing, 2.0 * config.radius_m / config.beta)?;
+        let mut prep = load_packing(packing, 0.0)?;
+        let half_gap = config.radius_m / config.beta;
+        let r_min = prep.soil.grains.min_radius();
+        if half_gap >= r_min {
+            return Err(Error::input(
+                "penetration.beta",
+                config.beta,
+                format!(
+                    "must exceed R_r / R_min = {:.4}: the gap d_g = 2 R_r/β = {:.3e} m would leave the smallest grain (R = {r_min:.3e} m) no inner radius",
+                    config.radius_m / r_min,
+                    2.0 * half_gap
+                ),
+            ));
+        }
+        let g = &mut prep.soil.grains;
+        for i in 0..g.len() {
+            g.inner_radius[i] = g.radius[i] - half_gap;
+        }
         Self::from_prepared(prep, config)
     }
 
