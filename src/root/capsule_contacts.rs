@@ -38,6 +38,28 @@ pub struct Segment {
 }
 
 impl Segment {
+    /// Velocity of the capsule's material at point `x` whose projection on the axis lies `along`
+    /// from the base: rigid motion v + ω ẑ × (x − c) plus the growth (along/ℓ) v_g along the axis.
+    #[inline]
+    pub fn material_velocity(&self, x: Vec2, along: f64) -> Vec2 {
+        let arm = [x[0] - self.center[0], x[1] - self.center[1]];
+        let grow = self.growth_speed(along);
+        [
+            self.vel[0] - self.omega * arm[1] + grow * self.dir[0],
+            self.vel[1] + self.omega * arm[0] + grow * self.dir[1],
+        ]
+    }
+
+    /// Growth speed (along/ℓ) v_g of the material `along` from the base, m/s.
+    #[inline]
+    pub fn growth_speed(&self, along: f64) -> f64 {
+        if self.length > 0.0 {
+            self.growth_rate * along / self.length
+        } else {
+            0.0
+        }
+    }
+
     fn end(&self) -> Vec2 {
         [
             self.base[0] + self.length * self.dir[0],
@@ -229,15 +251,7 @@ impl CapsuleContacts {
             // Contact point on the capsule surface and its lever arm about the segment centre.
             let xc = [q[0] + rr * n[0], q[1] + rr * n[1]];
             let arm = [xc[0] - seg.center[0], xc[1] - seg.center[1]];
-            let grow = if seg.length > 0.0 {
-                seg.growth_rate * along / seg.length
-            } else {
-                0.0
-            };
-            let v_root = [
-                seg.vel[0] - seg.omega * arm[1] + grow * seg.dir[0],
-                seg.vel[1] + seg.omega * arm[0] + grow * seg.dir[1],
-            ];
+            let v_root = seg.material_velocity(xc, along);
             let vg = grains.vel_pred[g];
             let v_grain = [
                 vg[0] - grains.omega_pred[g] * rg * t[0],
@@ -258,7 +272,8 @@ impl CapsuleContacts {
             sums.dissipated_j += de;
             sums.elastic_j += 0.5 * (law.kn * overlap * overlap + law.kt * sh * sh);
             let f = [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]];
-            sums.growth_power_w += grow * (f[0] * seg.dir[0] + f[1] * seg.dir[1]);
+            sums.growth_power_w +=
+                seg.growth_speed(along) * (f[0] * seg.dir[0] + f[1] * seg.dir[1]);
             grains.force[g][0] += f[0];
             grains.force[g][1] += f[1];
             grains.torque[g] -= rg * ft;

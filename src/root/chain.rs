@@ -494,15 +494,7 @@ impl Root {
                 }
                 let xc = [p[0] - r * n[0], p[1] - r * n[1]];
                 let arm = [xc[0] - seg.center[0], xc[1] - seg.center[1]];
-                let grow = if seg.length > 0.0 {
-                    seg.growth_rate * s / seg.length
-                } else {
-                    0.0
-                };
-                let v = [
-                    seg.vel[0] - seg.omega * arm[1] + grow * seg.dir[0],
-                    seg.vel[1] + seg.omega * arm[0] + grow * seg.dir[1],
-                ];
+                let v = seg.material_velocity(xc, s);
                 let vn = v[0] * n[0] + v[1] * n[1];
                 let vt = v[0] * t[0] + v[1] * t[1];
                 let (fn_, ft, de) = self.law.force(overlap, vn, vt, seg.sqrt_mass, h, dt);
@@ -512,7 +504,8 @@ impl Root {
                     0.5 * (self.law.kn * overlap * overlap + self.law.kt * sh * sh);
                 let f = [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]];
                 // f acts on the root; growth moves the contact point at `grow` along the axis.
-                self.last_growth_power_w -= grow * (f[0] * seg.dir[0] + f[1] * seg.dir[1]);
+                self.last_growth_power_w -=
+                    seg.growth_speed(s) * (f[0] * seg.dir[0] + f[1] * seg.dir[1]);
                 self.force[k][0] += f[0];
                 self.force[k][1] += f[1];
                 self.torque[k] += arm[0] * f[1] - arm[1] * f[0];
