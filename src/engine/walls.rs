@@ -35,7 +35,7 @@ impl Walls {
 
     /// Distance from point `p` to wall `k` along its inward normal (positive inside).
     #[inline(always)]
-    fn gap(k: usize, plane: f64, p: [f64; 2]) -> f64 {
+    pub fn gap(k: usize, plane: f64, p: [f64; 2]) -> f64 {
         match k {
             0 => p[0] - plane,
             1 => plane - p[0],

@@ -282,14 +282,7 @@ impl Soil {
             for (k, plane) in w.planes().iter().enumerate() {
                 let Some(plane) = *plane else { continue };
                 for i in 0..g.len() {
-                    let p = g.pos[i];
-                    let gap = match k {
-                        0 => p[0] - plane,
-                        1 => plane - p[0],
-                        2 => p[1] - plane,
-                        _ => plane - p[1],
-                    };
-                    let overlap = g.radius[i] - gap;
+                    let overlap = g.radius[i] - Walls::gap(k, plane, g.pos[i]);
                     if overlap > 0.0 {
                         let s = self.wall_shear[i][k];
                         e += 0.5 * kn * overlap * overlap + 0.5 * kt * s * s;
