@@ -1,5 +1,4 @@
-//! A storage failure (here: the checkpoint's temporary file cannot be created, as on a full or
-//! read-only disk) stops the runner cleanly with a storage error; the run is left resumable, no
+//! A storage failure (here: every checkpoint write fails, as on a full or read-only disk) stops the runner cleanly with a storage error; the run is left resumable, no
 //! partial file is left under a final name, and the next run finishes it with the same result.
 
 use rootdem::Error;
@@ -43,9 +42,8 @@ fn a_failed_checkpoint_write_stops_cleanly_and_the_run_resumes() {
     let out = tmpdir("blocked");
     let run_dir = out.join("runs").join(&id);
     std::fs::create_dir_all(&run_dir).unwrap();
-    // A directory where the checkpoint's temporary file must go: creating it fails.
-    let blocker = run_dir.join(format!("checkpoint.h5.tmp{}", std::process::id()));
-    std::fs::create_dir_all(&blocker).unwrap();
+    // Every checkpoint write fails, as on a full disk.
+    rootdem::storage::atomic::fail_writes_to(&["checkpoint.h5"]);
     let err = run(&job, JOB, &Runners::builtin(), &opts(&out, Some(0.0))).unwrap_err();
     assert!(matches!(err, Error::Storage { .. }), "{err}");
     let m = merged(&out).unwrap();
@@ -55,7 +53,17 @@ fn a_failed_checkpoint_write_stops_cleanly_and_the_run_resumes() {
     assert!(!run_dir.join("checkpoint.h5").exists());
     assert!(!run_dir.join("packing.h5").exists());
 
-    std::fs::remove_dir_all(&blocker).unwrap();
+    let names: Vec<String> = std::fs::read_dir(&run_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    assert!(
+        names
+            .iter()
+            .all(|n| !rootdem::storage::atomic::is_temporary(n)),
+        "{names:?}"
+    );
+    rootdem::storage::atomic::fail_writes_to(&[]);
     let r = run(&job, JOB, &Runners::builtin(), &opts(&out, None)).unwrap();
     assert_eq!(r.done, 1);
     assert_eq!(

@@ -426,19 +426,24 @@ where
 }
 
 /// Draws `fig` into DIR/STEM.png and DIR/STEM.svg (size w × h pixels), with the embedded font.
+/// Each is rendered to a temporary file and renamed ([`crate::storage::atomic`]), so a full disk
+/// never leaves a truncated figure under its final name.
 pub fn save_png_svg(dir: &Path, stem: &str, size: (u32, u32), fig: &impl Figure) -> Result<String> {
     register_font();
-    let png = dir.join(format!("{stem}.png"));
-    let svg = dir.join(format!("{stem}.svg"));
     let e = |e: Box<dyn std::error::Error>| Error::Other(format!("figure {stem}: {e}"));
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+    crate::storage::atomic::write_with(&dir.join(format!("{stem}.png")), None, |tmp| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
         fig.draw(&root).map_err(e)?;
-    }
+        // Saving happens here (a drop would swallow the error).
+        root.present().map_err(|x| e(Box::new(x)))
+    })?;
+    let mut svg = String::new();
     {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         fig.draw(&root).map_err(e)?;
+        root.present().map_err(|x| e(Box::new(x)))?;
     }
+    crate::storage::atomic::write_text(&dir.join(format!("{stem}.svg")), &svg)?;
     Ok(stem.to_string())
 }
 

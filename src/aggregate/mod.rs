@@ -589,6 +589,17 @@ pub fn summarize(c: &Collected) -> Summary {
 /// sidecars and (as before) summary.csv; prints what is missing.
 pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     let c = collect(dir)?;
+    // Temporaries of killed writers: all of them if no runner holds the folder.
+    use crate::storage::atomic::{Cleaning, clean_temporaries};
+    let _lock = exec::lock_folder(dir, None).ok();
+    clean_temporaries(
+        dir,
+        if _lock.is_some() {
+            Cleaning::All
+        } else {
+            Cleaning::DeadWriters
+        },
+    );
     let mut s = summarize(&c);
     s.discretisation = study::Discretisation::load(dir);
     write::write_aggregate(&dir.join("aggregate.h5"), &c, &s)?;

@@ -280,8 +280,5 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
 }
 
 pub fn write_report(dir: &Path, c: &Collected, s: &Summary, figs: &[String]) -> Result<()> {
-    crate::ensemble::manifest::write_text_atomically(
-        &dir.join("report.md"),
-        &report_text(c, s, figs),
-    )
+    crate::storage::atomic::write_text(&dir.join("report.md"), &report_text(c, s, figs))
 }

@@ -134,5 +134,5 @@ pub fn write_growth_xdmf(run_dir: &Path) -> Result<()> {
         return Ok(());
     }
     let text = growth_xdmf_text(&h5, "growth.h5")?;
-    crate::ensemble::manifest::write_text_atomically(&run_dir.join("growth.xmf"), &text)
+    crate::storage::atomic::write_text(&run_dir.join("growth.xmf"), &text)
 }

@@ -256,7 +256,7 @@ pub fn summary_csv(dir: &Path) -> Result<()> {
         ));
     }
     let path = dir.join("summary.csv");
-    crate::ensemble::manifest::write_text_atomically(&path, &csv)?;
+    crate::storage::atomic::write_text(&path, &csv)?;
     let done = rows.iter().filter(|r| r.status == "done").count();
     println!("{}: {} runs, {done} done", path.display(), rows.len());
     Ok(())

@@ -11,7 +11,7 @@ use crate::scenes::study::{Study, StudyConfig, StudyRun, run_study};
 use crate::storage::h5util::{attr_f64, attr_str, dataset, dataset_f64};
 use crate::storage::soil_file::write_header;
 use clap::Args;
-use std::io::Write;
+use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
@@ -267,8 +267,7 @@ const HEADER: &str = "setting,value,wall_time_s,steps,dt_s,inertia_scale,shape_p
 
 /// OUT.csv: one row per run (H columns `nan` where no penetration test applies).
 pub fn write_csv(path: &Path, s: &Study) -> Result<()> {
-    let mut f = std::fs::File::create(path)?;
-    writeln!(f, "{HEADER}")?;
+    let mut f = format!("{HEADER}\n");
     for r in &s.runs {
         let h = r.h.unwrap_or(crate::scenes::study::HRun {
             h_n: f64::NAN,
@@ -278,7 +277,7 @@ pub fn write_csv(path: &Path, s: &Study) -> Result<()> {
             steps: 0,
             dt_s: f64::NAN,
         });
-        writeln!(
+        let _ = writeln!(
             f,
             "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e}",
             r.setting,
@@ -299,9 +298,9 @@ pub fn write_csv(path: &Path, s: &Study) -> Result<()> {
             h.wall_time_s,
             h.steps,
             h.dt_s
-        )?;
+        );
     }
-    Ok(())
+    crate::storage::atomic::write_text(path, &f)
 }
 
 /// OUT.h5 (layout in data_schema.md, "Study files").

@@ -70,6 +70,8 @@ pub struct RunReport {
 /// A held lock on the output folder (released on drop).
 pub struct FolderLock {
     _files: Vec<File>,
+    /// The whole folder is this runner's (an unsharded run): no other writer is alive in it.
+    pub exclusive: bool,
 }
 
 /// Locks `dir`: an unsharded runner takes `.lock` exclusively; a shard takes `.lock` shared and
@@ -99,7 +101,10 @@ pub fn lock_folder(dir: &Path, shard: Option<Shard>) -> Result<FolderLock> {
     match shard {
         None => {
             main.try_lock().map_err(|_| busy(".lock"))?;
-            Ok(FolderLock { _files: vec![main] })
+            Ok(FolderLock {
+                _files: vec![main],
+                exclusive: true,
+            })
         }
         Some(s) => {
             main.try_lock_shared()
@@ -109,6 +114,7 @@ pub fn lock_folder(dir: &Path, shard: Option<Shard>) -> Result<FolderLock> {
             f.try_lock().map_err(|_| busy(&name))?;
             Ok(FolderLock {
                 _files: vec![main, f],
+                exclusive: false,
             })
         }
     }
@@ -147,7 +153,7 @@ pub fn check_physics(dir: &Path, job: &Job) -> Result<()> {
         }
         Ok(())
     } else {
-        super::manifest::write_text_atomically(&path, &mine.canonical())
+        crate::storage::atomic::write_text(&path, &mine.canonical())
     }
 }
 
@@ -244,9 +250,19 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
             out.display()
         ))
     })?;
-    let _lock = lock_folder(out, opts.shard)?;
+    let lock = lock_folder(out, opts.shard)?;
+    // Temporaries of killed writers, anywhere in the folder (other shards may be writing theirs).
+    use crate::storage::atomic::{Cleaning, clean_temporaries};
+    clean_temporaries(
+        out,
+        if lock.exclusive {
+            Cleaning::All
+        } else {
+            Cleaning::DeadWriters
+        },
+    );
     check_physics(out, job)?;
-    super::manifest::write_text_atomically(&out.join(JOB_COPY), job_text)?;
+    crate::storage::atomic::write_text(&out.join(JOB_COPY), job_text)?;
     std::fs::create_dir_all(out.join("runs"))?;
     let plan = Plan::new(job)?;
     let selected = plan.select(opts.shard);

@@ -1,7 +1,7 @@
 //! The manifest: one JSON file per runner (`manifest.json`, or `manifest-shard-I-of-N.json` for a
 //! shard) with the state of each run it has touched. A run is done only when its entry says
 //! `done`, which is written after its result files were closed and re-opened for verification.
-//! Each file is rewritten atomically (temporary, fsync, rename) and only by the runner holding
+//! Each file is rewritten crash-safe (`storage::atomic`) and only by the runner holding
 //! its lock; readers merge all manifest files of a folder.
 
 use crate::error::{Error, Result};
@@ -100,34 +100,11 @@ impl Manifest {
         Ok(m)
     }
 
-    /// Writes atomically: temporary file, fsync, rename, fsync of the folder.
+    /// Writes crash-safe ([`crate::storage::atomic`]).
     pub fn write(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self).expect("manifest serialises");
-        write_text_atomically(path, &text)
+        crate::storage::atomic::write_text(path, &text)
     }
-}
-
-/// Crash-safe replacement of a small text file.
-pub fn write_text_atomically(path: &Path, text: &str) -> Result<()> {
-    use std::io::Write;
-    let tmp = crate::storage::atomic::temp_path(path);
-    let r = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)?;
-        if let Some(dir) = path.parent()
-            && let Ok(d) = std::fs::File::open(dir)
-        {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    if r.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    r.map_err(|e| Error::Other(format!("writing {}: {e}", path.display())))
 }
 
 /// The manifest file name of a runner.

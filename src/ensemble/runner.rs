@@ -10,8 +10,8 @@
 //! **Checkpoint files** (`runs/<id>/checkpoint.h5`, previous one `checkpoint.h5.prev`): the
 //! header of every rootdem file with `file_kind = "checkpoint"`, the runner's own groups, and a
 //! `/checkpoint` group whose attributes say what it is (see data_schema.md); `complete = 1` is
-//! written last. Writing: temporary file, flush, close, fsync, rename the current one to `.prev`,
-//! rename the temporary to the current one, fsync the folder. Loading tries the current one, then
+//! written last. Written by the crash-safe writer (`storage::atomic`), which renames the current
+//! one to `.prev` before renaming the new one in place. Loading tries the current one, then
 //! `.prev`, and reports in the run's log why one was refused.
 
 use super::job::Job;
@@ -158,13 +158,11 @@ impl RunContext {
     ) -> Result<Self> {
         std::fs::create_dir_all(&run_dir)
             .map_err(|e| Error::Other(format!("creating {}: {e}", run_dir.display())))?;
-        // Temporaries left by a killed session (`*.tmp<pid>`) are garbage: the run folder
-        // belongs to the runner that holds the folder lock.
-        for e in std::fs::read_dir(&run_dir).into_iter().flatten().flatten() {
-            if e.file_name().to_string_lossy().contains(".tmp") {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
+        // Temporaries left by a killed session are garbage.
+        crate::storage::atomic::clean_temporaries(
+            &run_dir,
+            crate::storage::atomic::Cleaning::DeadWriters,
+        );
         let log = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -387,11 +385,9 @@ fn write_checkpoint(
     seq: u64,
     fill: impl FnOnce(&hdf5::File) -> Result<()>,
 ) -> Result<()> {
-    let tmp = crate::storage::atomic::temp_path(path);
-    let r = (|| -> Result<()> {
-        let file = hdf5::File::create(&tmp)?;
-        write_header(&file, "checkpoint")?;
-        fill(&file)?;
+    crate::storage::atomic::write_hdf5_keeping(path, Some(prev), |file| {
+        write_header(file, "checkpoint")?;
+        fill(file)?;
         let g = file.create_group("checkpoint")?;
         attr_u64(&g, "checkpoint_schema_version", CHECKPOINT_SCHEMA_VERSION)?;
         attr_str(&g, "task_id", id)?;
@@ -399,26 +395,14 @@ fn write_checkpoint(
         attr_u64(&g, "sequence", seq)?;
         attr_f64(&g, "written_unix_s", super::manifest::now_unix_s())?;
         attr_u64(&g, "complete", 1)?;
-        file.flush()?;
-        file.close()?;
-        std::fs::File::open(&tmp)?.sync_all()?;
-        if path.exists() {
-            std::fs::rename(path, prev)?;
-        }
-        std::fs::rename(&tmp, path)?;
-        if let Some(dir) = path.parent()
-            && let Ok(d) = std::fs::File::open(dir)
-        {
-            let _ = d.sync_all();
-        }
         Ok(())
-    })();
-    if r.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    r.map_err(|e| Error::Storage {
-        path: path.display().to_string(),
-        reason: e.to_string(),
+    })
+    .map_err(|e| match e {
+        Error::Storage { .. } => e,
+        other => Error::Storage {
+            path: path.display().to_string(),
+            reason: other.to_string(),
+        },
     })
 }
 
