@@ -1,11 +1,20 @@
 //! rootdem: a 2D discrete-element simulator of a plant root growing through a granular soil
 //! (Fakih, Delenne, Radjai, Fourcaud, Powders & Grains 2017), and an ensemble runner around it.
 //!
-//! Layout (library core under a thin CLI):
+//! Layout (library core under a thin CLI), top layer first; a module imports only the layers
+//! below it:
+//! - [`cli`]: the command line: parses arguments, calls the library, prints, maps errors to
+//!   exit codes.
+//! - [`aggregate`]: an ensemble folder's statistics over seeds, fits, figures, report,
+//!   aggregate.h5 and XDMF sidecars.
+//! - [`ensemble`]: job files, the plan of runs, the scheduler with checkpoints and exact resume,
+//!   manifests, shards.
+//! - [`scenes`]: deposit, penetration, growth, scene files, the work-precision study; each
+//!   composes only the parts it needs.
+//! - [`storage`]: HDF5 helpers, soil/packing and root files, crash-safe writes, LAMMPS import.
+//! - [`root`]: the root chain, capsule-grain contacts, the penetrometer rod.
 //! - [`engine`]: grains, contacts, walls, cell lists, integrator, time step, stability monitor.
-//! - [`scenes`]: deposit, explicit scene files; each composes only the parts it needs.
-//! - [`storage`]: HDF5 packing/state files and LAMMPS data import.
-//! - [`analysis`]: re-direction angles, shape parameter, statistics and fits.
+//! - [`analysis`]: re-direction angles, shape parameter, statistics and fits (pure math).
 //! - [`error`]: the error type; user-input errors map to exit code 2.
 
 pub mod aggregate;

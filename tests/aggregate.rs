@@ -5,6 +5,9 @@
 //! collaborator script scripts/plot_run.py (h5py + matplotlib) on a growth file and parses the
 //! XDMF sidecar.
 
+mod common;
+
+use common::tmpdir;
 use rootdem::analysis::shape::{redirection_angles, shape_parameter};
 use rootdem::ensemble::manifest::{Entry, Manifest, Status};
 use rootdem::ensemble::{Job, Plan, TaskKind};
@@ -93,9 +96,7 @@ fn f64s(f: &hdf5::File, name: &str) -> Vec<f64> {
 
 #[test]
 fn partial_folder_aggregates_and_reports_missing() {
-    let dir = std::env::temp_dir().join(format!("rootdem-agg-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmpdir("agg");
     std::fs::write(dir.join("job.toml"), DEMO_JOB).unwrap();
     let plan = Plan::new(&Job::parse(DEMO_JOB).unwrap()).unwrap();
     let mut m = Manifest::new("test");
@@ -472,9 +473,7 @@ batches = 5
     )
     .unwrap();
     let study = run_study(cfg, |_| {}).unwrap();
-    let dir = std::env::temp_dir().join(format!("rootdem-study-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmpdir("study");
     let out = dir.join("study.h5");
     rootdem::cli::study::write_study(&out, &study).unwrap();
     rootdem::cli::study::write_csv(&dir.join("study.csv"), &study).unwrap();

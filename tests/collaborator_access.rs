@@ -1,13 +1,15 @@
 //! Files open with h5dump and h5py, no help from the program (both are installed by
 //! scripts/setup-debian.sh, which CI runs first).
 
+mod common;
+
+use common::tmpdir;
 use rootdem::scenes::deposit::{Deposit, DepositConfig};
 use std::process::Command;
 
 #[test]
 fn packing_opens_in_h5dump_and_h5py() {
-    let dir = std::env::temp_dir().join(format!("rootdem-collab-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmpdir("collab");
     let path = dir.join("p.h5");
     let mut d = Deposit::new(DepositConfig {
         grains: 60,

@@ -2,10 +2,11 @@
 //! moments (checkpointing after every chunk, so kills land during checkpoint writes too) and then
 //! resumed gives bitwise the files of an uninterrupted run; and 1 thread equals 2 threads.
 
-use rootdem::ensemble::exec::{RunOptions, run};
-use rootdem::ensemble::manifest::{Status, merged};
+mod common;
+
+use common::{BIN, folder_fingerprint as folder, opts, tmpdir};
+use rootdem::ensemble::exec::run;
 use rootdem::ensemble::{Job, Runners};
-use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -24,88 +25,6 @@ max_length_m = 0.008
 [penetration]
 speed_m_s = 0.1
 "#;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rootdem");
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rootdem-rootres-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Every dataset of a file as bits, plus the /results attributes (wall time excluded). Groups
-/// holding wall-clock data (/run) are skipped.
-fn fingerprint(path: &Path) -> FilePrint {
-    fn walk(g: &hdf5::Group, prefix: &str, out: &mut Vec<(String, Vec<u64>)>) {
-        for name in g.member_names().unwrap() {
-            let full = format!("{prefix}/{name}");
-            if full == "/run" || full == "/checkpoint" {
-                continue;
-            }
-            if let Ok(sub) = g.group(&name) {
-                walk(&sub, &full, out);
-            } else if let Ok(ds) = g.dataset(&name) {
-                let bits: Vec<u64> = if let Ok(v) = ds.read_raw::<f64>() {
-                    v.iter().map(|x| x.to_bits()).collect()
-                } else if let Ok(v) = ds.read_raw::<u64>() {
-                    v
-                } else {
-                    ds.read_raw::<u32>()
-                        .unwrap()
-                        .iter()
-                        .map(|&x| x as u64)
-                        .collect()
-                };
-                out.push((full, bits));
-            }
-        }
-    }
-    let f = hdf5::File::open(path).unwrap();
-    let mut out = Vec::new();
-    walk(&f, "", &mut out);
-    if let Ok(r) = f.group("results") {
-        for a in r.attr_names().unwrap() {
-            if a == "wall_time_s" {
-                continue;
-            }
-            if let Ok(x) = r.attr(&a).unwrap().read_scalar::<f64>() {
-                out.push((format!("results@{a}"), vec![x.to_bits()]));
-            }
-        }
-    }
-    out
-}
-
-/// (dataset or attribute, bits) of one file.
-type FilePrint = Vec<(String, Vec<u64>)>;
-
-fn folder(dir: &Path) -> Vec<(String, FilePrint)> {
-    merged(dir)
-        .unwrap()
-        .values()
-        .map(|e| {
-            assert_eq!(
-                e.status,
-                Status::Done,
-                "{}: {:?} {}",
-                e.id,
-                e.status,
-                e.reason
-            );
-            (e.id.clone(), fingerprint(&dir.join(&e.outputs[0])))
-        })
-        .collect()
-}
-
-fn opts(out: &Path, threads: usize) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        threads,
-        quiet: true,
-        ..Default::default()
-    }
-}
 
 #[test]
 fn killed_root_runs_resume_bitwise_and_threads_do_not_matter() {

@@ -1,7 +1,10 @@
 //! The ensemble runner: exact resume after SIGINT and kill -9 (bitwise against an uninterrupted
 //! run), thread-count independence, shards, failure isolation and retry, physics refusal, lock.
 
-use rootdem::ensemble::exec::{RunOptions, lock_folder, run};
+mod common;
+
+use common::{BIN, FolderPrint, folder_fingerprint, opts, tmpdir};
+use rootdem::ensemble::exec::{lock_folder, run};
 use rootdem::ensemble::manifest::{Status, merged};
 use rootdem::ensemble::runner::{PackingRunner, Runners, TaskOutcome, TaskRunner};
 use rootdem::ensemble::{Job, RunContext, Task, TaskKind};
@@ -18,94 +21,10 @@ protocols = ["dense", "loose"]
 grains = 100
 "#;
 
-/// (dataset or attribute, bits) of one file.
-type FilePrint = Vec<(String, Vec<u64>)>;
-/// (run id, print) of a folder.
-type FolderPrint = Vec<(String, FilePrint)>;
-
-const BIN: &str = env!("CARGO_BIN_EXE_rootdem");
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rootdem-ens-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn job_file(name: &str) -> PathBuf {
     let p = tmpdir(&format!("job-{name}")).join("job.toml");
     std::fs::write(&p, JOB).unwrap();
     p
-}
-
-fn opts(out: &Path, threads: usize) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        threads,
-        quiet: true,
-        ..Default::default()
-    }
-}
-
-/// Everything in a packing file that a run computes, as bits (wall time excluded).
-fn fingerprint(path: &Path) -> FilePrint {
-    let f = hdf5::File::open(path).unwrap();
-    let mut out = Vec::new();
-    for name in [
-        "grains/position",
-        "grains/velocity",
-        "grains/angular_velocity",
-        "grains/radius",
-        "grains/inner_radius",
-        "grains/mass",
-        "grains/force",
-        "grains/torque",
-        "contacts/tangential_displacement",
-        "contacts/wall_tangential_displacement",
-    ] {
-        let v: Vec<f64> = f.dataset(name).unwrap().read_raw().unwrap();
-        out.push((name.to_string(), v.iter().map(|x| x.to_bits()).collect()));
-    }
-    let pairs: Vec<u32> = f.dataset("contacts/pairs").unwrap().read_raw().unwrap();
-    out.push(("pairs".into(), pairs.iter().map(|&x| x as u64).collect()));
-    let s = f.group("state").unwrap();
-    out.push((
-        "state".into(),
-        vec![
-            s.attr("time_s")
-                .unwrap()
-                .read_scalar::<f64>()
-                .unwrap()
-                .to_bits(),
-            s.attr("step").unwrap().read_scalar::<u64>().unwrap(),
-        ],
-    ));
-    let r = f.group("results").unwrap();
-    for a in r.attr_names().unwrap() {
-        if a != "wall_time_s" {
-            let x: f64 = r.attr(&a).unwrap().read_scalar().unwrap();
-            out.push((format!("results/{a}"), vec![x.to_bits()]));
-        }
-    }
-    out
-}
-
-/// Fingerprints of every done run of a folder, by id.
-fn folder_fingerprint(dir: &Path) -> FolderPrint {
-    let m = merged(dir).unwrap();
-    m.values()
-        .map(|e| {
-            assert_eq!(
-                e.status,
-                Status::Done,
-                "{} is {:?}: {}",
-                e.id,
-                e.status,
-                e.reason
-            );
-            (e.id.clone(), fingerprint(&dir.join(&e.outputs[0])))
-        })
-        .collect()
 }
 
 /// The uninterrupted reference (2 threads, default checkpoint interval: no checkpoint).

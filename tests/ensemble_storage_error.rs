@@ -2,20 +2,16 @@
 //! read-only disk) stops the runner cleanly with a storage error; the run is left resumable, no
 //! partial file is left under a final name, and the next run finishes it with the same result.
 
+mod common;
+
+use common::tmpdir;
 use rootdem::Error;
 use rootdem::ensemble::exec::{RunOptions, run};
 use rootdem::ensemble::manifest::{Status, merged};
 use rootdem::ensemble::{Job, Plan, Runners};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const JOB: &str = "[ensemble]\nseeds = [3]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rootdem-storage-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn opts(out: &Path, interval: Option<f64>) -> RunOptions {
     RunOptions {

@@ -1,16 +1,12 @@
 //! Packing files, exact reload, determinism, and refusal of bad input by the CLI.
 
+mod common;
+
+use common::tmpdir;
 use rootdem::scenes::deposit::{Deposit, DepositConfig};
 use rootdem::storage::soil_file::{open_checked, read_soil, write_header, write_soil};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rootdem-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn small_deposit(seed: u64) -> Deposit {
     let cfg = DepositConfig {
@@ -99,7 +95,7 @@ fn packing_file_reloads_exactly_and_continues_bitwise() {
 }
 
 fn rootdem(args: &[&str], cwd: &Path) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rootdem"))
+    let out = Command::new(common::BIN)
         .args(args)
         .current_dir(cwd)
         .output()

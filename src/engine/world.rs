@@ -2,10 +2,11 @@
 //! step split into phases so that a scene can interleave other parts (a root, a rod):
 //!
 //! 1. [`Soil::kick_drift`]:   v ← v + ½ dt F/m,  ω ← ω + ½ dt τ/I,  x ← x + dt v
-//! 2. [`Soil::compute_forces`]: F, τ at the new positions (with the half-step velocities)
+//! 2. [`Soil::compute_forces`]: F, τ at the new positions; dashpots and tangential springs read
+//!    the velocities predicted at the new time (v + ½ dt F/m), not the half-step ones
 //! 3. [`Soil::kick`]:          v ← v + ½ dt F/m,  ω ← ω + ½ dt τ/I
 //!
-//! This is the scheme of LAMMPS's `fix nve/sphere`. Forces are part of the state: a saved state
+//! This is the scheme of LAMMPS's `fix nve/sphere` apart from that predicted velocity. Forces are part of the state: a saved state
 //! carries them so that a resumed run continues bitwise.
 
 use super::contact_law::LawCoefficients;

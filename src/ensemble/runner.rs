@@ -471,7 +471,8 @@ pub trait TaskRunner: Send + Sync {
     fn run(&self, task: &Task, ctx: &mut RunContext) -> Result<TaskOutcome>;
 }
 
-/// The runner for each task kind. The lead plugs in penetration and growth here.
+/// The runner for each task kind ([`Runners::builtin`]: packing, penetration, growth); tests
+/// swap in their own.
 #[derive(Clone)]
 pub struct Runners {
     pub packing: Arc<dyn TaskRunner>,

@@ -1,4 +1,4 @@
-//! Work-precision study (issue 6, item 1): one growth case at tight settings (the reference) and
+//! Work-precision study: one growth case at tight settings (the reference) and
 //! the same case with each accuracy-for-speed setting loosened in turn, measuring the error
 //! against the reference and the wall time.
 //!

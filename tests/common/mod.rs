@@ -1,0 +1,108 @@
+//! Helpers shared by the integration tests (`mod common;` in each test file): fresh temporary
+//! folders, bitwise fingerprints of result files and folders, quiet run options, the binary.
+
+#![allow(dead_code)]
+
+use rootdem::ensemble::exec::RunOptions;
+use rootdem::ensemble::manifest::{Status, merged};
+use std::path::{Path, PathBuf};
+
+/// The `rootdem` binary built for the tests.
+pub const BIN: &str = env!("CARGO_BIN_EXE_rootdem");
+
+/// (dataset or attribute, bits) of one file.
+pub type FilePrint = Vec<(String, Vec<u64>)>;
+/// (run id, print) of a folder.
+pub type FolderPrint = Vec<(String, FilePrint)>;
+
+/// A fresh, empty folder under the system temporary directory, unique per test binary, `name`
+/// and process.
+pub fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "rootdem-{}-{name}-{}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Everything a run computes in one file, as bits: every dataset outside the wall-clock groups
+/// (/run, /checkpoint), the /state time and step, and the /results attributes (wall time
+/// excluded).
+pub fn fingerprint(path: &Path) -> FilePrint {
+    fn walk(g: &hdf5::Group, prefix: &str, out: &mut FilePrint) {
+        for name in g.member_names().unwrap() {
+            let full = format!("{prefix}/{name}");
+            if full == "/run" || full == "/checkpoint" {
+                continue;
+            }
+            if let Ok(sub) = g.group(&name) {
+                walk(&sub, &full, out);
+            } else if let Ok(ds) = g.dataset(&name) {
+                let bits: Vec<u64> = if let Ok(v) = ds.read_raw::<f64>() {
+                    v.iter().map(|x| x.to_bits()).collect()
+                } else if let Ok(v) = ds.read_raw::<u64>() {
+                    v
+                } else {
+                    ds.read_raw::<u32>()
+                        .unwrap()
+                        .iter()
+                        .map(|&x| x as u64)
+                        .collect()
+                };
+                out.push((full, bits));
+            }
+        }
+    }
+    let f = hdf5::File::open(path).unwrap();
+    let mut out = Vec::new();
+    walk(&f, "", &mut out);
+    if let Ok(s) = f.group("state") {
+        let time = s.attr("time_s").unwrap().read_scalar::<f64>().unwrap();
+        let step = s.attr("step").unwrap().read_scalar::<u64>().unwrap();
+        out.push(("state".into(), vec![time.to_bits(), step]));
+    }
+    if let Ok(r) = f.group("results") {
+        for a in r.attr_names().unwrap() {
+            if a == "wall_time_s" {
+                continue;
+            }
+            if let Ok(x) = r.attr(&a).unwrap().read_scalar::<f64>() {
+                out.push((format!("results@{a}"), vec![x.to_bits()]));
+            }
+        }
+    }
+    out
+}
+
+/// Fingerprints of the first output of every run of a folder's manifests, by id; every run
+/// must be done.
+pub fn folder_fingerprint(dir: &Path) -> FolderPrint {
+    merged(dir)
+        .unwrap()
+        .values()
+        .map(|e| {
+            assert_eq!(
+                e.status,
+                Status::Done,
+                "{} is {:?}: {}",
+                e.id,
+                e.status,
+                e.reason
+            );
+            (e.id.clone(), fingerprint(&dir.join(&e.outputs[0])))
+        })
+        .collect()
+}
+
+/// Quiet run options writing into `out` on `threads` threads.
+pub fn opts(out: &Path, threads: usize) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
+        threads,
+        quiet: true,
+        ..Default::default()
+    }
+}
