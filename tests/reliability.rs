@@ -2,7 +2,10 @@
 //! numbered case of the issue (the case is named in the test's comment) on the smallest input
 //! that shows it.
 
-use rootdem::ensemble::exec::{RunOptions, run};
+mod common;
+
+use common::{opts, tmpdir};
+use rootdem::ensemble::exec::run;
 use rootdem::ensemble::{Job, Plan, Runners};
 use rootdem::storage::atomic::{TEMP_PREFIX, fail_writes_to, is_temporary};
 use std::path::{Path, PathBuf};
@@ -10,22 +13,6 @@ use std::path::{Path, PathBuf};
 /// One 100-grain packing: the smallest real run.
 const ONE_PACKING: &str =
     "[ensemble]\nseeds = [3]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rootdem-reliab-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn opts(out: &Path) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        threads: 1,
-        quiet: true,
-        ..Default::default()
-    }
-}
 
 /// Every temporary file name anywhere under `dir`.
 fn temporaries(dir: &Path) -> Vec<PathBuf> {
@@ -75,7 +62,7 @@ fn temporaries_of_killed_writers_are_cleaned_from_the_whole_folder() {
     }
     let user_file = out.join("figures").join("notes.tmp123");
     std::fs::write(&user_file, b"mine").unwrap();
-    let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out)).unwrap();
+    let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
     assert_eq!(r.done, 1);
     assert_eq!(temporaries(&out), Vec::<PathBuf>::new());
     assert!(
