@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{opts, tmpdir};
+use common::{opts, rootdem, tmpdir};
 use rootdem::ensemble::exec::run;
 use rootdem::ensemble::{Job, Plan, Runners};
 use rootdem::storage::atomic::{TEMP_PREFIX, fail_writes_to, is_temporary};
@@ -48,7 +48,12 @@ fn temporaries_of_killed_writers_are_cleaned_from_the_whole_folder() {
     let job = Job::parse(ONE_PACKING).unwrap();
     let id = Plan::new(&job).unwrap().tasks[0].id.clone();
     let out = tmpdir("leftovers");
-    std::fs::create_dir_all(out.join("runs").join(&id)).unwrap();
+    assert_eq!(
+        run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1))
+            .unwrap()
+            .done,
+        1
+    );
     std::fs::create_dir_all(out.join("figures")).unwrap();
     let left = [
         dead_writer_temp(&out, "job.toml"),
@@ -63,7 +68,7 @@ fn temporaries_of_killed_writers_are_cleaned_from_the_whole_folder() {
     let user_file = out.join("figures").join("notes.tmp123");
     std::fs::write(&user_file, b"mine").unwrap();
     let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
-    assert_eq!(r.done, 1);
+    assert_eq!((r.done, r.skipped), (0, 1));
     assert_eq!(temporaries(&out), Vec::<PathBuf>::new());
     assert!(
         user_file.exists(),
@@ -106,4 +111,130 @@ fn a_full_disk_never_leaves_a_truncated_figure() {
     assert_eq!(std::fs::read(&png).unwrap(), before);
     assert_eq!(temporaries(&dir), Vec::<PathBuf>::new());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Case 1: `grow pk.h5 … --out pk.h5` turned the packing into a growth file, `penetrate` too, and
+/// `deposit` overwrote an existing file silently. Every command refuses an output that is one of
+/// its inputs (whatever the path spelling, even with --force) and an existing output without
+/// --force, before any work; the files stay as they were. Case 11: `deposit --out DIR` simulated,
+/// then failed "Is a directory" with no path.
+#[test]
+fn no_command_writes_onto_an_input_or_an_existing_file_unasked() {
+    let dir = tmpdir("clobber");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let (code, err) = rootdem(&["deposit", "--grains", "100", "--out", "pk.h5"], &dir);
+    assert_eq!(code, 0, "{err}");
+    let pk = dir.join("pk.h5");
+    let before = std::fs::read(&pk).unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "duration_s = 1e-4\npacking = \"pk.h5\"\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("a.data"), "LAMMPS data file\n").unwrap();
+    let root = ["--kb", "1e-5", "--beta", "1.54"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            [&["grow", "pk.h5"][..], &root, &["--out", "pk.h5"]].concat(),
+            "is the input file",
+        ),
+        (
+            [
+                &["grow", "pk.h5"][..],
+                &root,
+                &["--out", "sub/../pk.h5", "--force"],
+            ]
+            .concat(),
+            "is the input file",
+        ),
+        (
+            vec!["penetrate", "pk.h5", "--beta", "1.54", "--out", "./pk.h5"],
+            "is the input file",
+        ),
+        (
+            vec!["simulate", "scene.toml", "--out", "pk.h5", "--force"],
+            "is the input file",
+        ),
+        (
+            vec!["import-lammps", "a.data", "--out", "a.data", "--force"],
+            "is the input file",
+        ),
+        (
+            vec!["deposit", "--grains", "100", "--out", "pk.h5"],
+            "--force",
+        ),
+        (vec!["penetrate", "pk.h5", "--out", "scene.toml"], "--force"),
+        (
+            vec!["deposit", "--grains", "100", "--out", "sub"],
+            "is a folder",
+        ),
+    ];
+    for (args, says) in cases {
+        let (code, err) = rootdem(&args, &dir);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("--out") && err.contains(says),
+            "{args:?}: {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert_eq!(
+            std::fs::read(&pk).unwrap(),
+            before,
+            "{args:?} changed the packing"
+        );
+    }
+    // No default output name that could replace a file in the current folder.
+    let (code, err) = rootdem(&[&["grow", "pk.h5"][..], &root].concat(), &dir);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--out"), "{err}");
+    // With --force an existing output (not an input) is replaced.
+    let (code, err) = rootdem(
+        &[
+            "deposit", "--grains", "100", "--seed", "2", "--out", "pk.h5", "--force",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_ne!(std::fs::read(&pk).unwrap(), before);
+    assert_eq!(temporaries(&dir), Vec::<PathBuf>::new());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Case 1: `run --out` into an existing folder of the user's replaced its report.md, summary.csv,
+/// job.toml and figures. A non-empty folder that is not a rootdem output folder is refused before
+/// anything is written; so is a job file kept where rootdem writes its copy of the job.
+#[test]
+fn run_refuses_a_folder_that_is_not_a_rootdem_output_folder() {
+    let job = Job::parse(ONE_PACKING).unwrap();
+    let out = tmpdir("userfolder");
+    std::fs::write(out.join("report.md"), "my notes").unwrap();
+    let err = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap_err();
+    assert!(matches!(err, rootdem::Error::Input { .. }), "{err}");
+    assert!(
+        err.to_string().contains("not a rootdem output folder"),
+        "{err}"
+    );
+    let names: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("report.md")]);
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.md")).unwrap(),
+        "my notes"
+    );
+
+    let here = tmpdir("jobinfolder");
+    std::fs::write(here.join("job.toml"), ONE_PACKING).unwrap();
+    let (code, err) = rootdem(&["run", "job.toml", "--out", "."], &here);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("holds the job file"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(here.join("job.toml")).unwrap(),
+        ONE_PACKING
+    );
+    for d in [out, here] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }

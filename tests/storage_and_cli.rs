@@ -2,11 +2,10 @@
 
 mod common;
 
-use common::tmpdir;
+use common::{rootdem, tmpdir};
 use rootdem::scenes::deposit::{Deposit, DepositConfig};
 use rootdem::storage::soil_file::{open_checked, read_soil, write_header, write_soil};
 use std::path::Path;
-use std::process::Command;
 
 fn small_deposit(seed: u64) -> Deposit {
     let cfg = DepositConfig {
@@ -92,18 +91,6 @@ fn packing_file_reloads_exactly_and_continues_bitwise() {
     };
     assert_eq!(om(&loaded), om(&d.soil));
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-fn rootdem(args: &[&str], cwd: &Path) -> (i32, String) {
-    let out = Command::new(common::BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::scenes::deposit::{Deposit, DepositConfig};
 use crate::scenes::results::packing_results;
 use crate::scenes::scene_file::{SceneFile, parse_toml, run_scene, write_state};
+use crate::storage::outputs::check_output_file;
 use crate::storage::packing_file::{deposit_provenance, write_packing};
 use crate::storage::{Attrs, Value};
 use clap::Args;
@@ -29,22 +30,9 @@ pub struct DepositArgs {
     /// Output HDF5 file.
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// Refuses an output path whose folder does not exist, before any work.
-pub fn check_out_path(out: &Path) -> Result<()> {
-    let dir = out
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(Error::input(
-            "--out",
-            out.display(),
-            "its folder must exist",
-        ));
-    }
-    Ok(())
+    /// Replace an existing output file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn deposit(a: DepositArgs) -> Result<()> {
@@ -61,7 +49,8 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     if let Some(p) = a.protocol {
         cfg.protocol = p;
     }
-    check_out_path(&a.out)?;
+    let inputs: Vec<&Path> = a.config.iter().map(|p| p.as_path()).collect();
+    check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut dep = Deposit::new(cfg)?;
     let mut bar = Progress::new("deposit");
@@ -105,10 +94,13 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     Ok(())
 }
 
-pub fn simulate(scene_path: &Path, out: &Path) -> Result<()> {
+pub fn simulate(scene_path: &Path, out: &Path, force: bool) -> Result<()> {
     let scene: SceneFile = parse_toml(scene_path)?;
-    check_out_path(out)?;
     let base = scene_path.parent().unwrap_or(Path::new("."));
+    let packing = scene.packing.as_ref().map(|p| base.join(p));
+    let mut inputs = vec![scene_path];
+    inputs.extend(packing.as_deref());
+    check_output_file("--out", out, &inputs, force)?;
     let mut soil = scene.build(base)?;
     let series = run_scene(&scene, &mut soil)?;
     write_state(
@@ -128,8 +120,8 @@ pub fn simulate(scene_path: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
-pub fn import_lammps(data: &Path, out: &Path, gap_m: f64) -> Result<()> {
-    check_out_path(out)?;
+pub fn import_lammps(data: &Path, out: &Path, gap_m: f64, force: bool) -> Result<()> {
+    check_output_file("--out", out, &[data], force)?;
     let d = crate::storage::lammps::read_lammps_data(data)?;
     let mean_d = 2.0 * d.radius.iter().sum::<f64>() / d.radius.len().max(1) as f64;
     let r_min = d.radius.iter().cloned().fold(f64::INFINITY, f64::min);

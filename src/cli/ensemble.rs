@@ -97,6 +97,7 @@ pub fn check(job: &Path) -> Result<()> {
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
+    crate::storage::outputs::check_output_folder("--out", &a.out, a.job.as_deref())?;
     let (job, text) = load(a.job.as_deref())?;
     if let Some(s) = a.checkpoint_interval_s
         && !(s.is_finite() && s >= 0.0)

@@ -33,6 +33,9 @@ pub enum Command {
         /// Output HDF5 file.
         #[arg(long)]
         out: PathBuf,
+        /// Replace an existing output file.
+        #[arg(long)]
+        force: bool,
     },
     /// Convert a LAMMPS data file (atom_style sphere, units si) into a packing file.
     ImportLammps {
@@ -44,6 +47,9 @@ pub enum Command {
         /// Gap d_g between inner radii, m.
         #[arg(long, default_value_t = 0.0006)]
         gap_m: f64,
+        /// Replace an existing output file.
+        #[arg(long)]
+        force: bool,
     },
     /// Grow a root in a packing.
     Grow(root_cmds::GrowArgs),
@@ -76,8 +82,13 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Deposit(a) => commands::deposit(a),
-        Command::Simulate { scene, out } => commands::simulate(&scene, &out),
-        Command::ImportLammps { data, out, gap_m } => commands::import_lammps(&data, &out, gap_m),
+        Command::Simulate { scene, out, force } => commands::simulate(&scene, &out, force),
+        Command::ImportLammps {
+            data,
+            out,
+            gap_m,
+            force,
+        } => commands::import_lammps(&data, &out, gap_m, force),
         Command::Bench(a) => bench::run(a),
         Command::Grow(a) => root_cmds::grow(a),
         Command::Penetrate(a) => root_cmds::penetrate(a),

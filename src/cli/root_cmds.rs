@@ -1,6 +1,5 @@
 //! `rootdem grow` and `rootdem penetrate`.
 
-use super::commands::check_out_path;
 use super::progress::Progress;
 use crate::error::Result;
 use crate::scenes::grow::{GrowConfig, Growth};
@@ -8,9 +7,10 @@ use crate::scenes::penetrate::{PenetrateConfig, Penetration};
 use crate::scenes::results::run_attrs;
 use crate::scenes::results::{growth_results, resistance_results};
 use crate::scenes::scene_file::parse_toml;
+use crate::storage::outputs::check_output_file;
 use crate::storage::root_file::{write_growth, write_penetration};
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -26,9 +26,12 @@ pub struct GrowArgs {
     /// Settings (TOML: the fields of GrowConfig, root parameters under [root]).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output file.
-    #[arg(long, default_value = "growth.h5")]
+    /// Output file (growth file).
+    #[arg(long)]
     pub out: PathBuf,
+    /// Replace an existing output file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Args, Debug)]
@@ -41,9 +44,12 @@ pub struct PenetrateArgs {
     /// Settings (TOML: the fields of PenetrateConfig).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output file.
-    #[arg(long, default_value = "penetration.h5")]
+    /// Output file (penetration file, with H in its /results).
+    #[arg(long)]
     pub out: PathBuf,
+    /// Replace an existing output file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn grow(a: GrowArgs) -> Result<()> {
@@ -57,7 +63,9 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     if let Some(b) = a.beta {
         cfg.root.beta = b;
     }
-    check_out_path(&a.out)?;
+    let mut inputs = vec![a.packing.as_path()];
+    inputs.extend(a.config.as_deref());
+    check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut g = Growth::new(&a.packing, cfg)?;
     let mut bar = Progress::new("grow");
@@ -120,7 +128,9 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     if let Some(b) = a.beta {
         cfg.beta = b;
     }
-    check_out_path(&a.out)?;
+    let mut inputs = vec![a.packing.as_path()];
+    inputs.extend(a.config.as_deref());
+    check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut p = Penetration::new(&a.packing, cfg)?;
     let mut bar = Progress::new("penetrate");
@@ -144,9 +154,8 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
         &run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall),
         &results,
     )?;
-    crate::storage::packing_file::record_resistance(&a.packing, p.config.beta, &results)?;
     println!(
-        "penetration {}: H = {:.4e} ± {:.1e} N over depths {:.1}-{:.1} mm ({} samples), H<d> = {:.3e} N m, {} steps, {:.1} s wall; recorded in {}",
+        "penetration {}: H = {:.4e} ± {:.1e} N over depths {:.1}-{:.1} mm ({} samples), H<d> = {:.3e} N m, {} steps, {:.1} s wall",
         a.out.display(),
         r.h_n,
         r.h_stderr_n,
@@ -155,8 +164,7 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
         r.samples,
         r.h_n * p.mean_diameter_m,
         p.soil.step,
-        wall,
-        Path::new(&a.packing).display()
+        wall
     );
     Ok(())
 }

@@ -3,7 +3,6 @@
 //! (error against wall time, log-log, one curve per setting; plotters with the aggregate's
 //! embedded font) beside it; `scripts/plot_study.py OUT.csv` draws the same from the CSV.
 
-use super::commands::check_out_path;
 use crate::aggregate::figures::{DrawResult, Figure, color, log_range, save_png_svg};
 use crate::error::Result;
 use crate::scenes::scene_file::parse_toml;
@@ -21,6 +20,9 @@ pub struct StudyArgs {
     /// Output HDF5 file (a CSV with the same stem is written beside it).
     #[arg(long, default_value = "study.h5")]
     pub out: PathBuf,
+    /// Replace existing output files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn run(a: StudyArgs) -> Result<()> {
@@ -28,10 +30,26 @@ pub fn run(a: StudyArgs) -> Result<()> {
         Some(p) => parse_toml(p)?,
         None => StudyConfig::default(),
     };
-    check_out_path(&a.out)?;
+    let csv = a.out.with_extension("csv");
+    let fig = figure_stem(&a.out);
+    let inputs: Vec<&Path> = a.job.iter().map(|p| p.as_path()).collect();
+    if csv == a.out {
+        return Err(crate::Error::input(
+            "--out",
+            a.out.display(),
+            "must not end in .csv (the CSV table is written beside it with that extension)",
+        ));
+    }
+    for out in [
+        a.out.clone(),
+        csv.clone(),
+        PathBuf::from(format!("{}.png", fig.display())),
+        PathBuf::from(format!("{}.svg", fig.display())),
+    ] {
+        crate::storage::outputs::check_output_file("--out", &out, &inputs, a.force)?;
+    }
     let study = run_study(cfg, |line| println!("{line}"))?;
     write_study(&a.out, &study)?;
-    let csv = a.out.with_extension("csv");
     write_csv(&csv, &study)?;
     let fig = write_figure(&a.out, &study)?;
     if let Some(d) = study.defaults() {

@@ -244,6 +244,7 @@ impl Display {
 /// Runs the job's plan (or one shard of it) into `opts.out`.
 pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> Result<RunReport> {
     let out = &opts.out;
+    crate::storage::outputs::check_output_folder("--out", out, None)?;
     std::fs::create_dir_all(out).map_err(|e| {
         Error::Other(format!(
             "cannot create the output folder {}: {e}",

@@ -214,18 +214,6 @@ pub fn write_hdf5_keeping(
     })
 }
 
-/// Amends an existing HDF5 file crash-safe: a copy is edited by `edit`, then replaces it.
-pub fn amend_hdf5(path: &Path, edit: impl FnOnce(&hdf5::File) -> Result<()>) -> Result<()> {
-    write_with(path, None, |tmp| {
-        std::fs::copy(path, tmp)?;
-        let file = hdf5::File::open_rw(tmp)?;
-        edit(&file)?;
-        file.flush()?;
-        file.close()?;
-        Ok(())
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,6 +3,7 @@
 pub mod atomic;
 pub mod h5util;
 pub mod lammps;
+pub mod outputs;
 pub mod packing_file;
 pub mod root_file;
 pub mod soil_file;

@@ -62,24 +62,3 @@ pub fn deposit_provenance(cfg: &crate::scenes::deposit::DepositConfig) -> Result
         ),
     ])
 }
-
-/// Records a penetration result in the packing's `/results/penetration/beta_<β>` group. The
-/// packing is amended crash-safe (a copy is edited, then renamed over it).
-pub fn record_resistance(packing: &Path, beta: f64, results: &Attrs) -> Result<()> {
-    super::atomic::amend_hdf5(packing, |f| {
-        let r = match f.group("results") {
-            Ok(g) => g,
-            Err(_) => f.create_group("results")?,
-        };
-        let pen = match r.group("penetration") {
-            Ok(g) => g,
-            Err(_) => r.create_group("penetration")?,
-        };
-        let name = format!("beta_{beta}");
-        if pen.link_exists(&name) {
-            pen.unlink(&name)?;
-        }
-        let g = pen.create_group(&name)?;
-        write_attrs(&g, results)
-    })
-}

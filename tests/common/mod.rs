@@ -106,3 +106,16 @@ pub fn opts(out: &Path, threads: usize) -> RunOptions {
         ..Default::default()
     }
 }
+
+/// Runs the binary with `args` in `cwd`; returns its exit code and stderr.
+pub fn rootdem(args: &[&str], cwd: &Path) -> (i32, String) {
+    let out = std::process::Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
