@@ -17,6 +17,7 @@
 
 use rootdem::Error;
 use rootdem::engine::monitor::Bounds;
+use rootdem::engine::timestep::Stepping;
 use rootdem::engine::timestep::choose_dt;
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use rootdem::root::RootConfig;
@@ -147,10 +148,13 @@ fn config(c: &Case) -> GrowConfig {
         target_depth_m: Some(1.0),
         max_length_m: Some(c.grow),
         start_x_m: Some(0.5 * COLS as f64 * c.d_max + 0.1e-3),
-        monitor: Bounds {
-            max_overlap_fraction: OVERLAP,
-            max_speed_m_s: SPEED,
-            check_interval_steps: 200,
+        stepping: Stepping {
+            monitor: Bounds {
+                max_overlap_fraction: OVERLAP,
+                max_speed_m_s: SPEED,
+                check_interval_steps: 200,
+            },
+            ..Default::default()
         },
         ..Default::default()
     }

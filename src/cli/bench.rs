@@ -160,7 +160,7 @@ fn root_cost(data: &LammpsData, steps: u64, repeats: usize) -> Result<()> {
     };
     let mut cfg = GrowConfig::default();
     cfg.root.kb_n_m = 1e-5;
-    cfg.dt_s = Some(dt);
+    cfg.stepping.dt_s = Some(dt);
     let mut growth = Growth::from_prepared(prep, cfg)?;
     while growth.root.grown_length() < 0.02 && !growth.advance(10_000)? {}
     // The soil-only baseline is a plain soil step (no energy accounting, which growth runs add).

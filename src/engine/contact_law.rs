@@ -23,49 +23,28 @@ use serde::{Deserialize, Serialize};
 /// Parameters of the contact law. Used for grain-grain, grain-wall and grain-root contacts
 /// (with their own friction where a scene sets one).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ContactLaw {
     /// Normal stiffness k_n, N/m.
-    #[serde(default = "default_kn")]
     pub kn_n_per_m: f64,
     /// Tangential stiffness k_t, N/m.
-    #[serde(default = "default_kt")]
     pub kt_n_per_m: f64,
     /// Normal restitution coefficient e, in (0, 1].
-    #[serde(default = "default_restitution")]
     pub restitution: f64,
     /// c_t / c_n (LAMMPS's γ_t/γ_n; 0.5 in the LAMMPS benchmark).
-    #[serde(default = "default_ct_ratio")]
     pub tangential_damping_ratio: f64,
     /// Coulomb friction coefficient μ.
-    #[serde(default = "default_mu")]
     pub friction: f64,
-}
-
-fn default_kn() -> f64 {
-    1.0e5
-}
-fn default_kt() -> f64 {
-    2.0 / 7.0 * 1.0e5
-}
-fn default_restitution() -> f64 {
-    0.5
-}
-fn default_ct_ratio() -> f64 {
-    0.5
-}
-fn default_mu() -> f64 {
-    0.4
 }
 
 impl Default for ContactLaw {
     fn default() -> Self {
         ContactLaw {
-            kn_n_per_m: default_kn(),
-            kt_n_per_m: default_kt(),
-            restitution: default_restitution(),
-            tangential_damping_ratio: default_ct_ratio(),
-            friction: default_mu(),
+            kn_n_per_m: 1.0e5,
+            kt_n_per_m: 2.0 / 7.0 * 1.0e5,
+            restitution: 0.5,
+            tangential_damping_ratio: 0.5,
+            friction: 0.4,
         }
     }
 }

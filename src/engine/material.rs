@@ -18,28 +18,19 @@ pub enum MassModel {
 
 /// Grain material properties.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Material {
     /// Solid density ρ, kg/m³.
-    #[serde(default = "default_density")]
     pub density_kg_m3: f64,
     /// Mass convention, see [`MassModel`].
-    #[serde(default = "default_mass_model")]
     pub mass_model: MassModel,
-}
-
-fn default_density() -> f64 {
-    2600.0
-}
-fn default_mass_model() -> MassModel {
-    MassModel::Sphere
 }
 
 impl Default for Material {
     fn default() -> Self {
         Material {
-            density_kg_m3: default_density(),
-            mass_model: default_mass_model(),
+            density_kg_m3: 2600.0,
+            mass_model: MassModel::Sphere,
         }
     }
 }

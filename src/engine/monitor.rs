@@ -5,35 +5,22 @@ use serde::{Deserialize, Serialize};
 
 /// Bounds a healthy run stays inside.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Bounds {
     /// Largest allowed contact overlap as a fraction of the smallest grain radius.
-    #[serde(default = "default_overlap")]
     pub max_overlap_fraction: f64,
     /// Largest allowed speed of any body, m/s.
-    #[serde(default = "default_speed")]
     pub max_speed_m_s: f64,
     /// Steps between two checks.
-    #[serde(default = "default_interval")]
     pub check_interval_steps: u64,
-}
-
-fn default_overlap() -> f64 {
-    0.2
-}
-fn default_speed() -> f64 {
-    20.0
-}
-fn default_interval() -> u64 {
-    200
 }
 
 impl Default for Bounds {
     fn default() -> Self {
         Bounds {
-            max_overlap_fraction: default_overlap(),
-            max_speed_m_s: default_speed(),
-            check_interval_steps: default_interval(),
+            max_overlap_fraction: 0.2,
+            max_speed_m_s: 20.0,
+            check_interval_steps: 200,
         }
     }
 }

@@ -10,7 +10,9 @@
 //! step is `safety` · dt_crit (default 0.1, i.e. about t_c/16, close to the usual t_c/20).
 //! Other parts (the root) report their own stiffest mode the same way; the smallest wins.
 
+use super::monitor::Bounds;
 use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
 
 /// Fraction of the single-oscillator limit a user time step may reach.
 pub const STABLE_FRACTION: f64 = 0.5;
@@ -79,5 +81,37 @@ pub fn choose_dt(modes: &[Mode], user_dt_s: Option<f64>, safety: f64) -> Result<
             }
             Ok(safety * mode.dt_crit_s)
         }
+    }
+}
+
+/// How a scene steps: its time step and stability monitor. Every scene config embeds one
+/// (`#[serde(flatten)]`), so the keys `dt_s`, `dt_safety` and `[monitor]` sit in the scene's own
+/// table.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Stepping {
+    /// User time step, s; default `dt_safety` × the stiffest mode's critical step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt_s: Option<f64>,
+    /// Fraction of the stiffest mode's critical step taken when `dt_s` is not set.
+    pub dt_safety: f64,
+    /// Bounds the run must stay inside, and how often they are checked.
+    pub monitor: Bounds,
+}
+
+impl Default for Stepping {
+    fn default() -> Self {
+        Stepping {
+            dt_s: None,
+            dt_safety: DEFAULT_SAFETY,
+            monitor: Bounds::default(),
+        }
+    }
+}
+
+impl Stepping {
+    /// The time step for these modes ([`choose_dt`]).
+    pub fn dt(&self, modes: &[Mode]) -> Result<f64> {
+        choose_dt(modes, self.dt_s, self.dt_safety)
     }
 }

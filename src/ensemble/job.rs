@@ -84,24 +84,18 @@ pub enum Values {
 
 /// How to run (never changes a result).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct RunSettings {
     /// Wall-clock seconds between two checkpoints of a run.
-    #[serde(default = "d_interval")]
     pub checkpoint_interval_s: f64,
     /// Worker threads; 0 = all cores.
-    #[serde(default)]
     pub threads: usize,
-}
-
-fn d_interval() -> f64 {
-    300.0
 }
 
 impl Default for RunSettings {
     fn default() -> Self {
         RunSettings {
-            checkpoint_interval_s: d_interval(),
+            checkpoint_interval_s: 300.0,
             threads: 0,
         }
     }

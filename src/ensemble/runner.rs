@@ -577,7 +577,7 @@ impl TaskRunner for PackingRunner {
             .config
             .settle
             .check_every_steps
-            .min(dep.config.monitor.check_interval_steps)
+            .min(dep.config.stepping.monitor.check_interval_steps)
             .max(1);
         let chunk = every * 5000u64.div_ceil(every);
         let max_t = dep.config.settle.max_time_s;

@@ -23,79 +23,50 @@ impl Default for InertiaScaling {
 
 /// The root model's parameters. Lengths in m, stiffnesses in N/m or N m/rad.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct RootConfig {
     /// Root radius R_r, m (capsule radius of every element).
-    #[serde(default = "d_radius")]
     pub radius_m: f64,
     /// Full element length ℓ_r, m.
-    #[serde(default = "d_len")]
     pub element_length_m: f64,
     /// Growth rate v_g of the tip element, m/s.
-    #[serde(default = "d_vg")]
     pub growth_rate_m_s: f64,
     /// Root tissue density, kg/m³; an element's mass is ρ_r π R_r² ℓ_r (a full element's).
-    #[serde(default = "d_rho")]
     pub density_kg_m3: f64,
     /// Bending stiffness K_b of the growing joint, N m/rad.
-    #[serde(default = "d_kb")]
     pub kb_n_m: f64,
     /// Stiffening factor f_s: a joint whose child stopped growing gets f_s K_b.
-    #[serde(default = "d_fs")]
     pub stiffening_factor: f64,
     /// Stiffness of the joints' normal springs (ends kept together), N/m.
-    #[serde(default = "d_kj")]
     pub joint_stiffness_n_per_m: f64,
     /// Damping ratio of the joints' normal springs.
-    #[serde(default = "d_zeta")]
     pub joint_damping_ratio: f64,
     /// Damping ratio of the bending springs (relative to each joint's own stiffness).
-    #[serde(default = "d_zeta")]
     pub bending_damping_ratio: f64,
     /// Grain-root friction μ_pr.
-    #[serde(default = "d_mu")]
     pub friction: f64,
     /// β = 2 R_r / d_g: sets the gap d_g = 2 R_r / β and so the grains' inner radii.
-    #[serde(default = "d_beta")]
     pub beta: f64,
     /// Inertia scaling of root elements (number ≥ 1, or "auto").
-    #[serde(default)]
     pub inertia_scaling: InertiaScaling,
-}
-fn d_radius() -> f64 {
-    0.5e-3
-}
-fn d_len() -> f64 {
-    1.0e-3
-}
-fn d_vg() -> f64 {
-    0.02
-}
-fn d_rho() -> f64 {
-    1000.0
-}
-fn d_kb() -> f64 {
-    1.0e-5
-}
-fn d_fs() -> f64 {
-    1000.0
-}
-fn d_kj() -> f64 {
-    1.0e5
-}
-fn d_zeta() -> f64 {
-    0.5
-}
-fn d_mu() -> f64 {
-    0.4
-}
-fn d_beta() -> f64 {
-    1.54
 }
 
 impl Default for RootConfig {
     fn default() -> Self {
-        toml::from_str("").expect("defaults")
+        RootConfig {
+            radius_m: 0.5e-3,
+            element_length_m: 1.0e-3,
+            growth_rate_m_s: 0.02,
+            density_kg_m3: 1000.0,
+            kb_n_m: 1.0e-5,
+            stiffening_factor: 1000.0,
+            joint_stiffness_n_per_m: 1.0e5,
+            joint_damping_ratio: 0.5,
+            bending_damping_ratio: 0.5,
+            friction: 0.4,
+            beta: 1.54,
+            inertia_scaling: InertiaScaling::default(),
+        }
     }
 }
 

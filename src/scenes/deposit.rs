@@ -15,8 +15,7 @@
 
 use super::packing_fraction::{Window, bulk_window, packing_fraction};
 use super::size_distribution::{SizeDistribution, unit_f64};
-use crate::engine::monitor::Bounds;
-use crate::engine::timestep::{DEFAULT_SAFETY, choose_dt};
+use crate::engine::timestep::Stepping;
 use crate::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use crate::error::{Error, Result, require_in, require_positive};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -66,119 +65,74 @@ impl Protocol {
 
 /// Settling criteria.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Settle {
-    #[serde(default = "d_speed")]
     pub max_speed_m_s: f64,
-    #[serde(default = "d_kpw")]
     pub kinetic_per_weight: f64,
-    #[serde(default = "d_min_t")]
     pub min_phase_time_s: f64,
-    #[serde(default = "d_max_t")]
     pub max_time_s: f64,
-    #[serde(default = "d_every")]
     pub check_every_steps: u64,
-}
-fn d_speed() -> f64 {
-    0.005
-}
-fn d_kpw() -> f64 {
-    1e-5
-}
-fn d_min_t() -> f64 {
-    0.02
-}
-fn d_max_t() -> f64 {
-    10.0
-}
-fn d_every() -> u64 {
-    1000
 }
 impl Default for Settle {
     fn default() -> Self {
         Settle {
-            max_speed_m_s: d_speed(),
-            kinetic_per_weight: d_kpw(),
-            min_phase_time_s: d_min_t(),
-            max_time_s: d_max_t(),
-            check_every_steps: d_every(),
+            max_speed_m_s: 0.005,
+            kinetic_per_weight: 1e-5,
+            min_phase_time_s: 0.02,
+            max_time_s: 10.0,
+            check_every_steps: 1000,
         }
     }
 }
 
 /// Everything a deposit needs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct DepositConfig {
-    #[serde(default = "d_grains")]
     pub grains: usize,
-    #[serde(default)]
     pub seed: u64,
-    #[serde(default = "d_dmin")]
     pub d_min_m: f64,
-    #[serde(default = "d_dmax")]
     pub d_max_m: f64,
     /// Box width, m; default sqrt(N π ⟨d²⟩ / (4 · 0.8)), about square at Φ ≈ 0.8.
-    #[serde(default)]
     pub box_width_m: Option<f64>,
     /// Gap d_g between inner radii of touching grains, m (R' = R − d_g/2); root scenes may reset it.
-    #[serde(default = "d_gap")]
     pub gap_m: f64,
-    #[serde(default = "d_protocol")]
     pub protocol: String,
     /// Overrides the preset's deposit friction.
-    #[serde(default)]
     pub deposit_friction: Option<f64>,
     /// Overrides the preset's deposit drag rate, 1/s.
-    #[serde(default)]
     pub deposit_drag_per_s: Option<f64>,
-    #[serde(default = "d_g")]
     pub gravity_m_s2: f64,
-    #[serde(default)]
-    pub dt_s: Option<f64>,
-    #[serde(default = "d_safety")]
-    pub dt_safety: f64,
     /// Verlet skin as a fraction of ⟨d⟩.
-    #[serde(default = "d_skin")]
     pub skin_fraction: f64,
     /// Working contact law (its friction is set after the fall).
-    #[serde(default)]
     pub contact: ContactLaw,
-    #[serde(default)]
     pub material: Material,
-    #[serde(default)]
     pub settle: Settle,
-    #[serde(default)]
-    pub monitor: Bounds,
-}
-fn d_grains() -> usize {
-    1500
-}
-fn d_dmin() -> f64 {
-    0.002
-}
-fn d_dmax() -> f64 {
-    0.004
-}
-fn d_gap() -> f64 {
-    0.0006
-}
-fn d_protocol() -> String {
-    "dense".into()
-}
-fn d_g() -> f64 {
-    9.81
-}
-fn d_safety() -> f64 {
-    DEFAULT_SAFETY
-}
-fn d_skin() -> f64 {
-    0.1
+    /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
+    #[serde(flatten)]
+    pub stepping: Stepping,
 }
 
 impl Default for DepositConfig {
     fn default() -> Self {
-        toml::from_str("").expect("defaults")
+        DepositConfig {
+            grains: 1500,
+            seed: 0,
+            d_min_m: 0.002,
+            d_max_m: 0.004,
+            box_width_m: None,
+            gap_m: 0.0006,
+            protocol: "dense".into(),
+            deposit_friction: None,
+            deposit_drag_per_s: None,
+            gravity_m_s2: 9.81,
+            skin_fraction: 0.1,
+            contact: ContactLaw::default(),
+            material: Material::default(),
+            settle: Settle::default(),
+            stepping: Stepping::default(),
+        }
     }
 }
 
@@ -219,7 +173,7 @@ impl DepositConfig {
         require_in("skin_fraction", self.skin_fraction, 0.0, 2.0)?;
         self.contact.validate("contact")?;
         self.material.validate()?;
-        self.monitor.validate()?;
+        self.stepping.monitor.validate()?;
         require_positive("settle.max_speed_m_s", self.settle.max_speed_m_s)?;
         require_positive("settle.kinetic_per_weight", self.settle.kinetic_per_weight)?;
         require_positive("settle.max_time_s", self.settle.max_time_s)?;
@@ -345,7 +299,7 @@ impl Deposit {
         soil.set_law(config.contact);
         modes.extend(soil.modes());
         soil.set_law(law);
-        soil.dt = choose_dt(&modes, config.dt_s, config.dt_safety)?;
+        soil.dt = config.stepping.dt(&modes)?;
         soil.drag_per_s = protocol.deposit_drag_per_s;
         soil.prime();
         Ok(Deposit {
@@ -370,7 +324,7 @@ impl Deposit {
             .config
             .settle
             .check_every_steps
-            .min(self.config.monitor.check_interval_steps)
+            .min(self.config.stepping.monitor.check_interval_steps)
             .max(1);
         let mut taken = 0;
         while self.phase != Phase::Done && taken < max_steps {
@@ -379,7 +333,7 @@ impl Deposit {
                 self.soil.step();
             }
             taken += chunk;
-            self.soil.check(&self.config.monitor)?;
+            self.soil.check(&self.config.stepping.monitor)?;
             if self
                 .soil
                 .step

@@ -9,8 +9,7 @@
 
 use super::soil_setup::{PreparedSoil, load_packing};
 use crate::engine::Soil;
-use crate::engine::monitor::Bounds;
-use crate::engine::timestep::{DEFAULT_SAFETY, Mode, choose_dt, stiffest};
+use crate::engine::timestep::{Mode, Stepping, stiffest};
 use crate::error::{Result, require_positive};
 use crate::root::{Root, RootConfig};
 use serde::{Deserialize, Serialize};
@@ -18,50 +17,43 @@ use std::path::Path;
 
 /// Settings of a growth run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct GrowConfig {
-    #[serde(default)]
     pub root: RootConfig,
     /// Tip depth below the surface at which growth stops, m; default: down to 3 d_max above the floor.
-    #[serde(default)]
     pub target_depth_m: Option<f64>,
     /// Grown length at which growth stops, m; default 2 × the target depth.
-    #[serde(default)]
     pub max_length_m: Option<f64>,
     /// Growth between two recorded root frames, m; default 5 ℓ_r.
-    #[serde(default)]
     pub record_every_m: Option<f64>,
     /// Growth between two tip-force samples, m; default 0.1 ℓ_r.
-    #[serde(default)]
     pub force_sample_m: Option<f64>,
     /// x of the root's axis, m; default the centre of the box.
-    #[serde(default)]
     pub start_x_m: Option<f64>,
     /// y of the root's start, m; default just above the first grain under `start_x_m`.
-    #[serde(default)]
     pub start_y_m: Option<f64>,
     /// A root-only plane at the soil surface (R_r above the higher of the start point and the
     /// free surface): the root cannot grow out of the soil. The model has no gravitropism, so
     /// without it a soft root that curls upwards leaves the packing and growth stops with
     /// `emerged`. Grains do not see the lid.
-    #[serde(default = "d_lid")]
     pub surface_lid: bool,
-    #[serde(default)]
-    pub dt_s: Option<f64>,
-    #[serde(default = "d_safety")]
-    pub dt_safety: f64,
-    #[serde(default)]
-    pub monitor: Bounds,
-}
-fn d_lid() -> bool {
-    true
-}
-fn d_safety() -> f64 {
-    DEFAULT_SAFETY
+    /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
+    #[serde(flatten)]
+    pub stepping: Stepping,
 }
 impl Default for GrowConfig {
     fn default() -> Self {
-        toml::from_str("").expect("defaults")
+        GrowConfig {
+            root: RootConfig::default(),
+            target_depth_m: None,
+            max_length_m: None,
+            record_every_m: None,
+            force_sample_m: None,
+            start_x_m: None,
+            start_y_m: None,
+            surface_lid: true,
+            stepping: Stepping::default(),
+        }
     }
 }
 
@@ -201,7 +193,7 @@ impl Growth {
     pub fn from_prepared(prep: PreparedSoil, config: GrowConfig) -> Result<Self> {
         let r_min = prep.soil.grains.min_radius();
         config.root.validate(r_min)?;
-        config.monitor.validate()?;
+        config.stepping.monitor.validate()?;
         let PreparedSoil {
             mut soil,
             surface_y_m,
@@ -260,7 +252,7 @@ impl Growth {
         );
         let mut modes: Vec<Mode> = soil_modes;
         modes.extend(root.modes(m_min));
-        soil.dt = choose_dt(&modes, config.dt_s, config.dt_safety)?;
+        soil.dt = config.stepping.dt(&modes)?;
         // Growth per step must be a small part of an element (else an element would be born
         // longer than ℓ_r, and contacts would be hit rather than loaded).
         let per_step = config.root.growth_rate_m_s * soil.dt;
@@ -512,8 +504,8 @@ impl Growth {
     /// `monitor.check_interval_steps`, so the trajectory and the stopping step do not depend on
     /// how the run is cut into calls (a resumed run stops where an uninterrupted one does).
     pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
-        let every = self.config.monitor.check_interval_steps;
-        let b = self.config.monitor;
+        let every = self.config.stepping.monitor.check_interval_steps;
+        let b = self.config.stepping.monitor;
         let mut taken = 0;
         while !self.done && taken < max_steps {
             let to_check = every - self.soil.step % every;

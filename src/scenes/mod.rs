@@ -11,3 +11,61 @@ pub mod scene_file;
 pub mod size_distribution;
 pub mod soil_setup;
 pub mod study;
+
+#[cfg(test)]
+mod tests {
+    use super::deposit::DepositConfig;
+    use super::grow::GrowConfig;
+    use super::penetrate::PenetrateConfig;
+    use super::scene_file::SceneFile;
+    use super::study::StudyConfig;
+
+    const STEPPING: &str = "dt_s = 2e-7\ndt_safety = 0.2\n[monitor]\ncheck_interval_steps = 7\n";
+
+    /// Every scene config reads `dt_s`, `dt_safety` and `[monitor]` from its own table into its
+    /// flattened `Stepping`, and still refuses unknown keys.
+    #[test]
+    fn stepping_keys_sit_in_each_scene_table() {
+        let steps = [
+            toml::from_str::<DepositConfig>(STEPPING).unwrap().stepping,
+            toml::from_str::<GrowConfig>(STEPPING).unwrap().stepping,
+            toml::from_str::<PenetrateConfig>(STEPPING)
+                .unwrap()
+                .stepping,
+            toml::from_str::<SceneFile>(&format!("duration_s = 1.0\n{STEPPING}"))
+                .unwrap()
+                .stepping,
+        ];
+        for s in steps {
+            assert_eq!(s.dt_s, Some(2e-7));
+            assert_eq!(s.dt_safety, 0.2);
+            assert_eq!(s.monitor.check_interval_steps, 7);
+            assert_eq!(s.monitor.max_speed_m_s, 20.0);
+        }
+        for bad in ["dt_sx = 1.0", "[monitor]\nmax_speed = 1.0"] {
+            let e = toml::from_str::<GrowConfig>(bad).unwrap_err().to_string();
+            assert!(e.contains("unknown field"), "{bad}: {e}");
+        }
+    }
+
+    /// The struct-level defaults are what an empty table gives.
+    #[test]
+    fn defaults_equal_an_empty_table() {
+        assert_eq!(
+            toml::from_str::<DepositConfig>("").unwrap(),
+            DepositConfig::default()
+        );
+        assert_eq!(
+            toml::from_str::<GrowConfig>("").unwrap(),
+            GrowConfig::default()
+        );
+        assert_eq!(
+            toml::from_str::<PenetrateConfig>("").unwrap(),
+            PenetrateConfig::default()
+        );
+        assert_eq!(
+            toml::from_str::<StudyConfig>("").unwrap(),
+            StudyConfig::default()
+        );
+    }
+}

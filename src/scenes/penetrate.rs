@@ -10,8 +10,7 @@
 
 use super::soil_setup::{PreparedSoil, load_packing};
 use crate::engine::Soil;
-use crate::engine::monitor::Bounds;
-use crate::engine::timestep::{DEFAULT_SAFETY, choose_dt};
+use crate::engine::timestep::Stepping;
 use crate::error::{Error, Result, require_in};
 use crate::root::rod::Rod;
 use serde::{Deserialize, Serialize};
@@ -19,69 +18,44 @@ use std::path::Path;
 
 /// Settings of a penetration test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PenetrateConfig {
     /// Rod radius, m (the root's R_r).
-    #[serde(default = "d_radius")]
     pub radius_m: f64,
     /// β: sets the gap d_g = 2 R_r/β as for the root.
-    #[serde(default = "d_beta")]
     pub beta: f64,
     /// Pushing speed, m/s (the root's growth rate by default).
-    #[serde(default = "d_speed")]
     pub speed_m_s: f64,
     /// Grain-rod friction.
-    #[serde(default = "d_mu")]
     pub friction: f64,
     /// Depth excluded below the surface, in units of d_max.
-    #[serde(default = "d_top")]
     pub surface_exclusion_dmax: f64,
     /// Layer excluded above the floor, in units of d_max (the rod stops there).
-    #[serde(default = "d_bottom")]
     pub bottom_exclusion_dmax: f64,
     /// Batches for the standard error.
-    #[serde(default = "d_batches")]
     pub batches: usize,
     /// Depth between two force samples, m; default R_r/5.
-    #[serde(default)]
     pub sample_m: Option<f64>,
     /// x of the rod's axis, m; default the centre of the box.
-    #[serde(default)]
     pub start_x_m: Option<f64>,
-    #[serde(default)]
-    pub dt_s: Option<f64>,
-    #[serde(default = "d_safety")]
-    pub dt_safety: f64,
-    #[serde(default)]
-    pub monitor: Bounds,
-}
-fn d_radius() -> f64 {
-    0.5e-3
-}
-fn d_beta() -> f64 {
-    1.54
-}
-fn d_speed() -> f64 {
-    0.02
-}
-fn d_mu() -> f64 {
-    0.4
-}
-fn d_top() -> f64 {
-    2.0
-}
-fn d_bottom() -> f64 {
-    3.0
-}
-fn d_batches() -> usize {
-    10
-}
-fn d_safety() -> f64 {
-    DEFAULT_SAFETY
+    /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
+    #[serde(flatten)]
+    pub stepping: Stepping,
 }
 impl Default for PenetrateConfig {
     fn default() -> Self {
-        toml::from_str("").expect("defaults")
+        PenetrateConfig {
+            radius_m: 0.5e-3,
+            beta: 1.54,
+            speed_m_s: 0.02,
+            friction: 0.4,
+            surface_exclusion_dmax: 2.0,
+            bottom_exclusion_dmax: 3.0,
+            batches: 10,
+            sample_m: None,
+            start_x_m: None,
+            stepping: Stepping::default(),
+        }
     }
 }
 
@@ -167,7 +141,7 @@ impl Penetration {
                 "must be >= 2",
             ));
         }
-        config.monitor.validate()?;
+        config.stepping.monitor.validate()?;
         let start = prep.start_point(
             config.start_x_m.unwrap_or_else(|| prep.centre_x()),
             config.radius_m,
@@ -209,7 +183,7 @@ impl Penetration {
         );
         // A kinematic rod adds a grain contact of m_eff = m_grain: softer than grain pairs, so the
         // soil's modes set the step.
-        soil.dt = choose_dt(&soil.modes(), config.dt_s, config.dt_safety)?;
+        soil.dt = config.stepping.dt(&soil.modes())?;
         soil.prime();
         let mut p = Penetration {
             config,
@@ -276,7 +250,7 @@ impl Penetration {
 
     /// Advances up to `max_steps`; true when the rod has reached its final depth.
     pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
-        let b = self.config.monitor;
+        let b = self.config.stepping.monitor;
         let every = b.check_interval_steps;
         let mut taken = 0;
         while !self.done && taken < max_steps {

@@ -15,8 +15,7 @@
 //! series_interval_s = 0.001          # optional time series
 //! ```
 
-use crate::engine::monitor::Bounds;
-use crate::engine::timestep::{DEFAULT_SAFETY, choose_dt};
+use crate::engine::timestep::Stepping;
 use crate::engine::{ContactLaw, Grains, Material, Soil, Vec2, Walls};
 use crate::error::{Error, Result, require_in, require_non_negative, require_positive};
 use crate::storage::h5util::*;
@@ -53,10 +52,6 @@ pub struct OutputSpec {
 pub struct SceneFile {
     pub duration_s: f64,
     #[serde(default)]
-    pub dt_s: Option<f64>,
-    #[serde(default = "d_safety")]
-    pub dt_safety: f64,
-    #[serde(default)]
     pub gravity_m_s2: Option<Vec2>,
     #[serde(default)]
     pub gap_m: f64,
@@ -75,11 +70,9 @@ pub struct SceneFile {
     pub grain: Vec<GrainSpec>,
     #[serde(default)]
     pub output: OutputSpec,
-    #[serde(default)]
-    pub monitor: Bounds,
-}
-fn d_safety() -> f64 {
-    DEFAULT_SAFETY
+    /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
+    #[serde(flatten)]
+    pub stepping: Stepping,
 }
 
 /// Parses TOML with unknown keys refused; errors name the file.
@@ -104,7 +97,7 @@ impl SceneFile {
     pub fn build(&self, base_dir: &Path) -> Result<Soil> {
         require_positive("duration_s", self.duration_s)?;
         require_non_negative("gap_m", self.gap_m)?;
-        self.monitor.validate()?;
+        self.stepping.monitor.validate()?;
         if let Some(s) = self.output.series_interval_s {
             require_positive("output.series_interval_s", s)?;
         }
@@ -164,7 +157,7 @@ impl SceneFile {
             soil.prime();
             soil
         };
-        soil.dt = choose_dt(&soil.modes(), self.dt_s, self.dt_safety)?;
+        soil.dt = self.stepping.dt(&soil.modes())?;
         Ok(soil)
     }
 }
@@ -204,16 +197,16 @@ pub fn run_scene(scene: &SceneFile, soil: &mut Soil) -> Result<Option<Series>> {
     if let Some(s) = series.as_mut() {
         s.record(soil);
     }
-    let check = scene.monitor.check_interval_steps;
+    let check = scene.stepping.monitor.check_interval_steps;
     for k in 1..=steps {
         soil.step();
         if k.is_multiple_of(check) || k == steps {
-            soil.check(&scene.monitor)?;
+            soil.check(&scene.stepping.monitor)?;
         }
         if let (Some(s), Some(e)) = (series.as_mut(), every)
             && k % e == 0
         {
-            soil.check(&scene.monitor)?;
+            soil.check(&scene.stepping.monitor)?;
             s.record(soil);
         }
     }

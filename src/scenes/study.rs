@@ -42,82 +42,51 @@ use std::time::Instant;
 
 /// The study's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct StudyConfig {
     /// The packing (defaults: 200 grains, seed 1, the deposit's other defaults).
-    #[serde(default = "d_deposit")]
     pub deposit: DepositConfig,
     /// The growth case (root parameters, monitor); its dt_safety, growth rate and inertia
     /// scaling are replaced by the reference's or a variant's.
-    #[serde(default)]
     pub grow: GrowConfig,
     /// Grown length of every run, m.
-    #[serde(default = "d_len")]
     pub grow_length_m: f64,
-    #[serde(default = "d_ref_safety")]
     pub reference_dt_safety: f64,
-    #[serde(default = "d_ref_vg")]
     pub reference_growth_rate_m_s: f64,
     /// λ of the reference as a multiple of the automatic λ.
-    #[serde(default = "d_ref_lambda")]
     pub reference_inertia_factor: f64,
-    #[serde(default = "d_safeties")]
     pub dt_safety: Vec<f64>,
-    #[serde(default = "d_rates")]
     pub growth_rate_m_s: Vec<f64>,
-    #[serde(default = "d_kn")]
     pub kn_factor: Vec<f64>,
-    #[serde(default = "d_lambdas")]
     pub inertia_factor: Vec<f64>,
     /// Also measure H (penetration tests of the reference, the defaults and the dt_safety,
     /// growth-rate and k_n variants).
-    #[serde(default = "d_true")]
     pub measure_h: bool,
     /// The penetration test's window, batches and sampling; its radius, friction and β are the
     /// growth case's root's, its speed and dt_safety the run's growth rate and dt_safety.
-    #[serde(default)]
     pub penetration: PenetrateConfig,
-}
-
-fn d_true() -> bool {
-    true
-}
-
-fn d_deposit() -> DepositConfig {
-    DepositConfig {
-        grains: 200,
-        seed: 1,
-        ..Default::default()
-    }
-}
-fn d_len() -> f64 {
-    10.0e-3
-}
-fn d_ref_safety() -> f64 {
-    0.05
-}
-fn d_ref_vg() -> f64 {
-    0.01
-}
-fn d_ref_lambda() -> f64 {
-    0.5
-}
-fn d_safeties() -> Vec<f64> {
-    vec![0.1, 0.2, 0.4]
-}
-fn d_rates() -> Vec<f64> {
-    vec![0.02, 0.05, 0.1]
-}
-fn d_kn() -> Vec<f64> {
-    vec![0.3, 0.1]
-}
-fn d_lambdas() -> Vec<f64> {
-    vec![1.0, 10.0, 100.0]
 }
 
 impl Default for StudyConfig {
     fn default() -> Self {
-        toml::from_str("").expect("defaults")
+        StudyConfig {
+            deposit: DepositConfig {
+                grains: 200,
+                seed: 1,
+                ..Default::default()
+            },
+            grow: GrowConfig::default(),
+            grow_length_m: 10.0e-3,
+            reference_dt_safety: 0.05,
+            reference_growth_rate_m_s: 0.01,
+            reference_inertia_factor: 0.5,
+            dt_safety: vec![0.1, 0.2, 0.4],
+            growth_rate_m_s: vec![0.02, 0.05, 0.1],
+            kn_factor: vec![0.3, 0.1],
+            inertia_factor: vec![1.0, 10.0, 100.0],
+            measure_h: true,
+            penetration: PenetrateConfig::default(),
+        }
     }
 }
 
@@ -287,8 +256,8 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
     }
     let base = |s: &Settings, lambda_auto: f64| -> GrowConfig {
         let mut g = config.grow.clone();
-        g.dt_safety = s.dt_safety;
-        g.dt_s = None;
+        g.stepping.dt_safety = s.dt_safety;
+        g.stepping.dt_s = None;
         g.root.growth_rate_m_s = s.growth_rate;
         g.root.inertia_scaling = match s.inertia_factor {
             Some(f) => InertiaScaling::Factor((f * lambda_auto).max(1.0)),
@@ -453,8 +422,8 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
             pc.friction = config.grow.root.friction;
             pc.beta = config.grow.root.beta;
             pc.speed_m_s = s.growth_rate;
-            pc.dt_safety = s.dt_safety;
-            pc.dt_s = None;
+            pc.stepping.dt_safety = s.dt_safety;
+            pc.stepping.dt_s = None;
             let mut p = prepared(&soil, surface, d_max, mean_d, s.kn_factor);
             let gap = config.grow.root.gap_m();
             for i in 0..p.soil.grains.len() {

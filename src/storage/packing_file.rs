@@ -50,7 +50,7 @@ pub fn deposit_provenance(cfg: &crate::scenes::deposit::DepositConfig) -> Result
         ),
         ("working_friction".into(), Value::F64(cfg.contact.friction)),
         ("gravity_m_s2".into(), Value::F64(cfg.gravity_m_s2)),
-        ("dt_safety".into(), Value::F64(cfg.dt_safety)),
+        ("dt_safety".into(), Value::F64(cfg.stepping.dt_safety)),
         ("settle_max_speed_m_s".into(), Value::F64(s.max_speed_m_s)),
         (
             "settle_kinetic_per_weight".into(),
