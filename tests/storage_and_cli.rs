@@ -5,7 +5,6 @@ mod common;
 use common::{rootdem, tmpdir};
 use rootdem::scenes::deposit::{Deposit, DepositConfig};
 use rootdem::storage::soil_file::{open_checked, read_soil, write_header, write_soil};
-use std::path::Path;
 
 fn small_deposit(seed: u64) -> Deposit {
     let cfg = DepositConfig {
