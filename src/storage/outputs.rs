@@ -52,9 +52,13 @@ pub fn check_output_file(field: &str, out: &Path, inputs: &[&Path], force: bool)
     Ok(())
 }
 
-/// Names rootdem itself keeps in an ensemble output folder (besides temporaries).
+/// Names rootdem itself keeps in an ensemble output folder (besides temporaries), and the logs
+/// that `scripts/slurm/submit.sh` asks Slurm to write there before rootdem starts.
 fn rootdem_name(name: &str) -> bool {
-    name == ".lock"
+    let slurm_log =
+        (name.starts_with("slurm-") || name.starts_with("aggregate-")) && name.ends_with(".out");
+    slurm_log
+        || name == ".lock"
         || name.starts_with(".lock-")
         || name == "runs"
         || name == "job.toml"
