@@ -5,7 +5,7 @@
 //! collaborator script scripts/plot_run.py (h5py + matplotlib) on a growth file and parses the
 //! XDMF sidecar.
 
-use rootdem::analysis::shape::{redirection_angles, shape_parameter};
+use rootdem::analysis::shape::{Tangent, phased_redirection_angles, resample, shape_parameter};
 use rootdem::ensemble::manifest::{Entry, Manifest, Status};
 use rootdem::ensemble::{Job, Plan, TaskKind};
 use rootdem::storage::h5util::{attr_f64, attr_str, attr_u64, dataset_f64, dataset_vec2};
@@ -17,6 +17,49 @@ use std::process::Command;
 const D: f64 = 2.5e-3;
 const DEMO_JOB: &str = include_str!("../jobs/demo.toml");
 const SURFACE: f64 = 0.05;
+const FLOOR: f64 = SURFACE - 0.035;
+const D_MAX: f64 = 2e-3;
+const R_ROOT: f64 = 0.5e-3;
+/// Side walls of the odd seeds' boxes (the even seeds' have none, as with periodic sides).
+const WALLS: [f64; 2] = [0.0, 0.04];
+/// The demo plan with 5 seeds, so that some cells have enough seeds for an interval and some not.
+fn job_text() -> String {
+    DEMO_JOB
+        .lines()
+        .map(|l| {
+            if l.starts_with("seeds =") {
+                "seeds = { start = 1, count = 5 }"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// θ of phase `phase` of the bulk windows, by brute force: a window counts when every point of
+/// the line sampled every ⟨d⟩/400 inside it lies d_max + R_r inside the floor, the surface and
+/// (with `walls`) the side walls.
+fn bulk_theta(line: &[[f64; 2]], phase: f64, walls: bool) -> Vec<f64> {
+    let ds = D / 400.0;
+    let pts = resample(line, ds);
+    let m = D_MAX + R_ROOT;
+    let inside = |p: &[f64; 2]| {
+        p[1] >= FLOOR + m
+            && p[1] <= SURFACE - m
+            && (!walls || (p[0] >= WALLS[0] + m && p[0] <= WALLS[1] - m))
+    };
+    phased_redirection_angles(line, D, phase, Tangent::Joint)
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| {
+            let s0 = phase + *i as f64 * D;
+            let (a, b) = ((s0 / ds).ceil() as usize, ((s0 + D) / ds).floor() as usize);
+            pts[a..=b.min(pts.len() - 1)].iter().all(inside)
+        })
+        .map(|(_, t)| t)
+        .collect()
+}
 
 /// Root of `n` elements of 1 mm from (0.02, surface + 1 mm) downwards, curving with radius `r`;
 /// `emerge` bends it back up through the surface.
@@ -33,9 +76,15 @@ fn root_line(n: usize, r: f64, emerge: bool) -> Vec<[f64; 2]> {
     p
 }
 
-fn write_growth(path: &Path, line: &[[f64; 2]], beta: f64, kb: f64, stop: &str) {
+fn write_growth(path: &Path, line: &[[f64; 2]], beta: f64, kb: f64, stop: &str, walls: bool) {
     let f = hdf5::File::create(path).unwrap();
     write_header(&f, "growth").unwrap();
+    if walls {
+        let b = f.create_group("box").unwrap();
+        attr_f64(&b, "left_x_m", WALLS[0]).unwrap();
+        attr_f64(&b, "right_x_m", WALLS[1]).unwrap();
+        attr_f64(&b, "bottom_y_m", FLOOR).unwrap();
+    }
     let n = line.len() - 1;
     let g = f.create_group("grains").unwrap();
     attr_u64(&g, "count", 3).unwrap();
@@ -51,6 +100,7 @@ fn write_growth(path: &Path, line: &[[f64; 2]], beta: f64, kb: f64, stop: &str) 
     let root = f.create_group("root").unwrap();
     attr_f64(&root, "beta", beta).unwrap();
     attr_f64(&root, "kb_n_m", kb).unwrap();
+    attr_f64(&root, "radius_m", R_ROOT).unwrap();
     let el = root.create_group("elements").unwrap();
     attr_u64(&el, "count", n as u64).unwrap();
     dataset_vec2(&el, "base", &line[..n], "m", "").unwrap();
@@ -62,6 +112,8 @@ fn write_growth(path: &Path, line: &[[f64; 2]], beta: f64, kb: f64, stop: &str) 
     dataset_vec2(&fr, "end", &line[1..3], "m", "").unwrap();
     let run = f.create_group("run").unwrap();
     attr_f64(&run, "surface_y_m", SURFACE).unwrap();
+    attr_f64(&run, "floor_y_m", FLOOR).unwrap();
+    attr_f64(&run, "d_max_m", D_MAX).unwrap();
     attr_f64(&run, "mean_diameter_m", D).unwrap();
     attr_str(&run, "stop_reason", stop).unwrap();
     attr_f64(&run, "wall_time_s", 1.0).unwrap();
@@ -96,11 +148,12 @@ fn partial_folder_aggregates_and_reports_missing() {
     let dir = std::env::temp_dir().join(format!("rootdem-agg-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("job.toml"), DEMO_JOB).unwrap();
-    let plan = Plan::new(&Job::parse(DEMO_JOB).unwrap()).unwrap();
+    let job = job_text();
+    std::fs::write(dir.join("job.toml"), &job).unwrap();
+    let plan = Plan::new(&Job::parse(&job).unwrap()).unwrap();
     let mut m = Manifest::new("test");
     let mut expect_missing = Vec::new();
-    let mut lines: BTreeMap<String, (Vec<[f64; 2]>, bool)> = BTreeMap::new();
+    let mut lines: BTreeMap<String, (Vec<[f64; 2]>, bool, bool)> = BTreeMap::new();
     let h = |seed: u64, protocol: &str| if protocol == "dense" { 0.04 } else { 0.03 } + 0.001 * seed as f64;
     for t in &plan.tasks {
         let (status, file): (Status, Option<String>) = match &t.kind {
@@ -153,14 +206,16 @@ fn partial_folder_aggregates_and_reports_missing() {
                     let line = root_line(40, r, emerge);
                     let rel = format!("runs/{}/growth.h5", t.id);
                     std::fs::create_dir_all(dir.join("runs").join(&t.id)).unwrap();
+                    let walls = seed % 2 == 1;
                     write_growth(
                         &dir.join(&rel),
                         &line,
                         *beta,
                         *kb_n_m,
                         if emerge { "emerged" } else { "target_depth" },
+                        walls,
                     );
-                    lines.insert(t.id.clone(), (line, emerge));
+                    lines.insert(t.id.clone(), (line, emerge, walls));
                     (Status::Done, Some(rel))
                 }
             }
@@ -207,16 +262,40 @@ fn partial_folder_aggregates_and_reports_missing() {
             && status.contains(&"pending".to_string())
     );
 
-    // Per run: θ and S of the in-soil line, recomputed independently.
+    // Per run: bulk θ (phase 0) and phase-averaged S of the in-soil line, recomputed
+    // independently; the window counts.
     let ids = strings(&f, "runs/id");
     assert_eq!(ids.len(), lines.len());
     let off: Vec<u64> = f.dataset("runs/theta_offset").unwrap().read_raw().unwrap();
     let theta = f64s(&f, "runs/theta_rad");
     let s_run = f64s(&f, "runs/shape_parameter_rad");
+    let s_lit = f64s(&f, "runs/shape_parameter_literal_rad");
+    let counted: Vec<u64> = f
+        .dataset("runs/windows_counted")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    let excluded: Vec<u64> = ["floor", "surface", "wall"]
+        .iter()
+        .map(|r| -> Vec<u64> {
+            f.dataset(&format!("runs/windows_excluded_{r}"))
+                .unwrap()
+                .read_raw()
+                .unwrap()
+        })
+        .fold(vec![0; ids.len()], |a, b| {
+            a.iter().zip(&b).map(|(x, y)| x + y).collect()
+        });
+    let wall_excl: Vec<u64> = f
+        .dataset("runs/windows_excluded_wall")
+        .unwrap()
+        .read_raw()
+        .unwrap();
     let emerged: Vec<u64> = f.dataset("runs/emerged").unwrap().read_raw().unwrap();
-    let mut expected_theta: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut expected_theta: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
+    let mut reasons_seen = [false; 3];
     for (k, id) in ids.iter().enumerate() {
-        let (line, emerge) = &lines[id];
+        let (line, emerge, walls) = &lines[id];
         let mut grown = line[1..].to_vec();
         if *emerge {
             // cut at the first upward crossing of the surface, by hand
@@ -228,16 +307,51 @@ fn partial_folder_aggregates_and_reports_missing() {
             grown.truncate(i);
             grown.push([a[0] + t * (b[0] - a[0]), SURFACE]);
         }
-        let th = redirection_angles(&grown, D);
+        let phases: Vec<Vec<f64>> = (0..8)
+            .map(|p| bulk_theta(&grown, p as f64 * D / 8.0, *walls))
+            .collect();
+        let th = &phases[0];
         let got = &theta[off[k] as usize..off[k + 1] as usize];
         assert_eq!(got.len(), th.len(), "{id}");
-        for (a, b) in got.iter().zip(&th) {
+        assert_eq!(counted[k] as usize, th.len(), "{id}");
+        let all = phased_redirection_angles(&grown, D, 0.0, Tangent::Joint).len();
+        assert_eq!((counted[k] + excluded[k]) as usize, all, "{id}");
+        if !*walls {
+            assert_eq!(wall_excl[k], 0, "{id}: no walls, no wall exclusions");
+        }
+        for (a, b) in got.iter().zip(th) {
             assert!((a - b).abs() < 1e-12, "{id}");
         }
-        assert!((s_run[k] - shape_parameter(&th)).abs() < 1e-12 || th.is_empty());
+        let ph: Vec<f64> = phases
+            .iter()
+            .filter(|t| !t.is_empty())
+            .map(|t| shape_parameter(t))
+            .collect();
+        if !ph.is_empty() {
+            let e = ph.iter().sum::<f64>() / ph.len() as f64;
+            assert!((s_run[k] - e).abs() < 1e-12, "{id}");
+        }
+        if !th.is_empty() {
+            assert!((s_lit[k] - shape_parameter(th)).abs() < 1e-12, "{id}");
+        }
         assert_eq!(emerged[k] == 1, *emerge, "{id}");
-        expected_theta.insert(id.clone(), th);
+        for (r, seen) in ["floor", "surface", "wall"]
+            .iter()
+            .zip(reasons_seen.iter_mut())
+        {
+            let v: Vec<u64> = f
+                .dataset(&format!("runs/windows_excluded_{r}"))
+                .unwrap()
+                .read_raw()
+                .unwrap();
+            *seen |= v[k] > 0;
+        }
+        expected_theta.insert(id.clone(), phases);
     }
+    assert_eq!(
+        reasons_seen, [true; 3],
+        "the synthetic runs exercise every exclusion"
+    );
 
     // Per cell: pooled S, seeds, H<d> and K_b/(H<d>).
     let kb = f64s(&f, "cells/kb_n_m");
@@ -271,12 +385,28 @@ fn partial_folder_aggregates_and_reports_missing() {
             assert!(s_cell[c].is_nan());
             continue;
         }
-        let pooled: Vec<f64> = members
-            .iter()
-            .flat_map(|t| expected_theta[&t.id].clone())
+        let phase_s: Vec<f64> = (0..8)
+            .map(|p| {
+                let pooled: Vec<f64> = members
+                    .iter()
+                    .flat_map(|t| expected_theta[&t.id][p].clone())
+                    .collect();
+                shape_parameter(&pooled)
+            })
+            .filter(|s| s.is_finite())
             .collect();
-        assert!((s_cell[c] - shape_parameter(&pooled)).abs() < 1e-12);
-        assert!(lo[c] <= s_cell[c] + 1e-12 && s_cell[c] <= hi[c] + 1e-12);
+        let e = phase_s.iter().sum::<f64>() / phase_s.len() as f64;
+        assert!((s_cell[c] - e).abs() < 1e-12);
+        if members.len() >= 5 {
+            assert!(lo[c] <= s_cell[c] + 1e-12 && s_cell[c] <= hi[c] + 1e-12);
+            assert!(hi[c] > lo[c]);
+        } else {
+            assert!(
+                lo[c].is_nan() && hi[c].is_nan(),
+                "{} seeds give no interval",
+                members.len()
+            );
+        }
         let hs: Vec<f64> = members
             .iter()
             .map(|t| match &t.kind {
@@ -350,6 +480,14 @@ fn partial_folder_aggregates_and_reports_missing() {
             .iter()
             .any(|l| l.contains("| statistical |") || l.contains("| discretisation |"))
     );
+    // Cells with fewer than 5 seeds say so instead of printing an interval.
+    assert!(
+        cell_rows
+            .iter()
+            .any(|l| l.contains("too few seeds for an interval: 4 < 5")),
+        "{cell_rows:?}"
+    );
+    assert!(report.contains("windows were excluded of"), "{report}");
     // The H table: mean over seeds with interval, and the relative error × H beside it.
     let h_rows: Vec<&str> = report
         .lines()

@@ -23,8 +23,12 @@ pub mod write;
 pub mod xdmf;
 
 use crate::analysis::fit::{PowerLawFit, TwoRegimeFit, collapse_quality, power_law_fit};
-use crate::analysis::shape::{mean, redirection_angles, shape_parameter, tortuosity};
+use crate::analysis::shape::{mean, shape_parameter, tortuosity};
 use crate::analysis::stats::{bootstrap_ci, density, histogram, mean_std_err};
+use crate::analysis::windows::{
+    Bulk, MIN_RUNS_FOR_INTERVAL, PHASES, WindowCounts, phase_averaged_s, phased_bulk_windows,
+    pooled_phase_s_ci,
+};
 use crate::ensemble::job::fnv1a;
 use crate::ensemble::manifest::{Entry, Status, merged};
 use crate::ensemble::plan::{Plan, TaskKind};
@@ -55,14 +59,24 @@ pub struct GrowthRun {
     pub stop_reason: String,
     /// The line was cut at the soil surface (stop_reason `emerged`, or any crossing).
     pub emerged: bool,
+    /// The run used the root-only surface lid.
+    pub lid: bool,
     /// Grown centre line (without the fixed element), in-soil part, m.
     pub line: Vec<[f64; 2]>,
     pub surface_y_m: f64,
     /// Window ⟨d⟩ (number mean of outer diameters), m.
     pub mean_diameter_m: f64,
+    /// θ of the bulk windows of the paper's grid (phase 0), rad.
     pub theta_rad: Vec<f64>,
+    /// θ of the bulk windows at each of the [`PHASES`] window phases (phase 0 first), rad.
+    pub phase_theta_rad: Vec<Vec<f64>>,
+    /// Phase-0 windows counted and excluded (with the reason).
+    pub windows: WindowCounts,
     pub theta_mean_rad: f64,
+    /// The headline S: averaged over window phases, bulk windows only.
     pub shape_parameter_rad: f64,
+    /// The paper's literal S: phase 0, bulk windows only.
+    pub shape_parameter_literal_rad: f64,
     /// S of the whole grown line, as stored in the growth file's /results.
     pub shape_parameter_file_rad: f64,
     pub tortuosity: f64,
@@ -130,9 +144,14 @@ pub struct Cell {
     pub seeds_planned: usize,
     pub emerged: usize,
     pub theta_count: usize,
+    /// Phase-0 windows of the cell's runs, counted and excluded.
+    pub windows: WindowCounts,
     pub theta_mean_rad: f64,
-    /// S of the pooled θ of all seeds, with its bootstrap interval over seeds.
+    /// Phase-averaged S of the seeds' pooled θ, with its bootstrap interval over seeds (NaN
+    /// with fewer than [`MIN_RUNS_FOR_INTERVAL`] seeds).
     pub s_rad: f64,
+    /// The paper's literal S of the pooled θ (phase 0), no interval.
+    pub s_literal_rad: f64,
     pub s_lo_rad: f64,
     pub s_hi_rad: f64,
     /// Mean and standard error over seeds of the per-run S.
@@ -242,7 +261,9 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
     } else {
         in_soil_part(&full, surface)
     };
-    let theta = redirection_angles(&line, d);
+    let phases = phased_bulk_windows(&line, d, &bulk_of(&f)?, PHASES);
+    let phase_theta: Vec<Vec<f64>> = phases.iter().map(|p| p.theta_rad.clone()).collect();
+    let theta = phase_theta[0].clone();
     let tf = f.group("tip_force")?;
     let lateral: Vec<f64> = read_flat(&tf, "lateral", &[usize::MAX])?;
     let axial: Vec<f64> = read_flat(&tf, "axial", &[usize::MAX])?;
@@ -258,11 +279,15 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
         beta: read_attr_f64(&root, "beta")?,
         kb_n_m: read_attr_f64(&root, "kb_n_m")?,
         emerged: cut || stop == "emerged",
+        lid,
         stop_reason: stop,
         surface_y_m: surface,
         mean_diameter_m: d,
         theta_mean_rad: mean(&theta),
-        shape_parameter_rad: shape_parameter(&theta),
+        shape_parameter_rad: phase_averaged_s(&phase_theta),
+        shape_parameter_literal_rad: shape_parameter(&theta),
+        windows: phases[0].counts,
+        phase_theta_rad: phase_theta,
         shape_parameter_file_rad: read_attr_f64(&res, "shape_parameter_rad").unwrap_or(f64::NAN),
         tortuosity: if line.len() > 1 {
             tortuosity(&line)
@@ -276,6 +301,29 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
         wall_time_s: read_attr_f64(&run, "wall_time_s").unwrap_or(f64::NAN),
         theta_rad: theta,
         line,
+    })
+}
+
+/// The bulk of a growth file's box ([`crate::scenes::grow::Growth::bulk`]): floor, surface and
+/// d_max from /run, R_r from /root, side walls from /box when it has both.
+fn bulk_of(f: &hdf5::File) -> Result<Bulk> {
+    let run = f.group("run")?;
+    let root = f.group("root")?;
+    let walls_x_m = match f.group("box") {
+        Ok(b) => match (
+            read_attr_f64(&b, "left_x_m"),
+            read_attr_f64(&b, "right_x_m"),
+        ) {
+            (Ok(l), Ok(r)) => Some([l, r]),
+            _ => None,
+        },
+        Err(_) => None,
+    };
+    Ok(Bulk {
+        floor_y_m: read_attr_f64(&run, "floor_y_m")?,
+        surface_y_m: read_attr_f64(&run, "surface_y_m")?,
+        walls_x_m,
+        margin_m: read_attr_f64(&run, "d_max_m")? + read_attr_f64(&root, "radius_m")?,
     })
 }
 
@@ -484,11 +532,19 @@ pub fn summarize(c: &Collected) -> Summary {
                     .collect();
                 let pooled: Vec<f64> = thetas.iter().flat_map(|t| t.iter().copied()).collect();
                 let key = format!("cell beta={beta:.16e} protocol={protocol} kb={kb:.16e}");
+                let phased: Vec<&[Vec<f64>]> = runs
+                    .iter()
+                    .map(|&i| c.growth[i].phase_theta_rad.as_slice())
+                    .collect();
                 let (s, lo, hi) = if runs.is_empty() {
                     (f64::NAN, f64::NAN, f64::NAN)
                 } else {
-                    pooled_s_ci(&thetas, LEVEL, RESAMPLES, fnv1a(key.as_bytes()))
+                    pooled_phase_s_ci(&phased, LEVEL, RESAMPLES, fnv1a(key.as_bytes()))
                 };
+                let mut windows = WindowCounts::default();
+                for &i in &runs {
+                    windows.add(&c.growth[i].windows);
+                }
                 let per_run_s: Vec<f64> = runs
                     .iter()
                     .map(|&i| c.growth[i].shape_parameter_rad)
@@ -516,8 +572,10 @@ pub fn summarize(c: &Collected) -> Summary {
                     seeds_planned: c.seeds.len(),
                     emerged: runs.iter().filter(|&&i| c.growth[i].emerged).count(),
                     theta_count: pooled.len(),
+                    windows,
                     theta_mean_rad: mean(&pooled),
                     s_rad: s,
+                    s_literal_rad: shape_parameter(&pooled),
                     s_lo_rad: lo,
                     s_hi_rad: hi,
                     s_seed_mean_rad: sm,

@@ -116,6 +116,39 @@ fn g(x: f64) -> String {
     }
 }
 
+/// What the cell table's S is, which windows count, and the share excluded overall.
+fn cells_intro(r: &mut String, c: &Collected, s: &Summary) {
+    let mut all = WindowCounts::default();
+    for k in &s.cells {
+        all.add(&k.windows);
+    }
+    let lid = c.growth.iter().filter(|g| g.lid).count();
+    let _ = writeln!(
+        r,
+        "\n## Cells\n\nθ from the bulk only: a ⟨d⟩ window counts when all of its centre line lies at least \
+         d_max + R_r from the floor, the free surface and any side wall (the root's surface one largest grain \
+         away). Of the paper's grid (phase 0) {} windows were excluded of {} ({} %): {} near the floor, {} near the \
+         surface, {} near a wall. S is the headline estimator: S averaged over {PHASES} window phases \
+         (grids shifted by k⟨d⟩/{PHASES}), pooled over the cell's seeds, with a percentile bootstrap over whole \
+         runs (≥ {MIN_RUNS_FOR_INTERVAL} seeds needed for an interval); literal S is the paper's single grid from \
+         the root's start.{}\n",
+        all.excluded(),
+        all.total(),
+        g(100.0 * all.excluded_share()),
+        all.floor,
+        all.surface,
+        all.wall,
+        if lid > 0 {
+            format!(
+                " {lid} of {} growth runs used the root-only surface lid (`surface_lid = true`): those roots cannot leave the soil and run along the lid instead; their surface windows are excluded.",
+                c.growth.len()
+            )
+        } else {
+            String::new()
+        }
+    );
+}
+
 pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     let mut r = String::from("# rootdem ensemble report\n\n");
     let _ = writeln!(
@@ -231,12 +264,22 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
             dominant(d, half)
         );
     }
-    r.push_str("\n## Cells\n\n| β | protocol | K_b (N m/rad) | seeds | emerged | θ count | S (rad) [95 % bootstrap] | ± disc. (study, rad) | dominates | H⟨d⟩ (N m) | K_b/(H⟨d⟩) |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    cells_intro(&mut r, c, s);
+    r.push_str("| β | protocol | K_b (N m/rad) | seeds | emerged | θ count | windows excluded (floor/surface/wall) | S (rad) [95 % bootstrap] | literal S (rad) | ± disc. (study, rad) | dominates | H⟨d⟩ (N m) | K_b/(H⟨d⟩) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for k in &s.cells {
         let half = 0.5 * (k.s_hi_rad - k.s_lo_rad);
+        let w = &k.windows;
+        let interval = if k.s_lo_rad.is_finite() {
+            format!("[{}, {}]", g(k.s_lo_rad), g(k.s_hi_rad))
+        } else {
+            format!(
+                "(too few seeds for an interval: {} < {MIN_RUNS_FOR_INTERVAL})",
+                k.runs.len()
+            )
+        };
         let _ = writeln!(
             r,
-            "| {} | {} | {} | {}/{} | {} | {} | {} [{}, {}] | {} | {} | {} | {} |",
+            "| {} | {} | {} | {}/{} | {} | {} | {} % ({}/{}/{}) | {} {} | {} | {} | {} | {} | {} |",
             k.beta,
             k.protocol,
             g(k.kb_n_m),
@@ -244,12 +287,16 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
             k.seeds_planned,
             k.emerged,
             k.theta_count,
+            g(100.0 * w.excluded_share()),
+            w.floor,
+            w.surface,
+            w.wall,
             g(k.s_rad),
-            g(k.s_lo_rad),
-            g(k.s_hi_rad),
+            interval,
+            g(k.s_literal_rad),
             g(disc_s),
             // One seed gives a degenerate bootstrap interval: nothing to compare.
-            if k.runs.len() < 2 {
+            if !half.is_finite() {
                 "—"
             } else {
                 dominant(disc_s, half)

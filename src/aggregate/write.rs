@@ -23,6 +23,42 @@ fn ucol(g: &Group, name: &str, v: Vec<u64>, desc: &str) -> Result<()> {
     dataset(g, name, &[v.len()], &v, "1", desc)
 }
 
+/// Columns of phase-0 windows counted and excluded with the reason, and the excluded share.
+fn window_columns(g: &Group, w: &[WindowCounts]) -> Result<()> {
+    let u = |f: fn(&WindowCounts) -> usize| w.iter().map(|x| f(x) as u64).collect();
+    ucol(
+        g,
+        "windows_counted",
+        u(|x| x.counted),
+        "θ windows in the bulk (phase 0)",
+    )?;
+    ucol(
+        g,
+        "windows_excluded_floor",
+        u(|x| x.floor),
+        "windows within d_max + R_r of the floor",
+    )?;
+    ucol(
+        g,
+        "windows_excluded_surface",
+        u(|x| x.surface),
+        "windows within d_max + R_r of the free surface",
+    )?;
+    ucol(
+        g,
+        "windows_excluded_wall",
+        u(|x| x.wall),
+        "windows within d_max + R_r of a side wall",
+    )?;
+    col(
+        g,
+        "windows_excluded_share",
+        w.iter().map(|x| x.excluded_share()).collect(),
+        "1",
+        "excluded / all phase-0 windows",
+    )
+}
+
 fn opt(v: Option<f64>) -> f64 {
     v.unwrap_or(f64::NAN)
 }
@@ -36,12 +72,12 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
         attr_str(
             f,
             "bootstrap",
-            "percentile bootstrap over the seeds of a cell (resampling whole runs), statistic = S of the pooled θ; Xoshiro256++ seeded with FNV-1a of 'cell beta=<β> protocol=<p> kb=<K_b>'",
+            "percentile bootstrap over the seeds of a cell (resampling whole runs), statistic = phase-averaged S of the pooled bulk θ (analysis::windows::pooled_phase_s); no interval (NaN) below 5 seeds; Xoshiro256++ seeded with FNV-1a of 'cell beta=<β> protocol=<p> kb=<K_b>'",
         )?;
         attr_str(
             f,
             "theta_definition",
-            "θ_i = change of the root direction over consecutive arc-length windows of ⟨d⟩ (number mean outer grain diameter, /run/mean_diameter_m of the growth file) along the final centre line without the fixed first element (analysis::shape::redirection_angles)",
+            "θ_i = change of the root direction over consecutive arc-length windows of ⟨d⟩ (number mean outer grain diameter, /run/mean_diameter_m of the growth file) along the final centre line without the fixed first element; a window counts only when all of its centre line lies d_max + R_r inside the floor, the free surface and any side wall; S = mean over 8 window phases (grids shifted by k⟨d⟩/8) of the population s.d. of that phase's θ; literal S = phase 0 only (analysis::windows)",
         )?;
         attr_str(
             f,
@@ -225,8 +261,16 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             "shape_parameter_rad",
             g.iter().map(|x| x.shape_parameter_rad).collect(),
             "rad",
-            "S of the in-soil θ_i",
+            "phase-averaged S of the in-soil bulk θ_i (the headline)",
         )?;
+        col(
+            &r,
+            "shape_parameter_literal_rad",
+            g.iter().map(|x| x.shape_parameter_literal_rad).collect(),
+            "rad",
+            "S of the bulk θ_i of the paper's grid (phase 0)",
+        )?;
+        window_columns(&r, &g.iter().map(|x| x.windows).collect::<Vec<_>>())?;
         col(
             &r,
             "shape_parameter_file_rad",
@@ -366,14 +410,22 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             "shape_parameter_rad",
             cs.iter().map(|x| x.s_rad).collect(),
             "rad",
-            "S of the pooled θ",
+            "phase-averaged S of the pooled bulk θ (the headline)",
         )?;
+        col(
+            &k,
+            "shape_parameter_literal_rad",
+            cs.iter().map(|x| x.s_literal_rad).collect(),
+            "rad",
+            "S of the pooled bulk θ of the paper's grid (phase 0)",
+        )?;
+        window_columns(&k, &cs.iter().map(|x| x.windows).collect::<Vec<_>>())?;
         col(
             &k,
             "shape_parameter_lo_rad",
             cs.iter().map(|x| x.s_lo_rad).collect(),
             "rad",
-            "bootstrap lower bound (confidence_level)",
+            "bootstrap lower bound (confidence_level); NaN below 5 seeds",
         )?;
         col(
             &k,

@@ -10,3 +10,4 @@
 pub mod fit;
 pub mod shape;
 pub mod stats;
+pub mod windows;

@@ -167,7 +167,21 @@ pub fn redirection_angles(line: &[[f64; 2]], window_m: f64) -> Vec<f64> {
 /// (see [`Tangent`]). With [`Tangent::Smooth`] the joint turns are spread between element
 /// midpoints, so a turn near a window boundary is shared between the two windows.
 pub fn redirection_angles_with(line: &[[f64; 2]], window_m: f64, model: Tangent) -> Vec<f64> {
-    if !(window_m > 0.0 && window_m.is_finite()) {
+    phased_redirection_angles(line, window_m, 0.0, model)
+}
+
+/// Re-direction angles over the windows (φ + i·w, φ + (i+1)·w], i = 0, 1, …, of a grid shifted by
+/// the phase φ = `phase_m` (m, in [0, w)) from the base: the part (0, φ] before the first window
+/// and the incomplete last window are dropped, so there are ⌊(L − φ)/w⌋ windows (1e-9 relative
+/// tolerance). φ = 0 is [`redirection_angles_with`]. Empty for a degenerate line, a `window_m`
+/// that is not positive and finite, or a phase outside [0, w).
+pub fn phased_redirection_angles(
+    line: &[[f64; 2]],
+    window_m: f64,
+    phase_m: f64,
+    model: Tangent,
+) -> Vec<f64> {
+    if !(window_m > 0.0 && window_m.is_finite() && (0.0..window_m).contains(&phase_m)) {
         return Vec::new();
     }
     let segs = segments(line);
@@ -175,16 +189,60 @@ pub fn redirection_angles_with(line: &[[f64; 2]], window_m: f64, model: Tangent)
         return Vec::new();
     }
     let total = arc_length(line);
-    let n = (total / window_m * (1.0 + 1e-9)).floor() as usize;
-    let mut prev = phi_at(&segs, 0.0, model);
+    let n = ((total - phase_m) / window_m * (1.0 + 1e-9))
+        .floor()
+        .max(0.0) as usize;
+    let mut prev = phi_at(&segs, phase_m, model);
     (1..=n)
         .map(|i| {
-            let next = phi_at(&segs, i as f64 * window_m, model);
+            let next = phi_at(&segs, phase_m + i as f64 * window_m, model);
             let theta = next - prev;
             prev = next;
             theta
         })
         .collect()
+}
+
+/// Arc length from the base to each point of the line (first entry 0), m.
+pub fn cumulative_arc_length(line: &[[f64; 2]]) -> Vec<f64> {
+    let mut s = 0.0;
+    let mut out = Vec::with_capacity(line.len());
+    for (i, p) in line.iter().enumerate() {
+        if i > 0 {
+            s += norm(sub(*p, line[i - 1]));
+        }
+        out.push(s);
+    }
+    out
+}
+
+/// The points of the line between arc lengths s0 < s1 (m): the two interpolated end points and
+/// every vertex strictly between them; `cum` is [`cumulative_arc_length`] of `line`. A straight
+/// polyline piece lies in the convex hull of these, so a convex region holds the whole piece
+/// exactly when it holds them all.
+pub fn points_between(line: &[[f64; 2]], cum: &[f64], s0: f64, s1: f64) -> Vec<[f64; 2]> {
+    let at = |s: f64| -> [f64; 2] {
+        let j = cum.partition_point(|&c| c <= s).clamp(1, line.len() - 1);
+        let (a, b) = (line[j - 1], line[j]);
+        let len = cum[j] - cum[j - 1];
+        let t = if len > 0.0 {
+            ((s - cum[j - 1]) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    };
+    if line.len() < 2 {
+        return line.to_vec();
+    }
+    let mut out = vec![at(s0)];
+    out.extend(
+        (0..line.len())
+            .filter(|&j| cum[j] > s0 && cum[j] < s1)
+            .map(|j| line[j]),
+    );
+    out.push(at(s1));
+    out
 }
 
 /// Arithmetic mean ⟨θ⟩ of the values (same unit as the input). NaN for an empty slice.

@@ -8,6 +8,7 @@
 //! force on the tip element averaged over every `force_sample_m` of growth.
 
 use super::soil_setup::{PreparedSoil, load_packing};
+use crate::analysis::windows::Bulk;
 use crate::engine::Soil;
 use crate::engine::monitor::Bounds;
 use crate::engine::timestep::{DEFAULT_SAFETY, Mode, choose_dt, stiffest};
@@ -437,6 +438,20 @@ impl Growth {
         (self.tip_depth() / self.target_depth_m)
             .max(self.root.grown_length() / self.max_length_m)
             .clamp(0.0, 1.0)
+    }
+
+    /// The bulk where the root's θ windows count: d_max + R_r inside the floor, the free surface
+    /// and any side wall (see [`crate::analysis::windows`]).
+    pub fn bulk(&self) -> Bulk {
+        Bulk {
+            floor_y_m: self.floor_y_m,
+            surface_y_m: self.surface_y_m,
+            walls_x_m: self
+                .soil
+                .walls
+                .and_then(|w| Some([w.left_x_m?, w.right_x_m?])),
+            margin_m: self.d_max_m + self.config.root.radius_m,
+        }
     }
 
     /// The planes the root touches: the soil's walls and, if set, the lid as a top wall.

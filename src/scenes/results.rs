@@ -2,25 +2,24 @@
 
 use super::grow::{Growth, account};
 use super::penetrate::Resistance;
-use crate::analysis::shape::{redirection_angles, shape_parameter, tortuosity};
+use crate::analysis::shape::{mean, redirection_angles, shape_parameter, tortuosity};
+use crate::analysis::windows::{PHASES, phase_averaged_s, phased_bulk_windows};
 use crate::storage::{Attrs, Value};
 
 /// Shape statistics of the root's centre line without the fixed first element: re-direction
-/// angles over windows of ⟨d⟩ (number mean of outer diameters), S, tortuosity, and tip forces.
+/// angles over windows of ⟨d⟩ (number mean of outer diameters) that lie in the bulk
+/// ([`Growth::bulk`]), S averaged over [`PHASES`] window phases (the headline), S of the paper's
+/// grid from the start (phase 0), S of every phase-0 window regardless of boundaries, the
+/// window counts, tortuosity, and tip forces.
 pub fn growth_results(g: &Growth) -> Attrs {
     let line = g.root.centre_line();
     let grown = &line[1..];
-    let theta = redirection_angles(grown, g.mean_diameter_m);
-    let mean_theta = if theta.is_empty() {
-        0.0
-    } else {
-        theta.iter().sum::<f64>() / theta.len() as f64
-    };
-    let s = if theta.is_empty() {
-        0.0
-    } else {
-        shape_parameter(&theta)
-    };
+    let w = g.mean_diameter_m;
+    let phases = phased_bulk_windows(grown, w, &g.bulk(), PHASES);
+    let literal = &phases[0];
+    let thetas: Vec<Vec<f64>> = phases.iter().map(|p| p.theta_rad.clone()).collect();
+    let c = literal.counts;
+    let all = redirection_angles(grown, w);
     let tf = &g.tip_forces;
     let mean_axial = if tf.axial_n.is_empty() {
         0.0
@@ -33,10 +32,33 @@ pub fn growth_results(g: &Growth) -> Attrs {
         ("grown_length_m".into(), Value::F64(g.root.grown_length())),
         ("tip_depth_m".into(), Value::F64(g.tip_depth())),
         ("elements".into(), Value::U64(g.root.len() as u64)),
-        ("redirection_window_m".into(), Value::F64(g.mean_diameter_m)),
-        ("redirection_count".into(), Value::U64(theta.len() as u64)),
-        ("redirection_mean_rad".into(), Value::F64(mean_theta)),
-        ("shape_parameter_rad".into(), Value::F64(s)),
+        ("redirection_window_m".into(), Value::F64(w)),
+        ("redirection_count".into(), Value::U64(c.counted as u64)),
+        (
+            "redirection_mean_rad".into(),
+            Value::F64(mean(&literal.theta_rad)),
+        ),
+        (
+            "shape_parameter_rad".into(),
+            Value::F64(phase_averaged_s(&thetas)),
+        ),
+        ("window_phases".into(), Value::U64(PHASES as u64)),
+        (
+            "shape_parameter_literal_rad".into(),
+            Value::F64(shape_parameter(&literal.theta_rad)),
+        ),
+        (
+            "shape_parameter_all_windows_rad".into(),
+            Value::F64(shape_parameter(&all)),
+        ),
+        ("windows_counted".into(), Value::U64(c.counted as u64)),
+        ("windows_excluded_floor".into(), Value::U64(c.floor as u64)),
+        (
+            "windows_excluded_surface".into(),
+            Value::U64(c.surface as u64),
+        ),
+        ("windows_excluded_wall".into(), Value::U64(c.wall as u64)),
+        ("bulk_margin_m".into(), Value::F64(g.bulk().margin_m)),
         (
             "tortuosity".into(),
             Value::F64(if grown.len() > 1 {

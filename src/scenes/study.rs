@@ -392,9 +392,12 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
         }
         let wall = start.elapsed().as_secs_f64();
         let res = growth_results(&g);
+        // Every window of the whole grown line (phase 0): the study's roots are short and start
+        // at the surface, and the settings are compared on the same path, so the bulk filter
+        // (which the ensemble's S uses) would leave nothing to compare.
         let shape = res
             .iter()
-            .find(|(k, _)| k == "shape_parameter_rad")
+            .find(|(k, _)| k == "shape_parameter_all_windows_rad")
             .and_then(|(_, v)| match v {
                 Value::F64(x) => Some(*x),
                 _ => None,
