@@ -5,6 +5,9 @@
 //! collaborator script scripts/plot_run.py (h5py + matplotlib) on a growth file and parses the
 //! XDMF sidecar.
 
+mod common;
+
+use common::tmpdir;
 use rootdem::analysis::shape::{Tangent, phased_redirection_angles, resample, shape_parameter};
 use rootdem::ensemble::manifest::{Entry, Manifest, Status};
 use rootdem::ensemble::{Job, Plan, TaskKind};
@@ -145,9 +148,7 @@ fn f64s(f: &hdf5::File, name: &str) -> Vec<f64> {
 
 #[test]
 fn partial_folder_aggregates_and_reports_missing() {
-    let dir = std::env::temp_dir().join(format!("rootdem-agg-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmpdir("agg");
     let job = job_text();
     std::fs::write(dir.join("job.toml"), &job).unwrap();
     let plan = Plan::new(&Job::parse(&job).unwrap()).unwrap();
@@ -610,9 +611,7 @@ batches = 5
     )
     .unwrap();
     let study = run_study(cfg, |_| {}).unwrap();
-    let dir = std::env::temp_dir().join(format!("rootdem-study-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmpdir("study");
     let out = dir.join("study.h5");
     rootdem::cli::study::write_study(&out, &study).unwrap();
     rootdem::cli::study::write_csv(&dir.join("study.csv"), &study).unwrap();
