@@ -230,8 +230,26 @@ fn check_finite(name: &str, g: &Growth) {
     }
     assert!(e.time_s.len() >= 2, "{name}: no energy samples");
     assert!(all_finite(&g.energy_account), "{name}: account");
-    for (k, v) in growth_results(g) {
-        if let Value::F64(x) = v {
+    let results = growth_results(g);
+    // S and ⟨θ⟩ of a grid are NaN by definition when none of its windows lies in the bulk
+    // (these roots are short and start at the surface), and S of every window when the root is
+    // shorter than one window; everything else must be finite.
+    let counted = results
+        .iter()
+        .any(|(k, v)| k == "windows_counted" && !matches!(v, Value::U64(0)));
+    for (k, v) in results {
+        let undefined = (!counted
+            && [
+                "shape_parameter_rad",
+                "shape_parameter_literal_rad",
+                "redirection_mean_rad",
+            ]
+            .contains(&k.as_str()))
+            || (k == "shape_parameter_all_windows_rad"
+                && g.root.grown_length() < g.mean_diameter_m);
+        if let Value::F64(x) = v
+            && !undefined
+        {
             assert!(x.is_finite(), "{name}: result {k} = {x}");
         }
     }
