@@ -244,6 +244,7 @@ fn partial_folder_aggregates_and_reports_missing() {
                 attempts: 1,
                 outputs: file.into_iter().collect(),
                 updated_unix_s: 0.0,
+                ..Default::default()
             },
         );
     }

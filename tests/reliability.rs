@@ -238,3 +238,113 @@ fn run_refuses_a_folder_that_is_not_a_rootdem_output_folder() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// Flips the lowest bit of the first value of a float dataset, in place (as a bad sector would).
+fn flip_bit(path: &Path, dataset: &str) {
+    let f = hdf5::File::open_rw(path).unwrap();
+    let ds = f.dataset(dataset).unwrap();
+    let mut v: Vec<f64> = ds.read_raw().unwrap();
+    v[0] = f64::from_bits(v[0].to_bits() ^ 1);
+    ds.write_raw(&v).unwrap();
+}
+
+/// A one-packing run that is left interrupted with a checkpoint and its previous copy: every
+/// chunk is checkpointed, then writing the result fails (as on a full disk).
+fn interrupted_packing(name: &str) -> (Job, PathBuf, PathBuf) {
+    let job = Job::parse(ONE_PACKING).unwrap();
+    let id = Plan::new(&job).unwrap().tasks[0].id.clone();
+    let out = tmpdir(name);
+    let run_dir = out.join("runs").join(&id);
+    let result = run_dir.join("packing.h5");
+    fail_writes_to(&[result.to_str().unwrap()]);
+    let mut o = opts(&out, 1);
+    o.checkpoint_interval_s = Some(0.0);
+    let err = run(&job, ONE_PACKING, &Runners::builtin(), &o);
+    fail_writes_to(&[]);
+    assert!(
+        matches!(err, Err(rootdem::Error::Storage { .. })),
+        "{err:?}"
+    );
+    assert!(run_dir.join("checkpoint.h5").exists() && run_dir.join("checkpoint.h5.prev").exists());
+    (job, out, run_dir)
+}
+
+/// Case 2: one flipped bit in a checkpoint's /grains/position was resumed silently, giving a
+/// different result. A corrupt checkpoint is refused (logged), the run resumes from `.prev`, or
+/// starts over when both are corrupt; either way the result equals the uninterrupted run's.
+#[test]
+fn a_corrupt_checkpoint_is_refused_and_the_run_falls_back() {
+    let reference = tmpdir("corrupt-reference");
+    let job = Job::parse(ONE_PACKING).unwrap();
+    run(&job, ONE_PACKING, &Runners::builtin(), &opts(&reference, 1)).unwrap();
+    let id = Plan::new(&job).unwrap().tasks[0].id.clone();
+    let expected = common::fingerprint(&reference.join("runs").join(&id).join("packing.h5"));
+    for both in [false, true] {
+        let (job, out, run_dir) =
+            interrupted_packing(if both { "corrupt-both" } else { "corrupt-one" });
+        flip_bit(&run_dir.join("checkpoint.h5"), "grains/position");
+        if both {
+            flip_bit(&run_dir.join("checkpoint.h5.prev"), "grains/velocity");
+        }
+        let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+        assert_eq!(r.done, 1);
+        // This session's part of the run log.
+        let whole = std::fs::read_to_string(run_dir.join("log.txt")).unwrap();
+        let log = &whole[whole.rfind("(attempt").unwrap()..];
+        assert!(
+            log.contains("checkpoint.h5 refused") && log.contains("corrupt"),
+            "{log}"
+        );
+        if both {
+            assert!(log.contains("checkpoint.h5.prev refused"), "{log}");
+            assert!(log.contains("started from scratch"), "{log}");
+        } else {
+            assert!(
+                log.contains("resumed from") && log.contains("checkpoint.h5.prev"),
+                "{log}"
+            );
+            assert!(!log.contains("started from scratch"), "{log}");
+        }
+        assert_eq!(common::fingerprint(&run_dir.join("packing.h5")), expected);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    let _ = std::fs::remove_dir_all(&reference);
+}
+
+/// Case 3: after `rm runs/…/growth.h5` status said done, run and --retry skipped it, aggregate
+/// failed outright for a lost packing. A done run whose file is lost or corrupt is pending in
+/// `status` (corruption found by `--verify`), aggregate lists it as missing, and `run` does it
+/// again with the same result.
+#[test]
+fn a_lost_or_corrupt_result_is_detected_and_done_again() {
+    use rootdem::ensemble::exec::{folder_status, folder_status_checked};
+    use rootdem::ensemble::verify::Check;
+    let job = Job::parse(ONE_PACKING).unwrap();
+    let id = Plan::new(&job).unwrap().tasks[0].id.clone();
+    let out = tmpdir("lost");
+    run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    let file = out.join("runs").join(&id).join("packing.h5");
+    let expected = common::fingerprint(&file);
+    let status = |check| folder_status_checked(&out, None, check).unwrap()[0].clone();
+
+    std::fs::remove_file(&file).unwrap();
+    let s = folder_status(&out, None).unwrap()[0].clone();
+    assert_eq!(s.status, "pending", "{s:?}");
+    assert!(s.reason.contains("missing"), "{s:?}");
+    let (code, err) = rootdem(&["aggregate", out.to_str().unwrap()], &out);
+    assert_eq!(code, 0, "{err}");
+    let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    assert_eq!((r.done, r.redone.len()), (1, 1), "{r:?}");
+    assert_eq!(common::fingerprint(&file), expected);
+
+    flip_bit(&file, "grains/velocity");
+    assert_eq!(status(Check::Cheap).status, "done");
+    let s = status(Check::Full);
+    assert_eq!(s.status, "pending", "{s:?}");
+    assert!(s.reason.contains("corrupt"), "{s:?}");
+    let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    assert_eq!((r.done, r.redone.len()), (1, 1), "{r:?}");
+    assert_eq!(common::fingerprint(&file), expected);
+    assert_eq!(status(Check::Full).status, "done");
+    let _ = std::fs::remove_dir_all(&out);
+}

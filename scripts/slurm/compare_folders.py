@@ -8,7 +8,8 @@ Checks that both folders hold the same runs (runs/<id>/), each with the same res
 one deletes), and that every pair of result files is identical: the same groups and datasets, every
 dataset the same dtype, shape and bytes (NaN-safe: raw bytes are compared), every attribute of
 every object the same value and type. Excluded, because they hold wall-clock data: attributes
-named `wall_time_s` (in /results, /run, ...), the /checkpoint group, and in aggregate.h5 the
+named `wall_time_s` (in /results, /run, ...), the root attribute `checksum_fnv1a64` (a checksum
+of everything in the file, wall times included), the /checkpoint group, and in aggregate.h5 the
 `wall_time_s` columns. aggregate.h5 is compared as well when both folders have one.
 Every run must also be `done` in the folders' manifests (manifest*.json, merged: `done` wins).
 Exits 0 when all is equal, 1 with a list of the differences otherwise.
@@ -21,7 +22,7 @@ import sys
 import h5py
 import numpy as np
 
-SKIP_ATTRS = {"wall_time_s"}
+SKIP_ATTRS = {"wall_time_s", "checksum_fnv1a64"}
 SKIP_OBJECTS = {"checkpoint"}  # top-level groups
 SKIP_DATASETS = {"wall_time_s"}  # dataset basenames (aggregate tables)
 

@@ -43,6 +43,10 @@ pub struct StatusArgs {
     /// still have runs to do (failed and blocked runs do not count).
     #[arg(long)]
     pub pending_shards: Option<u32>,
+    /// Re-compute the checksum of every done run's result files (default: a cheap check of
+    /// their presence, size and recorded checksum).
+    #[arg(long)]
+    pub verify: bool,
 }
 
 fn load(job: Option<&Path>) -> Result<(Job, String)> {
@@ -148,7 +152,12 @@ pub fn status(a: StatusArgs) -> Result<()> {
     if let Some(0) = a.pending_shards {
         return Err(Error::input("--pending-shards", 0, "must be >= 1"));
     }
-    let rows = folder_status(&a.dir, a.pending_shards)?;
+    let check = if a.verify {
+        crate::ensemble::verify::Check::Full
+    } else {
+        crate::ensemble::verify::Check::Cheap
+    };
+    let rows = exec::folder_status_checked(&a.dir, a.pending_shards, check)?;
     if let Some(n) = a.pending_shards {
         let mut shards: Vec<u32> = rows
             .iter()
@@ -238,9 +247,9 @@ pub fn summary_csv(dir: &Path) -> Result<()> {
         if r.status == "done"
             && matches!(t.kind, TaskKind::Packing { .. })
             && let Some(out) = entries.get(&t.id).and_then(|e| e.outputs.first())
+            && let Ok(f) = crate::storage::soil_file::open_checked(&dir.join(out), &["packing"])
         {
-            let path = dir.join(out);
-            let f = crate::storage::soil_file::open_checked(&path, &["packing"])?;
+            // An unreadable packing is reported by `aggregate` and `status`; its cells stay empty.
             phi = crate::storage::soil_file::read_result_f64(&f, "packing_fraction")
                 .map(|x| x.to_string())
                 .unwrap_or_default();

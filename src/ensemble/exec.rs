@@ -15,6 +15,7 @@ use super::job::{Job, Physics};
 use super::manifest::{Entry, Manifest, Status, manifest_name, merged, now_unix_s};
 use super::plan::{Plan, Shard};
 use super::runner::{DepOutput, Event, Io, RunContext, Runners, TaskOutcome};
+use super::verify::{self, Check};
 use crate::error::{Error, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, HashMap};
@@ -65,6 +66,8 @@ pub struct RunReport {
     pub blocked: usize,
     pub interrupted: bool,
     pub rows: Vec<SummaryRow>,
+    /// Done runs whose results were lost or damaged, done again: (id, what was wrong).
+    pub redone: Vec<(String, String)>,
 }
 
 /// A held lock on the output folder (released on drop).
@@ -315,12 +318,28 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
     let mut state = vec![S::Skipped; n];
     let mut outputs: HashMap<usize, Vec<PathBuf>> = HashMap::new();
     let mut report = RunReport::default();
+    let entry_of = |i: usize| {
+        let id = &plan.tasks[i].id;
+        manifest.entries.get(id).or_else(|| known.get(id))
+    };
     for (i, t) in plan.tasks.iter().enumerate() {
-        let entry = manifest.entries.get(&t.id).or_else(|| known.get(&t.id));
+        let entry = entry_of(i);
         if let Some(e) = entry.filter(|e| e.status == Status::Done) {
-            state[i] = S::Done;
-            outputs.insert(i, e.outputs.iter().map(|p| out.join(p)).collect());
-            continue;
+            // A done run of this runner whose results are lost or damaged is done again: every
+            // byte of its files is verified (results are deterministic, so runs built on a
+            // redone one stay valid).
+            match selected
+                .contains(&i)
+                .then(|| verify::problem(out, e, Check::Full))
+                .flatten()
+            {
+                None => {
+                    state[i] = S::Done;
+                    outputs.insert(i, e.outputs.iter().map(|p| out.join(p)).collect());
+                    continue;
+                }
+                Some(p) => report.redone.push((t.id.clone(), p)),
+            }
         }
         if !selected.contains(&i) {
             continue;
@@ -376,6 +395,9 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
         report.skipped,
         todo_total
     ));
+    for (id, why) in &report.redone {
+        display.line(&format!("redo {id}: it was done, but {why}"));
+    }
     let mut active = 0usize;
     let mut started: HashMap<usize, Instant> = HashMap::new();
     let mut finished = 0u64;
@@ -438,6 +460,8 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
                         wall_time_s: 0.0,
                         attempts: 0,
                         outputs: vec![],
+                        output_bytes: vec![],
+                        output_checksums: vec![],
                         updated_unix_s: 0.0,
                     });
                 entry.status = Status::Running;
@@ -542,6 +566,10 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
                             .iter()
                             .map(|p| p.strip_prefix(out).unwrap_or(p).display().to_string())
                             .collect();
+                        let prints: Vec<(u64, u64)> =
+                            o.iter().map(|p| verify::fingerprint(p)).collect();
+                        entry.output_bytes = prints.iter().map(|p| p.0).collect();
+                        entry.output_checksums = prints.iter().map(|p| p.1).collect();
                         outputs.insert(index, o);
                         state[index] = S::Done;
                         report.done += 1;
@@ -639,8 +667,19 @@ pub struct StatusRow {
     pub shard_of: Option<u32>,
 }
 
-/// Status of every run of the folder's job (`job.toml` in the folder) from all its manifests.
+/// Status of every run of the folder's job (`job.toml` in the folder) from all its manifests,
+/// with the cheap check of done runs' result files.
 pub fn folder_status(dir: &Path, shards: Option<u32>) -> Result<Vec<StatusRow>> {
+    folder_status_checked(dir, shards, Check::Cheap)
+}
+
+/// As [`folder_status`], checking done runs' result files as thoroughly as `check` says: a run
+/// whose files are lost or damaged is pending again, with the reason.
+pub fn folder_status_checked(
+    dir: &Path,
+    shards: Option<u32>,
+    check: Check,
+) -> Result<Vec<StatusRow>> {
     let job_path = dir.join(JOB_COPY);
     if !job_path.exists() {
         return Err(Error::input(
@@ -661,6 +700,13 @@ pub fn folder_status(dir: &Path, shards: Option<u32>) -> Result<Vec<StatusRow>> 
             .map(|e| e.status.name().to_string())
             .unwrap_or_else(|| "pending".into());
         let mut reason = e.map(|e| e.reason.clone()).unwrap_or_default();
+        if let Some(why) = e
+            .filter(|e| e.status == Status::Done)
+            .and_then(|e| verify::problem(dir, e, check))
+        {
+            status = "pending".into();
+            reason = format!("was done, but {why}; the next run does it again");
+        }
         if status == "running" && !busy {
             status = "stale".into();
             reason =

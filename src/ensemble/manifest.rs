@@ -10,9 +10,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// State of a run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
+    #[default]
     Pending,
     Running,
     Interrupted,
@@ -33,7 +34,7 @@ impl Status {
 }
 
 /// One run's entry.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Entry {
     pub id: String,
     pub kind: String,
@@ -50,6 +51,12 @@ pub struct Entry {
     /// Result files, relative to the output folder.
     #[serde(default)]
     pub outputs: Vec<String>,
+    /// Size of each result file when it was written, bytes (empty in older manifests).
+    #[serde(default)]
+    pub output_bytes: Vec<u64>,
+    /// Content checksum of each result file when it was written (`storage::checksum`).
+    #[serde(default)]
+    pub output_checksums: Vec<u64>,
     /// Unix time of the last change, s.
     #[serde(default)]
     pub updated_unix_s: f64,

@@ -8,6 +8,7 @@
 //!   logs, dependency outputs, result files), the HDF5 I/O thread, the packing runner.
 //! - [`root_runners`]: the penetration and growth runners.
 //! - [`manifest`]: per-runner manifest files, the source of truth for what is done.
+//! - [`verify`]: checks of a done run's result files (lost, truncated, corrupt).
 //! - [`exec`]: the scheduler, folder lock, signals, status.
 //!
 //! Folder layout and checkpoint groups: data_schema.md, section "Ensemble output folders".
@@ -18,6 +19,7 @@ pub mod manifest;
 pub mod plan;
 pub mod root_runners;
 pub mod runner;
+pub mod verify;
 
 pub use exec::{RunOptions, RunReport, run};
 pub use job::Job;

@@ -429,6 +429,10 @@ pub fn validate_checkpoint(path: &Path, id: &str, hash: &str) -> Result<(hdf5::F
     if get_u("complete")? != 1 {
         return Err(Error::bad_file(&shown, "incomplete"));
     }
+    // open_checked verified the checksum if there is one; a checkpoint must have one.
+    if crate::storage::checksum::recorded(&f).is_none() {
+        return Err(Error::bad_file(&shown, "no checksum"));
+    }
     let fid = read_attr_str(&g, "task_id")?;
     if fid != id {
         return Err(Error::bad_file(

@@ -22,7 +22,8 @@ pub const TEMP_PREFIX: &str = ".rootdem-tmp.";
 static SEQUENCE: AtomicU64 = AtomicU64::new(0);
 static FAIL_FOR_TESTS: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
-/// Fault injection for tests: from now on, writes of files whose name is in `names` fail after
+/// Fault injection for tests: from now on, writes of files whose path ends with one of `names`
+/// (whole components: a file name, or a longer tail of the path) fail after
 /// their content was written to the temporary, as on a full disk (an empty list restores normal
 /// writing).
 #[doc(hidden)]
@@ -33,10 +34,9 @@ pub fn fail_writes_to(names: &[&str]) {
 }
 
 fn injected_failure(path: &Path) -> bool {
-    let name = path.file_name().map(|n| n.to_string_lossy().to_string());
     FAIL_FOR_TESTS
         .lock()
-        .map(|g| name.is_some_and(|n| g.contains(&n)))
+        .map(|g| g.iter().any(|tail| path.ends_with(tail)))
         .unwrap_or(false)
 }
 
@@ -191,7 +191,8 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
     write_bytes(path, text.as_bytes())
 }
 
-/// Writes an HDF5 file crash-safe: `fill` receives a fresh file at a temporary path.
+/// Writes an HDF5 file crash-safe: `fill` receives a fresh file at a temporary path; the file is
+/// sealed with its content checksum ([`super::checksum`]) before it is renamed into place.
 pub fn write_hdf5_atomically(
     path: &Path,
     fill: impl FnOnce(&hdf5::File) -> Result<()>,
@@ -208,6 +209,7 @@ pub fn write_hdf5_keeping(
     write_with(path, previous, |tmp| {
         let file = hdf5::File::create(tmp)?;
         fill(&file)?;
+        super::checksum::seal(&file)?;
         file.flush()?;
         file.close()?;
         Ok(())

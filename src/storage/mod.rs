@@ -1,6 +1,7 @@
 //! HDF5 files (layout in data_schema.md), crash-safe writing, and LAMMPS data import.
 
 pub mod atomic;
+pub mod checksum;
 pub mod h5util;
 pub mod lammps;
 pub mod outputs;

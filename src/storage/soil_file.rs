@@ -76,6 +76,11 @@ pub fn open_checked(path: &Path, kinds: &[&str]) -> Result<File> {
             format!("file_kind '{kind}', expected one of {kinds:?}"),
         ));
     }
+    // Every byte is verified before use; files without a checksum (hand-made, or from before
+    // checksums) are read as they are.
+    if super::checksum::recorded(&file).is_some() {
+        super::checksum::verify(&file, path)?;
+    }
     Ok(file)
 }
 
