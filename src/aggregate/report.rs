@@ -275,7 +275,7 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     for f in figs {
         let _ = writeln!(r, "![{f}](figures/{f}.png)  ([SVG](figures/{f}.svg))\n");
     }
-    r.push_str("Data: aggregate.h5 (layout in the program's data_schema.md; the discretisation error is in its /discretisation group); each growth run has a ParaView sidecar runs/<id>/growth.xmf.\n");
+    r.push_str("Data: aggregate.h5 (layout in the program's data_schema.md; the discretisation error is in its /discretisation group); each growth run has ParaView sidecars runs/<id>/growth.xmf (classic Xdmf reader) and growth.xdmf (Xdmf3 readers): grains and root at every frame.\n");
     r
 }
 

@@ -64,7 +64,7 @@ pub enum Command {
     /// accuracy-for-speed setting loosened; writes error and wall time (HDF5 + CSV).
     Study(study::StudyArgs),
     /// Collect the runs of an output folder (after all shards): summary.csv, aggregate.h5,
-    /// figures/, report.md, runs/<id>/growth.xmf.
+    /// figures/, report.md, runs/<id>/growth.xmf and growth.xdmf.
     Aggregate {
         /// Output folder of `rootdem run`.
         dir: PathBuf,

@@ -81,10 +81,12 @@ pub fn grow(a: GrowArgs) -> Result<()> {
         &run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall),
         &results,
     )?;
+    let xmf = crate::aggregate::xdmf::write_sidecar(&a.out)?;
     let s = results
         .iter()
         .find(|(k, _)| k == "shape_parameter_rad")
         .map(|(_, v)| v.clone());
+    println!("ParaView sidecar {}", xmf.display());
     println!(
         "growth {}: K_b = {:.3e} N m, β = {}, length {:.1} mm, tip depth {:.1} mm, S = {:?}, λ = {:.3e}, dt = {:.3e} s ({}), {} steps, {:.1} s wall",
         a.out.display(),

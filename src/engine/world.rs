@@ -293,6 +293,41 @@ impl Soil {
         e
     }
 
+    /// Per grain, Σ |f_c| over its grain-grain and grain-wall contacts, N, with f_c the spring
+    /// part of the contact force (k_n δ normal, k_t s tangential; the dashpots, which vanish at
+    /// rest, are left out). A picture of the force chains, for output only.
+    pub fn contact_force_sums(&self) -> Vec<f64> {
+        let g = &self.grains;
+        let (kn, kt) = (self.coeffs.kn, self.coeffs.kt);
+        let mut sum = vec![0.0; g.len()];
+        for k in 0..self.neighbors.len() {
+            let (i, j) = (
+                self.neighbors.first[k] as usize,
+                self.neighbors.second[k] as usize,
+            );
+            let dx = g.pos[j][0] - g.pos[i][0];
+            let dy = g.pos[j][1] - g.pos[i][1];
+            let overlap = g.radius[i] + g.radius[j] - (dx * dx + dy * dy).sqrt();
+            if overlap > 0.0 {
+                let f = (kn * overlap).hypot(kt * self.neighbors.shear[k]);
+                sum[i] += f;
+                sum[j] += f;
+            }
+        }
+        if let Some(w) = &self.walls {
+            for (k, plane) in w.planes().iter().enumerate() {
+                let Some(plane) = *plane else { continue };
+                for (i, s) in sum.iter_mut().enumerate() {
+                    let overlap = g.radius[i] - Walls::gap(k, plane, g.pos[i]);
+                    if overlap > 0.0 {
+                        *s += (kn * overlap).hypot(kt * self.wall_shear[i][k]);
+                    }
+                }
+            }
+        }
+        sum
+    }
+
     /// Gravitational potential energy relative to y = 0, J.
     pub fn potential_energy(&self) -> f64 {
         match self.gravity {

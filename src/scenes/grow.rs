@@ -31,6 +31,11 @@ pub struct GrowConfig {
     /// Growth between two recorded root frames, m; default 5 ℓ_r.
     #[serde(default)]
     pub record_every_m: Option<f64>,
+    /// Grain frames (positions, velocities, contact-force sums) are recorded with every
+    /// `grain_frame_every`-th root frame and with the last one; 0 records none. Default 1.
+    /// Each costs 40 N bytes (N grains) in the growth file and its checkpoints.
+    #[serde(default = "d_grain_frame_every", skip_serializing_if = "is_one")]
+    pub grain_frame_every: u64,
     /// Growth between two tip-force samples, m; default 0.1 ℓ_r.
     #[serde(default)]
     pub force_sample_m: Option<f64>,
@@ -55,6 +60,12 @@ pub struct GrowConfig {
 }
 fn d_lid() -> bool {
     true
+}
+fn d_grain_frame_every() -> u64 {
+    1
+}
+fn is_one(v: &u64) -> bool {
+    *v == 1
 }
 fn d_safety() -> f64 {
     DEFAULT_SAFETY
@@ -88,6 +99,29 @@ impl RootFrame {
             joint_kb: root.joint_kb.clone(),
             joint_alpha0: root.joint_alpha0.clone(),
         }
+    }
+}
+
+/// Grain frames: the soil at some of the root frames (N grains each, rows frame-major).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GrainFrames {
+    /// Index into the root frames of each grain frame (same time).
+    pub root_frame: Vec<u64>,
+    /// Grain centres, m: frame f is rows f N..(f + 1) N.
+    pub position: Vec<[f64; 2]>,
+    /// Grain velocities, m/s.
+    pub velocity: Vec<[f64; 2]>,
+    /// Σ |f_c| over each grain's grain and wall contacts (spring part), N.
+    pub contact_force_n: Vec<f64>,
+}
+
+impl GrainFrames {
+    /// Appends the soil's current state as the grain frame of root frame `root_frame`.
+    pub fn push(&mut self, soil: &Soil, root_frame: usize) {
+        self.root_frame.push(root_frame as u64);
+        self.position.extend_from_slice(&soil.grains.pos);
+        self.velocity.extend_from_slice(&soil.grains.vel);
+        self.contact_force_n.extend(soil.contact_force_sums());
     }
 }
 
@@ -171,6 +205,8 @@ pub struct Growth {
     pub target_depth_m: f64,
     pub max_length_m: f64,
     pub frames: Vec<RootFrame>,
+    /// The soil at (some of) the root frames, see `GrowConfig::grain_frame_every`.
+    pub grain_frames: GrainFrames,
     pub tip_forces: TipForces,
     /// Running sums of the current force sample: (axial, lateral, steps).
     pub accumulator: [f64; 3],
@@ -288,6 +324,7 @@ impl Growth {
             target_depth_m,
             max_length_m,
             frames: Vec::new(),
+            grain_frames: GrainFrames::default(),
             tip_forces: TipForces::default(),
             accumulator: [0.0; 3],
             energy: EnergyLog::default(),
@@ -302,7 +339,7 @@ impl Growth {
         let walls = g.root_walls();
         g.root
             .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0);
-        g.frames.push(RootFrame::of(&g.root, g.soil.time));
+        g.push_frame(false);
         g.energy_account[account::INITIAL] = g.total_energy();
         g.energy_account[account::GROWTH_POWER] = g.root.last_growth_power_w;
         g.record_energy();
@@ -415,6 +452,25 @@ impl Growth {
         e.balance_error_j.push(err);
     }
 
+    /// Records a root frame and, every `grain_frame_every`-th frame and at the `last`, the grains.
+    /// A frame at the time of the previous one (growth stopped on a recording step) is not
+    /// repeated, so frame times increase strictly.
+    fn push_frame(&mut self, last: bool) {
+        if self
+            .frames
+            .last()
+            .is_none_or(|f| f.time_s != self.soil.time)
+        {
+            self.frames.push(RootFrame::of(&self.root, self.soil.time));
+        }
+        let k = self.frames.len() - 1;
+        let every = self.config.grain_frame_every;
+        let due = every > 0 && (last || (k as u64).is_multiple_of(every));
+        if due && self.grain_frames.root_frame.last() != Some(&(k as u64)) {
+            self.grain_frames.push(&self.soil, k);
+        }
+    }
+
     fn record_every(&self) -> f64 {
         self.config
             .record_every_m
@@ -503,7 +559,7 @@ impl Growth {
         }
         let last_frame = self.frames.last().map(|f| f.grown_length_m).unwrap_or(0.0);
         if grown - last_frame >= self.record_every() {
-            self.frames.push(RootFrame::of(&self.root, self.soil.time));
+            self.push_frame(false);
         }
     }
 
@@ -561,7 +617,7 @@ impl Growth {
             if !reason.is_empty() {
                 self.done = true;
                 self.stop_reason = reason.into();
-                self.frames.push(RootFrame::of(&self.root, self.soil.time));
+                self.push_frame(true);
             }
             let last = self.energy.grown_length_m.last().copied().unwrap_or(0.0);
             if self.done || self.root.grown_length() - last >= self.force_sample() {

@@ -7,7 +7,9 @@ use super::soil_file::{Attrs, Value, read_soil, write_attrs, write_header, write
 use crate::error::{Error, Result};
 use crate::root::params::InertiaScaling;
 use crate::root::{Root, RootConfig};
-use crate::scenes::grow::{EnergyLog, GrowConfig, Growth, RootFrame, TipForces, account};
+use crate::scenes::grow::{
+    EnergyLog, GrainFrames, GrowConfig, Growth, RootFrame, TipForces, account,
+};
 use crate::scenes::penetrate::{Penetration, PenetrationRecord};
 use hdf5::{File, Group};
 use std::path::Path;
@@ -253,6 +255,8 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
         let el = root.create_group("elements")?;
         write_root_state(&el, &g.root)?;
         write_frames(&root.create_group("frames")?, &g.frames)?;
+        let grain_count = g.soil.grains.len();
+        write_grain_frames(f, &g.grain_frames, &g.frames, grain_count)?;
         let t = f.create_group("tip_force")?;
         let tf = &g.tip_forces;
         dataset_f64(&t, "time", &tf.time_s, "s", "end of each sample")?;
@@ -476,6 +480,76 @@ fn write_frames(g: &Group, frames: &[RootFrame]) -> Result<()> {
     Ok(())
 }
 
+/// `/grain_frames`: the soil at some root frames, T×N datasets (N constant, so XDMF readers
+/// take hyperslabs of them).
+fn write_grain_frames(f: &File, gf: &GrainFrames, frames: &[RootFrame], n: usize) -> Result<()> {
+    let g = f.create_group("grain_frames")?;
+    let t = gf.root_frame.len();
+    attr_u64(&g, "count", t as u64)?;
+    attr_u64(&g, "grain_count", n as u64)?;
+    let time: Vec<f64> = gf
+        .root_frame
+        .iter()
+        .map(|&k| frames[k as usize].time_s)
+        .collect();
+    let flat = |v: &[[f64; 2]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
+    dataset_f64(&g, "time", &time, "s", "time of each grain frame")?;
+    dataset(
+        &g,
+        "root_frame",
+        &[t],
+        &gf.root_frame,
+        "1",
+        "index of the /root/frames frame taken at the same time",
+    )?;
+    dataset(
+        &g,
+        "position",
+        &[t, n, 2],
+        &flat(&gf.position),
+        "m",
+        "grain centres",
+    )?;
+    dataset(
+        &g,
+        "velocity",
+        &[t, n, 2],
+        &flat(&gf.velocity),
+        "m/s",
+        "grain centre velocities",
+    )?;
+    dataset(
+        &g,
+        "contact_force",
+        &[t, n],
+        &gf.contact_force_n,
+        "N",
+        "sum over each grain's grain-grain and grain-wall contacts of |f_c|, spring part (k_n δ, k_t s)",
+    )
+}
+
+/// Reads `/grain_frames` (absent in files from before grain frames: none).
+fn read_grain_frames(f: &File, n: usize, root_frames: usize) -> Result<GrainFrames> {
+    let Ok(g) = f.group("grain_frames") else {
+        return Ok(GrainFrames::default());
+    };
+    let t = read_attr_u64(&g, "count")? as usize;
+    let root_frame: Vec<u64> = read_flat(&g, "root_frame", &[t])?;
+    if root_frame.iter().any(|&k| k as usize >= root_frames) {
+        return Err(Error::Other(
+            "grain_frames/root_frame names a root frame that does not exist".into(),
+        ));
+    }
+    let pairs =
+        |v: Vec<f64>| -> Vec<[f64; 2]> { v.chunks_exact(2).map(|c| [c[0], c[1]]).collect() };
+    Ok(GrainFrames {
+        root_frame,
+        position: pairs(read_flat(&g, "position", &[t, n, 2])?),
+        velocity: pairs(read_flat(&g, "velocity", &[t, n, 2])?),
+        contact_force_n: read_flat(&g, "contact_force", &[t, n])?,
+    })
+}
+
 fn read_frames(g: &Group) -> Result<Vec<RootFrame>> {
     let t: Vec<f64> = read_flat(g, "time", &[usize::MAX])?;
     let gl = read_f64(g, "grown_length", t.len())?;
@@ -525,6 +599,7 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
             lambda,
         )?;
         let frames = read_frames(&root_g.group("frames")?)?;
+        let grain_frames = read_grain_frames(f, soil.grains.len(), frames.len())?;
         let t = f.group("tip_force")?;
         let time_s: Vec<f64> = read_flat(&t, "time", &[usize::MAX])?;
         let n = time_s.len();
@@ -550,6 +625,7 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
             target_depth_m: read_attr_f64(&r, "target_depth_m")?,
             max_length_m: read_attr_f64(&r, "max_length_m")?,
             frames,
+            grain_frames,
             tip_forces,
             accumulator: [acc[0], acc[1], acc[2]],
             stiffest_mode: read_attr_str(&r, "stiffest_mode")?,
