@@ -1,21 +1,16 @@
-//! A storage failure (here: the checkpoint's temporary file cannot be created, as on a full or
-//! read-only disk) stops the runner cleanly with a storage error; the run is left resumable, no
+//! A storage failure (here: every checkpoint write fails, as on a full or read-only disk) stops the runner cleanly with a storage error; the run is left resumable, no
 //! partial file is left under a final name, and the next run finishes it with the same result.
 
+mod common;
+
+use common::tmpdir;
 use rootdem::Error;
 use rootdem::ensemble::exec::{RunOptions, run};
 use rootdem::ensemble::manifest::{Status, merged};
 use rootdem::ensemble::{Job, Plan, Runners};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const JOB: &str = "[ensemble]\nseeds = [3]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rootdem-storage-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn opts(out: &Path, interval: Option<f64>) -> RunOptions {
     RunOptions {
@@ -43,9 +38,8 @@ fn a_failed_checkpoint_write_stops_cleanly_and_the_run_resumes() {
     let out = tmpdir("blocked");
     let run_dir = out.join("runs").join(&id);
     std::fs::create_dir_all(&run_dir).unwrap();
-    // A directory where the checkpoint's temporary file must go: creating it fails.
-    let blocker = run_dir.join(format!("checkpoint.h5.tmp{}", std::process::id()));
-    std::fs::create_dir_all(&blocker).unwrap();
+    // Every checkpoint write fails, as on a full disk.
+    rootdem::storage::atomic::fail_writes_to(&["checkpoint.h5"]);
     let err = run(&job, JOB, &Runners::builtin(), &opts(&out, Some(0.0))).unwrap_err();
     assert!(matches!(err, Error::Storage { .. }), "{err}");
     let m = merged(&out).unwrap();
@@ -55,7 +49,17 @@ fn a_failed_checkpoint_write_stops_cleanly_and_the_run_resumes() {
     assert!(!run_dir.join("checkpoint.h5").exists());
     assert!(!run_dir.join("packing.h5").exists());
 
-    std::fs::remove_dir_all(&blocker).unwrap();
+    let names: Vec<String> = std::fs::read_dir(&run_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    assert!(
+        names
+            .iter()
+            .all(|n| !rootdem::storage::atomic::is_temporary(n)),
+        "{names:?}"
+    );
+    rootdem::storage::atomic::fail_writes_to(&[]);
     let r = run(&job, JOB, &Runners::builtin(), &opts(&out, None)).unwrap();
     assert_eq!(r.done, 1);
     assert_eq!(

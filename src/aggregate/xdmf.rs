@@ -297,7 +297,7 @@ pub fn write_sidecar(h5: &Path) -> Result<std::path::PathBuf> {
         .unwrap_or_default();
     for (d, ext) in [(Dialect::Xdmf2, "xmf"), (Dialect::Xdmf3, "xdmf")] {
         let text = growth_xdmf_text(h5, &name, d)?;
-        crate::ensemble::manifest::write_text_atomically(&h5.with_extension(ext), &text)?;
+        crate::storage::atomic::write_text(&h5.with_extension(ext), &text)?;
     }
     Ok(h5.with_extension("xmf"))
 }
