@@ -211,8 +211,9 @@ fn partial_folder_aggregates_and_reports_missing() {
     // Per run: θ and S of the in-soil line, recomputed independently.
     let ids = strings(&f, "runs/id");
     assert_eq!(ids.len(), lines.len());
-    let off: Vec<u64> = f.dataset("runs/theta_offset").unwrap().read_raw().unwrap();
-    let theta = f64s(&f, "runs/theta_rad");
+    let theta_run: Vec<u64> = f.dataset("theta/run").unwrap().read_raw().unwrap();
+    let theta_all = f64s(&f, "theta/theta_rad");
+    assert_eq!(strings(&f, "theta/id").len(), theta_all.len());
     let s_run = f64s(&f, "runs/shape_parameter_rad");
     let emerged: Vec<u64> = f.dataset("runs/emerged").unwrap().read_raw().unwrap();
     let mut expected_theta: BTreeMap<String, Vec<f64>> = BTreeMap::new();
@@ -230,7 +231,10 @@ fn partial_folder_aggregates_and_reports_missing() {
             grown.push([a[0] + t * (b[0] - a[0]), SURFACE]);
         }
         let th = redirection_angles(&grown, D);
-        let got = &theta[off[k] as usize..off[k + 1] as usize];
+        let got: Vec<f64> = (theta_run.iter().zip(&theta_all))
+            .filter(|(r, _)| **r == k as u64)
+            .map(|(_, t)| *t)
+            .collect();
         assert_eq!(got.len(), th.len(), "{id}");
         for (a, b) in got.iter().zip(&th) {
             assert!((a - b).abs() < 1e-12, "{id}");
@@ -373,6 +377,24 @@ fn partial_folder_aggregates_and_reports_missing() {
     assert_eq!(hm.len(), 2);
     for (m, e) in hm.iter().zip(&hdisc) {
         assert!((e - 0.1 * m).abs() < 1e-12);
+    }
+    // Every group is a table: 1-D columns of one length (pandas.DataFrame({k: g[k][:] for k in g})),
+    // each with one unit.
+    for name in f.member_names().unwrap() {
+        let g = f.group(&name).unwrap();
+        let mut lens = std::collections::BTreeSet::new();
+        for col in g.member_names().unwrap() {
+            let ds = g.dataset(&col).unwrap();
+            assert_eq!(ds.ndim(), 1, "/{name}/{col} is not 1-D");
+            lens.insert(ds.shape()[0]);
+            let units: hdf5::types::VarLenUnicode =
+                ds.attr("units").unwrap().read_scalar().unwrap();
+            assert!(
+                !units.as_str().contains(',') && units.as_str() != "x",
+                "/{name}/{col} units {units}"
+            );
+        }
+        assert!(lens.len() <= 1, "/{name} has columns of lengths {lens:?}");
     }
     drop(f);
 

@@ -292,27 +292,7 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             "s",
             "run time (manifest)",
         )?;
-        let mut off = vec![0u64];
-        let mut all = Vec::new();
-        for x in g {
-            all.extend_from_slice(&x.theta_rad);
-            off.push(all.len() as u64);
-        }
-        dataset(
-            &r,
-            "theta_offset",
-            &[off.len()],
-            &off,
-            "1",
-            "run k's θ_i are theta_rad[theta_offset[k]:theta_offset[k+1]]",
-        )?;
-        col(
-            &r,
-            "theta_rad",
-            all,
-            "rad",
-            "re-direction angles θ_i of all runs, concatenated (ragged)",
-        )?;
+        write_theta(&f.create_group("theta")?, g)?;
 
         let k = f.create_group("cells")?;
         let cs = &s.cells;
@@ -447,36 +427,12 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
         )?;
         col(
             &k,
-            "hist_edges_rad",
-            s.hist_edges_rad.clone(),
+            "shape_parameter_statistical_half_width_rad",
+            cs.iter().map(|k| 0.5 * (k.s_hi_rad - k.s_lo_rad)).collect(),
             "rad",
-            "P(θ) bin edges over [−π, π]",
+            "half-width of the bootstrap interval of S (to compare with /discretisation s_discretisation_error_rad)",
         )?;
-        let nb = THETA_BINS;
-        let counts: Vec<u64> = cs
-            .iter()
-            .flat_map(|x| x.hist_counts.iter().copied())
-            .collect();
-        dataset(
-            &k,
-            "hist_counts",
-            &[cs.len(), nb],
-            &counts,
-            "1",
-            "pooled θ counts per bin (row = cell)",
-        )?;
-        let dens: Vec<f64> = cs
-            .iter()
-            .flat_map(|x| x.hist_density.iter().copied())
-            .collect();
-        dataset(
-            &k,
-            "hist_density",
-            &[cs.len(), nb],
-            &dens,
-            "1/rad",
-            "P(θ): counts / (N_inside · bin width); NaN rows for empty cells",
-        )?;
+        write_p_theta(&f.create_group("p_theta")?, s)?;
         ucol(
             &k,
             "hist_outside",
@@ -539,12 +495,23 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             cv.iter().map(|x| x.gamma_points as u64).collect(),
             "points in the γ fit",
         )?;
+        // x is K_b (N m/rad) on a protocol's curve and K_b/(H⟨d⟩) (1) on a collapsed one: each
+        // quantity of x gets both columns, so every column has one unit (NaN where it does not apply).
+        let raw = |x: &Curve, v: f64| if x.protocol == COLLAPSED { f64::NAN } else { v };
+        let norm = |x: &Curve, v: f64| v / x.h_d;
         col(
             &v,
-            "gamma_x_max",
-            cv.iter().map(|x| x.gamma_x_max).collect(),
-            "x",
-            "γ fit uses x <= this",
+            "gamma_kb_max_n_m",
+            cv.iter().map(|x| raw(x, x.gamma_x_max)).collect(),
+            "N m/rad",
+            "the γ fit uses K_b <= this (NaN on collapsed rows)",
+        )?;
+        col(
+            &v,
+            "gamma_x_max_over_h_d",
+            cv.iter().map(|x| norm(x, x.gamma_x_max)).collect(),
+            "1",
+            "the γ fit uses K_b/(H⟨d⟩) <= this",
         )?;
         strings(
             &v,
@@ -554,42 +521,40 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
                 .collect::<Vec<_>>(),
             "how the fit range was chosen",
         )?;
-        col(
-            &v,
-            "kb_star",
-            cv.iter()
-                .map(|x| opt(x.two_regime.map(|t| t.x_break)))
-                .collect(),
-            "x",
-            "break of the two-regime fit (N m/rad, or 1 for collapsed)",
-        )?;
-        col(
-            &v,
-            "kb_star_lo",
-            cv.iter()
-                .map(|x| opt(x.two_regime.map(|t| t.x_break_lo)))
-                .collect(),
-            "x",
-            "profile interval lower bound",
-        )?;
-        col(
-            &v,
-            "kb_star_hi",
-            cv.iter()
-                .map(|x| opt(x.two_regime.map(|t| t.x_break_hi)))
-                .collect(),
-            "x",
-            "profile interval upper bound",
-        )?;
-        col(
-            &v,
-            "kb_star_over_h_d",
-            cv.iter()
-                .map(|x| opt(x.two_regime.map(|t| t.x_break / x.h_d)))
-                .collect(),
-            "1",
-            "K_b*/(H⟨d⟩) (paper: ≈ 1)",
-        )?;
+        type Pick = fn(&crate::analysis::fit::TwoRegimeFit) -> f64;
+        let picks: [(&str, Pick, &str); 3] = [
+            ("", |t| t.x_break, "break of the two-regime fit"),
+            (
+                "_lo",
+                |t| t.x_break_lo,
+                "profile interval lower bound of the break",
+            ),
+            (
+                "_hi",
+                |t| t.x_break_hi,
+                "profile interval upper bound of the break",
+            ),
+        ];
+        for (suffix, pick, what) in picks {
+            col(
+                &v,
+                &format!("kb_star{suffix}_n_m"),
+                cv.iter()
+                    .map(|x| raw(x, opt(x.two_regime.map(|t| pick(&t)))))
+                    .collect(),
+                "N m/rad",
+                &format!("K_b*: {what} (NaN on collapsed rows)"),
+            )?;
+            col(
+                &v,
+                &format!("kb_star_over_h_d{suffix}"),
+                cv.iter()
+                    .map(|x| norm(x, opt(x.two_regime.map(|t| pick(&t)))))
+                    .collect(),
+                "1",
+                &format!("K_b*/(H⟨d⟩): {what} (paper: ≈ 1)"),
+            )?;
+        }
 
         let o = f.create_group("collapse")?;
         let co = &s.collapses;
@@ -690,16 +655,114 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             "N",
             "h_relative_discretisation_error × mean H (NaN without a study)",
         )?;
-        col(
-            &d,
-            "cell_s_statistical_half_width_rad",
-            s.cells
-                .iter()
-                .map(|k| 0.5 * (k.s_hi_rad - k.s_lo_rad))
-                .collect(),
-            "rad",
-            "per cell (rows of /cells): half-width of the bootstrap interval of S",
-        )?;
         Ok(())
     })
+}
+
+/// `/theta`: one row per θ_i of every run (long format), `run` = row of /runs.
+fn write_theta(t: &Group, runs: &[GrowthRun]) -> Result<()> {
+    let rows = || {
+        runs.iter()
+            .enumerate()
+            .flat_map(|(k, x)| x.theta_rad.iter().map(move |th| (k, x, th)))
+    };
+    ucol(
+        t,
+        "run",
+        rows().map(|(k, _, _)| k as u64).collect(),
+        "row of /runs",
+    )?;
+    strings(
+        t,
+        "id",
+        &rows().map(|(_, x, _)| x.id.clone()).collect::<Vec<_>>(),
+        "run id",
+    )?;
+    ucol(
+        t,
+        "index",
+        runs.iter()
+            .flat_map(|x| 0..x.theta_rad.len() as u64)
+            .collect(),
+        "i of θ_i along the run's centre line (from the top)",
+    )?;
+    col(
+        t,
+        "theta_rad",
+        rows().map(|(_, _, th)| *th).collect(),
+        "rad",
+        "re-direction angle θ_i",
+    )
+}
+
+/// `/p_theta`: P(θ) of every cell, one row per (cell, bin) (long format), `cell` = row of /cells.
+fn write_p_theta(p: &Group, s: &Summary) -> Result<()> {
+    let e = &s.hist_edges_rad;
+    let rows = || {
+        s.cells
+            .iter()
+            .enumerate()
+            .flat_map(|(k, c)| (0..THETA_BINS).map(move |b| (k, c, b)))
+    };
+    ucol(
+        p,
+        "cell",
+        rows().map(|(k, _, _)| k as u64).collect(),
+        "row of /cells",
+    )?;
+    col(
+        p,
+        "beta",
+        rows().map(|(_, c, _)| c.beta).collect(),
+        "1",
+        "β",
+    )?;
+    strings(
+        p,
+        "protocol",
+        &rows()
+            .map(|(_, c, _)| c.protocol.clone())
+            .collect::<Vec<_>>(),
+        "protocol",
+    )?;
+    col(
+        p,
+        "kb_n_m",
+        rows().map(|(_, c, _)| c.kb_n_m).collect(),
+        "N m/rad",
+        "K_b",
+    )?;
+    ucol(
+        p,
+        "bin",
+        rows().map(|(_, _, b)| b as u64).collect(),
+        "bin index",
+    )?;
+    col(
+        p,
+        "theta_lo_rad",
+        rows().map(|(_, _, b)| e[b]).collect(),
+        "rad",
+        "bin lower edge (bins over [−π, π])",
+    )?;
+    col(
+        p,
+        "theta_hi_rad",
+        rows().map(|(_, _, b)| e[b + 1]).collect(),
+        "rad",
+        "bin upper edge",
+    )?;
+    ucol(
+        p,
+        "count",
+        rows().map(|(_, c, b)| c.hist_counts[b]).collect(),
+        "pooled θ count in the bin",
+    )?;
+    col(
+        p,
+        "density",
+        rows().map(|(_, c, b)| c.hist_density[b]).collect(),
+        "1/rad",
+        "P(θ): count / (N_inside · bin width); NaN for an empty cell",
+    )
 }
