@@ -1,39 +1,43 @@
 #!/usr/bin/env python3
-"""Redraw the root trajectory (paper figure 2 style) of one rootdem growth file with h5py and
-matplotlib only: positions in units of the mean grain diameter <d>, relative to the soil surface.
+"""Redraw the root trajectory (paper figure 2 style) of one rootdem growth file with the
+rootdem_reader package (python/; `pip install ./python`, or used from the source tree) and
+matplotlib: positions in units of the mean grain diameter <d>, relative to the soil surface.
 
 usage: plot_run.py RUN/growth.h5 OUT.png
 """
+import os
 import sys
 
-import h5py
+try:
+    import rootdem_reader as rr
+except ImportError:  # not installed: the copy in this source tree
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+    import rootdem_reader as rr
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 path, out = sys.argv[1], sys.argv[2]
-with h5py.File(path, "r") as f:
-    assert f.attrs["file_kind"] == "growth", "not a growth file"
-    el = f["root/elements"]
-    base, end = el["base"][:], el["end"][:]
-    d = float(f["run"].attrs["mean_diameter_m"])
-    surface = float(f["run"].attrs["surface_y_m"])
-    kb = float(f["root"].attrs["kb_n_m"])
-    stop = f["run"].attrs["stop_reason"]
-    pos, rad = f["grains/position"][:], f["grains/radius"][:]
+run = rr.open_run(path)
+assert run.kind == "growth", "not a growth file"
+info = run.group_attrs("run")
+d, surface = float(info["mean_diameter_m"]), float(info["surface_y_m"])
+kb = float(run.group_attrs("root")["kb_n_m"])
+stop = info["stop_reason"]
+grains = run.grains()
 # Centre line without the fixed first element: bases of elements 1..n, then the tip.
-x = list(base[1:, 0]) + [end[-1, 0]]
-y = list(base[1:, 1]) + [end[-1, 1]]
-x0 = x[0]
+line = run.centre_line()
+x0 = line[0, 0]
 fig, ax = plt.subplots(figsize=(5, 6))
-for (px, py), r in zip(pos, rad):
+for px, py, r in zip(grains["x"], grains["y"], grains["radius"]):
     ax.add_patch(plt.Circle(((px - x0) / d, (py - surface) / d), r / d, color="0.85"))
-ax.plot([(v - x0) / d for v in x], [(v - surface) / d for v in y], "C3-", lw=2)
+ax.plot((line[:, 0] - x0) / d, (line[:, 1] - surface) / d, "C3-", lw=2)
 ax.set_aspect("equal")
 ax.autoscale_view()
 ax.set_xlabel("x / <d> (from the root's start)")
 ax.set_ylabel("(y - y_surface) / <d>")
 ax.set_title(f"K_b = {kb:.3g} N m/rad ({stop})")
 fig.savefig(out, dpi=100)
-print(f"{len(x)} centre-line points, {len(rad)} grains, stop_reason {stop}")
+print(f"{len(line)} centre-line points, {grains.rows} grains, stop_reason {stop}")
