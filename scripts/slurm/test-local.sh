@@ -15,17 +15,22 @@
 #      read or written, so a system Slurm or munge on the same host is not disturbed (clients use
 #      SLURM_CONF).
 #   2. a small job (2 seeds x 2 protocols x 150 grains, 16 runs, ~10 s on 2 cores), checked with
-#      `rootdem check`, is run through scripts/slurm/submit.sh as an array of N=3 shards with a
-#      0.5 s checkpoint interval (CHECKPOINT_INTERVAL_S, passed on by array.sbatch);
+#      `rootdem check`, is submitted by scripts/slurm/submit.sh --wait as N=3 shards with a site
+#      profile (partition, time, memory, CPUs), --throttle 2, a --module (a stand-in `module`
+#      shell function that logs its arguments), a 0.5 s checkpoint interval, on a cluster with
+#      MaxArraySize=2: so two arrays (shards 0-1, and shard 2 at offset 2), then the aggregation
+#      job with an afterany dependency on both;
 #   3. the first array task seen with a run in progress (its log says `start ID` and
 #      runs/ID/checkpoint.h5 exists) is sent `scancel --batch --signal=USR1` (what the time-limit
-#      warning does: array.sbatch forwards it, rootdem checkpoints and exits 130). The test checks
-#      the task ended FAILED with exit code 130, its log says rootdem was stopped by a signal, and
-#      `rootdem status` listed interrupted runs with checkpoints; CANCEL=term sends a plain
-#      `scancel` (SIGTERM to every process of the task) instead;
-#   4. submit.sh resubmits what `rootdem status --pending-shards 3` reports (the test checks that
-#      round 2 was exactly the cancelled shard and that the interrupted runs' log.txt say
-#      "resumed from ... (checkpoint K)"), then runs the aggregation step as a Slurm job;
+#      warning does: array.sbatch forwards it, rootdem checkpoints and exits 130, and the task
+#      requeues itself with `scontrol requeue`). The test checks the task's log says it
+#      checkpointed and requeued, the task ends COMPLETED with Restarts=1, and the interrupted
+#      runs' log.txt say "resumed from ... (checkpoint K)" at a step inside the run.
+#      CANCEL=term sends a plain `scancel` (SIGTERM) instead: the task checkpoints, ends
+#      CANCELLED without requeue, the aggregation job refuses (shard unfinished), and a second
+#      submit.sh --wait submits exactly that shard and aggregates;
+#   4. submit.sh itself returns once the aggregation job has ended (--wait; without it, it returns
+#      at once: nothing stays on the login node); the aggregation wrote aggregate.h5;
 #   5. the same job runs locally in one process (default checkpoint interval, all cores) into
 #      another folder, and scripts/slurm/compare_folders.py compares the two folders bitwise:
 #      every run's result file (all datasets and attributes; attributes wall_time_s and the
@@ -181,6 +186,7 @@ SelectTypeParameters=CR_Core
 SchedulerType=sched/backfill
 MpiDefault=none
 ReturnToService=2
+MaxArraySize=2
 KillWait=30
 MinJobAge=600
 NodeName=$NODE NodeAddr=127.0.0.1 $HW State=UNKNOWN
@@ -233,7 +239,23 @@ say "$(head -n 1 "$WORK/check.txt")"
 # --- Slurm run: submit.sh in the background ------------------------------------------------------
 OUT=$WORK/slurm-out
 cd "$WORK"
-ROOTDEM=$ROOTDEM CHECKPOINT_INTERVAL_S=0.5 "$HERE/submit.sh" "$JOB" "$OUT" "$N" 3 > "$WORK/submit.log" 2>&1 &
+cat > "$WORK/site.profile" << 'PROFILE'
+# a site profile as a cluster's users would keep it
+PARTITION=test
+TIME=00:20:00
+MEM=200M
+CPUS=2
+MAX_REQUEUES=3
+PROFILE
+# A stand-in for the site's `module` command (exported to the tasks through --export=ALL).
+module() { echo "module $* (task ${SLURM_ARRAY_JOB_ID:-?}_${SLURM_ARRAY_TASK_ID:-?})" >> "$WORK/modules.log"; }
+export -f module
+export WORK
+submit() {
+  ROOTDEM=$ROOTDEM "$HERE/submit.sh" --wait --profile "$WORK/site.profile" --throttle 2 \
+    --module fake-hdf5/1.14 --checkpoint-interval-s 0.5 "$JOB" "$OUT" "$N"
+}
+submit > "$WORK/submit.log" 2>&1 &
 SUBMIT_PID=$!
 
 # Watch for the first array task with a run in progress, then cancel it.
@@ -267,35 +289,33 @@ fi
 say "cancelled array task $VICTIM ($CANCEL) while these runs had checkpoints and were not done:$VICTIM_RUNS"
 VICTIM_SHARD=${VICTIM##*_}
 
-# The cancelled task must end with rootdem's exit code 130, after checkpointing.
+# The task's rootdem checkpoints and stops with 130. Keep the checkpoints as they were then
+# (physical time and step), to compare with the finished runs.
+LOG=$OUT/slurm-$VICTIM.out
 for _ in $(seq 1 $((TIMEOUT_S * 4))); do
-  info=$(scontrol -o show job "$VICTIM" 2> /dev/null || true)
-  jstate=$(sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' <<< "$info")
-  case "$jstate" in RUNNING | COMPLETING | PENDING | "") sleep 0.25 ;; *) break ;; esac
+  grep -q "rootdem exited with" "$LOG" 2> /dev/null && break
+  sleep 0.25
 done
-exitcode=$(sed -n 's/.* ExitCode=\([0-9:]*\).*/\1/p' <<< "$info")
-STATUS_AFTER=$("$ROOTDEM" status "$OUT")
-echo "$STATUS_AFTER" > "$WORK/status-after-cancel.txt"
-say "task $VICTIM ended: JobState=$jstate ExitCode=$exitcode"
-want_state=FAILED
-[ "$CANCEL" = term ] && want_state=CANCELLED
-[ "$jstate" = "$want_state" ] || fail "cancelled task $VICTIM ended $jstate (ExitCode $exitcode), expected $want_state: it was not stopped mid-run"
-[ "$CANCEL" = term ] || [ "$exitcode" = 130:0 ] || fail "cancelled task $VICTIM exit code $exitcode, expected 130:0"
-grep -q "stopped by a signal" "$OUT/slurm-$VICTIM.out" ||
-  fail "the log of $VICTIM does not say rootdem was stopped by a signal: $(tail -n 5 "$OUT/slurm-$VICTIM.out")"
-INTERRUPTED=$(awk '$3 == "interrupted" {print $1}' <<< "$STATUS_AFTER" | tr '\n' ' ')
-[ -n "$INTERRUPTED" ] || fail "rootdem status lists no interrupted run after cancelling $VICTIM:
-$STATUS_AFTER"
-for id in $INTERRUPTED; do
-  [ -f "$OUT/runs/$id/checkpoint.h5" ] || fail "interrupted run $id has no checkpoint"
+grep -q "rootdem exited with 130" "$LOG" || fail "rootdem in $VICTIM did not stop with 130: $(tail -n 5 "$LOG")"
+grep -q "stopped by a signal" "$LOG" || fail "the log of $VICTIM does not say rootdem was stopped by a signal: $(tail -n 5 "$LOG")"
+INTERRUPTED=""
+for id in $VICTIM_RUNS; do
+  if [ -f "$OUT/runs/$id/checkpoint.h5" ]; then
+    cp "$OUT/runs/$id/checkpoint.h5" "$WORK/interrupted-$id.h5" && INTERRUPTED="$INTERRUPTED $id"
+  fi
 done
-say "interrupted runs with checkpoints: $INTERRUPTED; $(tail -n 1 <<< "$STATUS_AFTER")"
-# Keep the checkpoints as they were (physical time and step), to compare with the finished runs.
-for id in $INTERRUPTED; do cp "$OUT/runs/$id/checkpoint.h5" "$WORK/interrupted-$id.h5"; done
-say "tail of $VICTIM's log:"
-tail -n 4 "$OUT/slurm-$VICTIM.out" | sed 's/^/    /'
+[ -n "$INTERRUPTED" ] || fail "no checkpoint left by the runs of $VICTIM:$VICTIM_RUNS"
+say "rootdem in $VICTIM stopped with 130 and left checkpoints of:$INTERRUPTED"
+if [ "$CANCEL" = usr1 ]; then
+  for _ in $(seq 1 $((TIMEOUT_S * 4))); do
+    grep -q "requeueing job" "$LOG" && break
+    sleep 0.25
+  done
+  grep -q "requeueing job" "$LOG" || fail "$VICTIM did not requeue itself: $(tail -n 5 "$LOG")"
+  say "$(grep -m1 'requeueing job' "$LOG")"
+fi
 
-# Resubmission and aggregation (submit.sh does both).
+# submit.sh --wait returns when the aggregation job has ended.
 for _ in $(seq 1 $((TIMEOUT_S * 4))); do
   kill -0 "$SUBMIT_PID" 2> /dev/null || break
   sleep 0.25
@@ -305,15 +325,35 @@ submit_rc=0
 wait "$SUBMIT_PID" || submit_rc=$?
 SUBMIT_PID=""
 sed 's/^/    submit.sh: /' "$WORK/submit.log"
-[ "$submit_rc" = 0 ] || fail "submit.sh exited with $submit_rc"
-grep -qx "round 2: shards $VICTIM_SHARD" "$WORK/submit.log" ||
-  fail "round 2 did not resubmit exactly the cancelled shard $VICTIM_SHARD"
-grep -q "^round 3" "$WORK/submit.log" && fail "submit.sh needed a third round"
+[ "$(grep -c '^submitted array job' "$WORK/submit.log")" = 2 ] ||
+  fail "3 shards with MaxArraySize=2 must be submitted as 2 arrays"
+{ grep -q "shards 0-1%2 (offset 0)" "$WORK/submit.log" && grep -q "shards 0%2 (offset 2)" "$WORK/submit.log"; } ||
+  fail "the arrays are not shards 0-1 and 2 (offset 2) throttled %2"
+[ "$(grep -c '^module load fake-hdf5/1.14' "$WORK/modules.log" 2> /dev/null)" -ge 3 ] ||
+  fail "module load did not run in every task: $(cat "$WORK/modules.log" 2> /dev/null)"
+info=$(scontrol -o show job "$VICTIM" 2> /dev/null || true)
+jstate=$(sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' <<< "$info")
+restarts=$(sed -n 's/.* Restarts=\([0-9]*\).*/\1/p' <<< "$info")
+say "task $VICTIM: JobState=$jstate Restarts=$restarts"
+if [ "$CANCEL" = usr1 ]; then
+  [ "$submit_rc" = 0 ] || fail "submit.sh --wait exited with $submit_rc (aggregation job failed?)"
+  { [ "$jstate" = COMPLETED ] && [ "$restarts" = 1 ]; } ||
+    fail "the self-requeued task $VICTIM ended $jstate with Restarts=$restarts, expected COMPLETED after 1 restart"
+  [ "$(grep -c '^array.sbatch: job' "$LOG")" = 2 ] || fail "$VICTIM's log does not show two starts (append mode)"
+else
+  [ "$jstate" = CANCELLED ] || fail "task $VICTIM ended $jstate after scancel, expected CANCELLED"
+  grep -q "not aggregating" "$OUT"/aggregate-*.out || fail "the aggregation job did not refuse while shard $VICTIM_SHARD was unfinished"
+  say "second submit.sh (carries on with the unfinished shard)"
+  submit > "$WORK/submit2.log" 2>&1 || fail "second submit.sh failed: $(cat "$WORK/submit2.log")"
+  sed 's/^/    submit.sh (2): /' "$WORK/submit2.log"
+  [ "$(grep -c '^submitted array job' "$WORK/submit2.log")" = 1 ] ||
+    fail "the second submit.sh should submit one array (the cancelled shard)"
+fi
 for id in $INTERRUPTED; do
   grep -q "resumed from .*(checkpoint [0-9]*)" "$OUT/runs/$id/log.txt" ||
     fail "run $id was interrupted but its log.txt does not show a resume from its checkpoint"
 done
-say "resubmission resumed from checkpoints: $(for id in $INTERRUPTED; do grep -o 'resumed from .*' "$OUT/runs/$id/log.txt" | sed "s|$OUT/||" | tail -n 1; done | tr '\n' ';')"
+say "resumed from checkpoints: $(for id in $INTERRUPTED; do grep -o 'resumed from .*' "$OUT/runs/$id/log.txt" | sed "s|$OUT/||" | tail -n 1; done | tr '\n' ';')"
 [ -f "$OUT/aggregate.h5" ] || fail "the aggregation step wrote no aggregate.h5"
 python3 - "$WORK" "$OUT" $INTERRUPTED << 'EOF' || fail "an interrupted run was not checkpointed mid-run"
 import glob, os, sys, h5py
@@ -356,4 +396,4 @@ if python3 "$HERE/compare_folders.py" "$LOCAL" "$WORK/control" > "$WORK/control.
   fail "negative control: compare_folders.py did not notice a changed byte"
 fi
 say "negative control: $(head -n 2 "$WORK/control.txt" | tail -n 1 | sed 's/^ *//')"
-say "PASS in $((SECONDS - START)) s: Slurm array (task $VICTIM cancelled mid-run, shard $VICTIM_SHARD resubmitted) == local single-process run"
+say "PASS in $((SECONDS - START)) s: Slurm arrays (task $VICTIM signalled mid-run ($CANCEL), shard $VICTIM_SHARD carried on) == local single-process run"
