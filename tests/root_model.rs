@@ -321,6 +321,7 @@ fn gap_scene(beta: f64, fixed: bool) -> (Growth, f64) {
     let p = prepared(s, 0.0, -1.0);
     let mut gc = grow_cfg(root, 8.0e-3);
     gc.target_depth_m = Some(8.0e-3);
+    gc.start_depth_m = Some(0.0); // the paper's start, just above the grains
     (Growth::from_prepared(p, gc).unwrap(), gap)
 }
 

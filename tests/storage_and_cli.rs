@@ -249,8 +249,13 @@ fn root_commands_refuse_bad_input_naming_the_field() {
     let p = pack.to_str().unwrap();
     let out = dir.join("o.h5");
     let o = out.to_str().unwrap();
+    // A start below the floor (the box is a few cm deep).
+    let deep = dir.join("deep.toml");
+    std::fs::write(&deep, "start_depth_m = 1.0\n").unwrap();
+    let deep = deep.to_str().unwrap();
     // β must exceed R_r/R_min (the gap must leave every grain an inner radius); K_b must be > 0.
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
+        (&["grow", p, "--config", deep, "--out", o], "start_depth_m"),
         (&["grow", p, "--beta", "0.2", "--out", o], "root.beta"),
         (&["grow", p, "--kb=-1", "--out", o], "root.kb_n_m"),
         (

@@ -9,9 +9,9 @@
 //!   changed): the centre line without the fixed first element, windows of ⟨d⟩ = the number
 //!   mean of the outer grain diameters (/run/mean_diameter_m).
 //! - Runs whose stop_reason is `emerged` (the root grew back out through the soil surface; only
-//!   possible with `surface_lid = false`) are kept: their centre line is cut where it first
+//!   possible without the lid, the default) are kept: their centre line is cut where it first
 //!   crosses the surface from below (linear interpolation), and θ comes from the in-soil part
-//!   only. Runs with the lid (the default) are never cut. The emerged fraction is reported
+//!   only. Runs with the lid (`surface_lid = true`) are never cut. The emerged fraction is reported
 //!   per cell; the whole-line S of the growth file is kept beside it for comparison.
 //! - A run counts only when its manifest entry is `done` and its file reads; everything else
 //!   of the plan is listed as missing with its status and reason.
@@ -253,7 +253,7 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
     let d = read_attr_f64(&run, "mean_diameter_m")?;
     let stop = read_attr_str(&run, "stop_reason")?;
     let full = grown_centre_line(&base, &end);
-    // With the root-only surface lid (the default) the root cannot leave the soil: a root running
+    // With the root-only surface lid (`surface_lid = true`) the root cannot leave the soil: a root running
     // along the lid is in the surface layer, not out of it, so nothing is cut.
     let lid = crate::storage::h5util::has_attr(&run, "lid_y_m");
     let (line, cut) = if lid {

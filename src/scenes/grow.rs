@@ -1,5 +1,7 @@
-//! Scene `grow`: a root grows from the top centre of a packing. Parts: grains, walls and gravity
-//! as the packing has them, the root. No rod.
+//! Scene `grow`: a root grows down from `start_depth_m` below the free surface at the centre of a
+//! packing (the grains its fixed element would sit inside removed, the overburden kept; 0 = the
+//! paper's start on the surface). Parts: grains, walls and gravity as the packing has them, the
+//! root. No rod, no lid unless asked for.
 //!
 //! The step interleaves the two parts in the velocity-Verlet phases: kick-drift both (the root
 //! then grows), soil forces, root forces (joints, grain contacts added to the grains, walls),
@@ -7,7 +9,7 @@
 //! `max_length_m`. Records the root's elements every `record_every_m` of growth and the contact
 //! force on the tip element averaged over every `force_sample_m` of growth.
 
-use super::soil_setup::{PreparedSoil, load_packing};
+use super::soil_setup::{PreparedSoil, grains_overlapping, load_packing, remove_grains};
 use crate::analysis::windows::Bulk;
 use crate::engine::Soil;
 use crate::engine::timestep::{Mode, Stepping, stiffest};
@@ -31,12 +33,18 @@ pub struct GrowConfig {
     pub force_sample_m: Option<f64>,
     /// x of the root's axis, m; default the centre of the box.
     pub start_x_m: Option<f64>,
-    /// y of the root's start, m; default just above the first grain under `start_x_m`.
+    /// Depth of the root's start (the end of its fixed element) below the free surface, m;
+    /// default [`DEFAULT_START_DEPTH_D`] ⟨d⟩. The grains the fixed element would overlap are
+    /// removed, the rest stay as overburden. 0 is the paper's start: just above the first grain
+    /// under `start_x_m`, nothing removed.
+    pub start_depth_m: Option<f64>,
+    /// y of the root's start, m (overrides `start_depth_m`).
     pub start_y_m: Option<f64>,
     /// A root-only plane at the soil surface (R_r above the higher of the start point and the
-    /// free surface): the root cannot grow out of the soil. The model has no gravitropism, so
-    /// without it a soft root that curls upwards leaves the packing and growth stops with
-    /// `emerged`. Grains do not see the lid.
+    /// free surface): the root cannot grow out of the soil. Off by default: the model has no
+    /// gravitropism, so a buried soft root that curls upwards reaches the surface and growth
+    /// stops with `emerged` (its in-soil part counts); with the lid it would crawl along under
+    /// it instead. Grains do not see the lid.
     pub surface_lid: bool,
     /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
     #[serde(flatten)]
@@ -51,8 +59,9 @@ impl Default for GrowConfig {
             record_every_m: None,
             force_sample_m: None,
             start_x_m: None,
+            start_depth_m: None,
             start_y_m: None,
-            surface_lid: true,
+            surface_lid: false,
             stepping: Stepping::default(),
         }
     }
@@ -147,6 +156,13 @@ pub const ENERGY_WARNING_RELATIVE: f64 = 0.05;
 /// Energy scale below which the relative error is not meaningful (nothing happened), J.
 pub const ENERGY_FLOOR_J: f64 = 1e-12;
 
+/// Default start depth below the free surface, in ⟨d⟩. A θ window counts only d_max + R_r below
+/// the surface (about 1.5-2 ⟨d⟩ for the polydisperse packings here), so a root started at the
+/// surface loses its first windows, and a soft root that turns early never reaches the bulk;
+/// 4 ⟨d⟩ puts the start two grain layers below that band, under an overburden of about four
+/// layers, while leaving most of the box's depth (≥ 17 ⟨d⟩ even for 300 grains) to grow into.
+pub const DEFAULT_START_DEPTH_D: f64 = 4.0;
+
 /// Largest growth per time step as a fraction of ℓ_r.
 pub const MAX_GROWTH_PER_STEP: f64 = 0.01;
 
@@ -231,17 +247,37 @@ impl Growth {
             d_max_m,
             mean_diameter_m,
         };
-        let mut start = prep.start_point(
-            config.start_x_m.unwrap_or_else(|| prep.centre_x()),
-            config.root.radius_m,
-        );
-        if let Some(y) = config.start_y_m {
-            start[1] = y;
-        }
+        let x = config.start_x_m.unwrap_or_else(|| prep.centre_x());
+        let start = match config.start_y_m {
+            Some(y) => [x, y],
+            None => {
+                let depth = config
+                    .start_depth_m
+                    .unwrap_or(DEFAULT_START_DEPTH_D * mean_diameter_m);
+                if !(depth >= 0.0 && depth < target_depth_m) {
+                    return Err(crate::Error::input(
+                        "start_depth_m",
+                        depth,
+                        format!(
+                            "must be in [0, target_depth_m = {target_depth_m:.3e}) m: the root must start above the depth where growth stops (the floor is {:.3e} m below the surface)",
+                            surface_y_m - floor_y_m
+                        ),
+                    ));
+                }
+                if depth > 0.0 {
+                    [x, surface_y_m - depth]
+                } else {
+                    prep.start_point(x, config.root.radius_m)
+                }
+            }
+        };
         let config_lid = config
             .surface_lid
             .then(|| start[1].max(surface_y_m) + config.root.radius_m);
         let mut soil = prep.soil;
+        let fixed = [start, [start[0], start[1] + config.root.element_length_m]];
+        let inside = grains_overlapping(&soil.grains, fixed, config.root.radius_m);
+        remove_grains(&mut soil, &inside);
         let m_min = soil.grains.min_mass();
         let root = Root::new(
             config.root.clone(),

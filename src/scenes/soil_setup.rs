@@ -1,7 +1,7 @@
 //! What the root scenes share: a packing loaded from file, its inner radii set from the root's
 //! gap, the surface height, and where the root (or rod) starts.
 
-use crate::engine::{Soil, Vec2};
+use crate::engine::{Grains, Soil, Vec2};
 use crate::error::{Error, Result};
 use crate::storage::soil_file::{open_checked, read_result_f64, read_soil};
 use std::path::Path;
@@ -94,5 +94,76 @@ impl PreparedSoil {
             y = self.surface_y_m + radius_m;
         }
         [x, y + 0.05 * radius_m]
+    }
+}
+
+/// Which grains' inner disks overlap the capsule of radius `radius_m` around the segment
+/// `axis` (m): the grains a root element placed there would sit inside.
+pub fn grains_overlapping(g: &Grains, axis: [Vec2; 2], radius_m: f64) -> Vec<bool> {
+    let [a, b] = axis;
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    (0..g.len())
+        .map(|i| {
+            let p = g.pos[i];
+            let t = if len2 > 0.0 {
+                (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let q = [a[0] + t * d[0] - p[0], a[1] + t * d[1] - p[1]];
+            q[0].hypot(q[1]) < radius_m + g.inner_radius[i]
+        })
+        .collect()
+}
+
+/// Removes the grains with `drop[i]` set, keeping every other grain's state, its wall
+/// histories and the tangential histories of the grain pairs that remain (the rest of the
+/// packing is not disturbed). Nothing changes when no grain is dropped.
+pub fn remove_grains(soil: &mut Soil, drop: &[bool]) {
+    if !drop.iter().any(|&d| d) {
+        return;
+    }
+    let keep: Vec<usize> = (0..drop.len()).filter(|&i| !drop[i]).collect();
+    let mut new_index = vec![u32::MAX; drop.len()];
+    for (k, &i) in keep.iter().enumerate() {
+        new_index[i] = k as u32;
+    }
+    fn pick<T: Copy>(v: &mut Vec<T>, keep: &[usize]) {
+        *v = keep.iter().map(|&i| v[i]).collect();
+    }
+    let g = &mut soil.grains;
+    pick(&mut g.pos, &keep);
+    pick(&mut g.vel, &keep);
+    pick(&mut g.omega, &keep);
+    pick(&mut g.radius, &keep);
+    pick(&mut g.inner_radius, &keep);
+    pick(&mut g.mass, &keep);
+    pick(&mut g.inv_mass, &keep);
+    pick(&mut g.inv_inertia, &keep);
+    pick(&mut g.sqrt_mass, &keep);
+    pick(&mut g.vel_pred, &keep);
+    pick(&mut g.omega_pred, &keep);
+    pick(&mut g.force, &keep);
+    pick(&mut g.torque, &keep);
+    if !soil.wall_shear.is_empty() {
+        pick(&mut soil.wall_shear, &keep);
+    }
+    let nb = &soil.neighbors;
+    let history: Vec<(u32, u32, f64)> = (0..nb.len())
+        .filter(|&k| nb.shear[k] != 0.0)
+        .map(|k| {
+            let (i, j) = (nb.first[k] as usize, nb.second[k] as usize);
+            (new_index[i], new_index[j], nb.shear[k])
+        })
+        .filter(|&(i, j, _)| i != u32::MAX && j != u32::MAX)
+        .collect();
+    // A fresh build (the old pairs' indices are stale), then the histories put back.
+    soil.neighbors.first.clear();
+    soil.neighbors.second.clear();
+    soil.neighbors.shear.clear();
+    soil.neighbors.build(&soil.grains.pos, &soil.grains.radius);
+    for (i, j, s) in history {
+        soil.neighbors.set_shear(i, j, s);
     }
 }

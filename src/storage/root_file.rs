@@ -299,6 +299,7 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
         attr_f64(&r, "mean_diameter_m", g.mean_diameter_m)?;
         attr_f64(&r, "target_depth_m", g.target_depth_m)?;
         attr_f64(&r, "max_length_m", g.max_length_m)?;
+        attr_f64(&r, "start_depth_m", g.surface_y_m - g.root.end(0)[1])?;
         attr_str(&r, "stiffest_mode", &g.stiffest_mode)?;
         attr_u64(&r, "done", g.done as u64)?;
         attr_str(&r, "stop_reason", &g.stop_reason)?;
