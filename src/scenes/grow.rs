@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Settings of a growth run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GrowConfig {
     pub root: RootConfig,
@@ -49,22 +49,6 @@ pub struct GrowConfig {
     /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
     #[serde(flatten)]
     pub stepping: Stepping,
-}
-impl Default for GrowConfig {
-    fn default() -> Self {
-        GrowConfig {
-            root: RootConfig::default(),
-            target_depth_m: None,
-            max_length_m: None,
-            record_every_m: None,
-            force_sample_m: None,
-            start_x_m: None,
-            start_depth_m: None,
-            start_y_m: None,
-            surface_lid: false,
-            stepping: Stepping::default(),
-        }
-    }
 }
 
 /// One recorded shape of the root.
