@@ -148,6 +148,9 @@ fn config(c: &Case) -> GrowConfig {
         target_depth_m: Some(1.0),
         max_length_m: Some(c.grow),
         start_x_m: Some(0.5 * COLS as f64 * c.d_max + 0.1e-3),
+        // The paper's surface start: the lattice is not a settled packing (grains fall and
+        // rearrange), so a buried root would start among moving grains.
+        start_depth_m: Some(0.0),
         stepping: Stepping {
             monitor: Bounds {
                 max_overlap_fraction: OVERLAP,

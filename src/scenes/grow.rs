@@ -238,12 +238,14 @@ impl Growth {
                 let depth = config
                     .start_depth_m
                     .unwrap_or(DEFAULT_START_DEPTH_D * mean_diameter_m);
-                if !(depth >= 0.0 && depth < target_depth_m) {
+                // Above the depth where growth stops, and the tip's cap above the floor.
+                let deepest = target_depth_m.min(surface_y_m - floor_y_m - config.root.radius_m);
+                if !(depth >= 0.0 && depth < deepest) {
                     return Err(crate::Error::input(
                         "start_depth_m",
                         depth,
                         format!(
-                            "must be in [0, target_depth_m = {target_depth_m:.3e}) m: the root must start above the depth where growth stops (the floor is {:.3e} m below the surface)",
+                            "must be in [0, {deepest:.3e}) m: the root must start above target_depth_m = {target_depth_m:.3e} m, where growth stops, and R_r above the floor, {:.3e} m below the surface",
                             surface_y_m - floor_y_m
                         ),
                     ));
