@@ -267,8 +267,9 @@ fn partial_folder_aggregates_and_reports_missing() {
     // independently; the window counts.
     let ids = strings(&f, "runs/id");
     assert_eq!(ids.len(), lines.len());
-    let off: Vec<u64> = f.dataset("runs/theta_offset").unwrap().read_raw().unwrap();
-    let theta = f64s(&f, "runs/theta_rad");
+    let theta_run: Vec<u64> = f.dataset("theta/run").unwrap().read_raw().unwrap();
+    let theta_all = f64s(&f, "theta/theta_rad");
+    assert_eq!(strings(&f, "theta/id").len(), theta_all.len());
     let s_run = f64s(&f, "runs/shape_parameter_rad");
     let s_lit = f64s(&f, "runs/shape_parameter_literal_rad");
     let counted: Vec<u64> = f
@@ -312,7 +313,10 @@ fn partial_folder_aggregates_and_reports_missing() {
             .map(|p| bulk_theta(&grown, p as f64 * D / 8.0, *walls))
             .collect();
         let th = &phases[0];
-        let got = &theta[off[k] as usize..off[k + 1] as usize];
+        let got: Vec<f64> = (theta_run.iter().zip(&theta_all))
+            .filter(|(r, _)| **r == k as u64)
+            .map(|(_, t)| *t)
+            .collect();
         assert_eq!(got.len(), th.len(), "{id}");
         assert_eq!(counted[k] as usize, th.len(), "{id}");
         let all = phased_redirection_angles(&grown, D, 0.0, Tangent::Joint).len();
@@ -511,6 +515,24 @@ fn partial_folder_aggregates_and_reports_missing() {
     assert_eq!(hm.len(), 2);
     for (m, e) in hm.iter().zip(&hdisc) {
         assert!((e - 0.1 * m).abs() < 1e-12);
+    }
+    // Every group is a table: 1-D columns of one length (pandas.DataFrame({k: g[k][:] for k in g})),
+    // each with one unit.
+    for name in f.member_names().unwrap() {
+        let g = f.group(&name).unwrap();
+        let mut lens = std::collections::BTreeSet::new();
+        for col in g.member_names().unwrap() {
+            let ds = g.dataset(&col).unwrap();
+            assert_eq!(ds.ndim(), 1, "/{name}/{col} is not 1-D");
+            lens.insert(ds.shape()[0]);
+            let units: hdf5::types::VarLenUnicode =
+                ds.attr("units").unwrap().read_scalar().unwrap();
+            assert!(
+                !units.as_str().contains(',') && units.as_str() != "x",
+                "/{name}/{col} units {units}"
+            );
+        }
+        assert!(lens.len() <= 1, "/{name} has columns of lengths {lens:?}");
     }
     drop(f);
 
