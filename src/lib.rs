@@ -31,3 +31,5 @@ pub use error::{Error, Result};
 
 /// Program version written into every file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+/// Git commit of the build (12 hex digits, `-dirty` with uncommitted changes, or `unknown`).
+pub const GIT_HASH: &str = env!("ROOTDEM_GIT_HASH");

@@ -108,6 +108,10 @@ def check(out):
     for k, rid in enumerate(runs["id"]):
         run = folder.run(rid)
         assert run.kind == "growth"
+        prov = run.provenance()
+        assert prov["run_id"] == rid and prov["packing_id"].startswith("pack-s1-"), prov
+        assert prov["seed"] == 1 and prov["protocol"] in ("dense", "loose"), prov
+        assert prov["git_hash"] and prov["program_version"], prov
         d = run.group_attrs("run")["mean_diameter_m"]
         want = angles(run.centre_line(), d)
         got = theta["theta_rad"][theta["run"] == k]

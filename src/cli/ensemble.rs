@@ -203,61 +203,111 @@ pub fn aggregate(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Writes DIR/summary.csv: one line per run with its status and, for packings, Φ and z.
+/// Columns of DIR/summary.csv (empty where a value does not apply or the run is not done).
+const SUMMARY_COLUMNS: [&str; 15] = [
+    "id",
+    "kind",
+    "seed",
+    "protocol",
+    "beta",
+    "kb_n_m",
+    "status",
+    "wall_time_s",
+    "packing_fraction",
+    "contacts_per_grain",
+    "penetration_resistance_n",
+    "shape_parameter_rad",
+    "theta_count",
+    "stop_reason",
+    "output",
+];
+
+/// The result columns of a finished run's file: Φ, z, H, S, θ count, stop reason.
+fn summary_results(path: &Path) -> Result<[String; 6]> {
+    use crate::storage::h5util::{read_attr_str, read_attr_u64};
+    use crate::storage::soil_file::{open_checked, read_result_f64};
+    let f = open_checked(path, &["packing", "penetration", "growth"])?;
+    let num = |name: &str| {
+        read_result_f64(&f, name)
+            .map(|x| x.to_string())
+            .unwrap_or_default()
+    };
+    let count = f
+        .group("results")
+        .ok()
+        .and_then(|r| read_attr_u64(&r, "redirection_count").ok())
+        .map(|n| n.to_string())
+        .unwrap_or_default();
+    let stop = f
+        .group("run")
+        .ok()
+        .and_then(|r| read_attr_str(&r, "stop_reason").ok())
+        .unwrap_or_default();
+    Ok([
+        num("packing_fraction"),
+        num("contacts_per_grain"),
+        num("penetration_resistance_n"),
+        num("shape_parameter_rad"),
+        count,
+        stop,
+    ])
+}
+
+/// Writes DIR/summary.csv (the `csv` crate: RFC 4180 quoting): one line per run with its
+/// status, wall time and, when done, Φ and z (packings), H (penetrations and growths), S, θ
+/// count and stop reason (growths), read from its result file.
 pub fn summary_csv(dir: &Path) -> Result<()> {
     let rows = folder_status(dir, None)?;
     let job = Job::load(&dir.join(exec::JOB_COPY))?;
     let plan = Plan::new(&job)?;
     let entries = crate::ensemble::manifest::merged(dir)?;
-    let mut csv = String::from(
-        "id,kind,seed,protocol,beta,kb_n_m,status,wall_time_s,packing_fraction,contacts_per_grain\n",
-    );
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| Error::Other(format!("summary.csv: {e}"));
+    w.write_record(SUMMARY_COLUMNS).map_err(io)?;
     for (t, r) in plan.tasks.iter().zip(&rows) {
         let (seed, protocol, beta, kb) = match &t.kind {
-            TaskKind::Packing { seed, protocol } => {
-                (*seed, protocol.clone(), String::new(), String::new())
-            }
+            TaskKind::Packing { seed, protocol } => (*seed, protocol, None, None),
             TaskKind::Penetration {
                 seed,
                 protocol,
                 beta,
-            } => (*seed, protocol.clone(), beta.to_string(), String::new()),
+            } => (*seed, protocol, Some(*beta), None),
             TaskKind::Growth {
                 seed,
                 protocol,
                 beta,
                 kb_n_m,
-            } => (
-                *seed,
-                protocol.clone(),
-                beta.to_string(),
-                kb_n_m.to_string(),
-            ),
+            } => (*seed, protocol, Some(*beta), Some(*kb_n_m)),
         };
-        let (mut phi, mut z) = (String::new(), String::new());
-        if r.status == "done"
-            && matches!(t.kind, TaskKind::Packing { .. })
-            && let Some(out) = entries.get(&t.id).and_then(|e| e.outputs.first())
-        {
-            let path = dir.join(out);
-            let f = crate::storage::soil_file::open_checked(&path, &["packing"])?;
-            phi = crate::storage::soil_file::read_result_f64(&f, "packing_fraction")
-                .map(|x| x.to_string())
-                .unwrap_or_default();
-            z = crate::storage::soil_file::read_result_f64(&f, "contacts_per_grain")
-                .map(|x| x.to_string())
-                .unwrap_or_default();
-        }
-        csv.push_str(&format!(
-            "{},{},{seed},{protocol},{beta},{kb},{},{:.3},{phi},{z}\n",
-            t.id,
-            t.kind_name(),
-            r.status,
-            r.wall_s
-        ));
+        let out = entries
+            .get(&t.id)
+            .and_then(|e| e.outputs.first())
+            .filter(|_| r.status == "done");
+        let results = match out {
+            Some(o) => summary_results(&dir.join(o))?,
+            None => Default::default(),
+        };
+        let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+        let mut rec = vec![
+            t.id.clone(),
+            t.kind_name().to_string(),
+            seed.to_string(),
+            protocol.clone(),
+            opt(beta),
+            opt(kb),
+            r.status.clone(),
+            format!("{:.3}", r.wall_s),
+        ];
+        rec.extend(results);
+        rec.push(out.cloned().unwrap_or_default());
+        w.write_record(&rec).map_err(io)?;
     }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::Other(format!("summary.csv: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| Error::Other(e.to_string()))?;
     let path = dir.join("summary.csv");
-    crate::storage::atomic::write_text(&path, &csv)?;
+    crate::storage::atomic::write_text(&path, &text)?;
     let done = rows.iter().filter(|r| r.status == "done").count();
     println!("{}: {} runs, {done} done", path.display(), rows.len());
     Ok(())

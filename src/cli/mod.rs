@@ -14,7 +14,7 @@ use std::path::PathBuf;
 #[derive(Parser, Debug)]
 #[command(
     name = "rootdem",
-    version,
+    version = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("ROOTDEM_GIT_HASH"), ")"),
     about = "2D DEM of a root growing in a granular soil, with an ensemble runner"
 )]
 pub struct Cli {

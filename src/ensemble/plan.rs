@@ -59,6 +59,35 @@ impl Task {
         }
     }
 
+    /// Which run this is, for its files: `run_id`, `packing_id`, `seed`, `protocol`, and `beta`,
+    /// `kb_n_m` where they apply.
+    pub fn provenance(&self) -> crate::storage::Attrs {
+        use crate::storage::Value;
+        let (seed, protocol, beta, kb) = match &self.kind {
+            TaskKind::Packing { seed, protocol } => (*seed, protocol, None, None),
+            TaskKind::Penetration {
+                seed,
+                protocol,
+                beta,
+            } => (*seed, protocol, Some(*beta), None),
+            TaskKind::Growth {
+                seed,
+                protocol,
+                beta,
+                kb_n_m,
+            } => (*seed, protocol, Some(*beta), Some(*kb_n_m)),
+        };
+        let mut a = vec![
+            ("run_id".into(), Value::Str(self.id.clone())),
+            ("packing_id".into(), Value::Str(self.packing_id.clone())),
+            ("seed".into(), Value::U64(seed)),
+            ("protocol".into(), Value::Str(protocol.clone())),
+        ];
+        a.extend(beta.map(|b| ("beta".into(), Value::F64(b))));
+        a.extend(kb.map(|k| ("kb_n_m".into(), Value::F64(k))));
+        a
+    }
+
     /// Shard (0-based) of this run among `n`: the FNV-1a hash of its packing id, put through
     /// the splitmix64 finaliser (FNV's low bits mix poorly), modulo `n`.
     pub fn shard(&self, n: u32) -> u32 {

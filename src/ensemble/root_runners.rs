@@ -29,6 +29,14 @@ fn packing(ctx: &RunContext) -> Result<PathBuf> {
         .ok_or_else(|| Error::Other("the run's packing is missing".into()))
 }
 
+/// `/run` attributes of a checkpoint: dt_s, steps, physical_time_s (as a result file, without
+/// the wall time, which the manifest keeps).
+fn step_attrs(soil: &crate::engine::Soil) -> Attrs {
+    let mut a = run_attrs(soil.dt, soil.step, soil.time, 0.0);
+    a.retain(|(k, _)| k != "wall_time_s");
+    a
+}
+
 /// A scene that advances in chunks and can be written into a checkpoint.
 trait Resumable: Clone + Send + 'static {
     /// Advances up to `steps`; true when finished.
@@ -90,7 +98,7 @@ impl Resumable for Penetration {
         self.advance(steps)
     }
     fn fill(f: &hdf5::File, p: &Self) -> Result<()> {
-        fill_penetration(f, p, &Attrs::new(), &Attrs::new())
+        fill_penetration(f, p, &step_attrs(&p.soil), &Attrs::new())
     }
     fn status(&self) -> (f64, String) {
         let msg = format!(
@@ -117,7 +125,7 @@ impl Resumable for Growth {
         self.advance(steps)
     }
     fn fill(f: &hdf5::File, g: &Self) -> Result<()> {
-        fill_growth(f, g, &Attrs::new(), &Attrs::new())
+        fill_growth(f, g, &step_attrs(&g.soil), &Attrs::new())
     }
     fn status(&self) -> (f64, String) {
         let msg = format!(
@@ -178,7 +186,8 @@ impl TaskRunner for PenetrationRunner {
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
         let r = p.resistance();
         let results = resistance_results(&r, p.mean_diameter_m);
-        let run = run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall);
+        let mut run = run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall);
+        run.extend(task.provenance());
         let path = write_verified(ctx, PENETRATION_FILE, p, run, results)?;
         let summary = format!(
             "H = {:.4e} ± {:.1e} N ({} samples)",
@@ -245,7 +254,8 @@ impl TaskRunner for GrowthRunner {
             ));
         }
         results.push(("stop_reason".into(), Value::Str(g.stop_reason.clone())));
-        let run = run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall);
+        let mut run = run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall);
+        run.extend(task.provenance());
         let steps = g.soil.step;
         let mut summary = format!(
             "length {:.1} mm, depth {:.1} mm, {} ({} steps)",

@@ -599,7 +599,12 @@ impl TaskRunner for PackingRunner {
         }
         let stats = dep.stats();
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
-        let provenance = crate::storage::packing_file::deposit_provenance(&dep.config)?;
+        let mut provenance = crate::storage::packing_file::deposit_provenance(&dep.config)?;
+        provenance.extend(
+            task.provenance()
+                .into_iter()
+                .filter(|(k, _)| k == "run_id" || k == "packing_id"),
+        );
         let results = crate::scenes::results::packing_results(&stats, dep.soil.time, wall);
         let soil = dep.soil.clone();
         let (n, steps) = (soil.grains.len(), soil.step);

@@ -38,6 +38,7 @@ pub fn write_attrs(loc: &hdf5::Location, attrs: &Attrs) -> Result<()> {
 pub fn write_header(file: &File, kind: &str) -> Result<()> {
     attr_str(file, "program", PROGRAM)?;
     attr_str(file, "program_version", crate::VERSION)?;
+    attr_str(file, "git_hash", crate::GIT_HASH)?;
     attr_u64(file, "schema_version", SCHEMA_VERSION)?;
     attr_str(file, "file_kind", kind)?;
     attr_str(file, "units", "SI (m, s, kg, N, rad)")?;
