@@ -103,3 +103,19 @@ pub fn require_in(field: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
         ))
     }
 }
+
+/// Puts `prefix` (a table name such as `deposit.`) before the field of an input error.
+pub fn prefix_field(err: Error, prefix: &str) -> Error {
+    match err {
+        Error::Input {
+            field,
+            value,
+            allowed,
+        } => Error::Input {
+            field: format!("{prefix}{field}"),
+            value,
+            allowed,
+        },
+        other => other,
+    }
+}

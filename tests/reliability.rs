@@ -348,3 +348,113 @@ fn a_lost_or_corrupt_result_is_detected_and_done_again() {
     assert_eq!(status(Check::Full).status, "done");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A job with growth runs, to which a test appends tables.
+const GROWTH_JOB: &str = "[ensemble]\nseeds = [3]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-5]\n[deposit]\ngrains = 100\n";
+
+fn job_error(extra: &str) -> String {
+    match Job::parse(&format!("{GROWTH_JOB}{extra}")) {
+        Ok(_) => panic!("accepted: {extra}"),
+        Err(e) => {
+            assert_eq!(e.exit_code(), 2, "{e}");
+            e.to_string()
+        }
+    }
+}
+
+/// Case 5: `check` passed what `run` refused only after the packings were built (and the bad
+/// value was frozen in job-physics.toml). Every table is validated with the job, before any work.
+#[test]
+fn every_table_is_validated_before_any_work() {
+    for (extra, field) in [
+        ("[penetration]\nspeed_m_s = 0.0\n", "penetration.speed_m_s"),
+        (
+            "[penetration]\nspeed_m_s = -0.01\n",
+            "penetration.speed_m_s",
+        ),
+        ("[penetration]\nbatches = 0\n", "penetration.batches"),
+        ("[penetration]\ndt_safety = 0.0\n", "penetration.dt_safety"),
+        ("[growth]\nmax_length_m = 0.0\n", "growth.max_length_m"),
+        ("[growth]\nmax_length_m = -1.0\n", "growth.max_length_m"),
+        (
+            "[growth]\ntarget_depth_m = -0.01\n",
+            "growth.target_depth_m",
+        ),
+        ("[growth]\ndt_safety = 0.0\n", "growth.dt_safety"),
+        ("[growth]\nrecord_every_m = 0.0\n", "growth.record_every_m"),
+        ("[growth]\ndt_s = -1e-6\n", "growth.dt_s"),
+    ] {
+        let e = job_error(extra);
+        assert!(e.contains(field), "{extra}: {e}");
+    }
+}
+
+/// Case 10: `[deposit] seed/protocol` and `[root] beta/kb_n_m` were silently ignored (the latter
+/// still changing the physics hash), and an explicit default in `[root]` was a physics change.
+#[test]
+fn per_run_keys_are_refused_and_explicit_defaults_are_no_change() {
+    for (extra, field) in [
+        ("seed = 4\n", "deposit.seed"),
+        ("protocol = 'loose'\n", "deposit.protocol"),
+    ] {
+        let e = job_error(extra);
+        assert!(e.contains(field) && e.contains("per run"), "{e}");
+    }
+    for (extra, field) in [
+        ("[root]\nbeta = 2.0\n", "root.beta"),
+        ("[root]\nkb_n_m = 1e-3\n", "root.kb_n_m"),
+    ] {
+        let e = job_error(extra);
+        assert!(e.contains(field) && e.contains("per run"), "{e}");
+    }
+    let hash = |extra: &str| {
+        Job::parse(&format!("{GROWTH_JOB}{extra}"))
+            .unwrap()
+            .physics()
+            .hash()
+    };
+    let plain = hash("");
+    let root = rootdem::root::RootConfig::default();
+    let pen = rootdem::scenes::penetrate::PenetrateConfig::default();
+    assert_eq!(
+        hash(&format!(
+            "[root]\ngrowth_rate_m_s = {:?}\n",
+            root.growth_rate_m_s
+        )),
+        plain
+    );
+    assert_eq!(
+        hash(&format!("[penetration]\nbatches = {}\n", pen.batches)),
+        plain
+    );
+    assert_ne!(
+        hash(&format!(
+            "[root]\ngrowth_rate_m_s = {:?}\n",
+            2.0 * root.growth_rate_m_s
+        )),
+        plain
+    );
+}
+
+/// Case 4: with job-physics.toml deleted, a job with other physics was accepted against finished
+/// runs and the manifest's physics hash overwritten. The manifests guard the physics too.
+#[test]
+fn the_physics_guard_survives_a_lost_physics_file() {
+    let job = Job::parse(ONE_PACKING).unwrap();
+    let out = tmpdir("physics");
+    run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    let physics = out.join("job-physics.toml");
+    let kept = std::fs::read_to_string(&physics).unwrap();
+    std::fs::remove_file(&physics).unwrap();
+    let other_text = ONE_PACKING.replace("grains = 100", "grains = 100\nd_max_m = 0.0039");
+    let other = Job::parse(&other_text).unwrap();
+    let manifest = std::fs::read(out.join("manifest.json")).unwrap();
+    let err = run(&other, &other_text, &Runners::builtin(), &opts(&out, 1)).unwrap_err();
+    assert!(matches!(err, rootdem::Error::Input { .. }), "{err}");
+    assert!(err.to_string().contains("manifest.json"), "{err}");
+    assert_eq!(std::fs::read(out.join("manifest.json")).unwrap(), manifest);
+    let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    assert_eq!(r.skipped, 1);
+    assert_eq!(std::fs::read_to_string(&physics).unwrap(), kept);
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -110,6 +110,24 @@ impl Default for Stepping {
 }
 
 impl Stepping {
+    /// Checks what can be checked without the scene's springs: a user `dt_s` finite and > 0,
+    /// `dt_safety` in (0, STABLE_FRACTION], the monitor bounds.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(dt) = self.dt_s
+            && !(dt.is_finite() && dt > 0.0)
+        {
+            return Err(Error::input("dt_s", dt, "must be a finite number > 0 (s)"));
+        }
+        if !(self.dt_safety > 0.0 && self.dt_safety <= STABLE_FRACTION) {
+            return Err(Error::input(
+                "dt_safety",
+                self.dt_safety,
+                format!("must be in (0, {STABLE_FRACTION}]"),
+            ));
+        }
+        self.monitor.validate()
+    }
+
     /// The time step for these modes ([`choose_dt`]).
     pub fn dt(&self, modes: &[Mode]) -> Result<f64> {
         choose_dt(modes, self.dt_s, self.dt_safety)

@@ -142,7 +142,7 @@ pub fn check_physics(dir: &Path, job: &Job) -> Result<()> {
     if path.exists() {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| Error::bad_file(path.display(), format!("cannot read: {e}")))?;
-        let theirs = Physics::parse(&text)?;
+        let theirs = Physics::parse(&text)?.without_defaults();
         let diff = theirs.diff(&mine);
         if !diff.is_empty() {
             return Err(Error::input(
@@ -156,6 +156,22 @@ pub fn check_physics(dir: &Path, job: &Job) -> Result<()> {
         }
         Ok(())
     } else {
+        // The manifests record the physics hash too: a folder whose physics file was lost
+        // still refuses other physics, and gets its file back from a job with the same.
+        let hash = mine.hash();
+        for m in super::manifest::manifest_files(dir) {
+            let theirs = Manifest::read(&m)?.physics_hash;
+            if !theirs.is_empty() && theirs != hash {
+                return Err(Error::input(
+                    "job physics",
+                    format!("hash {hash}"),
+                    format!(
+                        "must equal the physics the folder was started with: {} records physics hash {theirs} ({PHYSICS_FILE} is missing, so the differences cannot be listed; use another --out for new physics)",
+                        m.display()
+                    ),
+                ));
+            }
+        }
         crate::storage::atomic::write_text(&path, &mine.canonical())
     }
 }

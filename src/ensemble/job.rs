@@ -8,7 +8,7 @@
 //! runs and leaves the others alone. The `[run]` table (threads, checkpoint interval) never
 //! changes a result.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, prefix_field};
 use crate::root::RootConfig;
 use crate::scenes::deposit::{DepositConfig, Protocol};
 use crate::scenes::grow::GrowConfig;
@@ -234,6 +234,12 @@ impl Job {
     /// Reads and validates a job file.
     pub fn load(path: &Path) -> Result<Job> {
         let job: Job = crate::scenes::scene_file::parse_toml(path)?;
+        if let Ok(raw) = std::fs::read_to_string(path)
+            .map_err(|_| ())
+            .and_then(|t| t.parse::<toml::Table>().map_err(|_| ()))
+        {
+            refuse_per_run_keys(&raw)?;
+        }
         job.validate()?;
         Ok(job)
     }
@@ -242,6 +248,9 @@ impl Job {
     pub fn parse(text: &str) -> Result<Job> {
         let job: Job =
             toml::from_str(text).map_err(|e| Error::bad_file("job", e.message().to_string()))?;
+        if let Ok(raw) = text.parse::<toml::Table>() {
+            refuse_per_run_keys(&raw)?;
+        }
         job.validate()?;
         Ok(job)
     }
@@ -340,7 +349,8 @@ impl Job {
         c
     }
 
-    /// The job's physics (deposit without seed/protocol, root, penetration).
+    /// The job's physics (deposit without seed/protocol, root, penetration), with keys that
+    /// only restate a default left out, so an explicit default is the same physics as none.
     pub fn physics(&self) -> Physics {
         let mut dep = toml::Table::try_from(&self.deposit).expect("deposit config serialises");
         dep.remove("seed");
@@ -351,6 +361,7 @@ impl Job {
             growth: self.growth.clone(),
             penetration: self.penetration.clone(),
         }
+        .without_defaults()
     }
 
     /// The root settings with this run's K_b and β.
@@ -405,10 +416,11 @@ impl Job {
         let kbs = self.ensemble.kb_n_m.expand();
         let r_min = 0.5 * self.deposit.d_min_m;
         for &beta in &betas {
-            self.penetrate_config(beta)?;
+            self.penetrate_config(beta)?.validate()?;
             for &kb in kbs.iter().take(1).chain(kbs.last()) {
                 let g = self.grow_config(kb, beta)?;
                 g.root.validate(r_min)?;
+                g.validate().map_err(|e| prefix_field(e, "growth."))?;
             }
         }
         if betas.is_empty() {
@@ -429,7 +441,69 @@ fn table_into<T: serde::de::DeserializeOwned>(t: &toml::Table, name: &str) -> Re
         })
 }
 
+/// The keys of a job set per run from `[ensemble]`: refused in the shared tables, where they
+/// would be silently overridden.
+const PER_RUN_KEYS: [(&str, &str, &str); 4] = [
+    ("deposit", "seed", "ensemble.seeds"),
+    ("deposit", "protocol", "ensemble.protocols"),
+    ("root", "beta", "ensemble.beta"),
+    ("root", "kb_n_m", "ensemble.kb_n_m"),
+];
+
+fn refuse_per_run_keys(raw: &toml::Table) -> Result<()> {
+    for (table, key, from) in PER_RUN_KEYS {
+        if let Some(v) = raw
+            .get(table)
+            .and_then(|t| t.as_table())
+            .and_then(|t| t.get(key))
+        {
+            return Err(Error::input(
+                format!("{table}.{key}"),
+                v,
+                format!("is set per run from {from}: remove it from [{table}]"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `table` without the keys whose value (as the typed config reads it) equals the default's;
+/// `keep` are keys whose mere presence changes the physics.
+fn without_defaults<T>(table: &toml::Table, keep: &[&str]) -> toml::Table
+where
+    T: Serialize + serde::de::DeserializeOwned + Default,
+{
+    let Ok(typed) = table_into::<T>(table, "") else {
+        return table.clone();
+    };
+    let (Ok(full), Ok(default)) = (
+        toml::Table::try_from(&typed),
+        toml::Table::try_from(&T::default()),
+    ) else {
+        return table.clone();
+    };
+    let mut out = table.clone();
+    for k in table.keys() {
+        if !keep.contains(&k.as_str()) && full.get(k).is_some() && full.get(k) == default.get(k) {
+            out.remove(k);
+        }
+    }
+    out
+}
+
 impl Physics {
+    /// The same physics with keys that restate a default left out (of the root, growth and
+    /// penetration tables; the deposit table is always complete). `penetration.speed_m_s` is
+    /// kept: without it the rod takes the root's growth rate.
+    pub fn without_defaults(self) -> Physics {
+        Physics {
+            root: without_defaults::<RootConfig>(&self.root, &[]),
+            growth: without_defaults::<GrowConfig>(&self.growth, &[]),
+            penetration: without_defaults::<PenetrateConfig>(&self.penetration, &["speed_m_s"]),
+            deposit: self.deposit,
+        }
+    }
+
     /// Canonical text: TOML with sorted keys.
     pub fn canonical(&self) -> String {
         toml::to_string(self).expect("physics serialises")
@@ -483,21 +557,6 @@ fn flatten(t: &toml::Table) -> std::collections::BTreeMap<String, String> {
     let mut out = Default::default();
     go("", &toml::Value::Table(t.clone()), &mut out);
     out
-}
-
-fn prefix_field(err: Error, prefix: &str) -> Error {
-    match err {
-        Error::Input {
-            field,
-            value,
-            allowed,
-        } => Error::Input {
-            field: format!("{prefix}{field}"),
-            value,
-            allowed,
-        },
-        other => other,
-    }
 }
 
 /// 64-bit FNV-1a: a small, stable, dependency-free hash for ids and the physics hash.

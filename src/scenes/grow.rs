@@ -13,7 +13,7 @@ use super::soil_setup::{PreparedSoil, grains_overlapping, load_packing, remove_g
 use crate::analysis::windows::Bulk;
 use crate::engine::Soil;
 use crate::engine::timestep::{Mode, Stepping, stiffest};
-use crate::error::{Result, require_positive};
+use crate::error::Result;
 use crate::root::{Root, RootConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -58,6 +58,24 @@ pub struct GrowConfig {
 fn is_one(v: &u64) -> bool {
     *v == 1
 }
+impl GrowConfig {
+    /// Checks the growth settings that do not need the packing (the root's are checked by
+    /// [`RootConfig::validate`]); a job checks them before any run starts.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("target_depth_m", self.target_depth_m),
+            ("max_length_m", self.max_length_m),
+            ("record_every_m", self.record_every_m),
+            ("force_sample_m", self.force_sample_m),
+        ] {
+            if let Some(v) = v {
+                crate::error::require_in(name, v, 1e-9, 1e3)?;
+            }
+        }
+        self.stepping.validate()
+    }
+}
+
 impl Default for GrowConfig {
     fn default() -> Self {
         GrowConfig {
@@ -258,18 +276,9 @@ impl Growth {
         }
         let default_depth =
             (surface_y_m - floor_y_m - 3.0 * d_max_m).max(config.root.element_length_m);
+        config.validate()?;
         let target_depth_m = config.target_depth_m.unwrap_or(default_depth);
-        require_positive("target_depth_m", target_depth_m)?;
         let max_length_m = config.max_length_m.unwrap_or(2.0 * target_depth_m);
-        require_positive("max_length_m", max_length_m)?;
-        for (name, v) in [
-            ("record_every_m", config.record_every_m),
-            ("force_sample_m", config.force_sample_m),
-        ] {
-            if let Some(v) = v {
-                require_positive(name, v)?;
-            }
-        }
         let soil_modes = soil.modes();
         let soil_crit = stiffest(&soil_modes)
             .map(|m| m.dt_crit_s)

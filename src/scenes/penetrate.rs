@@ -94,6 +94,42 @@ pub struct Penetration {
     pub done: bool,
 }
 
+impl PenetrateConfig {
+    /// Checks every setting that does not need the packing (a job checks them all before any
+    /// run starts).
+    pub fn validate(&self) -> Result<()> {
+        require_in("penetration.radius_m", self.radius_m, 1e-6, 1.0)?;
+        require_in("penetration.beta", self.beta, 1e-3, 1e3)?;
+        require_in("penetration.speed_m_s", self.speed_m_s, 1e-9, 10.0)?;
+        require_in("penetration.friction", self.friction, 0.0, 10.0)?;
+        require_in(
+            "penetration.surface_exclusion_dmax",
+            self.surface_exclusion_dmax,
+            0.0,
+            1e3,
+        )?;
+        require_in(
+            "penetration.bottom_exclusion_dmax",
+            self.bottom_exclusion_dmax,
+            0.0,
+            1e3,
+        )?;
+        if !(2..=1_000_000).contains(&self.batches) {
+            return Err(Error::input(
+                "penetration.batches",
+                self.batches,
+                "must be in [2, 1000000]",
+            ));
+        }
+        if let Some(s) = self.sample_m {
+            require_in("penetration.sample_m", s, 1e-9, 1.0)?;
+        }
+        self.stepping
+            .validate()
+            .map_err(|e| crate::error::prefix_field(e, "penetration."))
+    }
+}
+
 impl Penetration {
     pub fn new(packing: &Path, config: PenetrateConfig) -> Result<Self> {
         require_in("penetration.radius_m", config.radius_m, 1e-6, 1.0)?;
@@ -120,28 +156,7 @@ impl Penetration {
     }
 
     pub fn from_prepared(prep: PreparedSoil, config: PenetrateConfig) -> Result<Self> {
-        require_in("penetration.speed_m_s", config.speed_m_s, 1e-9, 10.0)?;
-        require_in("penetration.friction", config.friction, 0.0, 10.0)?;
-        require_in(
-            "penetration.surface_exclusion_dmax",
-            config.surface_exclusion_dmax,
-            0.0,
-            1e3,
-        )?;
-        require_in(
-            "penetration.bottom_exclusion_dmax",
-            config.bottom_exclusion_dmax,
-            0.0,
-            1e3,
-        )?;
-        if config.batches < 2 {
-            return Err(Error::input(
-                "penetration.batches",
-                config.batches,
-                "must be >= 2",
-            ));
-        }
-        config.stepping.monitor.validate()?;
+        config.validate()?;
         let start = prep.start_point(
             config.start_x_m.unwrap_or_else(|| prep.centre_x()),
             config.radius_m,
