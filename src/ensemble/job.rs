@@ -478,7 +478,7 @@ where
     };
     let (Ok(full), Ok(default)) = (
         toml::Table::try_from(&typed),
-        toml::Table::try_from(&T::default()),
+        toml::Table::try_from(T::default()),
     ) else {
         return table.clone();
     };
