@@ -17,6 +17,7 @@
 //!   of the plan is listed as missing with its status and reason.
 
 pub mod figures;
+pub mod movie;
 pub mod report;
 pub mod study;
 pub mod write;
@@ -665,7 +666,8 @@ pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     for g in &c.growth {
         xdmf::write_growth_xdmf(&dir.join("runs").join(&g.id))?;
     }
-    report::write_report(dir, &c, &s, &figs)?;
+    let thumbs = movie::cell_thumbnails(dir, &c)?;
+    report::write_report(dir, &c, &s, &figs, &thumbs)?;
     println!(
         "{}: {} of {} planned runs usable, {} missing",
         dir.join("aggregate.h5").display(),

@@ -326,6 +326,24 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     r
 }
 
-pub fn write_report(dir: &Path, c: &Collected, s: &Summary, figs: &[String]) -> Result<()> {
-    crate::storage::atomic::write_text(&dir.join("report.md"), &report_text(c, s, figs))
+pub fn write_report(
+    dir: &Path,
+    c: &Collected,
+    s: &Summary,
+    figs: &[String],
+    thumbs: &[super::movie::Thumbnail],
+) -> Result<()> {
+    let mut text = report_text(c, s, figs);
+    if !thumbs.is_empty() {
+        text.push_str("\n## Growth movies (first seed of each cell)\n\n| β | protocol | K_b (N m) | run | movie |\n|---|---|---|---|---|\n");
+        for t in thumbs {
+            let _ = writeln!(
+                text,
+                "| {} | {} | {:.3e} | {} | ![{}]({}) |",
+                t.beta, t.protocol, t.kb_n_m, t.id, t.id, t.file
+            );
+        }
+        text.push_str("\nFull-size: `rootdem movie runs/<id>` (GIF, and MP4 with ffmpeg).\n");
+    }
+    crate::storage::atomic::write_text(&dir.join("report.md"), &text)
 }

@@ -53,6 +53,8 @@ pub enum Command {
     },
     /// Grow a root in a packing.
     Grow(root_cmds::GrowArgs),
+    /// Animated GIF (and MP4 with ffmpeg) of a growth run's grains and root over the growth.
+    Movie(root_cmds::MovieArgs),
     /// Push a rigid rod into a packing and measure the penetration resistance H.
     Penetrate(root_cmds::PenetrateArgs),
     /// Measure particle-steps per second on one thread.
@@ -92,6 +94,7 @@ pub fn main() -> i32 {
         Command::Bench(a) => bench::run(a),
         Command::Grow(a) => root_cmds::grow(a),
         Command::Penetrate(a) => root_cmds::penetrate(a),
+        Command::Movie(a) => root_cmds::movie(a),
         Command::Run(a) => ensemble::run(a),
         Command::Check { job } => ensemble::check(&job),
         Command::Status(a) => ensemble::status(a),

@@ -170,3 +170,54 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     );
     Ok(())
 }
+
+#[derive(Args, Debug)]
+pub struct MovieArgs {
+    /// A growth run's folder (runs/<id>, holding growth.h5) or a growth file.
+    pub run: PathBuf,
+    /// Output GIF; default movie.gif in the run's folder (NAME.gif beside a growth file NAME.h5).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Width of the pictures, pixels.
+    #[arg(long, default_value_t = 480)]
+    pub width_px: u32,
+    /// Time each frame is shown, ms.
+    #[arg(long, default_value_t = 200)]
+    pub frame_ms: u32,
+    /// Replace an existing output file (and its .mp4).
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `rootdem movie`: an animated GIF of the grain frames and root frames of a growth run, and an
+/// MP4 beside it when ffmpeg is on PATH.
+pub fn movie(a: MovieArgs) -> Result<()> {
+    let h5 = if a.run.is_dir() {
+        a.run.join("growth.h5")
+    } else {
+        a.run.clone()
+    };
+    let out = a.out.clone().unwrap_or_else(|| {
+        if a.run.is_dir() {
+            a.run.join("movie.gif")
+        } else {
+            h5.with_extension("gif")
+        }
+    });
+    for (name, v) in [("--width-px", a.width_px), ("--frame-ms", a.frame_ms)] {
+        if v == 0 || v > 10_000 {
+            return Err(crate::Error::input(name, v, "must be in 1..=10000"));
+        }
+    }
+    check_output_file("--out", &out, &[h5.as_path()], a.force)?;
+    let mp4 = out.with_extension("mp4");
+    if mp4.exists() && !a.force {
+        check_output_file("--out (its .mp4)", &mp4, &[], false)?;
+    }
+    let n = crate::aggregate::movie::write_gif(&h5, &out, a.width_px, a.frame_ms)?;
+    println!("movie {}: {n} frames", out.display());
+    if let Some(m) = crate::aggregate::movie::gif_to_mp4(&out)? {
+        println!("movie {}", m.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,116 @@
+//! `rootdem movie` (issue 13, item 2): one GIF frame per grain frame of the growth file, of the
+//! asked width, showing the root (red) growing: its red pixel count rises from first to last.
+
+use rootdem::engine::{ContactLaw, Grains, Material, Soil};
+use rootdem::root::RootConfig;
+use rootdem::scenes::grow::{GrowConfig, Growth};
+use rootdem::scenes::soil_setup::PreparedSoil;
+use rootdem::storage::root_file::write_growth;
+use std::process::Command;
+
+fn growth() -> Growth {
+    let r = 1.5e-3;
+    let pos: Vec<[f64; 2]> = (0..6)
+        .map(|k| {
+            [
+                (k % 2) as f64 * 6e-3 - 3e-3,
+                -4e-3 - 3.2e-3 * (k / 2) as f64,
+            ]
+        })
+        .collect();
+    let n = pos.len();
+    let g = Grains::new(
+        pos,
+        vec![r; n],
+        vec![[0.0; 2]; n],
+        vec![0.0; n],
+        0.0,
+        &Material::default(),
+    )
+    .unwrap();
+    let mut s = Soil::new(
+        g,
+        Material::default(),
+        ContactLaw::default(),
+        None,
+        None,
+        0.2 * r,
+    );
+    s.prime();
+    let prep = PreparedSoil {
+        soil: s,
+        surface_y_m: 0.0,
+        floor_y_m: -1.0,
+        d_max_m: 2.0 * r,
+        mean_diameter_m: 2.0 * r,
+    };
+    let cfg = GrowConfig {
+        root: RootConfig {
+            kb_n_m: 1e-3,
+            growth_rate_m_s: 0.01,
+            beta: 1.0,
+            ..Default::default()
+        },
+        target_depth_m: Some(10.0),
+        max_length_m: Some(8e-3),
+        record_every_m: Some(1e-3),
+        start_x_m: Some(0.0),
+        start_y_m: Some(-1.0e-3),
+        ..Default::default()
+    };
+    let mut g = Growth::from_prepared(prep, cfg).unwrap();
+    while !g.advance(50_000).unwrap() {}
+    g
+}
+
+fn red_pixels(frame: &gif::Frame, palette: &[u8]) -> usize {
+    frame
+        .buffer
+        .iter()
+        .filter(|&&i| {
+            let c = &palette[3 * i as usize..3 * i as usize + 3];
+            c[0] > 150 && c[1] < 80 && c[2] < 80
+        })
+        .count()
+}
+
+#[test]
+fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
+    let g = growth();
+    let frames = g.grain_frames.root_frame.len();
+    assert!(frames >= 5);
+    let dir = std::env::temp_dir().join(format!("rootdem-movie-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let h5 = dir.join("g.h5");
+    write_growth(&h5, &g, &Vec::new(), &Vec::new()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_rootdem"))
+        .args(["movie", h5.to_str().unwrap(), "--width-px", "120"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut d = opts
+        .read_info(std::fs::File::open(dir.join("g.gif")).unwrap())
+        .unwrap();
+    assert_eq!(d.width(), 120);
+    let global = d.global_palette().map(|p| p.to_vec());
+    let mut reds = Vec::new();
+    while let Some(f) = d.read_next_frame().unwrap() {
+        let pal = f.palette.clone().or_else(|| global.clone()).unwrap();
+        reds.push(red_pixels(f, &pal));
+    }
+    assert_eq!(reds.len(), frames);
+    assert!(reds[0] > 0 && reds[frames - 1] > 2 * reds[0], "{reds:?}");
+    // A second run does not overwrite unasked (exit 2); --force does.
+    let again = Command::new(env!("CARGO_BIN_EXE_rootdem"))
+        .args(["movie", h5.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
