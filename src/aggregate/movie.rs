@@ -79,10 +79,10 @@ fn read_film(h5: &Path) -> Result<Film> {
         }
         _ => {
             let pos = read_vec2(&grains, "position", n)?;
-            for k in 0..t.len() {
+            for (k, &time_s) in t.iter().enumerate() {
                 let (base, end) = root_of(k);
                 frames.push(Frame {
-                    time_s: t[k],
+                    time_s,
                     grains: pos.clone(),
                     shade: vec![0.0; n],
                     base,

@@ -335,12 +335,12 @@ pub fn write_report(
 ) -> Result<()> {
     let mut text = report_text(c, s, figs);
     if !thumbs.is_empty() {
-        text.push_str("\n## Growth movies (first seed of each cell)\n\n| β | protocol | K_b (N m) | run | movie |\n|---|---|---|---|---|\n");
+        text.push_str("\n## Growth movies (first seed of each cell)\n\n| run | β | protocol | K_b (N m) | movie |\n|---|---|---|---|---|\n");
         for t in thumbs {
             let _ = writeln!(
                 text,
-                "| {} | {} | {:.3e} | {} | ![{}]({}) |",
-                t.beta, t.protocol, t.kb_n_m, t.id, t.id, t.file
+                "| {} | {} | {} | {:.3e} | ![{}]({}) |",
+                t.id, t.beta, t.protocol, t.kb_n_m, t.id, t.file
             );
         }
         text.push_str("\nFull-size: `rootdem movie runs/<id>` (GIF, and MP4 with ffmpeg).\n");
