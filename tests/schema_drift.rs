@@ -11,8 +11,8 @@ use std::process::Command;
 /// The listing: kind -> entries `/g/` (group), `/g/@a` (group attribute), `/g/d` (dataset),
 /// `/g/d@a` (dataset attribute other than units and description).
 fn listing() -> BTreeMap<String, BTreeSet<String>> {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data_schema.md"))
-        .unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data_schema.md")).unwrap();
     let start = text
         .find("## Machine-readable listing")
         .expect("data_schema.md has a machine-readable listing");
@@ -28,7 +28,10 @@ fn listing() -> BTreeMap<String, BTreeSet<String>> {
         }
         let mut words = line.split_whitespace();
         let group = words.next().unwrap();
-        assert!(group.ends_with('/'), "listing line must start with a group: {line}");
+        assert!(
+            group.ends_with('/'),
+            "listing line must start with a group: {line}"
+        );
         let set = out.entry(kind.clone()).or_default();
         set.insert(group.to_string());
         for w in words {
@@ -82,14 +85,25 @@ fn files_and_data_schema_listing_agree_both_ways() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/jobs/examples/bouncing_disk.toml");
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/jobs/examples/bouncing_disk.toml"
+    );
     let st = Command::new(bin)
         .args(["simulate", scene, "--out"])
         .arg(dir.join("state.h5"))
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let find = |name: &str| -> std::path::PathBuf {
         std::fs::read_dir(out.join("runs"))
             .unwrap()
@@ -119,6 +133,10 @@ fn files_and_data_schema_listing_agree_both_ways() {
             problems.push(format!("[{kind}] {x}: in data_schema.md, not in the file"));
         }
     }
-    assert!(problems.is_empty(), "schema drift:\n{}", problems.join("\n"));
+    assert!(
+        problems.is_empty(),
+        "schema drift:\n{}",
+        problems.join("\n")
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
