@@ -2,7 +2,7 @@
 //! (Fakih, Delenne, Radjai, Fourcaud, Powders & Grains 2017), and an ensemble runner around it.
 //!
 //! Layout (library core under a thin CLI), top layer first; a module imports only the layers
-//! below it:
+//! below it (`tests/layering.rs` checks it):
 //! - [`cli`]: the command line: parses arguments, calls the library, prints, maps errors to
 //!   exit codes.
 //! - [`aggregate`]: an ensemble folder's statistics over seeds, fits, figures, report,

@@ -21,7 +21,7 @@ fn packing_opens_in_h5dump_and_h5py() {
     rootdem::storage::packing_file::write_packing(
         &path,
         &d.soil,
-        &rootdem::storage::packing_file::deposit_provenance(&d.config).unwrap(),
+        &rootdem::scenes::deposit::deposit_provenance(&d.config).unwrap(),
         &vec![(
             "packing_fraction".into(),
             rootdem::storage::Value::F64(stats.packing_fraction),

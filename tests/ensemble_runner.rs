@@ -6,7 +6,7 @@ mod common;
 use common::{BIN, FolderPrint, folder_fingerprint, opts, tmpdir};
 use rootdem::ensemble::exec::{lock_folder, run};
 use rootdem::ensemble::manifest::{Status, merged};
-use rootdem::ensemble::runner::{PackingRunner, Runners, TaskOutcome, TaskRunner};
+use rootdem::ensemble::runners::{PackingRunner, Runners, TaskOutcome, TaskRunner};
 use rootdem::ensemble::{Job, RunContext, Task, TaskKind};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -219,7 +219,7 @@ fn a_failed_run_blocks_only_its_dependents_and_can_be_retried_alone() {
     let runners = |heal| Runners {
         packing: Arc::new(Flaky { heal }),
         penetration: Arc::new(FakePenetration),
-        growth: Arc::new(rootdem::ensemble::runner::NotImplemented("growth")),
+        growth: Arc::new(rootdem::ensemble::runners::NotImplemented("growth")),
     };
     let r = run(&job, text, &runners(false), &opts(&out, 2)).unwrap();
     assert_eq!((r.done, r.failed, r.blocked), (2, 1, 1), "{r:?}");

@@ -3,10 +3,10 @@
 use super::progress::Progress;
 use crate::engine::{ContactLaw, MassModel};
 use crate::error::{Error, Result};
-use crate::scenes::deposit::{Deposit, DepositConfig};
+use crate::scenes::deposit::{Deposit, DepositConfig, deposit_provenance};
 use crate::scenes::results::packing_results;
 use crate::scenes::scene_file::{SceneFile, parse_toml, run_scene, write_state};
-use crate::storage::packing_file::{deposit_provenance, write_packing};
+use crate::storage::packing_file::write_packing;
 use crate::storage::{Attrs, Value};
 use clap::Args;
 use std::path::{Path, PathBuf};

@@ -3,12 +3,14 @@
 use super::commands::check_out_path;
 use super::progress::Progress;
 use crate::error::Result;
+use crate::scenes::driver::{OnProgress, Scene, drive};
+use crate::scenes::grow::file::write_growth;
 use crate::scenes::grow::{GrowConfig, Growth};
+use crate::scenes::penetrate::file::write_penetration;
 use crate::scenes::penetrate::{PenetrateConfig, Penetration};
 use crate::scenes::results::run_attrs;
 use crate::scenes::results::{growth_results, resistance_results};
 use crate::scenes::scene_file::parse_toml;
-use crate::storage::root_file::{write_growth, write_penetration};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -61,17 +63,16 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     let start = Instant::now();
     let mut g = Growth::new(&a.packing, cfg)?;
     let mut bar = Progress::new("grow");
-    while !g.advance(20_000)? {
-        bar.update(
-            g.progress(),
-            &format!(
-                "length {:.1} mm, depth {:.1} mm, {} elements",
-                1e3 * g.root.grown_length(),
-                1e3 * g.tip_depth(),
-                g.root.len()
-            ),
-        );
-    }
+    drive(
+        &mut g,
+        20_000,
+        &mut OnProgress(|g: &Growth| {
+            bar.update(
+                g.progress(),
+                &format!("{}, {} elements", g.status(), g.root.len()),
+            )
+        }),
+    )?;
     let wall = start.elapsed().as_secs_f64();
     let results = growth_results(&g);
     bar.finish("");
@@ -124,16 +125,11 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     let start = Instant::now();
     let mut p = Penetration::new(&a.packing, cfg)?;
     let mut bar = Progress::new("penetrate");
-    while !p.advance(20_000)? {
-        bar.update(
-            p.progress(),
-            &format!(
-                "depth {:.1} mm, force {:.3e} N",
-                1e3 * p.depth(),
-                p.rod.axial_force()
-            ),
-        );
-    }
+    drive(
+        &mut p,
+        20_000,
+        &mut OnProgress(|p: &Penetration| bar.update(p.progress(), &p.status())),
+    )?;
     let wall = start.elapsed().as_secs_f64();
     let r = p.resistance();
     bar.finish("");

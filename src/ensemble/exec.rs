@@ -14,7 +14,8 @@
 use super::job::{Job, Physics};
 use super::manifest::{Entry, Manifest, Status, manifest_name, merged, now_unix_s};
 use super::plan::{Plan, Shard};
-use super::runner::{DepOutput, Event, Io, RunContext, Runners, TaskOutcome};
+use super::runners::Runners;
+use super::runners::context::{DepOutput, Event, Io, RunContext, TaskOutcome};
 use crate::error::{Error, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, HashMap};

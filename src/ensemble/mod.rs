@@ -4,9 +4,9 @@
 //! - [`job`]: job files (`[ensemble]`, `[deposit]`, `[root]`, `[penetration]`, `[run]`),
 //!   validation, the canonical physics and its hash.
 //! - [`plan`]: runs (packing, penetration, growth), stable ids, dependencies, shards, cost.
-//! - [`runner`]: the [`runner::TaskRunner`] trait, [`runner::RunContext`] (checkpoints, progress,
-//!   logs, dependency outputs, result files), the HDF5 I/O thread, the packing runner.
-//! - [`root_runners`]: the penetration and growth runners.
+//! - [`runners`]: the [`runners::TaskRunner`] trait, the [`runners::RunContext`] a runner gets
+//!   (checkpoints, progress, logs, dependency outputs, result files), the HDF5 I/O thread, and
+//!   the packing, penetration and growth runners.
 //! - [`manifest`]: per-runner manifest files, the source of truth for what is done.
 //! - [`exec`]: the scheduler, folder lock, signals, status.
 //!
@@ -16,10 +16,9 @@ pub mod exec;
 pub mod job;
 pub mod manifest;
 pub mod plan;
-pub mod root_runners;
-pub mod runner;
+pub mod runners;
 
 pub use exec::{RunOptions, RunReport, run};
 pub use job::Job;
 pub use plan::{Plan, Shard, Task, TaskKind};
-pub use runner::{RunContext, Runners, TaskOutcome, TaskRunner};
+pub use runners::{RunContext, Runners, TaskOutcome, TaskRunner};

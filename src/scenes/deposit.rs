@@ -13,14 +13,19 @@
 //! below `max_speed_m_s`, and the kinetic energy per unit weight and mean diameter,
 //! E_k / (Σ m g ⟨d⟩), is below `kinetic_per_weight`.
 
+use super::driver::{self, OnProgress, Scene};
 use super::packing_fraction::{Window, bulk_window, packing_fraction};
 use super::size_distribution::{SizeDistribution, unit_f64};
 use crate::engine::timestep::Stepping;
 use crate::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use crate::error::{Error, Result, require_in, require_positive};
+use crate::storage::h5util::{attr_f64, attr_str, read_attr_f64, read_attr_str};
+use crate::storage::soil_file::{read_soil, write_soil};
+use crate::storage::{Attrs, Value};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// A named preparation protocol.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -226,6 +231,7 @@ pub enum Phase {
 }
 
 /// A deposit in progress: resumable by saving `soil`, `phase` and `phase_start_s`.
+#[derive(Clone)]
 pub struct Deposit {
     pub config: DepositConfig,
     pub soil: Soil,
@@ -317,31 +323,11 @@ impl Deposit {
         self.soil.kinetic_energy() / (weight * self.config.sizes().mean_diameter())
     }
 
-    /// Advances by up to `max_steps` steps; returns when done or the budget is used.
-    /// Fails if the monitor trips or the deposit does not settle within `settle.max_time_s`.
+    /// Advances by up to `max_steps` steps; returns when done or the budget is used
+    /// ([`driver::advance`]: checks on multiples of the check interval). Fails if the monitor
+    /// trips or the deposit does not settle within `settle.max_time_s`.
     pub fn advance(&mut self, max_steps: u64) -> Result<Phase> {
-        let every = self
-            .config
-            .settle
-            .check_every_steps
-            .min(self.config.stepping.monitor.check_interval_steps)
-            .max(1);
-        let mut taken = 0;
-        while self.phase != Phase::Done && taken < max_steps {
-            let chunk = every.min(max_steps - taken);
-            for _ in 0..chunk {
-                self.soil.step();
-            }
-            taken += chunk;
-            self.soil.check(&self.config.stepping.monitor)?;
-            if self
-                .soil
-                .step
-                .is_multiple_of(self.config.settle.check_every_steps)
-            {
-                self.update_phase()?;
-            }
-        }
+        driver::advance(self, max_steps)?;
         Ok(self.phase)
     }
 
@@ -381,12 +367,41 @@ impl Deposit {
         Ok(())
     }
 
-    /// Runs to completion.
-    pub fn run(&mut self, mut progress: impl FnMut(&Deposit)) -> Result<()> {
-        while self.advance(20_000)? != Phase::Done {
-            progress(self);
+    /// Runs to completion, calling `progress` between chunks and at the end.
+    pub fn run(&mut self, progress: impl FnMut(&Deposit)) -> Result<()> {
+        driver::drive(self, 20_000, &mut OnProgress(progress))?;
+        Ok(())
+    }
+
+    /// Continues from a checkpoint written by [`Scene::persist`] (this deposit must have been
+    /// made from the same configuration).
+    pub fn resume_from(&mut self, f: &hdf5::File, path: &Path) -> Result<()> {
+        let soil = read_soil(f, path)?;
+        if soil.grains.len() != self.soil.grains.len() {
+            return Err(Error::Other(
+                "checkpoint grain count differs from the job's".into(),
+            ));
         }
-        progress(self);
+        let g = f.group("deposit")?;
+        let phase = match read_attr_str(&g, "phase")?.as_str() {
+            "falling" => Phase::Falling,
+            "relaxing" => Phase::Relaxing,
+            "done" => Phase::Done,
+            other => {
+                return Err(Error::bad_file(
+                    path.display(),
+                    format!("unknown phase '{other}'"),
+                ));
+            }
+        };
+        self.soil = soil;
+        // The protocol's fall-time drag is part of the physics of the falling phase.
+        if phase == Phase::Falling {
+            self.soil.drag_per_s = self.config.protocol()?.deposit_drag_per_s;
+        }
+        self.phase = phase;
+        self.phase_start_s = read_attr_f64(&g, "phase_start_s")?;
+        self.fall_time_s = read_attr_f64(&g, "fall_time_s")?;
         Ok(())
     }
 
@@ -405,4 +420,99 @@ impl Deposit {
             surface_y_m: surface,
         }
     }
+}
+
+impl Phase {
+    /// Name stored in checkpoints.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Falling => "falling",
+            Phase::Relaxing => "relaxing",
+            Phase::Done => "done",
+        }
+    }
+}
+
+impl Scene for Deposit {
+    fn step(&mut self) {
+        self.soil.step()
+    }
+    /// The settling check period or the monitor's, whichever is shorter.
+    fn check_interval(&self) -> u64 {
+        self.config
+            .settle
+            .check_every_steps
+            .min(self.config.stepping.monitor.check_interval_steps)
+            .max(1)
+    }
+    fn check(&mut self) -> Result<()> {
+        self.soil.check(&self.config.stepping.monitor)?;
+        if self
+            .soil
+            .step
+            .is_multiple_of(self.config.settle.check_every_steps)
+        {
+            self.update_phase()?;
+        }
+        Ok(())
+    }
+    fn done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+    fn steps(&self) -> u64 {
+        self.soil.step
+    }
+    fn progress(&self) -> f64 {
+        let horizon = self.config.settle.max_time_s.min(self.fall_time_s + 0.4);
+        self.soil.time / horizon.max(1e-9)
+    }
+    fn status(&self) -> String {
+        format!("t = {:.3} s, {:?}", self.soil.time, self.phase)
+    }
+    /// The soil (as in a packing file) and the `/deposit` group: phase, phase_start_s,
+    /// fall_time_s.
+    fn persist(&self, f: &hdf5::File) -> Result<()> {
+        write_soil(f, &self.soil)?;
+        let g = f.create_group("deposit")?;
+        attr_str(&g, "phase", self.phase.name())?;
+        attr_f64(&g, "phase_start_s", self.phase_start_s)?;
+        attr_f64(&g, "fall_time_s", self.fall_time_s)?;
+        Ok(())
+    }
+}
+
+/// How a deposit was made, as attributes.
+pub fn deposit_provenance(cfg: &DepositConfig) -> Result<Attrs> {
+    let p = cfg.protocol()?;
+    let s = &cfg.settle;
+    Ok(vec![
+        ("seed".into(), Value::U64(cfg.seed)),
+        ("grain_count".into(), Value::U64(cfg.grains as u64)),
+        ("d_min_m".into(), Value::F64(cfg.d_min_m)),
+        ("d_max_m".into(), Value::F64(cfg.d_max_m)),
+        (
+            "size_distribution".into(),
+            Value::Str("uniform in area fraction: number density ∝ 1/d²".into()),
+        ),
+        ("gap_m".into(), Value::F64(cfg.gap_m)),
+        ("box_width_m".into(), Value::F64(cfg.width())),
+        ("protocol".into(), Value::Str(p.name)),
+        ("deposit_friction".into(), Value::F64(p.deposit_friction)),
+        (
+            "deposit_drag_per_s".into(),
+            Value::F64(p.deposit_drag_per_s),
+        ),
+        ("working_friction".into(), Value::F64(cfg.contact.friction)),
+        ("gravity_m_s2".into(), Value::F64(cfg.gravity_m_s2)),
+        ("dt_safety".into(), Value::F64(cfg.stepping.dt_safety)),
+        ("settle_max_speed_m_s".into(), Value::F64(s.max_speed_m_s)),
+        (
+            "settle_kinetic_per_weight".into(),
+            Value::F64(s.kinetic_per_weight),
+        ),
+        (
+            "settle_min_phase_time_s".into(),
+            Value::F64(s.min_phase_time_s),
+        ),
+    ])
 }

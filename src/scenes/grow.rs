@@ -7,6 +7,7 @@
 //! `max_length_m`. Records the root's elements every `record_every_m` of growth and the contact
 //! force on the tip element averaged over every `force_sample_m` of growth.
 
+use super::driver::{self, Scene};
 use super::soil_setup::{PreparedSoil, load_packing};
 use crate::engine::Soil;
 use crate::engine::timestep::{Mode, Stepping, stiffest};
@@ -14,6 +15,8 @@ use crate::error::{Result, require_positive};
 use crate::root::{Root, RootConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+pub mod file;
 
 /// Settings of a growth run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -448,7 +451,7 @@ impl Growth {
         }
     }
 
-    /// One step of soil and root.
+    /// One step of soil and root, and the step's tip-force and frame records.
     pub fn step(&mut self) {
         let dt = self.soil.dt;
         self.soil.kick_drift();
@@ -473,6 +476,8 @@ impl Growth {
         self.accumulator[0] += -(f[0] * u[0] + f[1] * u[1]);
         self.accumulator[1] += -f[0] * u[1] + f[1] * u[0];
         self.accumulator[2] += 1.0;
+
+        self.record();
     }
 
     fn record(&mut self) {
@@ -499,67 +504,87 @@ impl Growth {
         }
     }
 
-    /// Advances up to `max_steps`; returns true when growth is finished. The monitor and the
-    /// stopping conditions are checked whenever the step count is a multiple of
-    /// `monitor.check_interval_steps`, so the trajectory and the stopping step do not depend on
-    /// how the run is cut into calls (a resumed run stops where an uninterrupted one does).
+    /// Advances up to `max_steps`; returns true when growth is finished ([`driver::advance`]:
+    /// checks on multiples of `monitor.check_interval_steps`, so the trajectory and the stopping
+    /// step do not depend on how the run is cut into calls).
     pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
-        let every = self.config.stepping.monitor.check_interval_steps;
+        driver::advance(self, max_steps)
+    }
+
+    /// The monitor, the root's own bounds and the stop conditions (every check interval).
+    fn check_and_stop(&mut self) -> Result<()> {
         let b = self.config.stepping.monitor;
-        let mut taken = 0;
-        while !self.done && taken < max_steps {
-            let to_check = every - self.soil.step % every;
-            let chunk = to_check.min(max_steps - taken);
-            for _ in 0..chunk {
-                self.step();
-                self.record();
-            }
-            taken += chunk;
-            if !self.soil.step.is_multiple_of(every) {
-                continue;
-            }
-            let a = &mut self.energy_account;
-            a[account::MAX_ROOT_OVERLAP] =
-                a[account::MAX_ROOT_OVERLAP].max(self.root.last_max_overlap);
-            let mut grain_overlap = self.soil.last_max_overlap;
-            if let Some(w) = &self.soil.walls {
-                grain_overlap = grain_overlap.max(w.max_overlap(&self.soil.grains));
-            }
-            a[account::MAX_GRAIN_OVERLAP] = a[account::MAX_GRAIN_OVERLAP].max(grain_overlap);
-            self.soil.check(&b)?;
-            self.root.check(
-                self.soil.time,
-                self.soil.step,
-                self.soil.dt,
-                b.max_overlap_fraction,
-                b.max_speed_m_s,
-            )?;
-            let reason = if self.tip_depth() >= self.target_depth_m {
-                "target_depth"
-            } else if self.root.grown_length() >= self.max_length_m {
-                "max_length"
-            } else if self
-                .soil
-                .walls
-                .and_then(|w| w.bottom_y_m)
-                .is_some_and(|floor| self.root.tip()[1] - self.root.cfg.radius_m <= floor)
-            {
-                "floor"
-            } else if self.tip_depth() < -self.d_max_m {
-                "emerged"
-            } else {
-                ""
-            };
-            if !reason.is_empty() {
-                self.done = true;
-                self.stop_reason = reason.into();
-                self.frames.push(RootFrame::of(&self.root, self.soil.time));
-            }
-            let last = self.energy.grown_length_m.last().copied().unwrap_or(0.0);
-            if self.done || self.root.grown_length() - last >= self.force_sample() {
-                self.record_energy();
-            }
+        let a = &mut self.energy_account;
+        a[account::MAX_ROOT_OVERLAP] = a[account::MAX_ROOT_OVERLAP].max(self.root.last_max_overlap);
+        let mut grain_overlap = self.soil.last_max_overlap;
+        if let Some(w) = &self.soil.walls {
+            grain_overlap = grain_overlap.max(w.max_overlap(&self.soil.grains));
         }
-        Ok(self.done)
+        a[account::MAX_GRAIN_OVERLAP] = a[account::MAX_GRAIN_OVERLAP].max(grain_overlap);
+        self.soil.check(&b)?;
+        self.root.check(
+            self.soil.time,
+            self.soil.step,
+            self.soil.dt,
+            b.max_overlap_fraction,
+            b.max_speed_m_s,
+        )?;
+        let reason = if self.tip_depth() >= self.target_depth_m {
+            "target_depth"
+        } else if self.root.grown_length() >= self.max_length_m {
+            "max_length"
+        } else if self
+            .soil
+            .walls
+            .and_then(|w| w.bottom_y_m)
+            .is_some_and(|floor| self.root.tip()[1] - self.root.cfg.radius_m <= floor)
+        {
+            "floor"
+        } else if self.tip_depth() < -self.d_max_m {
+            "emerged"
+        } else {
+            ""
+        };
+        if !reason.is_empty() {
+            self.done = true;
+            self.stop_reason = reason.into();
+            self.frames.push(RootFrame::of(&self.root, self.soil.time));
+        }
+        let last = self.energy.grown_length_m.last().copied().unwrap_or(0.0);
+        if self.done || self.root.grown_length() - last >= self.force_sample() {
+            self.record_energy();
+        }
+        Ok(())
+    }
+}
+
+impl Scene for Growth {
+    fn step(&mut self) {
+        Growth::step(self)
+    }
+    fn check_interval(&self) -> u64 {
+        self.config.stepping.monitor.check_interval_steps
+    }
+    fn check(&mut self) -> Result<()> {
+        self.check_and_stop()
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn steps(&self) -> u64 {
+        self.soil.step
+    }
+    fn progress(&self) -> f64 {
+        Growth::progress(self)
+    }
+    fn status(&self) -> String {
+        format!(
+            "length {:.1} mm, depth {:.1} mm",
+            1e3 * self.root.grown_length(),
+            1e3 * self.tip_depth()
+        )
+    }
+    fn persist(&self, file: &hdf5::File) -> Result<()> {
+        file::fill_growth(file, self, &Vec::new(), &Vec::new())
     }
 }

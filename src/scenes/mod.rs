@@ -1,7 +1,18 @@
 //! Scenes: each composes only the parts it needs (a deposit has no root; a scene file without
 //! walls has no wall arrays; a penetration test has no growth).
+//!
+//! - [`driver`]: the [`driver::Scene`] trait (step, check, done, progress, persisted state) and
+//!   the one loop that advances any scene, checks on absolute step multiples and checkpoints.
+//! - [`deposit`], [`penetrate`], [`grow`]: the three scenes of an ensemble; `penetrate::file` and
+//!   `grow::file` write and read their result files (which double as checkpoints).
+//! - [`scene_file`]: explicit scenes from TOML (`rootdem simulate`); [`imported`]: soils from
+//!   LAMMPS data; [`soil_setup`]: a packing loaded for a root scene.
+//! - [`size_distribution`], [`packing_fraction`]: grain sizes and Φ in a window.
+//! - [`results`]: the `/results` and `/run` attributes of result files.
+//! - [`study`]: the work-precision study.
 
 pub mod deposit;
+pub mod driver;
 pub mod grow;
 pub mod imported;
 pub mod packing_fraction;

@@ -8,6 +8,7 @@
 //! floor's reaction adds in; the push stops there). Its standard error comes from batch means: the
 //! window is cut into `batches` equal depth intervals, whose means are treated as independent.
 
+use super::driver::{self, Scene};
 use super::soil_setup::{PreparedSoil, load_packing};
 use crate::engine::Soil;
 use crate::engine::timestep::Stepping;
@@ -15,6 +16,8 @@ use crate::error::{Error, Result, require_in};
 use crate::root::rod::Rod;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+pub mod file;
 
 /// Settings of a penetration test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -248,40 +251,33 @@ impl Penetration {
         }
     }
 
-    /// Advances up to `max_steps`; true when the rod has reached its final depth.
+    /// Advances up to `max_steps`; true when the rod has reached its final depth
+    /// ([`driver::advance`]: checks on multiples of the monitor's interval).
     pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
+        driver::advance(self, max_steps)
+    }
+
+    /// The monitor, the grain-rod overlap and the final depth (every check interval).
+    fn check_and_stop(&mut self) -> Result<()> {
         let b = self.config.stepping.monitor;
-        let every = b.check_interval_steps;
-        let mut taken = 0;
-        while !self.done && taken < max_steps {
-            // Checks fall on multiples of the interval, whatever the calls (exact resume).
-            let chunk = (every - self.soil.step % every).min(max_steps - taken);
-            for _ in 0..chunk {
-                self.step();
-            }
-            taken += chunk;
-            if !self.soil.step.is_multiple_of(every) {
-                continue;
-            }
-            self.soil.check(&b)?;
-            if self.rod.last_max_overlap > b.max_overlap_fraction * self.config.radius_m {
-                return Err(Error::Unstable {
-                    time_s: self.soil.time,
-                    step: self.soil.step,
-                    cause: format!(
-                        "grain-rod overlap {:.3e} m exceeds {} R_r: the rod pushes faster than the soil can respond (speed {} m/s, k_n = {:.3e} N/m)",
-                        self.rod.last_max_overlap,
-                        b.max_overlap_fraction,
-                        self.config.speed_m_s,
-                        self.soil.law.kn_n_per_m
-                    ),
-                });
-            }
-            if self.depth() >= self.final_depth() {
-                self.done = true;
-            }
+        self.soil.check(&b)?;
+        if self.rod.last_max_overlap > b.max_overlap_fraction * self.config.radius_m {
+            return Err(Error::Unstable {
+                time_s: self.soil.time,
+                step: self.soil.step,
+                cause: format!(
+                    "grain-rod overlap {:.3e} m exceeds {} R_r: the rod pushes faster than the soil can respond (speed {} m/s, k_n = {:.3e} N/m)",
+                    self.rod.last_max_overlap,
+                    b.max_overlap_fraction,
+                    self.config.speed_m_s,
+                    self.soil.law.kn_n_per_m
+                ),
+            });
         }
-        Ok(self.done)
+        if self.depth() >= self.final_depth() {
+            self.done = true;
+        }
+        Ok(())
     }
 
     /// H over the steady window, with its batch-means standard error.
@@ -327,5 +323,35 @@ pub fn resistance(rec: &PenetrationRecord, top: f64, bottom: f64, batches: usize
         window_top_depth_m: top,
         window_bottom_depth_m: bottom,
         samples: n,
+    }
+}
+impl Scene for Penetration {
+    fn step(&mut self) {
+        Penetration::step(self)
+    }
+    fn check_interval(&self) -> u64 {
+        self.config.stepping.monitor.check_interval_steps
+    }
+    fn check(&mut self) -> Result<()> {
+        self.check_and_stop()
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn steps(&self) -> u64 {
+        self.soil.step
+    }
+    fn progress(&self) -> f64 {
+        Penetration::progress(self)
+    }
+    fn status(&self) -> String {
+        format!(
+            "depth {:.1} mm, F = {:.2e} N",
+            1e3 * self.depth(),
+            self.rod.axial_force()
+        )
+    }
+    fn persist(&self, file: &hdf5::File) -> Result<()> {
+        file::fill_penetration(file, self, &Vec::new(), &Vec::new())
     }
 }

@@ -1,7 +1,7 @@
 //! Packing files: a settled soil plus how it was made and what was measured on it.
 
 use super::h5util::attr_str;
-use super::soil_file::{Attrs, Value, write_attrs, write_header, write_soil};
+use super::soil_file::{Attrs, write_attrs, write_header, write_soil};
 use crate::engine::Soil;
 use crate::error::Result;
 use std::path::Path;
@@ -25,42 +25,6 @@ pub fn write_packing(
         write_attrs(&r, results)?;
         Ok(())
     })
-}
-
-/// How a deposit was made, as attributes.
-pub fn deposit_provenance(cfg: &crate::scenes::deposit::DepositConfig) -> Result<Attrs> {
-    let p = cfg.protocol()?;
-    let s = &cfg.settle;
-    Ok(vec![
-        ("seed".into(), Value::U64(cfg.seed)),
-        ("grain_count".into(), Value::U64(cfg.grains as u64)),
-        ("d_min_m".into(), Value::F64(cfg.d_min_m)),
-        ("d_max_m".into(), Value::F64(cfg.d_max_m)),
-        (
-            "size_distribution".into(),
-            Value::Str("uniform in area fraction: number density ∝ 1/d²".into()),
-        ),
-        ("gap_m".into(), Value::F64(cfg.gap_m)),
-        ("box_width_m".into(), Value::F64(cfg.width())),
-        ("protocol".into(), Value::Str(p.name)),
-        ("deposit_friction".into(), Value::F64(p.deposit_friction)),
-        (
-            "deposit_drag_per_s".into(),
-            Value::F64(p.deposit_drag_per_s),
-        ),
-        ("working_friction".into(), Value::F64(cfg.contact.friction)),
-        ("gravity_m_s2".into(), Value::F64(cfg.gravity_m_s2)),
-        ("dt_safety".into(), Value::F64(cfg.stepping.dt_safety)),
-        ("settle_max_speed_m_s".into(), Value::F64(s.max_speed_m_s)),
-        (
-            "settle_kinetic_per_weight".into(),
-            Value::F64(s.kinetic_per_weight),
-        ),
-        (
-            "settle_min_phase_time_s".into(),
-            Value::F64(s.min_phase_time_s),
-        ),
-    ])
 }
 
 /// Records a penetration result in the packing's `/results/penetration/beta_<β>` group. The

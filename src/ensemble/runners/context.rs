@@ -1,5 +1,5 @@
-//! Running one task: the [`TaskRunner`] trait, the [`RunContext`] it gets (checkpoints,
-//! progress, log, dependency outputs, result files), the I/O thread, and the packing runner.
+//! What a runner gets while it runs: the [`RunContext`] (checkpoints, progress, log, dependency
+//! outputs, result files), the I/O thread, and the checkpoint files.
 //!
 //! **HDF5 off the critical path.** The HDF5 library serialises every call, so all HDF5 work of a
 //! runner goes to one I/O thread ([`Io`]) as closures that own their data: a checkpoint is a
@@ -14,14 +14,15 @@
 //! one to `.prev` before renaming the new one in place. Loading tries the current one, then
 //! `.prev`, and reports in the run's log why one was refused.
 
-use super::job::Job;
-use super::plan::{Task, TaskKind};
+use crate::ensemble::job::Job;
+use crate::ensemble::manifest::now_unix_s;
+use crate::ensemble::plan::TaskKind;
 use crate::error::{Error, Result};
-use crate::scenes::deposit::{Deposit, Phase};
+use crate::scenes::driver::{Control, Scene};
 use crate::storage::h5util::{
     attr_f64, attr_str, attr_u64, read_attr_f64, read_attr_str, read_attr_u64,
 };
-use crate::storage::soil_file::{open_checked, read_soil, write_header, write_soil};
+use crate::storage::soil_file::{open_checked, write_header};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -229,7 +230,7 @@ impl RunContext {
         if let Ok(mut g) = self.log.lock()
             && let Some(f) = g.as_mut()
         {
-            let _ = writeln!(f, "[{:.3}] {msg}", super::manifest::now_unix_s());
+            let _ = writeln!(f, "[{:.3}] {msg}", now_unix_s());
         }
     }
 
@@ -366,6 +367,26 @@ impl RunContext {
         Ok(path)
     }
 
+    /// [`RunContext::write_output`] for a scene's result file: re-reads it with `read_steps` and
+    /// checks it holds the `steps` steps written (a write that went wrong is caught here).
+    pub fn write_verified(
+        &mut self,
+        name: &str,
+        steps: u64,
+        write: impl FnOnce(&Path) -> Result<()> + Send + 'static,
+        read_steps: impl FnOnce(&Path) -> Result<u64> + Send + 'static,
+    ) -> Result<PathBuf> {
+        self.write_output(name, write, move |path| {
+            if read_steps(path)? != steps {
+                return Err(Error::bad_file(
+                    path.display(),
+                    "re-read file differs from the one written",
+                ));
+            }
+            Ok(())
+        })
+    }
+
     /// Removes the checkpoints once the run's results are verified (they are no longer needed).
     pub(crate) fn finish(&mut self, done: bool) -> Result<()> {
         self.wait_checkpoint()?;
@@ -393,7 +414,7 @@ fn write_checkpoint(
         attr_str(&g, "task_id", id)?;
         attr_str(&g, "physics_hash", hash)?;
         attr_u64(&g, "sequence", seq)?;
-        attr_f64(&g, "written_unix_s", super::manifest::now_unix_s())?;
+        attr_f64(&g, "written_unix_s", now_unix_s())?;
         attr_u64(&g, "complete", 1)?;
         Ok(())
     })
@@ -448,192 +469,20 @@ pub fn validate_checkpoint(path: &Path, id: &str, hash: &str) -> Result<(hdf5::F
     Ok((f, seq))
 }
 
-/// Runs one kind of task. Implementations must be deterministic given the task and the job
-/// (threads, checkpoint interval and interruptions must not change results): checkpoint only
-/// between whole steps and restore everything the next step reads.
-pub trait TaskRunner: Send + Sync {
-    fn run(&self, task: &Task, ctx: &mut RunContext) -> Result<TaskOutcome>;
-}
-
-/// The runner for each task kind ([`Runners::builtin`]: packing, penetration, growth); tests
-/// swap in their own.
-#[derive(Clone)]
-pub struct Runners {
-    pub packing: Arc<dyn TaskRunner>,
-    pub penetration: Arc<dyn TaskRunner>,
-    pub growth: Arc<dyn TaskRunner>,
-}
-
-impl Runners {
-    /// The built-in runners: packings, penetration tests, growths.
-    pub fn builtin() -> Runners {
-        Runners {
-            packing: Arc::new(PackingRunner),
-            penetration: Arc::new(super::root_runners::PenetrationRunner),
-            growth: Arc::new(super::root_runners::GrowthRunner),
-        }
+/// The ensemble's side of [`crate::scenes::driver::drive`]: checkpoints when due (a clone of the
+/// scene persisted on the I/O thread), stop requests, progress.
+impl<S: Scene> Control<S> for RunContext {
+    fn checkpoint_due(&self) -> bool {
+        RunContext::checkpoint_due(self)
     }
-
-    pub fn for_task(&self, task: &Task) -> &Arc<dyn TaskRunner> {
-        match task.kind {
-            TaskKind::Packing { .. } => &self.packing,
-            TaskKind::Penetration { .. } => &self.penetration,
-            TaskKind::Growth { .. } => &self.growth,
-        }
+    fn save_checkpoint(&mut self, scene: &S) -> Result<()> {
+        let snapshot = scene.clone();
+        RunContext::save_checkpoint(self, move |f| snapshot.persist(f))
     }
-}
-
-/// A runner that fails with "not implemented yet".
-pub struct NotImplemented(pub &'static str);
-
-impl TaskRunner for NotImplemented {
-    fn run(&self, _task: &Task, _ctx: &mut RunContext) -> Result<TaskOutcome> {
-        Err(Error::Other(format!(
-            "{} runs are not implemented yet",
-            self.0
-        )))
+    fn stop_requested(&self) -> bool {
+        RunContext::stop_requested(self)
     }
-}
-
-/// Builds a packing with [`Deposit`]. Checkpoint: the soil (as in a packing file) plus the
-/// `/deposit` group (phase, phase_start_s, fall_time_s). Checkpoints are taken only at step
-/// counts that are multiples of the deposit's check period, so the settling checks of a resumed
-/// run fall on the same steps as an uninterrupted run's.
-pub struct PackingRunner;
-
-/// Result file of a packing run.
-pub const PACKING_FILE: &str = "packing.h5";
-
-fn phase_name(p: Phase) -> &'static str {
-    match p {
-        Phase::Falling => "falling",
-        Phase::Relaxing => "relaxing",
-        Phase::Done => "done",
-    }
-}
-
-impl TaskRunner for PackingRunner {
-    fn run(&self, task: &Task, ctx: &mut RunContext) -> Result<TaskOutcome> {
-        let TaskKind::Packing { seed, protocol } = &task.kind else {
-            return Err(Error::Other(format!("{} is not a packing", task.id)));
-        };
-        let cfg = ctx.job().deposit_config(*seed, protocol);
-        let mut dep = Deposit::new(cfg)?;
-        let resumed = ctx.load_checkpoint(|f, path| {
-            let soil = read_soil(f, path)?;
-            let g = f.group("deposit")?;
-            let phase = match read_attr_str(&g, "phase")?.as_str() {
-                "falling" => Phase::Falling,
-                "relaxing" => Phase::Relaxing,
-                "done" => Phase::Done,
-                other => {
-                    return Err(Error::bad_file(
-                        path.display(),
-                        format!("unknown phase '{other}'"),
-                    ));
-                }
-            };
-            Ok((
-                soil,
-                phase,
-                read_attr_f64(&g, "phase_start_s")?,
-                read_attr_f64(&g, "fall_time_s")?,
-            ))
-        });
-        if let Some((soil, phase, start, fall)) = resumed {
-            if soil.grains.len() != dep.soil.grains.len() {
-                return Err(Error::Other(
-                    "checkpoint grain count differs from the job's".into(),
-                ));
-            }
-            dep.soil = soil;
-            // The protocol's fall-time drag is part of the physics of the falling phase.
-            if phase == Phase::Falling {
-                dep.soil.drag_per_s = dep.config.protocol()?.deposit_drag_per_s;
-            }
-            dep.phase = phase;
-            dep.phase_start_s = start;
-            dep.fall_time_s = fall;
-        } else {
-            ctx.log("started from scratch");
-        }
-        let every = dep
-            .config
-            .settle
-            .check_every_steps
-            .min(dep.config.stepping.monitor.check_interval_steps)
-            .max(1);
-        let chunk = every * 5000u64.div_ceil(every);
-        let max_t = dep.config.settle.max_time_s;
-        let start = Instant::now();
-        let step0 = dep.soil.step;
-        while dep.advance(chunk)? != Phase::Done {
-            if ctx.checkpoint_due() {
-                let soil = dep.soil.clone();
-                let (phase, ps, ft) = (dep.phase, dep.phase_start_s, dep.fall_time_s);
-                ctx.save_checkpoint(move |f| {
-                    write_soil(f, &soil)?;
-                    let g = f.create_group("deposit")?;
-                    attr_str(&g, "phase", phase_name(phase))?;
-                    attr_f64(&g, "phase_start_s", ps)?;
-                    attr_f64(&g, "fall_time_s", ft)?;
-                    Ok(())
-                })?;
-                if ctx.stop_requested() {
-                    ctx.wait_checkpoint()?;
-                    ctx.log(&format!(
-                        "interrupted at step {} (t = {:.4} s)",
-                        dep.soil.step, dep.soil.time
-                    ));
-                    return Ok(TaskOutcome::Interrupted);
-                }
-            }
-            let rate = (dep.soil.step - step0) as f64 / start.elapsed().as_secs_f64().max(1e-9);
-            ctx.report_progress(
-                dep.soil.time / max_t.min(dep.fall_time_s + 0.4).max(1e-9),
-                &format!(
-                    "t = {:.3} s, {:?}, {:.0} steps/s",
-                    dep.soil.time, dep.phase, rate
-                ),
-            );
-        }
-        let stats = dep.stats();
-        let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
-        let provenance = crate::storage::packing_file::deposit_provenance(&dep.config)?;
-        let results = crate::scenes::results::packing_results(&stats, dep.soil.time, wall);
-        let soil = dep.soil.clone();
-        let (n, steps) = (soil.grains.len(), soil.step);
-        let path = ctx.write_output(
-            PACKING_FILE,
-            move |p| {
-                crate::storage::packing_file::write_packing(
-                    p,
-                    &soil,
-                    &provenance,
-                    &results,
-                    "rootdem run",
-                )
-            },
-            move |p| {
-                let f = open_checked(p, &["packing"])?;
-                let s = read_soil(&f, p)?;
-                if s.grains.len() != n || s.step != steps {
-                    return Err(Error::bad_file(
-                        p.display(),
-                        "re-read packing differs from the one written",
-                    ));
-                }
-                Ok(())
-            },
-        )?;
-        let summary = format!(
-            "Φ = {:.4}, z = {:.2}, settled at t = {:.3} s, {} steps",
-            stats.packing_fraction, stats.contacts_per_grain, dep.soil.time, dep.soil.step
-        );
-        ctx.log(&summary);
-        Ok(TaskOutcome::Done {
-            outputs: vec![path],
-            summary,
-        })
+    fn progress(&mut self, scene: &S) {
+        self.report_progress(scene.progress(), &scene.status());
     }
 }

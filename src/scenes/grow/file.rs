@@ -1,0 +1,352 @@
+//! Growth files: the soil's final state plus the root and its records (frames, tip forces,
+//! energy). A growth file holds everything a growth run reads, so it doubles as the run's
+//! checkpoint. Layout in data_schema.md.
+
+use super::{EnergyLog, GrowConfig, Growth, RootFrame, TipForces, account};
+use crate::error::{Error, Result};
+use crate::storage::h5util::*;
+use crate::storage::root_file::{read_root_state, root_attrs, write_root_state};
+use crate::storage::soil_file::{
+    Attrs, open_checked, read_soil, write_attrs, write_header, write_soil,
+};
+use hdf5::{File, Group};
+use std::path::Path;
+
+/// Writes a growth run (final or in progress) atomically.
+pub fn write_growth(path: &Path, g: &Growth, run: &Attrs, results: &Attrs) -> Result<()> {
+    crate::storage::atomic::write_hdf5_atomically(path, |f| {
+        write_header(f, "growth")?;
+        attr_str(f, "source", "rootdem grow")?;
+        fill_growth(f, g, run, results)
+    })
+}
+
+/// Writes a growth run's groups into an open file (a result file or a checkpoint).
+pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result<()> {
+    {
+        attr_str(
+            f,
+            "grow_config_toml",
+            &toml::to_string(&g.config).map_err(|e| Error::Other(e.to_string()))?,
+        )?;
+        write_soil(f, &g.soil)?;
+        let root = f.create_group("root")?;
+        write_attrs(&root, &root_attrs(&g.config.root, &g.root))?;
+        let el = root.create_group("elements")?;
+        write_root_state(&el, &g.root)?;
+        write_frames(&root.create_group("frames")?, &g.frames)?;
+        let t = f.create_group("tip_force")?;
+        let tf = &g.tip_forces;
+        dataset_f64(&t, "time", &tf.time_s, "s", "end of each sample")?;
+        dataset_f64(
+            &t,
+            "grown_length",
+            &tf.grown_length_m,
+            "m",
+            "grown root length at the end of each sample",
+        )?;
+        dataset_vec2(
+            &t,
+            "tip",
+            &tf.tip,
+            "m",
+            "tip position at the end of each sample",
+        )?;
+        dataset_f64(
+            &t,
+            "axial",
+            &tf.axial_n,
+            "N",
+            "−F·u, the soil's push against growth on the tip element, averaged over the sample",
+        )?;
+        dataset_f64(
+            &t,
+            "lateral",
+            &tf.lateral_n,
+            "N",
+            "F·(z × u) on the tip element, averaged over the sample",
+        )?;
+        dataset_f64(
+            &t,
+            "accumulator",
+            &g.accumulator,
+            "N, N, 1",
+            "running sums of the open sample (restart state)",
+        )?;
+        write_energy(&f.create_group("energy")?, &g.energy, &g.energy_account)?;
+        let r = f.create_group("run")?;
+        write_attrs(&r, run)?;
+        attr_f64(&r, "surface_y_m", g.surface_y_m)?;
+        attr_f64(&r, "floor_y_m", g.floor_y_m)?;
+        attr_f64(&r, "mean_diameter_m", g.mean_diameter_m)?;
+        attr_f64(&r, "target_depth_m", g.target_depth_m)?;
+        attr_f64(&r, "max_length_m", g.max_length_m)?;
+        attr_str(&r, "stiffest_mode", &g.stiffest_mode)?;
+        attr_u64(&r, "done", g.done as u64)?;
+        attr_str(&r, "stop_reason", &g.stop_reason)?;
+        if let Some(y) = g.lid_y_m {
+            attr_f64(&r, "lid_y_m", y)?;
+        }
+        attr_f64(&r, "d_max_m", g.d_max_m)?;
+        let res = f.create_group("results")?;
+        write_attrs(&res, results)?;
+        Ok(())
+    }
+}
+
+/// The energy columns: (dataset name, description).
+const ENERGY_COLUMNS: [(&str, &str); 11] = [
+    ("time", "time of each sample (s)"),
+    ("grown_length", "grown root length at each sample (m)"),
+    (
+        "kinetic_grains",
+        "kinetic energy of the grains, translation + rotation",
+    ),
+    (
+        "kinetic_root",
+        "kinetic energy of the root elements (with the inertia scaling λ)",
+    ),
+    (
+        "elastic_contacts",
+        "elastic energy of grain-grain, grain-wall, grain-root and root-wall contacts, ½ k_n δ² + ½ k_t s²",
+    ),
+    (
+        "elastic_root",
+        "elastic energy of the root's joints, ½ k_j |gap|² + ½ K (α − α0)²",
+    ),
+    (
+        "potential",
+        "gravitational potential energy of the grains relative to y = 0",
+    ),
+    (
+        "growth_work",
+        "W_growth: work of the kinematic elongation on what the tip element touches, ∫ Σ F·(s/ℓ) v_g u dt (trapezoidal)",
+    ),
+    (
+        "event_work",
+        "W_events: kinetic energy of new elements minus bending energy released when maturing joints reset α0",
+    ),
+    (
+        "dissipated",
+        "D: energy dissipated by contact dashpots, Coulomb slip and joint dashpots",
+    ),
+    (
+        "balance_error",
+        "E(t) − E(0) − W_growth − W_events + D(t), E = kinetic + elastic + potential",
+    ),
+];
+
+fn energy_columns(e: &EnergyLog) -> [&Vec<f64>; 11] {
+    [
+        &e.time_s,
+        &e.grown_length_m,
+        &e.kinetic_grains_j,
+        &e.kinetic_root_j,
+        &e.elastic_contacts_j,
+        &e.elastic_root_j,
+        &e.potential_j,
+        &e.growth_work_j,
+        &e.event_work_j,
+        &e.dissipated_j,
+        &e.balance_error_j,
+    ]
+}
+
+fn write_energy(g: &Group, e: &EnergyLog, acc: &[f64; account::LEN]) -> Result<()> {
+    for (k, ((name, what), col)) in ENERGY_COLUMNS.iter().zip(energy_columns(e)).enumerate() {
+        let unit = match k {
+            0 => "s",
+            1 => "m",
+            _ => "J",
+        };
+        dataset_f64(g, name, col, unit, what)?;
+    }
+    dataset_f64(
+        g,
+        "account",
+        acc,
+        "J, J, J, J, W, m, m",
+        "running sums (restart state): E(0), W_growth, W_events, D, growth power of the last step, largest grain-root overlap, largest grain-grain/grain-wall overlap seen at the monitor checks",
+    )?;
+    Ok(())
+}
+
+fn read_energy(g: &Group) -> Result<(EnergyLog, [f64; account::LEN])> {
+    let time_s: Vec<f64> = read_flat(g, "time", &[usize::MAX])?;
+    let n = time_s.len();
+    let mut cols: Vec<Vec<f64>> = vec![time_s];
+    for (name, _) in &ENERGY_COLUMNS[1..] {
+        cols.push(read_f64(g, name, n)?);
+    }
+    let mut it = cols.into_iter();
+    let mut next = || it.next().unwrap_or_default();
+    let log = EnergyLog {
+        time_s: next(),
+        grown_length_m: next(),
+        kinetic_grains_j: next(),
+        kinetic_root_j: next(),
+        elastic_contacts_j: next(),
+        elastic_root_j: next(),
+        potential_j: next(),
+        growth_work_j: next(),
+        event_work_j: next(),
+        dissipated_j: next(),
+        balance_error_j: next(),
+    };
+    let a = read_f64(g, "account", account::LEN)?;
+    let mut acc = [0.0; account::LEN];
+    acc.copy_from_slice(&a);
+    Ok((log, acc))
+}
+
+fn write_frames(g: &Group, frames: &[RootFrame]) -> Result<()> {
+    let mut offsets = vec![0u64];
+    let mut center: Vec<[f64; 2]> = Vec::new();
+    let (mut angle, mut length, mut kb, mut a0): (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) =
+        Default::default();
+    for fr in frames {
+        center.extend(fr.center.iter().cloned());
+        angle.extend(&fr.angle);
+        length.extend(&fr.length);
+        kb.push(0.0);
+        kb.extend(&fr.joint_kb);
+        a0.push(std::f64::consts::PI);
+        a0.extend(&fr.joint_alpha0);
+        offsets.push(offsets.last().unwrap() + fr.angle.len() as u64);
+    }
+    let base: Vec<[f64; 2]> = center
+        .iter()
+        .zip(angle.iter().zip(&length))
+        .map(|(c, (a, l))| [c[0] - 0.5 * l * a.cos(), c[1] - 0.5 * l * a.sin()])
+        .collect();
+    let end: Vec<[f64; 2]> = center
+        .iter()
+        .zip(angle.iter().zip(&length))
+        .map(|(c, (a, l))| [c[0] + 0.5 * l * a.cos(), c[1] + 0.5 * l * a.sin()])
+        .collect();
+    let t: Vec<f64> = frames.iter().map(|f| f.time_s).collect();
+    let gl: Vec<f64> = frames.iter().map(|f| f.grown_length_m).collect();
+    dataset_f64(g, "time", &t, "s", "time of each frame")?;
+    dataset_f64(g, "grown_length", &gl, "m", "grown length at each frame")?;
+    dataset(
+        g,
+        "offset",
+        &[offsets.len()],
+        &offsets,
+        "1",
+        "frame f holds rows offset[f]..offset[f+1] of the per-element datasets",
+    )?;
+    dataset_vec2(g, "center", &center, "m", "element centres")?;
+    dataset_vec2(g, "base", &base, "m", "element base points")?;
+    dataset_vec2(g, "end", &end, "m", "element end points")?;
+    dataset_f64(g, "angle", &angle, "rad", "element orientations")?;
+    dataset_f64(g, "length", &length, "m", "element lengths")?;
+    dataset_f64(
+        g,
+        "parent_joint_stiffness",
+        &kb,
+        "N m/rad",
+        "stiffness of the joint to the parent element (0 for the fixed element)",
+    )?;
+    dataset_f64(
+        g,
+        "parent_joint_alpha0",
+        &a0,
+        "rad",
+        "rest angle of the joint to the parent (π for the fixed element)",
+    )?;
+    Ok(())
+}
+
+fn read_frames(g: &Group) -> Result<Vec<RootFrame>> {
+    let t: Vec<f64> = read_flat(g, "time", &[usize::MAX])?;
+    let gl = read_f64(g, "grown_length", t.len())?;
+    let off: Vec<u64> = read_flat(g, "offset", &[t.len() + 1])?;
+    let total = *off.last().unwrap_or(&0) as usize;
+    let center = read_vec2(g, "center", total)?;
+    let angle = read_f64(g, "angle", total)?;
+    let length = read_f64(g, "length", total)?;
+    let kb = read_f64(g, "parent_joint_stiffness", total)?;
+    let a0 = read_f64(g, "parent_joint_alpha0", total)?;
+    Ok((0..t.len())
+        .map(|f| {
+            let (a, b) = (off[f] as usize, off[f + 1] as usize);
+            RootFrame {
+                time_s: t[f],
+                grown_length_m: gl[f],
+                center: center[a..b].to_vec(),
+                angle: angle[a..b].to_vec(),
+                length: length[a..b].to_vec(),
+                joint_kb: kb[a + 1..b].to_vec(),
+                joint_alpha0: a0[a + 1..b].to_vec(),
+            }
+        })
+        .collect())
+}
+
+/// Reads a growth file back into a resumable run (bitwise: the state continues exactly).
+pub fn read_growth(path: &Path) -> Result<Growth> {
+    let f: File = open_checked(path, &["growth"])?;
+    load_growth(&f, path)
+}
+
+/// Reads a growth run from an open file (a result file or a checkpoint).
+pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
+    let inner = || -> Result<Growth> {
+        let cfg_text = read_attr_str(f, "grow_config_toml")?;
+        let config: GrowConfig =
+            toml::from_str(&cfg_text).map_err(|e| Error::Other(e.to_string()))?;
+        let mut soil = read_soil(f, path)?;
+        soil.account_energy = true;
+        let root_g = f.group("root")?;
+        let lambda = read_attr_f64(&root_g, "inertia_scale")?;
+        let root = read_root_state(
+            &root_g.group("elements")?,
+            config.root.clone(),
+            &soil,
+            lambda,
+        )?;
+        let frames = read_frames(&root_g.group("frames")?)?;
+        let t = f.group("tip_force")?;
+        let time_s: Vec<f64> = read_flat(&t, "time", &[usize::MAX])?;
+        let n = time_s.len();
+        let tip_forces = TipForces {
+            grown_length_m: read_f64(&t, "grown_length", n)?,
+            tip: read_vec2(&t, "tip", n)?,
+            axial_n: read_f64(&t, "axial", n)?,
+            lateral_n: read_f64(&t, "lateral", n)?,
+            time_s,
+        };
+        let acc = read_f64(&t, "accumulator", 3)?;
+        let (energy, energy_account) = read_energy(&f.group("energy")?)?;
+        let r = f.group("run")?;
+        Ok(Growth {
+            energy,
+            energy_account,
+            config,
+            soil,
+            root,
+            surface_y_m: read_attr_f64(&r, "surface_y_m")?,
+            floor_y_m: read_attr_f64(&r, "floor_y_m")?,
+            mean_diameter_m: read_attr_f64(&r, "mean_diameter_m")?,
+            target_depth_m: read_attr_f64(&r, "target_depth_m")?,
+            max_length_m: read_attr_f64(&r, "max_length_m")?,
+            frames,
+            tip_forces,
+            accumulator: [acc[0], acc[1], acc[2]],
+            stiffest_mode: read_attr_str(&r, "stiffest_mode")?,
+            done: read_attr_u64(&r, "done")? != 0,
+            stop_reason: read_attr_str(&r, "stop_reason")?,
+            lid_y_m: if has_attr(&r, "lid_y_m") {
+                Some(read_attr_f64(&r, "lid_y_m")?)
+            } else {
+                None
+            },
+            d_max_m: read_attr_f64(&r, "d_max_m")?,
+        })
+    };
+    inner().map_err(|e| match e {
+        Error::BadFile { .. } | Error::Input { .. } => e,
+        other => Error::bad_file(path.display(), format!("incomplete growth file: {other}")),
+    })
+}
