@@ -352,6 +352,11 @@ impl Scene for Penetration {
         )
     }
     fn persist(&self, file: &hdf5::File) -> Result<()> {
-        file::fill_penetration(file, self, &Vec::new(), &Vec::new())
+        file::fill_penetration(
+            file,
+            self,
+            &super::results::step_attrs(&self.soil),
+            &Vec::new(),
+        )
     }
 }

@@ -71,7 +71,8 @@ impl TaskRunner for GrowthRunner {
             ));
         }
         results.push(("stop_reason".into(), Value::Str(g.stop_reason.clone())));
-        let run = run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall);
+        let mut run = run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall);
+        run.extend(task.provenance());
         let steps = g.soil.step;
         let mut summary = format!(
             "length {:.1} mm, depth {:.1} mm, {} ({} steps)",

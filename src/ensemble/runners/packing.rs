@@ -54,7 +54,12 @@ impl TaskRunner for PackingRunner {
         }
         let stats = dep.stats();
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
-        let provenance = deposit_provenance(&dep.config)?;
+        let mut provenance = deposit_provenance(&dep.config)?;
+        provenance.extend(
+            task.provenance()
+                .into_iter()
+                .filter(|(k, _)| k == "run_id" || k == "packing_id"),
+        );
         let results = packing_results(&stats, dep.soil.time, wall);
         let soil = dep.soil.clone();
         let (n, steps) = (soil.grains.len(), soil.step);

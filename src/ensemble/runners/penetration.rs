@@ -66,7 +66,8 @@ impl TaskRunner for PenetrationRunner {
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
         let r = p.resistance();
         let results = resistance_results(&r, p.mean_diameter_m);
-        let run = run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall);
+        let mut run = run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall);
+        run.extend(task.provenance());
         let path = ctx.write_verified(
             PENETRATION_FILE,
             p.soil.step,
