@@ -602,7 +602,7 @@ fn write_synthetic_study(path: &Path) {
         ],
         unstable: Vec::new(),
     };
-    rootdem::cli::study::write_study(path, &study).unwrap();
+    rootdem::aggregate::study::write_study(path, &study).unwrap();
 }
 
 /// A study small enough for a test (60 grains, 3 mm of growth, one value per setting, a short
@@ -635,9 +635,9 @@ batches = 5
     let study = run_study(cfg, |_| {}).unwrap();
     let dir = tmpdir("study");
     let out = dir.join("study.h5");
-    rootdem::cli::study::write_study(&out, &study).unwrap();
-    rootdem::cli::study::write_csv(&dir.join("study.csv"), &study).unwrap();
-    rootdem::cli::study::write_figure(&out, &study).unwrap();
+    rootdem::aggregate::study::write_study(&out, &study).unwrap();
+    rootdem::aggregate::study::write_csv(&dir.join("study.csv"), &study).unwrap();
+    rootdem::aggregate::study::write_figure(&out, &study).unwrap();
     let f = hdf5::File::open(&out).unwrap();
     let settings: hdf5::types::VarLenUnicode = f
         .group("runs")

@@ -96,7 +96,8 @@ pub fn check(job: &Path) -> Result<()> {
     Ok(())
 }
 
-pub fn run(a: RunArgs) -> Result<()> {
+/// Runs the job; returns the exit code (0, or `EXIT_INTERRUPTED` after a signal).
+pub fn run(a: RunArgs) -> Result<i32> {
     crate::storage::outputs::check_output_folder("--out", &a.out, a.job.as_deref())?;
     let (job, text) = load(a.job.as_deref())?;
     if let Some(s) = a.checkpoint_interval_s
@@ -125,7 +126,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         eprintln!(
             "rootdem: stopped by a signal; active runs were checkpointed. Run the same command again to resume (exit code {EXIT_INTERRUPTED})."
         );
-        std::process::exit(EXIT_INTERRUPTED);
+        return Ok(EXIT_INTERRUPTED);
     }
     if report.failed > 0 || report.blocked > 0 {
         return Err(Error::Other(format!(
@@ -141,7 +142,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         report.skipped,
         a.out.display()
     );
-    Ok(())
+    Ok(0)
 }
 
 pub fn status(a: StatusArgs) -> Result<()> {

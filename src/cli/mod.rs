@@ -6,7 +6,7 @@ mod commands;
 mod ensemble;
 pub mod progress;
 mod root_cmds;
-pub mod study;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -77,29 +77,32 @@ pub enum Command {
     },
 }
 
-/// Entry point used by the binary; returns the process exit code.
+/// Entry point used by the binary: parses, runs the command, prints an error; returns the
+/// process exit code (the binary exits with it; no function below exits the process).
 pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Deposit(a) => commands::deposit(a),
-        Command::Simulate { scene, out, force } => commands::simulate(&scene, &out, force),
+        Command::Deposit(a) => commands::deposit(a).map(|()| 0),
+        Command::Simulate { scene, out, force } => {
+            commands::simulate(&scene, &out, force).map(|()| 0)
+        }
         Command::ImportLammps {
             data,
             out,
             gap_m,
             force,
-        } => commands::import_lammps(&data, &out, gap_m, force),
-        Command::Bench(a) => bench::run(a),
-        Command::Grow(a) => root_cmds::grow(a),
-        Command::Penetrate(a) => root_cmds::penetrate(a),
+        } => commands::import_lammps(&data, &out, gap_m, force).map(|()| 0),
+        Command::Bench(a) => bench::run(a).map(|()| 0),
+        Command::Grow(a) => root_cmds::grow(a).map(|()| 0),
+        Command::Penetrate(a) => root_cmds::penetrate(a).map(|()| 0),
         Command::Run(a) => ensemble::run(a),
-        Command::Check { job } => ensemble::check(&job),
-        Command::Status(a) => ensemble::status(a),
-        Command::Aggregate { dir } => ensemble::aggregate(&dir),
-        Command::Study(a) => study::run(a),
+        Command::Check { job } => ensemble::check(&job).map(|()| 0),
+        Command::Status(a) => ensemble::status(a).map(|()| 0),
+        Command::Aggregate { dir } => ensemble::aggregate(&dir).map(|()| 0),
+        Command::Study(a) => study::run(a).map(|()| 0),
     };
     match result {
-        Ok(()) => 0,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("rootdem: error: {e}");
             e.exit_code()

@@ -695,7 +695,7 @@ impl Scene for Growth {
         file::fill_growth(
             file,
             self,
-            &super::results::step_attrs(&self.soil),
+            &crate::storage::soil_file::step_attrs(&self.soil),
             &Vec::new(),
         )
     }

@@ -355,7 +355,7 @@ impl Scene for Penetration {
         file::fill_penetration(
             file,
             self,
-            &super::results::step_attrs(&self.soil),
+            &crate::storage::soil_file::step_attrs(&self.soil),
             &Vec::new(),
         )
     }

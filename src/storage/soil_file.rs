@@ -202,6 +202,16 @@ pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
     Ok(())
 }
 
+/// `/run` attributes of a checkpoint: dt_s, steps, physical_time_s (as in a result file, without
+/// the wall time, which the manifest keeps).
+pub fn step_attrs(soil: &Soil) -> Attrs {
+    vec![
+        ("dt_s".into(), Value::F64(soil.dt)),
+        ("steps".into(), Value::U64(soil.step)),
+        ("physical_time_s".into(), Value::F64(soil.time)),
+    ]
+}
+
 /// The soil's physics as attributes (contact law, material, gravity, skin).
 pub fn physics_attrs(soil: &Soil) -> Attrs {
     let l = &soil.law;
