@@ -53,6 +53,8 @@ pub enum Command {
     },
     /// Grow a root in a packing.
     Grow(root_cmds::GrowArgs),
+    /// Animated GIF (and MP4 with ffmpeg) of a growth run's grains and root over the growth.
+    Movie(root_cmds::MovieArgs),
     /// Push a rigid rod into a packing and measure the penetration resistance H.
     Penetrate(root_cmds::PenetrateArgs),
     /// Measure particle-steps per second on one thread.
@@ -95,6 +97,7 @@ pub fn main() -> i32 {
         Command::Bench(a) => bench::run(a).map(|()| 0),
         Command::Grow(a) => root_cmds::grow(a).map(|()| 0),
         Command::Penetrate(a) => root_cmds::penetrate(a).map(|()| 0),
+        Command::Movie(a) => root_cmds::movie(a).map(|()| 0),
         Command::Run(a) => ensemble::run(a),
         Command::Check { job } => ensemble::check(&job).map(|()| 0),
         Command::Status(a) => ensemble::status(a).map(|()| 0),
