@@ -1,6 +1,7 @@
 //! The 2D granular DEM engine: disks with translation and rotation, linear spring-dashpot contacts
 //! with Coulomb friction and Cundall-Strack tangential history, plane walls, gravity,
-//! velocity-Verlet integration and a cell-built Verlet neighbour list.
+//! velocity-Verlet integration and a cell-built Verlet neighbour list; sides periodic along x or
+//! bounded by walls.
 //!
 //! Split after rapier: geometry ([`cells`], [`neighbors`]), dynamics ([`contact_law`], [`grains`],
 //! [`walls`]), pipeline ([`world`], [`timestep`], [`monitor`]). A scene composes a [`world::Soil`]
@@ -12,6 +13,7 @@ pub mod grains;
 pub mod material;
 pub mod monitor;
 pub mod neighbors;
+pub mod periodic;
 pub mod timestep;
 pub mod walls;
 pub mod world;
@@ -19,6 +21,7 @@ pub mod world;
 pub use contact_law::ContactLaw;
 pub use grains::Grains;
 pub use material::{MassModel, Material};
+pub use periodic::PeriodicX;
 pub use walls::Walls;
 pub use world::Soil;
 

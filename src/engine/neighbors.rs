@@ -5,15 +5,20 @@
 //! no pair can come into contact unseen. Histories move from the old list to the new one by a
 //! merge of the two sorted lists (O(pairs)), so a rebuild never loses a contact's memory.
 //! Cells have side 2 R_max + skin: a pair within range lies in the same or adjacent cells.
+//! Under a period along x, separations and displacements use the minimum image; a pair is
+//! listed once, through its nearest image.
 
 use super::Vec2;
 use super::cells::CellGrid;
+use super::periodic::{PeriodicX, displacement};
 
 /// The neighbour list and the contact histories it carries.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     /// Verlet skin, m.
     pub skin_m: f64,
+    /// Period along x, if the sides are periodic (positions then lie in [0, W)).
+    pub period: Option<PeriodicX>,
     /// First grain of each pair.
     pub first: Vec<u32>,
     /// Second grain of each pair (first < second).
@@ -49,13 +54,13 @@ impl NeighborList {
 
     /// True when a grain moved more than skin/2 since the last build (or never built).
     pub fn needs_rebuild(&self, pos: &[Vec2]) -> bool {
+        let period = self.period;
         if self.ref_pos.len() != pos.len() {
             return true;
         }
         let limit = 0.25 * self.skin_m * self.skin_m;
         pos.iter().zip(&self.ref_pos).any(|(p, q)| {
-            let dx = p[0] - q[0];
-            let dy = p[1] - q[1];
+            let [dx, dy] = displacement(period, *q, *p);
             dx * dx + dy * dy > limit
         })
     }
@@ -124,12 +129,13 @@ impl NeighborList {
     /// All pairs (i < j) with |x_i − x_j| < r_i + r_j + skin, sorted by (i, j), via a cell grid
     /// of side 2 R_max + skin (a pair in range lies in the same or adjacent cells).
     fn find_pairs(&mut self, pos: &[Vec2], radius: &[f64]) -> (Vec<u32>, Vec<u32>) {
+        let period = self.period;
         let n = pos.len();
         if n < 2 {
             return (Vec::new(), Vec::new());
         }
         let r_max = radius.iter().cloned().fold(0.0, f64::max);
-        self.grid.build(pos, 2.0 * r_max + self.skin_m);
+        self.grid.build(pos, 2.0 * r_max + self.skin_m, period);
         let mut first = Vec::with_capacity(3 * n);
         let mut second = Vec::with_capacity(3 * n);
         let mut row: Vec<u32> = Vec::with_capacity(32);
@@ -138,8 +144,7 @@ impl NeighborList {
             self.grid.for_each_near(pos[i], |j| {
                 let ju = j as usize;
                 if ju > i {
-                    let dx = pos[ju][0] - pos[i][0];
-                    let dy = pos[ju][1] - pos[i][1];
+                    let [dx, dy] = displacement(period, pos[i], pos[ju]);
                     let range = radius[i] + radius[ju] + self.skin_m;
                     if dx * dx + dy * dy < range * range {
                         row.push(j);
@@ -159,13 +164,30 @@ impl NeighborList {
 /// All pairs (i < j) whose surfaces overlap (|x_i − x_j| < r_i + r_j), by brute force, O(N²).
 /// The reference that tests compare the cell search with.
 pub fn brute_force_contacts(pos: &[Vec2], radius: &[f64]) -> Vec<(u32, u32)> {
+    brute_force_contacts_in(pos, radius, None)
+}
+
+/// [`brute_force_contacts`] under an optional period along x (every image considered: the
+/// pair touches if any image of j touches i).
+pub fn brute_force_contacts_in(
+    pos: &[Vec2],
+    radius: &[f64],
+    period: Option<PeriodicX>,
+) -> Vec<(u32, u32)> {
+    let shifts: &[f64] = match period {
+        Some(p) => &[-p.width_m, 0.0, p.width_m],
+        None => &[0.0],
+    };
     let mut out = Vec::new();
     for i in 0..pos.len() {
         for j in i + 1..pos.len() {
-            let dx = pos[j][0] - pos[i][0];
-            let dy = pos[j][1] - pos[i][1];
             let r = radius[i] + radius[j];
-            if dx * dx + dy * dy < r * r {
+            let touches = shifts.iter().any(|s| {
+                let dx = pos[j][0] + s - pos[i][0];
+                let dy = pos[j][1] - pos[i][1];
+                dx * dx + dy * dy < r * r
+            });
+            if touches {
                 out.push((i as u32, j as u32));
             }
         }

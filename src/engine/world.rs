@@ -7,10 +7,14 @@
 //!
 //! This is the scheme of LAMMPS's `fix nve/sphere`. Forces are part of the state: a saved state
 //! carries them so that a resumed run continues bitwise.
+//!
+//! Sides: walls (the [`Walls`] planes) or periodic along x ([`Soil::set_period`]): the drift
+//! wraps every grain back into [0, W) and pairs interact through their nearest image.
 
 use super::contact_law::LawCoefficients;
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
+use super::periodic::{PeriodicX, displacement};
 use super::timestep::Mode;
 use super::{ContactLaw, Grains, Material, Vec2, Walls};
 use crate::error::{Error, Result};
@@ -83,6 +87,34 @@ impl Soil {
         }
     }
 
+    /// Makes the sides periodic with period W along x (or not, with `None`): grains are wrapped
+    /// into [0, W) and the neighbour list is rebuilt on the next force evaluation. Side walls,
+    /// if any, must be removed by the caller (a periodic soil has none).
+    pub fn set_period(&mut self, period: Option<PeriodicX>) {
+        if let Some(p) = period {
+            for x in &mut self.grains.pos {
+                x[0] = p.wrap(x[0]);
+            }
+        }
+        let skin = self.neighbors.skin_m;
+        let mut nl = NeighborList::new(skin);
+        nl.period = period;
+        if !self.neighbors.is_empty() {
+            // Carry the histories over to a list built with the new geometry.
+            let old = std::mem::take(&mut self.neighbors);
+            nl.build(&self.grains.pos, &self.grains.radius);
+            for k in 0..old.len() {
+                nl.set_shear(old.first[k], old.second[k], old.shear[k]);
+            }
+        }
+        self.neighbors = nl;
+    }
+
+    /// The period along x, if the sides are periodic.
+    pub fn period(&self) -> Option<PeriodicX> {
+        self.neighbors.period
+    }
+
     /// Changes the contact law (e.g. the friction after a deposit protocol).
     pub fn set_law(&mut self, law: ContactLaw) {
         self.law = law;
@@ -141,6 +173,11 @@ impl Soil {
             g.vel_pred[i][1] = g.vel[i][1] + h * g.force[i][1] * im;
             g.omega_pred[i] = g.omega[i] + h * g.torque[i] * g.inv_inertia[i];
         }
+        if let Some(p) = self.neighbors.period {
+            for x in &mut g.pos {
+                x[0] = p.wrap(x[0]);
+            }
+        }
     }
 
     /// Phase 3 of a step: second half kick.
@@ -180,10 +217,13 @@ impl Soil {
         }
         g.torque.iter_mut().for_each(|t| *t = 0.0);
         self.neighbors.update(&g.pos, &g.radius);
-        let (max_overlap, mut dissipated) = if self.account_energy {
-            pair_forces::<true>(g, &mut self.neighbors, &self.coeffs, dt)
-        } else {
-            pair_forces::<false>(g, &mut self.neighbors, &self.coeffs, dt)
+        let nl = &mut self.neighbors;
+        let c = &self.coeffs;
+        let (max_overlap, mut dissipated) = match (self.account_energy, nl.period) {
+            (true, None) => pair_forces::<true, false>(g, nl, c, 0.0, dt),
+            (false, None) => pair_forces::<false, false>(g, nl, c, 0.0, dt),
+            (true, Some(p)) => pair_forces::<true, true>(g, nl, c, p.width_m, dt),
+            (false, Some(p)) => pair_forces::<false, true>(g, nl, c, p.width_m, dt),
         };
         self.last_max_overlap = max_overlap;
         if let Some(walls) = &self.walls {
@@ -270,8 +310,7 @@ impl Soil {
                 self.neighbors.first[k] as usize,
                 self.neighbors.second[k] as usize,
             );
-            let dx = g.pos[j][0] - g.pos[i][0];
-            let dy = g.pos[j][1] - g.pos[i][1];
+            let [dx, dy] = displacement(self.period(), g.pos[i], g.pos[j]);
             let overlap = g.radius[i] + g.radius[j] - (dx * dx + dy * dy).sqrt();
             if overlap > 0.0 {
                 let s = self.neighbors.shear[k];
@@ -314,8 +353,7 @@ impl Soil {
                     self.neighbors.first[k] as usize,
                     self.neighbors.second[k] as usize,
                 );
-                let dx = g.pos[j][0] - g.pos[i][0];
-                let dy = g.pos[j][1] - g.pos[i][1];
+                let [dx, dy] = displacement(self.period(), g.pos[i], g.pos[j]);
                 let r = g.radius[i] + g.radius[j];
                 dx * dx + dy * dy < r * r
             })
@@ -325,13 +363,16 @@ impl Soil {
 
 /// Grain-grain forces over the neighbour list; returns the largest overlap, m, and (if `ACCOUNT`)
 /// the energy dissipated in the step, J. The hot loop: plain arrays, one pass, no allocation;
-/// without accounting the dissipation terms compile away.
-fn pair_forces<const ACCOUNT: bool>(
+/// without accounting the dissipation terms compile away, and without `PERIODIC` (period
+/// `width` along x, minimum image) so does the image selection.
+fn pair_forces<const ACCOUNT: bool, const PERIODIC: bool>(
     g: &mut Grains,
     nl: &mut NeighborList,
     law: &LawCoefficients,
+    width: f64,
     dt: f64,
 ) -> (f64, f64) {
+    let image = PeriodicX { width_m: width };
     let mut max_overlap: f64 = 0.0;
     let mut dissipated = 0.0;
     let pos = &g.pos;
@@ -341,7 +382,10 @@ fn pair_forces<const ACCOUNT: bool>(
     for k in 0..nl.first.len() {
         let i = nl.first[k] as usize;
         let j = nl.second[k] as usize;
-        let dx = pos[j][0] - pos[i][0];
+        let mut dx = pos[j][0] - pos[i][0];
+        if PERIODIC {
+            dx = image.nearest(dx);
+        }
         let dy = pos[j][1] - pos[i][1];
         let (ri, rj) = (g.radius[i], g.radius[j]);
         let rsum = ri + rj;

@@ -410,6 +410,20 @@ impl Job {
         let betas = self.ensemble.beta.expand();
         let kbs = self.ensemble.kb_n_m.expand();
         let r_min = 0.5 * self.deposit.d_min_m;
+        if let Some(p) = self.deposit.period() {
+            let root: RootConfig = table_into(&self.root, "root")?;
+            let least = 2.0 * self.deposit.d_max_m + 2.0 * root.radius_m;
+            if p.width_m <= least {
+                return Err(Error::input(
+                    "deposit.box_width_m",
+                    p.width_m,
+                    format!(
+                        "must exceed 2 d_max + 2 R_r = {least:.4e} m with periodic sides (root.radius_m = {})",
+                        root.radius_m
+                    ),
+                ));
+            }
+        }
         for &beta in &betas {
             self.penetrate_config(beta)?;
             for &kb in kbs.iter().take(1).chain(kbs.last()) {

@@ -10,9 +10,14 @@
 //! grains and kept until a grain or a segment end has moved more than skin/2; they are sorted by
 //! (segment, grain), and the tangential history of each pair moves across rebuilds by a merge, so
 //! it survives the creation of new elements (indices of existing elements never change).
+//!
+//! Periodic sides: the capsules are not wrapped (the root's centre line is stored as grown); each
+//! pair uses the image of the grain nearest to the segment's midpoint, which is the only image
+//! within reach while R_r + R'_max + skin + ℓ/2 < W/2.
 
 use crate::engine::cells::CellGrid;
 use crate::engine::contact_law::LawCoefficients;
+use crate::engine::periodic::{PeriodicX, displacement};
 use crate::engine::{Grains, Vec2};
 
 /// The kinematic state of one capsule, as the contact routine needs it.
@@ -66,6 +71,18 @@ impl Segment {
             self.base[1] + self.length * self.dir[1],
         ]
     }
+
+    /// The image of grain position `p` (wrapped) nearest to the segment's midpoint.
+    #[inline]
+    fn image_of(&self, p: Vec2, period: Option<PeriodicX>) -> Vec2 {
+        match period {
+            Some(w) => {
+                let mid = self.base[0] + 0.5 * self.length * self.dir[0];
+                [mid + w.nearest_any(p[0] - mid), p[1]]
+            }
+            None => p,
+        }
+    }
 }
 
 /// Candidate pairs with their tangential histories.
@@ -75,6 +92,8 @@ pub struct CapsuleContacts {
     pub radius_m: f64,
     /// Search skin, m.
     pub skin_m: f64,
+    /// Period of the soil along x, if its sides are periodic.
+    pub period: Option<PeriodicX>,
     /// Segment index of each candidate pair.
     pub seg: Vec<u32>,
     /// Grain index of each candidate pair.
@@ -112,10 +131,11 @@ fn dist2(a: Vec2, b: Vec2) -> f64 {
 }
 
 impl CapsuleContacts {
-    pub fn new(radius_m: f64, skin_m: f64) -> Self {
+    pub fn new(radius_m: f64, skin_m: f64, period: Option<PeriodicX>) -> Self {
         CapsuleContacts {
             radius_m,
             skin_m,
+            period,
             ..Default::default()
         }
     }
@@ -128,11 +148,10 @@ impl CapsuleContacts {
         segs.iter()
             .zip(&self.ref_seg)
             .any(|(s, r)| dist2(s.base, r[0]) > lim || dist2(s.end(), r[1]) > lim)
-            || grains
-                .pos
-                .iter()
-                .zip(&self.ref_grain)
-                .any(|(p, q)| dist2(*p, *q) > lim)
+            || grains.pos.iter().zip(&self.ref_grain).any(|(p, q)| {
+                let [dx, dy] = displacement(self.period, *q, *p);
+                dx * dx + dy * dy > lim
+            })
     }
 
     /// Rebuilds the candidate list if needed, carrying histories over.
@@ -185,7 +204,7 @@ impl CapsuleContacts {
         }
         let r_in_max = grains.inner_radius.iter().cloned().fold(0.0, f64::max);
         let reach = self.radius_m + r_in_max + self.skin_m;
-        self.grid.build(&grains.pos, reach);
+        self.grid.build(&grains.pos, reach, self.period);
         let mut out_s = Vec::new();
         let mut out_g = Vec::new();
         let mut row = Vec::new();
@@ -195,7 +214,7 @@ impl CapsuleContacts {
             let hi = [seg.base[0].max(e[0]) + reach, seg.base[1].max(e[1]) + reach];
             row.clear();
             self.grid.for_each_in_box(lo, hi, |g| {
-                let p = grains.pos[g as usize];
+                let p = seg.image_of(grains.pos[g as usize], self.period);
                 let range = self.radius_m + grains.inner_radius[g as usize] + self.skin_m;
                 if dist2(p, closest_point(seg, p).0) < range * range {
                     row.push(g);
@@ -230,7 +249,7 @@ impl CapsuleContacts {
             let s = self.seg[k] as usize;
             let g = self.grain[k] as usize;
             let seg = &segs[s];
-            let p = grains.pos[g];
+            let p = seg.image_of(grains.pos[g], self.period);
             let rg = grains.inner_radius[g];
             let (q, along) = closest_point(seg, p);
             let d = [p[0] - q[0], p[1] - q[1]];
@@ -329,7 +348,7 @@ mod tests {
         // Outer radius 1 mm, inner 0.7 mm; capsule radius 0.5 mm; centre 1.1 mm from the axis:
         // overlap = 0.5 + 0.7 − 1.1 = 0.1 mm.
         let mut g = grains(vec![[1.1e-3, 4.0e-3]], 1.0e-3, 0.7e-3);
-        let mut c = CapsuleContacts::new(0.5e-3, 1e-4);
+        let mut c = CapsuleContacts::new(0.5e-3, 1e-4, None);
         let law = ContactLaw::default().coefficients();
         let sums = c.compute(&[seg], &mut g, &law, 0.0);
         let expect = law.kn * 1.0e-4;
@@ -376,7 +395,7 @@ mod tests {
                 }
             })
             .collect();
-        let mut c = CapsuleContacts::new(0.5e-3, 2e-4);
+        let mut c = CapsuleContacts::new(0.5e-3, 2e-4, None);
         c.update(&segs, &g);
         let mut brute = Vec::new();
         for (s, seg) in segs.iter().enumerate() {

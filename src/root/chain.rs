@@ -20,7 +20,7 @@ use super::capsule_contacts::{CapsuleContacts, ContactSums, Segment};
 use super::params::{InertiaScaling, RootConfig};
 use crate::engine::contact_law::LawCoefficients;
 use crate::engine::timestep::Mode;
-use crate::engine::{ContactLaw, Grains, Vec2, Walls};
+use crate::engine::{ContactLaw, Grains, PeriodicX, Vec2, Walls};
 use crate::error::{Error, Result};
 use std::f64::consts::PI;
 
@@ -84,7 +84,8 @@ fn dir(phi: f64) -> Vec2 {
 impl Root {
     /// A root whose fixed first element ends at `start` (pointing down) and whose first growing
     /// element starts there with zero length. `soil_dt_crit_s` and `grain_mass_min_kg` set the
-    /// automatic inertia scaling.
+    /// automatic inertia scaling; `period` is the soil's (periodic sides: the root itself is
+    /// never wrapped) or None.
     pub fn new(
         cfg: RootConfig,
         soil_law: &ContactLaw,
@@ -92,6 +93,7 @@ impl Root {
         skin_m: f64,
         soil_dt_crit_s: f64,
         grain_mass_min_kg: f64,
+        period: Option<PeriodicX>,
     ) -> Self {
         let law_cfg = cfg.contact_law(soil_law);
         let down = -PI / 2.0;
@@ -111,7 +113,7 @@ impl Root {
             torque: vec![0.0; 2],
             joint_kb: vec![cfg.kb_n_m],
             joint_alpha0: vec![PI],
-            contacts: CapsuleContacts::new(cfg.radius_m, skin_m),
+            contacts: CapsuleContacts::new(cfg.radius_m, skin_m, period),
             wall_shear: vec![[0.0; 4]; 2],
             contact_force: vec![[0.0; 2]; 2],
             last_max_overlap: 0.0,

@@ -4,7 +4,7 @@
 
 use super::capsule_contacts::{CapsuleContacts, Segment};
 use crate::engine::contact_law::LawCoefficients;
-use crate::engine::{Grains, Vec2};
+use crate::engine::{Grains, PeriodicX, Vec2};
 
 /// The rod's state.
 #[derive(Clone, Debug)]
@@ -23,6 +23,7 @@ pub struct Rod {
 }
 
 impl Rod {
+    /// A rod with its tip at `tip`; `period` is the soil's (periodic sides) or None.
     pub fn new(
         tip: Vec2,
         length_m: f64,
@@ -30,12 +31,13 @@ impl Rod {
         speed_m_s: f64,
         law: LawCoefficients,
         skin_m: f64,
+        period: Option<PeriodicX>,
     ) -> Self {
         Rod {
             tip,
             length_m,
             speed_m_s,
-            contacts: CapsuleContacts::new(radius_m, skin_m),
+            contacts: CapsuleContacts::new(radius_m, skin_m, period),
             law,
             force: [0.0; 2],
             last_max_overlap: 0.0,

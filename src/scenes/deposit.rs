@@ -1,9 +1,15 @@
-//! Gravitational deposit: the scene that makes packings. Parts: grains, box walls (left, right,
-//! bottom), gravity. No root, no rod.
+//! Gravitational deposit: the scene that makes packings. Parts: grains, a floor, the sides
+//! (`sides = "periodic"`, the default: x wraps with period W; or `"walls"`: the paper's
+//! rectangular box with left and right walls), gravity. No root, no rod.
+//!
+//! The box width W is the same for both sides, sqrt(N π ⟨d²⟩ / (4 · 0.8)) unless set: the box is
+//! about square at Φ ≈ 0.8, so a periodic packing has the grain count and the aspect of the walled
+//! one it replaces (only the side walls are gone).
 //!
 //! Protocol: n diameters from [`SizeDistribution`] (seeded Xoshiro256++ stream), placed without
 //! overlap on a jittered square lattice of pitch 1.1 d_max above the floor, given small random
-//! velocities, and let fall with the protocol's deposit friction μ_dep (and, for `loose`, through
+//! velocities (with periodic sides, less their mean horizontal velocity: see
+//! [`remove_horizontal_drift`]), and let fall with the protocol's deposit friction μ_dep (and, for `loose`, through
 //! a viscous drag) until settled; then the friction is reset to the working μ, the drag removed,
 //! and the packing relaxed until settled again. Lower μ_dep and harder impacts give denser
 //! packings.
@@ -13,11 +19,11 @@
 //! below `max_speed_m_s`, and the kinetic energy per unit weight and mean diameter,
 //! E_k / (Σ m g ⟨d⟩), is below `kinetic_per_weight`.
 
-use super::packing_fraction::{Window, bulk_window, packing_fraction};
+use super::packing_fraction::{Window, bulk_window, packing_fraction, periodic_packing_fraction};
 use super::size_distribution::{SizeDistribution, unit_f64};
 use crate::engine::monitor::Bounds;
 use crate::engine::timestep::{DEFAULT_SAFETY, choose_dt};
-use crate::engine::{ContactLaw, Grains, Material, Soil, Walls};
+use crate::engine::{ContactLaw, Grains, Material, PeriodicX, Soil, Walls};
 use crate::error::{Error, Result, require_in, require_positive};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
@@ -61,6 +67,27 @@ impl Protocol {
             // g/γ ≈ 0.33 m/s) and locks where it lands.
             deposit_drag_per_s: if name == "loose" { 30.0 } else { 0.0 },
         })
+    }
+}
+
+/// The side boundaries of a packing (and so of every root scene run on it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Sides {
+    /// x wraps with period W: no side walls, a bulk sample without wall effects (the default).
+    #[default]
+    Periodic,
+    /// Left and right frictional walls at x = 0 and x = W (the paper's box).
+    Walls,
+}
+
+impl Sides {
+    /// Name stored in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sides::Periodic => "periodic",
+            Sides::Walls => "walls",
+        }
     }
 }
 
@@ -118,9 +145,13 @@ pub struct DepositConfig {
     pub d_min_m: f64,
     #[serde(default = "d_dmax")]
     pub d_max_m: f64,
-    /// Box width, m; default sqrt(N π ⟨d²⟩ / (4 · 0.8)), about square at Φ ≈ 0.8.
+    /// Box width, m (the period W for periodic sides); default sqrt(N π ⟨d²⟩ / (4 · 0.8)),
+    /// about square at Φ ≈ 0.8.
     #[serde(default)]
     pub box_width_m: Option<f64>,
+    /// Side boundaries: `periodic` (default) or `walls`.
+    #[serde(default)]
+    pub sides: Sides,
     /// Gap d_g between inner radii of touching grains, m (R' = R − d_g/2); root scenes may reset it.
     #[serde(default = "d_gap")]
     pub gap_m: f64,
@@ -204,6 +235,19 @@ impl DepositConfig {
         if let Some(w) = self.box_width_m {
             require_in("box_width_m", w, 1.2 * self.d_max_m, 1e3)?;
         }
+        if self.sides == Sides::Periodic {
+            let w = self.width();
+            let least = self.min_periodic_width();
+            if w < least || w.is_nan() {
+                return Err(Error::input(
+                    "box_width_m",
+                    w,
+                    format!(
+                        "must be >= 3 (d_max + skin) = {least:.4e} m with periodic sides (3 cells of the neighbour grid, so each pair is seen through one image)"
+                    ),
+                ));
+            }
+        }
         if !(self.gap_m >= 0.0 && self.gap_m < self.d_min_m) {
             return Err(Error::input(
                 "gap_m",
@@ -250,6 +294,18 @@ impl DepositConfig {
         }
     }
 
+    /// Narrowest period the neighbour grid allows: 3 cells of side d_max + skin, m.
+    pub fn min_periodic_width(&self) -> f64 {
+        3.0 * (self.d_max_m + self.skin_fraction * self.sizes().mean_diameter())
+    }
+
+    /// The period along x, if the sides are periodic.
+    pub fn period(&self) -> Option<PeriodicX> {
+        (self.sides == Sides::Periodic).then(|| PeriodicX {
+            width_m: self.width(),
+        })
+    }
+
     /// Box width, m.
     pub fn width(&self) -> f64 {
         self.box_width_m.unwrap_or_else(|| {
@@ -257,6 +313,19 @@ impl DepositConfig {
                 / (4.0 * 0.8))
                 .sqrt()
         })
+    }
+}
+
+/// Subtracts the mass-weighted mean horizontal velocity. With periodic sides nothing resists a
+/// rigid sideways drift of the whole packing while the deposit friction is zero (the `dense`
+/// protocol: frictionless floor, no walls, x-momentum conserved), so the random initial
+/// velocities' net momentum would keep the packing sliding and never settled.
+fn remove_horizontal_drift(g: &mut Grains) {
+    let m: f64 = g.mass.iter().sum();
+    let p: f64 = g.mass.iter().zip(&g.vel).map(|(m, v)| m * v[0]).sum();
+    let drift = p / m;
+    for v in &mut g.vel {
+        v[0] -= drift;
     }
 }
 
@@ -327,19 +396,31 @@ impl Deposit {
         }
         let radius: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();
         let omega = vec![0.0; config.grains];
-        let grains = Grains::new(pos, radius, vel, omega, config.gap_m, &config.material)?;
+        let mut grains = Grains::new(pos, radius, vel, omega, config.gap_m, &config.material)?;
+        if config.sides == Sides::Periodic {
+            remove_horizontal_drift(&mut grains);
+        }
         let top = grains.pos.iter().map(|p| p[1]).fold(0.0, f64::max);
         let mut law = config.contact;
         law.friction = protocol.deposit_friction;
         let skin = config.skin_fraction * config.sizes().mean_diameter();
+        let walls = match config.sides {
+            Sides::Walls => Walls::open_box(width),
+            Sides::Periodic => Walls {
+                left_x_m: None,
+                right_x_m: None,
+                ..Walls::open_box(width)
+            },
+        };
         let mut soil = Soil::new(
             grains,
             config.material,
             law,
-            Some(Walls::open_box(width)),
+            Some(walls),
             Some([0.0, -config.gravity_m_s2]),
             skin,
         );
+        soil.set_period(config.period());
         // The time step must hold for the working law as well as the deposit law.
         let mut modes = soil.modes();
         soil.set_law(config.contact);
@@ -436,15 +517,22 @@ impl Deposit {
         Ok(())
     }
 
-    /// Φ in the bulk window (2 d_max from the walls, the floor and the free surface), the
-    /// coordination number, ⟨d⟩.
+    /// Φ in the bulk window (2 d_max from the walls, the floor and the free surface; the whole
+    /// period across with periodic sides), the coordination number, ⟨d⟩.
     pub fn stats(&self) -> PackingStats {
         let g = &self.soil.grains;
         let margin = 2.0 * self.config.d_max_m;
-        let window = bulk_window(&g.pos, &g.radius, 0.0, self.config.width(), 0.0, margin);
+        let mut window = bulk_window(&g.pos, &g.radius, 0.0, self.config.width(), 0.0, margin);
         let surface = window.y1 + margin;
+        let phi = match self.soil.period() {
+            Some(p) => {
+                (window.x0, window.x1) = (0.0, p.width_m);
+                periodic_packing_fraction(&g.pos, &g.radius, &window, p)
+            }
+            None => packing_fraction(&g.pos, &g.radius, &window),
+        };
         PackingStats {
-            packing_fraction: packing_fraction(&g.pos, &g.radius, &window),
+            packing_fraction: phi,
             window,
             contacts_per_grain: 2.0 * self.soil.contact_count() as f64 / g.len() as f64,
             mean_diameter_m: self.config.sizes().mean_diameter(),

@@ -202,6 +202,7 @@ impl Growth {
         let r_min = prep.soil.grains.min_radius();
         config.root.validate(r_min)?;
         config.monitor.validate()?;
+        prep.check_width_for("root.radius_m", config.root.radius_m)?;
         let PreparedSoil {
             mut soil,
             surface_y_m,
@@ -257,6 +258,7 @@ impl Growth {
             soil.neighbors.skin_m,
             soil_crit,
             m_min,
+            soil.period(),
         );
         let mut modes: Vec<Mode> = soil_modes;
         modes.extend(root.modes(m_min));

@@ -3,7 +3,7 @@
 //! integrated exactly in y and numerically in x (midpoint rule, `STRIPS` strips per disk,
 //! relative error < 1e-5 of a disk area).
 
-use crate::engine::Vec2;
+use crate::engine::{PeriodicX, Vec2};
 
 const STRIPS: usize = 400;
 
@@ -53,6 +53,22 @@ pub fn packing_fraction(pos: &[Vec2], radius: &[f64], w: &Window) -> f64 {
         .iter()
         .zip(radius)
         .map(|(&c, &r)| disk_area_in(c, r, w))
+        .sum();
+    solid / w.area()
+}
+
+/// Φ of the disks in a window [0, W] across a period W along x: every disk counts with its
+/// images at x ± W, so a disk cut by the seam adds its parts on both sides.
+pub fn periodic_packing_fraction(pos: &[Vec2], radius: &[f64], w: &Window, p: PeriodicX) -> f64 {
+    let solid: f64 = pos
+        .iter()
+        .zip(radius)
+        .map(|(&c, &r)| {
+            [-p.width_m, 0.0, p.width_m]
+                .iter()
+                .map(|s| disk_area_in([c[0] + s, c[1]], r, w))
+                .sum::<f64>()
+        })
         .sum();
     solid / w.area()
 }
@@ -107,6 +123,31 @@ mod tests {
         // the segment of height r/2: area = r² acos(1/2) − (r/2) sqrt(r² − r²/4).
         let seg = r * r * (0.5f64).acos() - 0.5 * r * (r * r - 0.25 * r * r).sqrt();
         assert!((disk_area_in([-0.5 * r, 0.5], r, &w) - seg).abs() / seg < 1e-4);
+    }
+
+    /// Across a period, a lattice cut by the seam still gives π/4: the cut disks count on both
+    /// sides; a walled window at the same place would miss them.
+    #[test]
+    fn periodic_window_counts_disks_cut_by_the_seam() {
+        let r = 0.5;
+        let mut pos = Vec::new();
+        for i in 0..10 {
+            for j in 0..10 {
+                // Shifted by 0.3 and wrapped into [0, 10): the column at 9.8 straddles the seam.
+                pos.push([(i as f64 + 0.8) % 10.0, j as f64 + 0.5]);
+            }
+        }
+        let radius = vec![r; pos.len()];
+        let w = Window {
+            x0: 0.0,
+            x1: 10.0,
+            y0: 0.0,
+            y1: 10.0,
+        };
+        let p = PeriodicX { width_m: 10.0 };
+        let phi = periodic_packing_fraction(&pos, &radius, &w, p);
+        assert!((phi - std::f64::consts::FRAC_PI_4).abs() < 1e-5, "{phi}");
+        assert!(packing_fraction(&pos, &radius, &w) < std::f64::consts::FRAC_PI_4 - 0.01);
     }
 
     /// A square lattice of touching disks has Φ = π/4 in any window of whole cells.

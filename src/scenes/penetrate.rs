@@ -168,6 +168,7 @@ impl Penetration {
             ));
         }
         config.monitor.validate()?;
+        prep.check_width_for("penetration.radius_m", config.radius_m)?;
         let start = prep.start_point(
             config.start_x_m.unwrap_or_else(|| prep.centre_x()),
             config.radius_m,
@@ -206,6 +207,7 @@ impl Penetration {
             config.speed_m_s,
             law.coefficients(),
             soil.neighbors.skin_m,
+            soil.period(),
         );
         // A kinematic rod adds a grain contact of m_eff = m_grain: softer than grain pairs, so the
         // soil's modes set the step.

@@ -65,9 +65,34 @@ pub fn load_packing(path: &Path, gap_m: f64) -> Result<PreparedSoil> {
 }
 
 impl PreparedSoil {
-    /// Horizontal centre of the box (or of the grains without side walls), m.
+    /// Refuses a periodic packing too narrow for a capsule of radius `radius_m` (named `field`):
+    /// W must exceed 2 d_max + 2 R_r, so that a grain never meets the capsule through two images
+    /// (nor a grain its own image across the capsule).
+    pub fn check_width_for(&self, field: &str, radius_m: f64) -> Result<()> {
+        let Some(p) = self.soil.period() else {
+            return Ok(());
+        };
+        let least = 2.0 * self.d_max_m + 2.0 * radius_m;
+        if p.width_m <= least {
+            return Err(Error::input(
+                field,
+                radius_m,
+                format!(
+                    "is too large for this periodic packing of width W = {:.4e} m: need W > 2 d_max + 2 R_r = {least:.4e} m",
+                    p.width_m
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Horizontal centre of the box (W/2 with periodic sides; the grains' mean x without side
+    /// walls), m.
     pub fn centre_x(&self) -> f64 {
         let g = &self.soil.grains;
+        if let Some(p) = self.soil.period() {
+            return 0.5 * p.width_m;
+        }
         match self
             .soil
             .walls
@@ -85,7 +110,10 @@ impl PreparedSoil {
         let mut y = f64::NEG_INFINITY;
         for i in 0..g.len() {
             let reach = radius_m + g.inner_radius[i];
-            let dx = g.pos[i][0] - x;
+            let dx = match self.soil.period() {
+                Some(p) => p.nearest_any(g.pos[i][0] - x),
+                None => g.pos[i][0] - x,
+            };
             if dx.abs() < reach {
                 y = y.max(g.pos[i][1] + (reach * reach - dx * dx).sqrt());
             }

@@ -42,6 +42,7 @@ pub fn deposit_provenance(cfg: &crate::scenes::deposit::DepositConfig) -> Result
         ),
         ("gap_m".into(), Value::F64(cfg.gap_m)),
         ("box_width_m".into(), Value::F64(cfg.width())),
+        ("sides".into(), Value::Str(cfg.sides.name().into())),
         ("protocol".into(), Value::Str(p.name)),
         ("deposit_friction".into(), Value::F64(p.deposit_friction)),
         (

@@ -195,7 +195,15 @@ fn read_root_state(
     let n = read_attr_u64(g, "count")? as usize;
     let mut cfg = cfg;
     cfg.inertia_scaling = InertiaScaling::Factor(inertia_scale);
-    let mut root = Root::new(cfg, &soil.law, [0.0, 0.0], soil.neighbors.skin_m, 1.0, 1.0);
+    let mut root = Root::new(
+        cfg,
+        &soil.law,
+        [0.0, 0.0],
+        soil.neighbors.skin_m,
+        1.0,
+        1.0,
+        soil.period(),
+    );
     root.center = read_vec2(g, "center", n)?;
     root.angle = read_f64(g, "angle", n)?;
     root.length = read_f64(g, "length", n)?;
@@ -699,6 +707,7 @@ pub fn load_penetration(f: &File, path: &Path) -> Result<Penetration> {
             config.speed_m_s,
             law.coefficients(),
             soil.neighbors.skin_m,
+            soil.period(),
         );
         rod.force = read_vec2(&rod_g, "force", 1)?[0];
         let grains: Vec<u32> = read_flat(&rod_g, "contact_grains", &[usize::MAX])?;

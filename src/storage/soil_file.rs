@@ -1,7 +1,8 @@
 //! Soil state files (packings, final states, checkpoints' soil part). Layout in data_schema.md.
 
 use super::h5util::*;
-use crate::engine::{ContactLaw, Grains, MassModel, Material, Soil, Walls};
+use crate::engine::periodic::displacement;
+use crate::engine::{ContactLaw, Grains, MassModel, Material, PeriodicX, Soil, Walls};
 use crate::error::{Error, Result};
 use hdf5::{File, Group};
 use std::path::Path;
@@ -137,8 +138,7 @@ pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
     let nl = &soil.neighbors;
     for k in 0..nl.len() {
         let (i, j) = (nl.first[k] as usize, nl.second[k] as usize);
-        let dx = g.pos[j][0] - g.pos[i][0];
-        let dy = g.pos[j][1] - g.pos[i][1];
+        let [dx, dy] = displacement(soil.period(), g.pos[i], g.pos[j]);
         let r = g.radius[i] + g.radius[j];
         if dx * dx + dy * dy < r * r {
             pairs.extend_from_slice(&[i as u32, j as u32]);
@@ -177,18 +177,26 @@ pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
         )?;
     }
 
-    if let Some(w) = &soil.walls {
+    if soil.walls.is_some() || soil.period().is_some() {
         let bx = file.create_group("box")?;
+        let w = soil.walls.unwrap_or(Walls {
+            left_x_m: None,
+            right_x_m: None,
+            bottom_y_m: None,
+            top_y_m: None,
+        });
         for (name, v) in [
             ("left_x_m", w.left_x_m),
             ("right_x_m", w.right_x_m),
             ("bottom_y_m", w.bottom_y_m),
             ("top_y_m", w.top_y_m),
+            ("periodic_width_m", soil.period().map(|p| p.width_m)),
         ] {
             if let Some(v) = v {
                 attr_f64(&bx, name, v)?;
             }
         }
+        attr_str(&bx, "sides", sides_name(soil))?;
     }
 
     let p = file.create_group("parameters")?;
@@ -199,6 +207,15 @@ pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
     attr_u64(&s, "step", soil.step)?;
     attr_f64(&s, "dt_s", soil.dt)?;
     Ok(())
+}
+
+/// `periodic` (x wraps with period `periodic_width_m`) or `walls`.
+pub fn sides_name(soil: &Soil) -> &'static str {
+    if soil.period().is_some() {
+        "periodic"
+    } else {
+        "walls"
+    }
 }
 
 /// The soil's physics as attributes (contact law, material, gravity, skin).
@@ -275,7 +292,7 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
             None
         };
         let skin = read_attr_f64(&p, "skin_m")?;
-        let walls = if file.link_exists("box") {
+        let (walls, period) = if file.link_exists("box") {
             let b = file.group("box")?;
             let get = |name: &str| -> Result<Option<f64>> {
                 Ok(if has_attr(&b, name) {
@@ -284,20 +301,33 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
                     None
                 })
             };
-            Some(Walls {
+            let w = Walls {
                 left_x_m: get("left_x_m")?,
                 right_x_m: get("right_x_m")?,
                 bottom_y_m: get("bottom_y_m")?,
                 top_y_m: get("top_y_m")?,
-            })
+            };
+            let period = get("periodic_width_m")?.map(|width_m| PeriodicX { width_m });
+            if let Some(p) = period
+                && !(p.width_m.is_finite() && p.width_m > 0.0)
+            {
+                return Err(Error::Other(format!(
+                    "box.periodic_width_m = {} is not a width",
+                    p.width_m
+                )));
+            }
+            // A box group without planes is a wall-less periodic soil (or an empty Walls).
+            let any = w.planes().iter().any(Option::is_some);
+            ((any || period.is_none()).then_some(w), period)
         } else {
-            None
+            (None, None)
         };
 
         let mut g = Grains::with_inner(pos, radius, inner_radius, vel, omega, &material)?;
         g.force = force;
         g.torque = torque;
         let mut soil = Soil::new(g, material, law, walls, gravity, skin);
+        soil.set_period(period);
 
         let c = file.group("contacts")?;
         let m = read_attr_u64(&c, "count")? as usize;
