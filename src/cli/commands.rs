@@ -3,7 +3,7 @@
 use super::progress::Progress;
 use crate::engine::{ContactLaw, MassModel};
 use crate::error::{Error, Result};
-use crate::scenes::deposit::{Deposit, DepositConfig};
+use crate::scenes::deposit::{Deposit, DepositConfig, Sides};
 use crate::scenes::results::packing_results;
 use crate::scenes::scene_file::{SceneFile, parse_toml, run_scene, write_state};
 use crate::storage::packing_file::{deposit_provenance, write_packing};
@@ -26,6 +26,9 @@ pub struct DepositArgs {
     /// Preparation protocol: dense, medium or loose.
     #[arg(long)]
     pub protocol: Option<String>,
+    /// Side boundaries: periodic (the default) or walls.
+    #[arg(long)]
+    pub sides: Option<String>,
     /// Output HDF5 file.
     #[arg(long)]
     pub out: PathBuf,
@@ -60,6 +63,13 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     }
     if let Some(p) = a.protocol {
         cfg.protocol = p;
+    }
+    if let Some(s) = a.sides {
+        cfg.sides = match s.as_str() {
+            "periodic" => Sides::Periodic,
+            "walls" => Sides::Walls,
+            _ => return Err(Error::input("--sides", s, "must be periodic or walls")),
+        };
     }
     check_out_path(&a.out)?;
     let start = Instant::now();

@@ -306,12 +306,18 @@ impl DepositConfig {
         })
     }
 
-    /// Box width, m.
+    /// Box width, m: `box_width_m`, else sqrt(N π ⟨d²⟩ / (4 · 0.8)) (about square), widened with
+    /// periodic sides to [`Self::min_periodic_width`] for tiny N.
     pub fn width(&self) -> f64 {
         self.box_width_m.unwrap_or_else(|| {
-            (self.grains as f64 * std::f64::consts::PI * self.sizes().mean_square_diameter()
-                / (4.0 * 0.8))
-                .sqrt()
+            let square =
+                (self.grains as f64 * std::f64::consts::PI * self.sizes().mean_square_diameter()
+                    / (4.0 * 0.8))
+                    .sqrt();
+            match self.sides {
+                Sides::Periodic => square.max(self.min_periodic_width()),
+                Sides::Walls => square,
+            }
         })
     }
 }
