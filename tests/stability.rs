@@ -17,6 +17,7 @@
 
 use rootdem::Error;
 use rootdem::engine::monitor::Bounds;
+use rootdem::engine::timestep::Stepping;
 use rootdem::engine::timestep::choose_dt;
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use rootdem::root::RootConfig;
@@ -147,10 +148,13 @@ fn config(c: &Case) -> GrowConfig {
         target_depth_m: Some(1.0),
         max_length_m: Some(c.grow),
         start_x_m: Some(0.5 * COLS as f64 * c.d_max + 0.1e-3),
-        monitor: Bounds {
-            max_overlap_fraction: OVERLAP,
-            max_speed_m_s: SPEED,
-            check_interval_steps: 200,
+        stepping: Stepping {
+            monitor: Bounds {
+                max_overlap_fraction: OVERLAP,
+                max_speed_m_s: SPEED,
+                check_interval_steps: 200,
+            },
+            ..Default::default()
         },
         ..Default::default()
     }
@@ -230,8 +234,26 @@ fn check_finite(name: &str, g: &Growth) {
     }
     assert!(e.time_s.len() >= 2, "{name}: no energy samples");
     assert!(all_finite(&g.energy_account), "{name}: account");
-    for (k, v) in growth_results(g) {
-        if let Value::F64(x) = v {
+    let results = growth_results(g);
+    // S and ⟨θ⟩ of a grid are NaN by definition when none of its windows lies in the bulk
+    // (these roots are short and start at the surface), and S of every window when the root is
+    // shorter than one window; everything else must be finite.
+    let counted = results
+        .iter()
+        .any(|(k, v)| k == "windows_counted" && !matches!(v, Value::U64(0)));
+    for (k, v) in results {
+        let undefined = (!counted
+            && [
+                "shape_parameter_rad",
+                "shape_parameter_literal_rad",
+                "redirection_mean_rad",
+            ]
+            .contains(&k.as_str()))
+            || (k == "shape_parameter_all_windows_rad"
+                && g.root.grown_length() < g.mean_diameter_m);
+        if let Value::F64(x) = v
+            && !undefined
+        {
             assert!(x.is_finite(), "{name}: result {k} = {x}");
         }
     }

@@ -97,6 +97,7 @@ pub fn check(job: &Path) -> Result<()> {
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
+    crate::storage::outputs::check_output_folder("--out", &a.out, a.job.as_deref())?;
     let (job, text) = load(a.job.as_deref())?;
     if let Some(s) = a.checkpoint_interval_s
         && !(s.is_finite() && s >= 0.0)
@@ -256,7 +257,7 @@ pub fn summary_csv(dir: &Path) -> Result<()> {
         ));
     }
     let path = dir.join("summary.csv");
-    crate::ensemble::manifest::write_text_atomically(&path, &csv)?;
+    crate::storage::atomic::write_text(&path, &csv)?;
     let done = rows.iter().filter(|r| r.status == "done").count();
     println!("{}: {} runs, {done} done", path.display(), rows.len());
     Ok(())
