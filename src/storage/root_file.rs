@@ -194,7 +194,15 @@ pub fn read_root_state(
     let n = read_attr_u64(g, "count")? as usize;
     let mut cfg = cfg;
     cfg.inertia_scaling = InertiaScaling::Factor(inertia_scale);
-    let mut root = Root::new(cfg, &soil.law, [0.0, 0.0], soil.neighbors.skin_m, 1.0, 1.0);
+    let mut root = Root::new(
+        cfg,
+        &soil.law,
+        [0.0, 0.0],
+        soil.neighbors.skin_m,
+        1.0,
+        1.0,
+        soil.period(),
+    );
     root.center = read_vec2(g, "center", n)?;
     root.angle = read_f64(g, "angle", n)?;
     root.length = read_f64(g, "length", n)?;

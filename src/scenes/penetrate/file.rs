@@ -139,6 +139,7 @@ pub fn load_penetration(f: &File, path: &Path) -> Result<Penetration> {
             config.speed_m_s,
             law.coefficients(),
             soil.neighbors.skin_m,
+            soil.period(),
         );
         rod.force = read_vec2(&rod_g, "force", 1)?[0];
         let grains: Vec<u32> = read_flat(&rod_g, "contact_grains", &[usize::MAX])?;
