@@ -25,6 +25,8 @@ const D_MAX: f64 = 2e-3;
 const R_ROOT: f64 = 0.5e-3;
 /// Side walls of the odd seeds' boxes (the even seeds' have none, as with periodic sides).
 const WALLS: [f64; 2] = [0.0, 0.04];
+/// Cap force / window H of the synthetic dense penetration tests.
+const CAP_SHARE: f64 = 0.3;
 /// The demo plan with 5 seeds, so that some cells have enough seeds for an interval and some not.
 fn job_text() -> String {
     DEMO_JOB
@@ -184,6 +186,16 @@ fn partial_folder_aggregates_and_reports_missing() {
                             ("mean_diameter_m", D),
                         ],
                     );
+                    if protocol == "dense" {
+                        // A cap-force profile, constant with depth: the dense runs' K_b is then
+                        // normalised by it over any band; the loose tests have none (window H).
+                        let f = hdf5::File::open_rw(dir.join(&rel)).unwrap();
+                        let rod = f.create_group("rod").unwrap();
+                        let depth: Vec<f64> = (0..200).map(|k| 0.25e-3 * k as f64).collect();
+                        dataset_f64(&rod, "depth", &depth, "m", "").unwrap();
+                        let cap = vec![CAP_SHARE * h(*seed, protocol); depth.len()];
+                        dataset_f64(&rod, "cap_axial_force", &cap, "N", "").unwrap();
+                    }
                     (Status::Done, Some(rel))
                 }
             }
@@ -415,7 +427,10 @@ fn partial_folder_aggregates_and_reports_missing() {
         let hs: Vec<f64> = members
             .iter()
             .map(|t| match &t.kind {
-                TaskKind::Growth { seed, protocol, .. } => h(*seed, protocol) * D,
+                TaskKind::Growth { seed, protocol, .. } => {
+                    let band = protocol == "dense" && !expected_theta[&t.id][0].is_empty();
+                    h(*seed, protocol) * D * if band { CAP_SHARE } else { 1.0 }
+                }
                 _ => unreachable!(),
             })
             .collect();

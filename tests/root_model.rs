@@ -354,3 +354,66 @@ fn thin_root_passes_the_gap_thick_root_does_not() {
         "grains not pushed apart: {sep}"
     );
 }
+
+/// A fixed grain (outer 1 mm, inner 0.8 mm) at `grain`, the rod (R_r = 0.5 mm) coming down at
+/// x = 0 from just above the first contact with it.
+fn rod_on_fixed_grain(grain: [f64; 2]) -> Penetration {
+    let mut s = soil(vec![grain], 1.0e-3, 0.8e-3);
+    s.grains.inv_mass[0] = 0.0;
+    s.grains.inv_inertia[0] = 0.0;
+    let cfg = PenetrateConfig {
+        speed_m_s: 0.05,
+        start_x_m: Some(0.0),
+        beta: 5.0, // gap 0.2 mm: the inner radius stays 0.8 mm
+        ..Default::default()
+    };
+    Penetration::from_prepared(prepared(s, 0.05, 0.0), cfg).unwrap()
+}
+
+/// Steps until the rod's tip (cap centre) is at or below `y`.
+fn push_to(p: &mut Penetration, y: f64) {
+    while p.rod.tip[1] > y {
+        p.step();
+    }
+}
+
+#[test]
+fn a_grain_under_the_tip_loads_the_cap_only() {
+    // Grain on the axis below the tip: every contact is on the rounded cap.
+    let mut p = rod_on_fixed_grain([0.0, 0.02]);
+    let touch = 0.02 + 1.3e-3; // cap centre height at first contact (R_r + R' above the grain)
+    push_to(&mut p, touch + 1e-6);
+    p.accumulator = [0.0; 4];
+    push_to(&mut p, touch - 0.02 * 0.5e-3); // 2 % of R_r into the grain
+    let [axial, _, steps, cap] = p.accumulator;
+    assert!(
+        steps > 10.0 && axial > 0.0,
+        "pushed into the grain: {axial} N over {steps} steps"
+    );
+    assert!(
+        (cap - axial).abs() <= 1e-9 * axial,
+        "cap {cap} vs total {axial}"
+    );
+}
+
+#[test]
+fn a_grain_beside_the_shaft_loads_the_shaft_only_by_friction() {
+    // Grain beside the axis, overlapping the cylinder by 1 % of R_r: once the tip is below the
+    // grain's centre the contact is on the shaft, its normal horizontal, and the only upward
+    // force is Coulomb friction, at most μ times the normal force.
+    let d = 0.5e-3 + 0.8e-3 - 0.01 * 0.5e-3;
+    let mut p = rod_on_fixed_grain([d, 0.02]);
+    push_to(&mut p, 0.02 - 0.2e-3);
+    p.accumulator = [0.0; 4];
+    push_to(&mut p, 0.02 - 1.0e-3);
+    let [axial, lateral, steps, cap] = p.accumulator;
+    assert_eq!(cap, 0.0, "no cap contact");
+    assert!(axial > 0.0, "friction resists the push: {axial}");
+    // The grain is to the right (+x): the rod is pushed left, |F_x| = normal force.
+    assert!(
+        lateral < 0.0 && axial <= 0.4 * lateral.abs() * (1.0 + 1e-9),
+        "{axial} vs {lateral} over {steps}"
+    );
+    // Fully sliding (steady shaft contact): the friction force is μ F_n.
+    assert!(axial >= 0.3 * lateral.abs(), "{axial} vs {lateral}");
+}

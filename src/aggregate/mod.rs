@@ -34,6 +34,7 @@ use crate::ensemble::manifest::{Entry, Status, merged};
 use crate::ensemble::plan::{Plan, TaskKind};
 use crate::ensemble::{Job, exec};
 use crate::error::{Error, Result};
+use crate::scenes::penetrate::band_mean;
 use crate::storage::h5util::{read_attr_f64, read_attr_str, read_flat, read_vec2};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -83,8 +84,15 @@ pub struct GrowthRun {
     pub tip_axial_mean_n: f64,
     pub tip_axial_max_n: f64,
     pub tip_lateral_rms_n: f64,
-    /// H of the run's penetration test (its file, else the growth file's copy), N.
+    /// The H that normalises K_b, N: the cap force of the run's penetration test (same packing
+    /// and β) over the depth band of the run's counted θ windows; the window H when the test
+    /// has no cap profile or no sample in the band (`h_definition` says which).
     pub h_n: f64,
+    pub h_definition: String,
+    /// The penetration test's window H (total force, whole steady window), N.
+    pub h_window_n: f64,
+    /// Depth band of the counted θ windows below the surface, m (NaN without one).
+    pub band_depth_m: [f64; 2],
     pub wall_time_s: f64,
 }
 
@@ -104,8 +112,16 @@ pub struct PenetrationRun {
     pub seed: u64,
     pub protocol: String,
     pub beta: f64,
+    /// Window H: total force over the steady window, N.
     pub h_n: f64,
     pub h_stderr_n: f64,
+    /// Cap force over the same window, N (NaN in files without a cap profile).
+    pub h_cap_n: f64,
+    /// Slope of the total force against depth over the window, N/m.
+    pub slope_n_per_m: f64,
+    /// The force profile: sample depths (m) and cap forces (N); empty without a cap profile.
+    pub depth_m: Vec<f64>,
+    pub cap_axial_n: Vec<f64>,
     pub mean_diameter_m: f64,
     pub wall_time_s: f64,
 }
@@ -298,6 +314,12 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
         tip_axial_max_n: axial.iter().cloned().fold(f64::NAN, f64::max),
         tip_lateral_rms_n: rms,
         h_n: read_attr_f64(&res, "penetration_resistance_n").unwrap_or(f64::NAN),
+        h_definition: H_WINDOW.into(),
+        h_window_n: read_attr_f64(&res, "penetration_resistance_n").unwrap_or(f64::NAN),
+        band_depth_m: phases[0]
+            .counted_y_m
+            .map(|[lo, hi]| [surface - hi, surface - lo])
+            .unwrap_or([f64::NAN; 2]),
         wall_time_s: read_attr_f64(&run, "wall_time_s").unwrap_or(f64::NAN),
         theta_rad: theta,
         line,
@@ -325,6 +347,25 @@ fn bulk_of(f: &hdf5::File) -> Result<Bulk> {
         walls_x_m,
         margin_m: read_attr_f64(&run, "d_max_m")? + read_attr_f64(&root, "radius_m")?,
     })
+}
+
+/// `h_definition` of a run normalised by the cap force over its θ band (the headline).
+pub const H_BAND: &str = "cap_band";
+/// `h_definition` of a run normalised by the window H (no cap profile or no sample in the band).
+pub const H_WINDOW: &str = "window";
+
+/// The penetration file's (depth, cap force) samples; empty when it has no cap profile.
+fn cap_profile(f: &hdf5::File) -> (Vec<f64>, Vec<f64>) {
+    let Ok(rod) = f.group("rod") else {
+        return (Vec::new(), Vec::new());
+    };
+    let d: Vec<f64> = read_flat(&rod, "depth", &[usize::MAX]).unwrap_or_default();
+    let c: Vec<f64> = read_flat(&rod, "cap_axial_force", &[usize::MAX]).unwrap_or_default();
+    if d.len() == c.len() {
+        (d, c)
+    } else {
+        (Vec::new(), Vec::new())
+    }
 }
 
 fn result_f64(f: &hdf5::File, name: &str) -> Result<f64> {
@@ -404,7 +445,13 @@ pub fn collect(dir: &Path) -> Result<Collected> {
                 TaskKind::Penetration { beta, .. } => {
                     let f =
                         crate::storage::soil_file::open_checked(&dir.join(rel), &["penetration"])?;
+                    let (depth_m, cap_axial_n) = cap_profile(&f);
                     c.penetrations.push(PenetrationRun {
+                        h_cap_n: result_f64(&f, "penetration_resistance_cap_n").unwrap_or(f64::NAN),
+                        slope_n_per_m: result_f64(&f, "force_depth_slope_n_per_m")
+                            .unwrap_or(f64::NAN),
+                        depth_m,
+                        cap_axial_n,
                         id: t.id.clone(),
                         seed,
                         protocol: protocol.clone(),
@@ -433,14 +480,24 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             c.missing.push(missing("unreadable", err.to_string()));
         }
     }
-    // H from the penetration file of the same (seed, protocol, β) when it is there.
+    // H from the penetration file of the same (seed, protocol, β) when it is there: the cap
+    // force over the run's θ band, else the window H.
     for g in c.growth.iter_mut() {
         if let Some(p) = c
             .penetrations
             .iter()
             .find(|p| p.seed == g.seed && p.protocol == g.protocol && p.beta == g.beta)
         {
-            g.h_n = p.h_n;
+            g.h_window_n = p.h_n;
+            let [top, bottom] = g.band_depth_m;
+            let (band, n) = band_mean(&p.depth_m, &p.cap_axial_n, top, bottom);
+            if n > 0 && band.is_finite() {
+                g.h_n = band;
+                g.h_definition = H_BAND.into();
+            } else {
+                g.h_n = p.h_n;
+                g.h_definition = H_WINDOW.into();
+            }
         }
     }
     Ok(c)

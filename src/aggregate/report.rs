@@ -246,7 +246,20 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     discretisation_section(&mut r, c, s);
     let disc_s = s.discretisation.s_error_rad();
     let disc_h = s.discretisation.h_relative_error();
-    r.push_str("## Penetration resistance H (per β and protocol, over seeds)\n\n| β | protocol | tests | H (N) [95 % t-interval over seeds] | mean batch-means SE of one test (N) | ± disc. (study, N) | dominates |\n|---|---|---|---|---|---|---|\n");
+    let band = c.growth.iter().filter(|g| g.h_definition == H_BAND).count();
+    let _ = writeln!(
+        r,
+        "## Penetration resistance H (per β and protocol, over seeds)\n\n\
+         Which H normalises K_b: the rod's **cap** force (the part a tip-growing root feels; the shaft \
+         adds friction) averaged over the depth band of each root's counted θ windows, from the penetration \
+         test of the same packing and β, because the force grows with depth and the window H depends on the \
+         box height. {band} of {} growth runs use it; the others fall back to the window H (no cap profile or \
+         no sample in the band). The table below is the window H (total force over the steady window); \
+         aggregate.h5 has both (/runs/penetration_resistance_n, /runs/penetration_resistance_window_n) and the \
+         force-depth slope (/penetrations/force_depth_slope_n_per_m).\n",
+        c.growth.len()
+    );
+    r.push_str("| β | protocol | tests | H (N) [95 % t-interval over seeds] | mean batch-means SE of one test (N) | ± disc. (study, N) | dominates |\n|---|---|---|---|---|---|---|\n");
     for h in h_groups(c) {
         let half = t_half_width(h.h_seed_stderr_n, h.n, LEVEL);
         let d = disc_h * h.h_mean_n.abs();

@@ -177,7 +177,21 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             "penetration_resistance_n",
             pe.iter().map(|x| x.h_n).collect(),
             "N",
-            "H",
+            "window H: total rod force over the steady window",
+        )?;
+        col(
+            &q,
+            "penetration_resistance_cap_n",
+            pe.iter().map(|x| x.h_cap_n).collect(),
+            "N",
+            "cap force over the steady window (NaN without a cap profile)",
+        )?;
+        col(
+            &q,
+            "force_depth_slope_n_per_m",
+            pe.iter().map(|x| x.slope_n_per_m).collect(),
+            "N/m",
+            "least-squares slope of the total force against depth over the window",
         )?;
         col(
             &q,
@@ -311,7 +325,34 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
             "penetration_resistance_n",
             g.iter().map(|x| x.h_n).collect(),
             "N",
-            "H of the run's packing and β",
+            "the H that normalises K_b (h_definition): cap force of the run's packing and β over the depth band of its counted θ windows",
+        )?;
+        strings(
+            &r,
+            "h_definition",
+            &g.iter().map(|x| x.h_definition.clone()).collect::<Vec<_>>(),
+            "cap_band (cap force over the θ band) or window (fallback: the window H)",
+        )?;
+        col(
+            &r,
+            "penetration_resistance_window_n",
+            g.iter().map(|x| x.h_window_n).collect(),
+            "N",
+            "window H of the same penetration test, for comparison",
+        )?;
+        col(
+            &r,
+            "h_band_top_depth_m",
+            g.iter().map(|x| x.band_depth_m[0]).collect(),
+            "m",
+            "top of the depth band of the counted θ windows (below the surface)",
+        )?;
+        col(
+            &r,
+            "h_band_bottom_depth_m",
+            g.iter().map(|x| x.band_depth_m[1]).collect(),
+            "m",
+            "bottom of that band",
         )?;
         col(
             &r,

@@ -111,6 +111,9 @@ impl WindowCounts {
 pub struct Windowed {
     pub theta_rad: Vec<f64>,
     pub counts: WindowCounts,
+    /// Lowest and highest y of the counted windows' centre line, m (None with none counted):
+    /// the depth band the θ come from.
+    pub counted_y_m: Option<[f64; 2]>,
 }
 
 /// θ (rad, [`Tangent::Joint`]) of the windows of width `window_m` shifted by `phase_m` that lie in
@@ -121,10 +124,16 @@ pub fn bulk_windows(line: &[[f64; 2]], window_m: f64, phase_m: f64, bulk: &Bulk)
     let mut out = Windowed::default();
     for (i, t) in theta.into_iter().enumerate() {
         let s0 = phase_m + i as f64 * window_m;
-        let e = bulk.exclusion_of(&points_between(line, &cum, s0, s0 + window_m));
+        let pts = points_between(line, &cum, s0, s0 + window_m);
+        let e = bulk.exclusion_of(&pts);
         out.counts.note(e);
         if e.is_none() {
             out.theta_rad.push(t);
+            for p in &pts {
+                let [lo, hi] = out.counted_y_m.get_or_insert([p[1], p[1]]);
+                *lo = lo.min(p[1]);
+                *hi = hi.max(p[1]);
+            }
         }
     }
     out
@@ -239,6 +248,8 @@ mod tests {
             }
         );
         assert_eq!(w.theta_rad.len(), 6);
+        // The counted windows (2,8] span y from −8 to −2.
+        assert_eq!(w.counted_y_m, Some([-8.0, -2.0]));
         // A wall 1.2 m to the right excludes everything; walls far away exclude nothing more.
         let walled = Bulk {
             walls_x_m: Some([-50.0, 1.2]),

@@ -2,11 +2,19 @@
 //! packing has them, a rigid rod (the root's radius and rounded tip) pushed down at constant
 //! speed. No root, no growth.
 //!
-//! H is the mean axial force over a steady depth window that excludes the surface layer (the
-//! first `surface_exclusion_dmax` = 2 d_max of depth, where the free surface lets grains escape)
-//! and the bottom layer (the last `bottom_exclusion_dmax` = 3 d_max above the floor, where the
-//! floor's reaction adds in; the push stops there). Its standard error comes from batch means: the
-//! window is cut into `batches` equal depth intervals, whose means are treated as independent.
+//! The rod's force is split by where each grain touches it: on the cap (the grain's centre below
+//! the cap's centre, so the contact is on the rounded tip) or on the shaft (the cylinder: only
+//! friction there has a vertical part). A tip-growing root feels the cap force only.
+//!
+//! The window H is the mean axial force over a steady depth window that excludes the surface
+//! layer (the first `surface_exclusion_dmax` = 2 d_max of depth, where the free surface lets
+//! grains escape) and the bottom layer (the last `bottom_exclusion_dmax` = 3 d_max above the
+//! floor, where the floor's reaction adds in; the push stops there). Its standard error comes
+//! from batch means: the window is cut into `batches` equal depth intervals, whose means are
+//! treated as independent. The force rises with depth (the overburden), so the window H depends
+//! on the box height; a least-squares line of force against depth over the window is recorded
+//! with it, and the aggregation uses the cap force over the depth band of each root's counted θ
+//! windows ([`band_mean`]) to normalise K_b.
 
 use super::soil_setup::{PreparedSoil, load_packing};
 use crate::engine::Soil;
@@ -65,6 +73,8 @@ pub struct PenetrationRecord {
     pub depth_m: Vec<f64>,
     pub axial_n: Vec<f64>,
     pub lateral_n: Vec<f64>,
+    /// Upward force of the grains touching the cap, averaged over the sample, N.
+    pub cap_axial_n: Vec<f64>,
 }
 
 /// H with its uncertainty.
@@ -72,6 +82,15 @@ pub struct PenetrationRecord {
 pub struct Resistance {
     pub h_n: f64,
     pub h_stderr_n: f64,
+    /// Mean cap force over the window and its batch-means standard error, N.
+    pub cap_h_n: f64,
+    pub cap_h_stderr_n: f64,
+    /// Least-squares slope of the total and of the cap force against depth over the window,
+    /// with standard errors, N/m (NaN below 3 samples).
+    pub slope_n_per_m: f64,
+    pub slope_stderr_n_per_m: f64,
+    pub cap_slope_n_per_m: f64,
+    pub cap_slope_stderr_n_per_m: f64,
     pub window_top_depth_m: f64,
     pub window_bottom_depth_m: f64,
     pub samples: usize,
@@ -89,9 +108,11 @@ pub struct Penetration {
     pub mean_diameter_m: f64,
     pub start_y_m: f64,
     pub record: PenetrationRecord,
-    /// (axial sum, lateral sum, steps) of the current sample.
-    pub accumulator: [f64; 3],
+    /// (axial sum, lateral sum, steps, cap axial sum) of the current sample.
+    pub accumulator: [f64; 4],
     pub done: bool,
+    /// Scratch: the grains' forces before the rod's contacts are added (derived, not state).
+    pub force_before: Vec<crate::engine::Vec2>,
 }
 
 impl Penetration {
@@ -195,8 +216,9 @@ impl Penetration {
             mean_diameter_m,
             start_y_m: start[1],
             record: PenetrationRecord::default(),
-            accumulator: [0.0; 3],
+            accumulator: [0.0; 4],
             done: false,
+            force_before: Vec::new(),
         };
         p.rod.compute_forces(&mut p.soil.grains, 0.0);
         Ok(p)
@@ -222,16 +244,34 @@ impl Penetration {
         self.config.sample_m.unwrap_or(0.2 * self.config.radius_m)
     }
 
+    /// Upward force on the rod's cap from the last evaluation, N: minus the vertical force the
+    /// rod added to each candidate grain whose centre lies below the cap's centre.
+    fn cap_axial_force(&self) -> f64 {
+        let g = &self.soil.grains;
+        let tip_y = self.rod.tip[1];
+        self.rod
+            .contacts
+            .grain
+            .iter()
+            .map(|&k| k as usize)
+            .filter(|&k| g.pos[k][1] < tip_y)
+            .map(|k| -(g.force[k][1] - self.force_before[k][1]))
+            .sum()
+    }
+
     pub fn step(&mut self) {
         let dt = self.soil.dt;
         self.soil.kick_drift();
         self.rod.drift(dt);
         self.soil.compute_forces();
+        self.force_before.clone_from(&self.soil.grains.force);
         self.rod.compute_forces(&mut self.soil.grains, dt);
+        let cap = self.cap_axial_force();
         self.soil.kick();
         self.accumulator[0] += self.rod.axial_force();
         self.accumulator[1] += self.rod.force[0];
         self.accumulator[2] += 1.0;
+        self.accumulator[3] += cap;
         let depth = self.depth();
         let last = self
             .record
@@ -244,7 +284,8 @@ impl Penetration {
             self.record.depth_m.push(depth);
             self.record.axial_n.push(self.accumulator[0] / n);
             self.record.lateral_n.push(self.accumulator[1] / n);
-            self.accumulator = [0.0; 3];
+            self.record.cap_axial_n.push(self.accumulator[3] / n);
+            self.accumulator = [0.0; 4];
         }
     }
 
@@ -295,15 +336,9 @@ impl Penetration {
     }
 }
 
-/// Mean axial force of the samples with depth in [top, bottom] and its batch-means standard error.
-pub fn resistance(rec: &PenetrationRecord, top: f64, bottom: f64, batches: usize) -> Resistance {
-    let vals: Vec<f64> = rec
-        .depth_m
-        .iter()
-        .zip(&rec.axial_n)
-        .filter(|(d, _)| **d >= top && **d <= bottom)
-        .map(|(_, f)| *f)
-        .collect();
+/// Mean of `values` and its batch-means standard error over `batches` equal consecutive parts
+/// (NaN when there are fewer samples than batches).
+fn batch_mean(vals: &[f64], batches: usize) -> (f64, f64) {
     let n = vals.len();
     let mean = if n > 0 {
         vals.iter().sum::<f64>() / n as f64
@@ -321,11 +356,97 @@ pub fn resistance(rec: &PenetrationRecord, top: f64, bottom: f64, batches: usize
     } else {
         f64::NAN
     };
+    (mean, stderr)
+}
+
+/// (slope, its standard error) of the least-squares line of `y` on `x`; NaN below 3 points.
+fn slope(x: &[f64], y: &[f64]) -> (f64, f64) {
+    match crate::analysis::fit::linear_fit(x, y) {
+        Some(f) if f.n >= 3 => (f.slope, f.slope_stderr),
+        _ => (f64::NAN, f64::NAN),
+    }
+}
+
+/// Total and cap force of the samples with depth in [top, bottom] (means with batch-means
+/// standard errors, slopes against depth).
+pub fn resistance(rec: &PenetrationRecord, top: f64, bottom: f64, batches: usize) -> Resistance {
+    let sel: Vec<usize> = (0..rec.depth_m.len())
+        .filter(|&k| rec.depth_m[k] >= top && rec.depth_m[k] <= bottom)
+        .collect();
+    let pick = |v: &[f64]| -> Vec<f64> { sel.iter().filter_map(|&k| v.get(k).copied()).collect() };
+    let (depth, total, cap) = (
+        pick(&rec.depth_m),
+        pick(&rec.axial_n),
+        pick(&rec.cap_axial_n),
+    );
+    let (h_n, h_stderr_n) = batch_mean(&total, batches);
+    let (cap_h_n, cap_h_stderr_n) = batch_mean(&cap, batches);
+    let (slope_n_per_m, slope_stderr_n_per_m) = slope(&depth, &total);
+    let (cap_slope_n_per_m, cap_slope_stderr_n_per_m) = if cap.len() == depth.len() {
+        slope(&depth, &cap)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
     Resistance {
-        h_n: mean,
-        h_stderr_n: stderr,
+        h_n,
+        h_stderr_n,
+        cap_h_n,
+        cap_h_stderr_n,
+        slope_n_per_m,
+        slope_stderr_n_per_m,
+        cap_slope_n_per_m,
+        cap_slope_stderr_n_per_m,
         window_top_depth_m: top,
         window_bottom_depth_m: bottom,
-        samples: n,
+        samples: total.len(),
+    }
+}
+
+/// Mean of the samples `force` whose depth lies in [top, bottom] (m), and how many there were:
+/// the resistance over a depth band (the aggregation's band of a root's θ windows). NaN with
+/// no sample in the band.
+pub fn band_mean(depth_m: &[f64], force_n: &[f64], top: f64, bottom: f64) -> (f64, usize) {
+    let v: Vec<f64> = depth_m
+        .iter()
+        .zip(force_n)
+        .filter(|(d, _)| **d >= top && **d <= bottom)
+        .map(|(_, f)| *f)
+        .collect();
+    (crate::analysis::shape::mean(&v), v.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A force rising linearly with depth, f = a + b z, sampled every 1 mm from 0 to 100 mm,
+    /// with the cap carrying a fixed fraction of it.
+    fn linear_record(a: f64, b: f64, cap_share: f64) -> PenetrationRecord {
+        let depth_m: Vec<f64> = (0..=100).map(|k| 1e-3 * k as f64).collect();
+        let axial_n: Vec<f64> = depth_m.iter().map(|z| a + b * z).collect();
+        PenetrationRecord {
+            cap_axial_n: axial_n.iter().map(|f| cap_share * f).collect(),
+            lateral_n: vec![0.0; depth_m.len()],
+            axial_n,
+            depth_m,
+        }
+    }
+
+    #[test]
+    fn window_mean_slope_and_band_of_a_linear_profile() {
+        let rec = linear_record(0.02, 4.0, 0.25);
+        let r = resistance(&rec, 0.010, 0.090, 10);
+        // Samples at 10..90 mm: mean depth 50 mm.
+        assert_eq!(r.samples, 81);
+        assert!((r.h_n - (0.02 + 4.0 * 0.05)).abs() < 1e-12);
+        assert!((r.cap_h_n - 0.25 * r.h_n).abs() < 1e-12);
+        assert!((r.slope_n_per_m - 4.0).abs() < 1e-9 && r.slope_stderr_n_per_m < 1e-9);
+        assert!((r.cap_slope_n_per_m - 1.0).abs() < 1e-9);
+        // The band mean is the force at the band's mid-depth; a band with no sample is NaN.
+        let (h, n) = band_mean(&rec.depth_m, &rec.cap_axial_n, 0.020, 0.040);
+        assert_eq!(n, 21);
+        assert!((h - 0.25 * (0.02 + 4.0 * 0.030)).abs() < 1e-12);
+        let (h, n) = band_mean(&rec.depth_m, &rec.cap_axial_n, 0.2, 0.3);
+        assert!(h.is_nan() && n == 0);
     }
 }

@@ -115,6 +115,31 @@ pub fn resistance_results(r: &Resistance, mean_diameter_m: f64) -> Attrs {
             Value::F64(r.window_bottom_depth_m),
         ),
         ("samples".into(), Value::U64(r.samples as u64)),
+        ("penetration_resistance_cap_n".into(), Value::F64(r.cap_h_n)),
+        (
+            "penetration_resistance_cap_stderr_n".into(),
+            Value::F64(r.cap_h_stderr_n),
+        ),
+        (
+            "penetration_resistance_shaft_n".into(),
+            Value::F64(r.h_n - r.cap_h_n),
+        ),
+        (
+            "force_depth_slope_n_per_m".into(),
+            Value::F64(r.slope_n_per_m),
+        ),
+        (
+            "force_depth_slope_stderr_n_per_m".into(),
+            Value::F64(r.slope_stderr_n_per_m),
+        ),
+        (
+            "cap_force_depth_slope_n_per_m".into(),
+            Value::F64(r.cap_slope_n_per_m),
+        ),
+        (
+            "cap_force_depth_slope_stderr_n_per_m".into(),
+            Value::F64(r.cap_slope_stderr_n_per_m),
+        ),
         ("mean_diameter_m".into(), Value::F64(mean_diameter_m)),
         (
             "h_times_mean_diameter_n_m".into(),

@@ -701,9 +701,16 @@ pub fn fill_penetration(f: &File, p: &Penetration, run: &Attrs, results: &Attrs)
         )?;
         dataset_f64(
             &rod,
+            "cap_axial_force",
+            &rec.cap_axial_n,
+            "N",
+            "upward force of the grains touching the cap (centre below the cap's centre), averaged over the sample; the shaft's is axial_force − cap_axial_force",
+        )?;
+        dataset_f64(
+            &rod,
             "accumulator",
             &p.accumulator,
-            "N, N, 1",
+            "N, N, 1, N",
             "running sums of the open sample (restart state)",
         )?;
         dataset_vec2(
@@ -762,9 +769,10 @@ pub fn load_penetration(f: &File, path: &Path) -> Result<Penetration> {
         let record = PenetrationRecord {
             axial_n: read_f64(&rod_g, "axial_force", n)?,
             lateral_n: read_f64(&rod_g, "lateral_force", n)?,
+            cap_axial_n: read_f64(&rod_g, "cap_axial_force", n)?,
             depth_m,
         };
-        let acc = read_f64(&rod_g, "accumulator", 3)?;
+        let acc = read_f64(&rod_g, "accumulator", 4)?;
         let law = crate::engine::ContactLaw {
             friction: config.friction,
             ..soil.law
@@ -798,8 +806,9 @@ pub fn load_penetration(f: &File, path: &Path) -> Result<Penetration> {
             mean_diameter_m: read_attr_f64(&r, "mean_diameter_m")?,
             start_y_m: read_attr_f64(&r, "start_y_m")?,
             record,
-            accumulator: [acc[0], acc[1], acc[2]],
+            accumulator: [acc[0], acc[1], acc[2], acc[3]],
             done: read_attr_u64(&r, "done")? != 0,
+            force_before: Vec::new(),
         })
     };
     inner().map_err(|e| match e {
