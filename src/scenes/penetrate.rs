@@ -413,41 +413,6 @@ pub fn band_mean(depth_m: &[f64], force_n: &[f64], top: f64, bottom: f64) -> (f6
     (crate::analysis::shape::mean(&v), v.len())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A force rising linearly with depth, f = a + b z, sampled every 1 mm from 0 to 100 mm,
-    /// with the cap carrying a fixed fraction of it.
-    fn linear_record(a: f64, b: f64, cap_share: f64) -> PenetrationRecord {
-        let depth_m: Vec<f64> = (0..=100).map(|k| 1e-3 * k as f64).collect();
-        let axial_n: Vec<f64> = depth_m.iter().map(|z| a + b * z).collect();
-        PenetrationRecord {
-            cap_axial_n: axial_n.iter().map(|f| cap_share * f).collect(),
-            lateral_n: vec![0.0; depth_m.len()],
-            axial_n,
-            depth_m,
-        }
-    }
-
-    #[test]
-    fn window_mean_slope_and_band_of_a_linear_profile() {
-        let rec = linear_record(0.02, 4.0, 0.25);
-        let r = resistance(&rec, 0.010, 0.090, 10);
-        // Samples at 10..90 mm: mean depth 50 mm.
-        assert_eq!(r.samples, 81);
-        assert!((r.h_n - (0.02 + 4.0 * 0.05)).abs() < 1e-12);
-        assert!((r.cap_h_n - 0.25 * r.h_n).abs() < 1e-12);
-        assert!((r.slope_n_per_m - 4.0).abs() < 1e-9 && r.slope_stderr_n_per_m < 1e-9);
-        assert!((r.cap_slope_n_per_m - 1.0).abs() < 1e-9);
-        // The band mean is the force at the band's mid-depth; a band with no sample is NaN.
-        let (h, n) = band_mean(&rec.depth_m, &rec.cap_axial_n, 0.020, 0.040);
-        assert_eq!(n, 21);
-        assert!((h - 0.25 * (0.02 + 4.0 * 0.030)).abs() < 1e-12);
-        let (h, n) = band_mean(&rec.depth_m, &rec.cap_axial_n, 0.2, 0.3);
-        assert!(h.is_nan() && n == 0);
-    }
-}
 impl Scene for Penetration {
     fn step(&mut self) {
         Penetration::step(self)
@@ -481,5 +446,41 @@ impl Scene for Penetration {
             &super::results::step_attrs(&self.soil),
             &Vec::new(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A force rising linearly with depth, f = a + b z, sampled every 1 mm from 0 to 100 mm,
+    /// with the cap carrying a fixed fraction of it.
+    fn linear_record(a: f64, b: f64, cap_share: f64) -> PenetrationRecord {
+        let depth_m: Vec<f64> = (0..=100).map(|k| 1e-3 * k as f64).collect();
+        let axial_n: Vec<f64> = depth_m.iter().map(|z| a + b * z).collect();
+        PenetrationRecord {
+            cap_axial_n: axial_n.iter().map(|f| cap_share * f).collect(),
+            lateral_n: vec![0.0; depth_m.len()],
+            axial_n,
+            depth_m,
+        }
+    }
+
+    #[test]
+    fn window_mean_slope_and_band_of_a_linear_profile() {
+        let rec = linear_record(0.02, 4.0, 0.25);
+        let r = resistance(&rec, 0.010, 0.090, 10);
+        // Samples at 10..90 mm: mean depth 50 mm.
+        assert_eq!(r.samples, 81);
+        assert!((r.h_n - (0.02 + 4.0 * 0.05)).abs() < 1e-12);
+        assert!((r.cap_h_n - 0.25 * r.h_n).abs() < 1e-12);
+        assert!((r.slope_n_per_m - 4.0).abs() < 1e-9 && r.slope_stderr_n_per_m < 1e-9);
+        assert!((r.cap_slope_n_per_m - 1.0).abs() < 1e-9);
+        // The band mean is the force at the band's mid-depth; a band with no sample is NaN.
+        let (h, n) = band_mean(&rec.depth_m, &rec.cap_axial_n, 0.020, 0.040);
+        assert_eq!(n, 21);
+        assert!((h - 0.25 * (0.02 + 4.0 * 0.030)).abs() < 1e-12);
+        let (h, n) = band_mean(&rec.depth_m, &rec.cap_axial_n, 0.2, 0.3);
+        assert!(h.is_nan() && n == 0);
     }
 }
