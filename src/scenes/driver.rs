@@ -106,6 +106,25 @@ pub fn drive<S: Scene>(
     Ok(Driven::Finished)
 }
 
+/// Run metadata common to root scenes.
+pub fn run_attrs(dt: f64, steps: u64, time: f64, wall: f64) -> crate::storage::Attrs {
+    use crate::storage::Value;
+    vec![
+        ("dt_s".into(), Value::F64(dt)),
+        ("steps".into(), Value::U64(steps)),
+        ("physical_time_s".into(), Value::F64(time)),
+        ("wall_time_s".into(), Value::F64(wall)),
+    ]
+}
+
+/// `/run` attributes of a checkpoint: dt_s, steps, physical_time_s (as a result file, without
+/// the wall time, which the manifest keeps).
+pub fn step_attrs(soil: &crate::engine::Soil) -> crate::storage::Attrs {
+    let mut a = run_attrs(soil.dt, soil.step, soil.time, 0.0);
+    a.retain(|(k, _)| k != "wall_time_s");
+    a
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -697,7 +697,7 @@ impl Scene for Growth {
         file::fill_growth(
             file,
             self,
-            &super::results::step_attrs(&self.soil),
+            &super::driver::step_attrs(&self.soil),
             &Vec::new(),
         )
     }

@@ -443,7 +443,7 @@ impl Scene for Penetration {
         file::fill_penetration(
             file,
             self,
-            &super::results::step_attrs(&self.soil),
+            &super::driver::step_attrs(&self.soil),
             &Vec::new(),
         )
     }

@@ -174,20 +174,4 @@ pub fn packing_results(
     ]
 }
 
-/// Run metadata common to root scenes.
-pub fn run_attrs(dt: f64, steps: u64, time: f64, wall: f64) -> Attrs {
-    vec![
-        ("dt_s".into(), Value::F64(dt)),
-        ("steps".into(), Value::U64(steps)),
-        ("physical_time_s".into(), Value::F64(time)),
-        ("wall_time_s".into(), Value::F64(wall)),
-    ]
-}
-
-/// `/run` attributes of a checkpoint: dt_s, steps, physical_time_s (as a result file, without
-/// the wall time, which the manifest keeps).
-pub fn step_attrs(soil: &crate::engine::Soil) -> Attrs {
-    let mut a = run_attrs(soil.dt, soil.step, soil.time, 0.0);
-    a.retain(|(k, _)| k != "wall_time_s");
-    a
-}
+pub use super::driver::{run_attrs, step_attrs};
