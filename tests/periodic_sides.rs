@@ -348,6 +348,9 @@ fn sparse_scene(shift: f64, periodic: bool) -> (Growth, f64) {
         max_length_m: Some(0.02),
         start_x_m: Some(w - 0.1e-3 + shift),
         start_y_m: Some(0.0),
+        // The scene was written with the root-only lid at the surface (then the default): it
+        // keeps the soft root in the lattice instead of letting it curl back out.
+        surface_lid: true,
         ..Default::default()
     };
     let mut g = Growth::from_prepared(prep, cfg).unwrap();
