@@ -174,4 +174,12 @@ pub fn packing_results(
     ]
 }
 
-pub use super::driver::{run_attrs, step_attrs};
+/// Run metadata common to root scenes.
+pub fn run_attrs(dt: f64, steps: u64, time: f64, wall: f64) -> Attrs {
+    vec![
+        ("dt_s".into(), Value::F64(dt)),
+        ("steps".into(), Value::U64(steps)),
+        ("physical_time_s".into(), Value::F64(time)),
+        ("wall_time_s".into(), Value::F64(wall)),
+    ]
+}
