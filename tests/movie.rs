@@ -3,9 +3,9 @@
 
 use rootdem::engine::{ContactLaw, Grains, Material, Soil};
 use rootdem::root::RootConfig;
+use rootdem::scenes::grow::file::write_growth;
 use rootdem::scenes::grow::{GrowConfig, Growth};
 use rootdem::scenes::soil_setup::PreparedSoil;
-use rootdem::scenes::grow::file::write_growth;
 use std::process::Command;
 
 fn growth() -> Growth {

@@ -1,4 +1,5 @@
-//! `rootdem study [JOB.toml]`: the work-precision study (see [`crate::scenes::study`]). Writes
+//! `rootdem study [JOB.toml]`: runs the work-precision study ([`crate::scenes::study`]) and
+//! writes its files with [`crate::aggregate::study`]:
 //! OUT.h5 (layout in data_schema.md), OUT.csv and the figure OUT_work_precision.{png,svg}
 //! (error against wall time, log-log, one curve per setting; plotters with the aggregate's
 //! embedded font) beside it; `scripts/plot_study.py OUT.csv` draws the same from the CSV.

@@ -1,4 +1,13 @@
-//! HDF5 files (layout in data_schema.md), crash-safe writing, and LAMMPS data import.
+//! Generic storage: it knows no scene (scenes persist themselves through these helpers).
+//! Layout of every file in data_schema.md.
+//!
+//! - [`h5util`]: typed attribute and dataset helpers.
+//! - [`soil_file`]: the file header, soil state (grains, contacts, walls, physics), checked open.
+//! - [`packing_file`]: a settled soil with its provenance and results.
+//! - [`root_file`]: the root chain's parameters and exact state.
+//! - [`atomic`]: the one crash-safe writer; [`checksum`]: file checksums; [`outputs`]: output
+//!   paths that never replace an input.
+//! - [`lammps`]: LAMMPS data import.
 
 pub mod atomic;
 pub mod checksum;
