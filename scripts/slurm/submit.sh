@@ -27,7 +27,8 @@
 # Only the shards with work left are submitted (`rootdem status DIR --pending-shards N`), so
 # running the same command again after a cancellation or a failure carries on. Logs:
 # OUT_DIR/slurm-<array job>_<task>.out (appended across requeues), OUT_DIR/aggregate-<job>.out.
-# Prints the job ids; exit code 0 when everything was submitted.
+# Prints the job ids; exit code 0 when everything was submitted (with --wait: the aggregation
+# job's exit code, 1 when it refused because runs are unfinished or failed).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 die() { echo "submit.sh: $*" >&2; exit 2; }
@@ -144,6 +145,15 @@ AGG=(--parsable --export=ALL --output="$OUT/aggregate-%j.out")
 [ -n "$ACCOUNT" ] && AGG+=(--account="$ACCOUNT")
 [ -n "$PARTITION" ] && AGG+=(--partition="$PARTITION")
 [ -n "$QOS" ] && AGG+=(--qos="$QOS")
-[ "$WAIT" = 1 ] && AGG+=(--wait)
-id=$(run_sbatch "${AGG[@]}" "${DEP[@]}" "$HERE/aggregate.sbatch" "$OUT") || true
-echo "submitted aggregation job ${id:-?} (after ${IDS[*]:-nothing})"
+if [ "$WAIT" = 1 ] && [ "$DRY" = 0 ]; then
+  # sbatch --wait prints the id at submission and exits with the job's exit code at its end.
+  echo "submitting the aggregation job (after ${IDS[*]:-nothing}) and waiting for it"
+  rc=0
+  id=$(sbatch "${AGG[@]}" --wait "${DEP[@]}" "$HERE/aggregate.sbatch" "$OUT") || rc=$?
+  id=${id%%;*}
+  [ -n "$id" ] || die "sbatch did not submit the aggregation job"
+  echo "aggregation job $id ended with exit code $rc (log: $OUT/aggregate-$id.out)"
+  exit "$rc"
+fi
+id=$(run_sbatch "${AGG[@]}" "${DEP[@]}" "$HERE/aggregate.sbatch" "$OUT")
+echo "submitted aggregation job $id (after ${IDS[*]:-nothing})"

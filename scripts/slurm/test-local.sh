@@ -342,6 +342,7 @@ if [ "$CANCEL" = usr1 ]; then
   [ "$(grep -c '^array.sbatch: job' "$LOG")" = 2 ] || fail "$VICTIM's log does not show two starts (append mode)"
 else
   [ "$jstate" = CANCELLED ] || fail "task $VICTIM ended $jstate after scancel, expected CANCELLED"
+  [ "$submit_rc" = 1 ] || fail "submit.sh --wait exited with $submit_rc, expected 1 (aggregation refused)"
   grep -q "not aggregating" "$OUT"/aggregate-*.out || fail "the aggregation job did not refuse while shard $VICTIM_SHARD was unfinished"
   say "second submit.sh (carries on with the unfinished shard)"
   submit > "$WORK/submit2.log" 2>&1 || fail "second submit.sh failed: $(cat "$WORK/submit2.log")"
