@@ -4,9 +4,9 @@
 
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use rootdem::root::RootConfig;
+use rootdem::scenes::grow::file::{read_growth, write_growth};
 use rootdem::scenes::grow::{GrowConfig, Growth};
 use rootdem::scenes::soil_setup::PreparedSoil;
-use rootdem::storage::root_file::{read_growth, write_growth};
 
 fn soil(pos: Vec<[f64; 2]>, r: f64, walls: Option<Walls>) -> Soil {
     let n = pos.len();
