@@ -348,6 +348,8 @@ fn sparse_scene(shift: f64, periodic: bool) -> (Growth, f64) {
         max_length_m: Some(0.02),
         start_x_m: Some(w - 0.1e-3 + shift),
         start_y_m: Some(0.0),
+        // The lid keeps the soft root from curling back out of this shallow scene.
+        surface_lid: true,
         ..Default::default()
     };
     let mut g = Growth::from_prepared(prep, cfg).unwrap();
