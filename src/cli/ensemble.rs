@@ -43,6 +43,10 @@ pub struct StatusArgs {
     /// still have runs to do (failed and blocked runs do not count).
     #[arg(long)]
     pub pending_shards: Option<u32>,
+    /// Re-compute the checksum of every done run's result files (default: a cheap check of
+    /// their presence, size and recorded checksum).
+    #[arg(long)]
+    pub verify: bool,
 }
 
 fn load(job: Option<&Path>) -> Result<(Job, String)> {
@@ -148,7 +152,12 @@ pub fn status(a: StatusArgs) -> Result<()> {
     if let Some(0) = a.pending_shards {
         return Err(Error::input("--pending-shards", 0, "must be >= 1"));
     }
-    let rows = folder_status(&a.dir, a.pending_shards)?;
+    let check = if a.verify {
+        crate::ensemble::verify::Check::Full
+    } else {
+        crate::ensemble::verify::Check::Cheap
+    };
+    let rows = exec::folder_status_checked(&a.dir, a.pending_shards, check)?;
     if let Some(n) = a.pending_shards {
         let mut shards: Vec<u32> = rows
             .iter()
@@ -284,7 +293,8 @@ pub fn summary_csv(dir: &Path) -> Result<()> {
             .and_then(|e| e.outputs.first())
             .filter(|_| r.status == "done");
         let results = match out {
-            Some(o) => summary_results(&dir.join(o))?,
+            // An unreadable file is reported by `status` and `aggregate`; its cells stay empty.
+            Some(o) => summary_results(&dir.join(o)).unwrap_or_default(),
             None => Default::default(),
         };
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
