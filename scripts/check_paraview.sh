@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Makes a fresh growth run (150 grains, 8 mm of growth: ~10 s on one core) and opens its
+# Makes a fresh growth run (150 grains, ~9 mm of growth from the default buried start: ~10 s on one core) and opens its
 # ParaView sidecars with ParaView's own readers (pvpython under xvfb-run): see
 # scripts/check_paraview.py for what is asserted. Needs paraview and xvfb (Debian packages).
 # Usage: scripts/check_paraview.sh [ROOTDEM]   (default target/release/rootdem)
@@ -9,7 +9,7 @@ rootdem="${1:-${ROOTDEM:-$here/../target/release/rootdem}}"
 work="$(mktemp -d "${TMPDIR:-/tmp}/rootdem-paraview.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 "$rootdem" deposit --grains 150 --seed 1 --protocol dense --out "$work/packing.h5" >/dev/null 2>"$work/log" || { cat "$work/log" >&2; exit 1; }
-printf 'target_depth_m = 0.008\nrecord_every_m = 0.002\n' >"$work/grow.toml"
+printf 'target_depth_m = 0.02\nrecord_every_m = 0.002\n' >"$work/grow.toml"
 "$rootdem" grow "$work/packing.h5" --kb 1e-4 --beta 1.54 --config "$work/grow.toml" \
   --out "$work/growth.h5" >/dev/null 2>>"$work/log" || { cat "$work/log" >&2; exit 1; }
 out="$(xvfb-run -a pvpython "$here/check_paraview.py" "$work/growth.h5" 2>&1 || true)"
