@@ -6,7 +6,9 @@
 use crate::aggregate::figures::{DrawResult, Figure, color, log_range, save_png_svg};
 use crate::error::Result;
 use crate::scenes::scene_file::parse_toml;
-use crate::scenes::study::{Study, StudyConfig, StudyRun, run_study};
+use crate::scenes::study::{
+    CELL_SEEDS, SeedStudy, Study, StudyConfig, StudyRun, run_study, run_study_over_seeds,
+};
 use crate::storage::h5util::{attr_f64, attr_str, dataset, dataset_f64};
 use crate::storage::soil_file::write_header;
 use clap::Args;
@@ -48,7 +50,24 @@ pub fn run(a: StudyArgs) -> Result<()> {
     ] {
         crate::storage::outputs::check_output_file("--out", &out, &inputs, a.force)?;
     }
-    let study = run_study(cfg, |line| println!("{line}"))?;
+    let seeds_csv = a.out.with_extension("seeds.csv");
+    if !cfg.seeds.is_empty() {
+        crate::storage::outputs::check_output_file("--out", &seeds_csv, &inputs, a.force)?;
+    }
+    let study = if cfg.seeds.is_empty() {
+        run_study(cfg, |line| println!("{line}"))?
+    } else {
+        let over = run_study_over_seeds(cfg, |line| println!("{line}"))?;
+        let text = seeds_table(&over);
+        print!("{text}");
+        crate::storage::atomic::write_text(&seeds_csv, &text)?;
+        println!(
+            "{} written (per setting over seeds); {} and the figure are the first seed's study",
+            seeds_csv.display(),
+            a.out.display()
+        );
+        over.studies.into_iter().next().expect("≥ 2 seeds")
+    };
     write_study(&a.out, &study)?;
     write_csv(&csv, &study)?;
     let fig = write_figure(&a.out, &study)?;
@@ -72,6 +91,32 @@ pub fn run(a: StudyArgs) -> Result<()> {
         csv.display()
     );
     Ok(())
+}
+
+/// The per-setting table over seeds (CSV): mean |ΔS| ± standard error against the 10-seed
+/// cell's statistical error, mean |ΔH|, mean wall time, and whether the setting passes
+/// (|ΔS| ≤ half the cell's standard error).
+pub fn seeds_table(s: &SeedStudy) -> String {
+    let mut t = format!(
+        "# seeds {:?}; statistical error of a {CELL_SEEDS}-seed cell (sd over seeds of the reference / sqrt({CELL_SEEDS})): S {:.4e} rad, H {:.4e} N\n\
+         setting,value,seeds,abs_delta_s_mean_rad,abs_delta_s_stderr_rad,abs_delta_h_mean_n,wall_time_mean_s,passes_half_cell_stderr\n",
+        s.seeds, s.s_cell_stderr_rad, s.h_cell_stderr_n
+    );
+    for r in &s.settings {
+        let _ = writeln!(
+            t,
+            "{},{},{},{:.6e},{:.6e},{:.6e},{:.3},{}",
+            r.setting,
+            r.value,
+            r.seeds,
+            r.abs_delta_s_mean_rad,
+            r.abs_delta_s_stderr_rad,
+            r.abs_delta_h_mean_n,
+            r.wall_time_mean_s,
+            r.acceptable(s.s_cell_stderr_rad)
+        );
+    }
+    t
 }
 
 /// Stem (without extension) of the study figure beside `out`: OUT_work_precision.
