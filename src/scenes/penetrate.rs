@@ -16,6 +16,7 @@
 //! with it, and the aggregation uses the cap force over the depth band of each root's counted θ
 //! windows ([`band_mean`]) to normalise K_b.
 
+use super::driver::{self, Scene};
 use super::soil_setup::{PreparedSoil, load_packing};
 use crate::engine::Soil;
 use crate::engine::timestep::Stepping;
@@ -23,6 +24,8 @@ use crate::error::{Error, Result, require_in};
 use crate::root::rod::Rod;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+pub mod file;
 
 /// Settings of a penetration test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -163,6 +166,7 @@ impl Penetration {
             ));
         }
         config.stepping.monitor.validate()?;
+        prep.check_width_for("penetration.radius_m", config.radius_m)?;
         let start = prep.start_point(
             config.start_x_m.unwrap_or_else(|| prep.centre_x()),
             config.radius_m,
@@ -201,6 +205,7 @@ impl Penetration {
             config.speed_m_s,
             law.coefficients(),
             soil.neighbors.skin_m,
+            soil.period(),
         );
         // A kinematic rod adds a grain contact of m_eff = m_grain: softer than grain pairs, so the
         // soil's modes set the step.
@@ -289,40 +294,33 @@ impl Penetration {
         }
     }
 
-    /// Advances up to `max_steps`; true when the rod has reached its final depth.
+    /// Advances up to `max_steps`; true when the rod has reached its final depth
+    /// ([`driver::advance`]: checks on multiples of the monitor's interval).
     pub fn advance(&mut self, max_steps: u64) -> Result<bool> {
+        driver::advance(self, max_steps)
+    }
+
+    /// The monitor, the grain-rod overlap and the final depth (every check interval).
+    fn check_and_stop(&mut self) -> Result<()> {
         let b = self.config.stepping.monitor;
-        let every = b.check_interval_steps;
-        let mut taken = 0;
-        while !self.done && taken < max_steps {
-            // Checks fall on multiples of the interval, whatever the calls (exact resume).
-            let chunk = (every - self.soil.step % every).min(max_steps - taken);
-            for _ in 0..chunk {
-                self.step();
-            }
-            taken += chunk;
-            if !self.soil.step.is_multiple_of(every) {
-                continue;
-            }
-            self.soil.check(&b)?;
-            if self.rod.last_max_overlap > b.max_overlap_fraction * self.config.radius_m {
-                return Err(Error::Unstable {
-                    time_s: self.soil.time,
-                    step: self.soil.step,
-                    cause: format!(
-                        "grain-rod overlap {:.3e} m exceeds {} R_r: the rod pushes faster than the soil can respond (speed {} m/s, k_n = {:.3e} N/m)",
-                        self.rod.last_max_overlap,
-                        b.max_overlap_fraction,
-                        self.config.speed_m_s,
-                        self.soil.law.kn_n_per_m
-                    ),
-                });
-            }
-            if self.depth() >= self.final_depth() {
-                self.done = true;
-            }
+        self.soil.check(&b)?;
+        if self.rod.last_max_overlap > b.max_overlap_fraction * self.config.radius_m {
+            return Err(Error::Unstable {
+                time_s: self.soil.time,
+                step: self.soil.step,
+                cause: format!(
+                    "grain-rod overlap {:.3e} m exceeds {} R_r: the rod pushes faster than the soil can respond (speed {} m/s, k_n = {:.3e} N/m)",
+                    self.rod.last_max_overlap,
+                    b.max_overlap_fraction,
+                    self.config.speed_m_s,
+                    self.soil.law.kn_n_per_m
+                ),
+            });
         }
-        Ok(self.done)
+        if self.depth() >= self.final_depth() {
+            self.done = true;
+        }
+        Ok(())
     }
 
     /// H over the steady window, with its batch-means standard error.
@@ -413,6 +411,42 @@ pub fn band_mean(depth_m: &[f64], force_n: &[f64], top: f64, bottom: f64) -> (f6
         .map(|(_, f)| *f)
         .collect();
     (crate::analysis::shape::mean(&v), v.len())
+}
+
+impl Scene for Penetration {
+    fn step(&mut self) {
+        Penetration::step(self)
+    }
+    fn check_interval(&self) -> u64 {
+        self.config.stepping.monitor.check_interval_steps
+    }
+    fn check(&mut self) -> Result<()> {
+        self.check_and_stop()
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn steps(&self) -> u64 {
+        self.soil.step
+    }
+    fn progress(&self) -> f64 {
+        Penetration::progress(self)
+    }
+    fn status(&self) -> String {
+        format!(
+            "depth {:.1} mm, F = {:.2e} N",
+            1e3 * self.depth(),
+            self.rod.axial_force()
+        )
+    }
+    fn persist(&self, file: &hdf5::File) -> Result<()> {
+        file::fill_penetration(
+            file,
+            self,
+            &crate::storage::soil_file::step_attrs(&self.soil),
+            &Vec::new(),
+        )
+    }
 }
 
 #[cfg(test)]
