@@ -2,7 +2,8 @@
 //! the free surface in a packing, the grains it would sit inside removed, the overburden and
 //! every remaining contact history kept; 0 is the paper's surface start; bad depths refused.
 
-use rootdem::engine::{ContactLaw, Grains, Material, Soil};
+mod common;
+
 use rootdem::root::RootConfig;
 use rootdem::scenes::grow::{DEFAULT_START_DEPTH_D, GrowConfig, Growth};
 use rootdem::scenes::soil_setup::PreparedSoil;
@@ -24,25 +25,7 @@ fn lattice() -> PreparedSoil {
             pos.push([(col as f64 - 4.0) * SPACING, R + row as f64 * SPACING]);
         }
     }
-    let n = pos.len();
-    let g = Grains::new(
-        pos,
-        vec![R; n],
-        vec![[0.0; 2]; n],
-        vec![0.0; n],
-        0.0,
-        &Material::default(),
-    )
-    .unwrap();
-    let mut s = Soil::new(
-        g,
-        Material::default(),
-        ContactLaw::default(),
-        None,
-        None,
-        0.2 * R,
-    );
-    s.prime();
+    let mut s = common::resting_soil(pos, R, None);
     for k in 0..s.neighbors.len() {
         let (i, j) = (
             s.neighbors.first[k] as usize,

@@ -2,33 +2,16 @@
 //! hand-computed spring forces, which root frames get a grain frame, and that the frames survive a
 //! file round trip and a resume exactly.
 
-use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
+mod common;
+
+use rootdem::engine::{ContactLaw, Soil, Walls};
 use rootdem::root::RootConfig;
 use rootdem::scenes::grow::file::{read_growth, write_growth};
 use rootdem::scenes::grow::{GrowConfig, Growth};
 use rootdem::scenes::soil_setup::PreparedSoil;
 
 fn soil(pos: Vec<[f64; 2]>, r: f64, walls: Option<Walls>) -> Soil {
-    let n = pos.len();
-    let g = Grains::new(
-        pos,
-        vec![r; n],
-        vec![[0.0; 2]; n],
-        vec![0.0; n],
-        0.0,
-        &Material::default(),
-    )
-    .unwrap();
-    let mut s = Soil::new(
-        g,
-        Material::default(),
-        ContactLaw::default(),
-        walls,
-        None,
-        0.2 * r,
-    );
-    s.prime();
-    s
+    common::resting_soil(pos, r, walls)
 }
 
 /// Two grains overlapping by δ along an arbitrary direction, a third alone, a fourth pressed

@@ -1,7 +1,8 @@
 //! `rootdem movie` (issue 13, item 2): one GIF frame per grain frame of the growth file, of the
 //! asked width, showing the root (red) growing: its red pixel count rises from first to last.
 
-use rootdem::engine::{ContactLaw, Grains, Material, Soil};
+mod common;
+
 use rootdem::root::RootConfig;
 use rootdem::scenes::grow::file::write_growth;
 use rootdem::scenes::grow::{GrowConfig, Growth};
@@ -18,27 +19,8 @@ fn growth() -> Growth {
             ]
         })
         .collect();
-    let n = pos.len();
-    let g = Grains::new(
-        pos,
-        vec![r; n],
-        vec![[0.0; 2]; n],
-        vec![0.0; n],
-        0.0,
-        &Material::default(),
-    )
-    .unwrap();
-    let mut s = Soil::new(
-        g,
-        Material::default(),
-        ContactLaw::default(),
-        None,
-        None,
-        0.2 * r,
-    );
-    s.prime();
     let prep = PreparedSoil {
-        soil: s,
+        soil: common::resting_soil(pos, r, None),
         surface_y_m: 0.0,
         floor_y_m: -1.0,
         d_max_m: 2.0 * r,

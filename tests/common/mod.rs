@@ -119,3 +119,19 @@ pub fn rootdem(args: &[&str], cwd: &Path) -> (i32, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// A soil of equal disks of radius `r_m` at rest at `pos`, default material and contact law, no
+/// gravity, skin 0.2 r, forces primed: the small fixed scenes of the root and frame tests.
+pub fn resting_soil(
+    pos: Vec<[f64; 2]>,
+    r_m: f64,
+    walls: Option<rootdem::engine::Walls>,
+) -> rootdem::engine::Soil {
+    use rootdem::engine::{ContactLaw, Grains, Material, Soil};
+    let n = pos.len();
+    let m = Material::default();
+    let g = Grains::new(pos, vec![r_m; n], vec![[0.0; 2]; n], vec![0.0; n], 0.0, &m).unwrap();
+    let mut s = Soil::new(g, m, ContactLaw::default(), walls, None, 0.2 * r_m);
+    s.prime();
+    s
+}
