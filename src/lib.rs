@@ -3,8 +3,10 @@
 //!
 //! Layout (library core under a thin CLI), top layer first; a module imports only the layers
 //! below it (`tests/layering.rs` checks it):
-//! - [`cli`]: the command line: parses arguments, calls the library, prints, maps errors to
-//!   exit codes.
+//! - [`cli`]: the command line: parses arguments, calls the library, prints (its progress
+//!   display is the ensemble's observer), maps errors to exit codes.
+//! - [`pipeline`]: a whole job as `rootdem run` does it (runs, summary.csv, aggregation), the
+//!   demo job.
 //! - [`aggregate`]: an ensemble folder's statistics over seeds, fits, figures, report,
 //!   aggregate.h5 and XDMF sidecars.
 //! - [`ensemble`]: job files, the plan of runs, the scheduler with checkpoints and exact resume,
@@ -23,6 +25,7 @@ pub mod cli;
 pub mod engine;
 pub mod ensemble;
 pub mod error;
+pub mod pipeline;
 pub mod root;
 pub mod scenes;
 pub mod storage;

@@ -340,18 +340,20 @@ fn bad_job_files_are_refused_with_exit_code_2() {
     assert!(s.contains(&plan), "{plan}: {s}");
 }
 
-/// A packing stand-in that finishes with a warning in its summary.
+/// A packing stand-in that finishes with a (typed) warning.
 struct Warns;
 impl TaskRunner for Warns {
     fn run(&self, task: &Task, ctx: &mut RunContext) -> rootdem::Result<TaskOutcome> {
         let out = PackingRunner.run(task, ctx)?;
-        match out {
-            TaskOutcome::Done { outputs, summary } => Ok(TaskOutcome::Done {
-                outputs,
-                summary: format!("{summary}; WARNING: energy balance off by 9.9%"),
-            }),
-            other => Ok(other),
-        }
+        ctx.warn(rootdem::scenes::warning::Warning::EnergyBalance {
+            relative_error: 0.099,
+            limit: 0.05,
+            final_error_j: 1e-9,
+            growth_work_j: 1e-8,
+            dissipated_j: 1e-8,
+            dt_s: 1e-6,
+        });
+        Ok(out)
     }
 }
 

@@ -1,6 +1,6 @@
 //! The library's layers point one way. From the top:
 //!
-//! cli → aggregate → ensemble → scenes → storage → root → engine → analysis → error
+//! cli → pipeline → aggregate → ensemble → scenes → storage → root → engine → analysis → error
 //!
 //! A module may use its own layer and the layers below it, never one above. Within the tree no
 //! two source files import each other, directly or round a longer circle (a parent module that
@@ -12,7 +12,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const LAYERS: [&str; 9] = [
+const LAYERS: [&str; 10] = [
     "error",
     "analysis",
     "engine",
@@ -21,6 +21,7 @@ const LAYERS: [&str; 9] = [
     "scenes",
     "ensemble",
     "aggregate",
+    "pipeline",
     "cli",
 ];
 

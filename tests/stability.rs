@@ -22,7 +22,7 @@ use rootdem::engine::timestep::choose_dt;
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use rootdem::root::RootConfig;
 use rootdem::root::params::InertiaScaling;
-use rootdem::scenes::grow::{GrowConfig, Growth, account};
+use rootdem::scenes::grow::{GrowConfig, Growth};
 use rootdem::scenes::results::growth_results;
 use rootdem::scenes::soil_setup::PreparedSoil;
 use rootdem::storage::Value;
@@ -182,16 +182,16 @@ fn runs_within_bounds(c: &Case) -> Growth {
     let a = &g.energy_account;
     let r_min = g.soil.grains.min_radius();
     assert!(
-        a[account::MAX_GRAIN_OVERLAP] <= OVERLAP * r_min,
+        a.max_grain_overlap_m <= OVERLAP * r_min,
         "{}: grain overlap {}",
         c.name,
-        a[account::MAX_GRAIN_OVERLAP]
+        a.max_grain_overlap_m
     );
     assert!(
-        a[account::MAX_ROOT_OVERLAP] <= OVERLAP * g.root.cfg.radius_m,
+        a.max_root_overlap_m <= OVERLAP * g.root.cfg.radius_m,
         "{}: root overlap {}",
         c.name,
-        a[account::MAX_ROOT_OVERLAP]
+        a.max_root_overlap_m
     );
     let rel = g.max_relative_balance_error();
     assert!(
@@ -199,8 +199,8 @@ fn runs_within_bounds(c: &Case) -> Growth {
         "{}: energy balance off by {:.1}% (W = {:e}, D = {:e}, err = {:e})",
         c.name,
         100.0 * rel,
-        a[account::GROWTH_WORK],
-        a[account::DISSIPATED],
+        a.growth_work_j,
+        a.dissipated_j,
         g.balance_error()
     );
     eprintln!(
@@ -209,11 +209,11 @@ fn runs_within_bounds(c: &Case) -> Growth {
         g.soil.step,
         g.soil.dt,
         g.root.inertia_scale,
-        a[account::MAX_GRAIN_OVERLAP] / r_min,
-        a[account::MAX_ROOT_OVERLAP] / g.root.cfg.radius_m,
+        a.max_grain_overlap_m / r_min,
+        a.max_root_overlap_m / g.root.cfg.radius_m,
         rel,
-        a[account::GROWTH_WORK],
-        a[account::DISSIPATED],
+        a.growth_work_j,
+        a.dissipated_j,
         g.stop_reason
     );
     g
@@ -236,7 +236,7 @@ fn check_finite(name: &str, g: &Growth) {
         assert!(all_finite(col), "{name}: non-finite energy sample");
     }
     assert!(e.time_s.len() >= 2, "{name}: no energy samples");
-    assert!(all_finite(&g.energy_account), "{name}: account");
+    assert!(all_finite(&g.energy_account.to_array()), "{name}: account");
     let results = growth_results(g);
     // S and ⟨θ⟩ of a grid are NaN by definition when none of its windows lies in the bulk
     // (these roots are short and start at the surface), and S of every window when the root is

@@ -20,6 +20,7 @@ pub mod figures;
 pub mod movie;
 pub mod report;
 pub mod study;
+pub mod summary;
 pub mod write;
 pub mod xdmf;
 
@@ -35,8 +36,10 @@ use crate::ensemble::manifest::{Entry, Status, merged};
 use crate::ensemble::plan::{Plan, TaskKind};
 use crate::ensemble::{Job, exec};
 use crate::error::{Error, Result};
+use crate::scenes::grow::StopReason;
+use crate::scenes::grow::file::read_stop_reason;
 use crate::scenes::penetrate::band_mean;
-use crate::storage::h5util::{read_attr_f64, read_attr_str, read_flat, read_vec2};
+use crate::storage::h5util::{read_attr_f64, read_flat, read_vec2};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -58,7 +61,7 @@ pub struct GrowthRun {
     pub protocol: String,
     pub beta: f64,
     pub kb_n_m: f64,
-    pub stop_reason: String,
+    pub stop_reason: StopReason,
     /// The line was cut at the soil surface (stop_reason `emerged`, or any crossing).
     pub emerged: bool,
     /// The run used the root-only surface lid.
@@ -268,7 +271,7 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
     let root = f.group("root")?;
     let surface = read_attr_f64(&run, "surface_y_m")?;
     let d = read_attr_f64(&run, "mean_diameter_m")?;
-    let stop = read_attr_str(&run, "stop_reason")?;
+    let stop = read_stop_reason(&run)?;
     let full = grown_centre_line(&base, &end);
     // With the root-only surface lid (`surface_lid = true`) the root cannot leave the soil: a root running
     // along the lid is in the surface layer, not out of it, so nothing is cut.
@@ -295,7 +298,7 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
         protocol: String::new(),
         beta: read_attr_f64(&root, "beta")?,
         kb_n_m: read_attr_f64(&root, "kb_n_m")?,
-        emerged: cut || stop == "emerged",
+        emerged: cut || stop == StopReason::Emerged,
         lid,
         stop_reason: stop,
         surface_y_m: surface,
@@ -701,16 +704,16 @@ pub fn summarize(c: &Collected) -> Summary {
     sum
 }
 
-/// `rootdem aggregate DIR`: reads the folder, writes aggregate.h5, figures, report.md, XDMF
-/// sidecars and (as before) summary.csv; prints what is missing.
+/// Reads the folder, writes aggregate.h5, figures, report.md and the XDMF sidecars (not
+/// summary.csv: [`summary::summary_csv`]).
 pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     let c = collect(dir)?;
     // Temporaries of killed writers: all of them if no runner holds the folder.
     use crate::storage::atomic::{Cleaning, clean_temporaries};
-    let _lock = exec::lock_folder(dir, None).ok();
+    let lock = exec::lock_folder(dir, None).ok();
     clean_temporaries(
         dir,
-        if _lock.is_some() {
+        if lock.is_some() {
             Cleaning::All
         } else {
             Cleaning::DeadWriters
@@ -725,31 +728,40 @@ pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     }
     let thumbs = movie::cell_thumbnails(dir, &c)?;
     report::write_report(dir, &c, &s, &figs, &thumbs)?;
-    println!(
+    Ok((c, s))
+}
+
+/// What an aggregation tells the user: how many runs it used, what is missing, whether the
+/// discretisation error is in the report.
+pub fn outcome_lines(dir: &Path, c: &Collected, s: &Summary) -> Vec<String> {
+    let mut lines = vec![format!(
         "{}: {} of {} planned runs usable, {} missing",
         dir.join("aggregate.h5").display(),
         c.planned - c.missing.len(),
         c.planned,
         c.missing.len()
-    );
+    )];
     for m in &c.missing {
-        println!("  missing {} ({}): {} {}", m.id, m.kind, m.status, m.reason);
+        lines.push(format!(
+            "  missing {} ({}): {} {}",
+            m.id, m.kind, m.status, m.reason
+        ));
     }
-    match &s.discretisation {
-        study::Discretisation::Present(e) => println!(
+    lines.push(match &s.discretisation {
+        study::Discretisation::Present(e) => format!(
             "discretisation error at the default settings from {}: |ΔS| = {:.3e} rad, |ΔH|/H = {:.3e} (in report.md)",
             e.path, e.s_error_rad, e.h_relative_error
         ),
-        study::Discretisation::Absent => println!(
+        study::Discretisation::Absent => format!(
             "no {} in the folder: the report has no discretisation error; to add it, {}",
             study::STUDY_FILE,
             study::HOW_TO_GET
         ),
         study::Discretisation::Unreadable(m) => {
-            println!("warning: {} unreadable: {m}", study::STUDY_FILE)
+            format!("warning: {} unreadable: {m}", study::STUDY_FILE)
         }
-    }
-    Ok((c, s))
+    });
+    lines
 }
 
 #[cfg(test)]

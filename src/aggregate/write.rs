@@ -248,7 +248,9 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
         strings(
             &r,
             "stop_reason",
-            &g.iter().map(|x| x.stop_reason.clone()).collect::<Vec<_>>(),
+            &g.iter()
+                .map(|x| x.stop_reason.name().to_string())
+                .collect::<Vec<_>>(),
             "why the growth stopped",
         )?;
         ucol(

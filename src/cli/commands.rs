@@ -63,7 +63,7 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut dep = Deposit::new(cfg)?;
-    let mut bar = Progress::new("deposit");
+    let mut bar = Progress::single("deposit");
     let max_t = dep.config.settle.max_time_s;
     dep.run(|d| {
         bar.update(

@@ -1,14 +1,13 @@
 //! The ensemble commands: check, run, status, aggregate.
 
-use crate::ensemble::exec::{self, EXIT_INTERRUPTED, RunOptions, folder_status};
-use crate::ensemble::plan::{Plan, Shard, TaskKind};
-use crate::ensemble::{Job, Runners};
+use super::progress::Progress;
+use crate::ensemble::exec::{self, EXIT_INTERRUPTED, RunOptions};
+use crate::ensemble::plan::{Plan, Shard};
+use crate::ensemble::{RunStatus, Runners};
 use crate::error::{Error, Result};
+use crate::pipeline::{aggregate_folder, load_job, run_job};
 use clap::Args;
 use std::path::{Path, PathBuf};
-
-/// The built-in demo job (`rootdem run` without a job file).
-pub const DEMO_JOB: &str = include_str!("../../jobs/demo.toml");
 
 /// Particle-steps per second of one thread assumed by the cost estimate: the dense-packing
 /// benchmark with a root (BENCHMARKS.md: ~3.7e7 soil only, ×1/1.2 with a root).
@@ -49,19 +48,8 @@ pub struct StatusArgs {
     pub verify: bool,
 }
 
-fn load(job: Option<&Path>) -> Result<(Job, String)> {
-    match job {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| Error::bad_file(p.display(), format!("cannot read: {e}")))?;
-            Ok((Job::load(p)?, text))
-        }
-        None => Ok((Job::parse(DEMO_JOB)?, DEMO_JOB.to_string())),
-    }
-}
-
 pub fn check(job: &Path) -> Result<()> {
-    let (job, _) = load(Some(job))?;
+    let (job, _) = load_job(Some(job))?;
     let plan = Plan::new(&job)?;
     let all: Vec<usize> = (0..plan.tasks.len()).collect();
     let (p, q, g) = plan.counts(&all);
@@ -103,7 +91,7 @@ pub fn check(job: &Path) -> Result<()> {
 /// Runs the job; returns the exit code (0, or `EXIT_INTERRUPTED` after a signal).
 pub fn run(a: RunArgs) -> Result<i32> {
     crate::storage::outputs::check_output_folder("--out", &a.out, a.job.as_deref())?;
-    let (job, text) = load(a.job.as_deref())?;
+    let (job, text) = load_job(a.job.as_deref())?;
     if let Some(s) = a.checkpoint_interval_s
         && !(s.is_finite() && s >= 0.0)
     {
@@ -121,29 +109,30 @@ pub fn run(a: RunArgs) -> Result<i32> {
         checkpoint_interval_s: a.checkpoint_interval_s,
         quiet: false,
     };
-    let report = exec::run(&job, &text, &Runners::builtin(), &opts)?;
-    // Aggregate what is there (also after failures); shards leave it to the aggregation step.
-    if !report.interrupted && a.shard.is_none() {
-        aggregate(&a.out)?;
+    let mut progress = Progress::ensemble();
+    let report = run_job(&job, &text, &Runners::builtin(), &opts, &mut progress)?;
+    for line in report.aggregated.iter().flatten() {
+        println!("{line}");
     }
-    if report.interrupted {
+    let runs = report.runs;
+    if runs.interrupted {
         eprintln!(
             "rootdem: stopped by a signal; active runs were checkpointed. Run the same command again to resume (exit code {EXIT_INTERRUPTED})."
         );
         return Ok(EXIT_INTERRUPTED);
     }
-    if report.failed > 0 || report.blocked > 0 {
+    if runs.failed > 0 || runs.blocked > 0 {
         return Err(Error::Other(format!(
             "{} runs failed and {} are blocked by them; see `rootdem status {}`, retry with --retry ID",
-            report.failed,
-            report.blocked,
+            runs.failed,
+            runs.blocked,
             a.out.display()
         )));
     }
     println!(
         "rootdem run: {} runs done now, {} were already done, in {}",
-        report.done,
-        report.skipped,
+        runs.done,
+        runs.skipped,
         a.out.display()
     );
     Ok(0)
@@ -162,7 +151,7 @@ pub fn status(a: StatusArgs) -> Result<()> {
     if let Some(n) = a.pending_shards {
         let mut shards: Vec<u32> = rows
             .iter()
-            .filter(|r| !matches!(r.status.as_str(), "done" | "failed" | "blocked"))
+            .filter(|r| r.status.has_work_left())
             .filter_map(|r| r.shard_of)
             .collect();
         shards.sort();
@@ -189,137 +178,18 @@ pub fn status(a: StatusArgs) -> Result<()> {
             r.id, r.kind, r.status, r.wall_s, r.attempts, r.reason
         );
     }
-    let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
-    println!(
-        "{} runs: {} done, {} running, {} interrupted, {} stale, {} failed, {} blocked, {} pending",
-        rows.len(),
-        count("done"),
-        count("running"),
-        count("interrupted"),
-        count("stale"),
-        count("failed"),
-        count("blocked"),
-        count("pending")
-    );
+    let counts: Vec<String> = RunStatus::ALL
+        .iter()
+        .map(|&s| format!("{} {s}", rows.iter().filter(|r| r.status == s).count()))
+        .collect();
+    println!("{} runs: {}", rows.len(), counts.join(", "));
     Ok(())
 }
 
-/// Writes DIR/summary.csv (one line per run with its status and, for packings, Φ and z), then
-/// DIR/aggregate.h5, DIR/figures, DIR/report.md and the runs' XDMF sidecars
-/// ([`crate::aggregate::aggregate`]).
+/// `rootdem aggregate DIR`: summary.csv, aggregate.h5, figures, report.md, XDMF sidecars.
 pub fn aggregate(dir: &Path) -> Result<()> {
-    summary_csv(dir)?;
-    crate::aggregate::aggregate(dir)?;
-    Ok(())
-}
-
-/// Columns of DIR/summary.csv (empty where a value does not apply or the run is not done).
-const SUMMARY_COLUMNS: [&str; 15] = [
-    "id",
-    "kind",
-    "seed",
-    "protocol",
-    "beta",
-    "kb_n_m",
-    "status",
-    "wall_time_s",
-    "packing_fraction",
-    "contacts_per_grain",
-    "penetration_resistance_n",
-    "shape_parameter_rad",
-    "theta_count",
-    "stop_reason",
-    "output",
-];
-
-/// The result columns of a finished run's file: Φ, z, H, S, θ count, stop reason.
-fn summary_results(path: &Path) -> Result<[String; 6]> {
-    use crate::storage::h5util::{read_attr_str, read_attr_u64};
-    use crate::storage::soil_file::{open_checked, read_result_f64};
-    let f = open_checked(path, &["packing", "penetration", "growth"])?;
-    let num = |name: &str| {
-        read_result_f64(&f, name)
-            .map(|x| x.to_string())
-            .unwrap_or_default()
-    };
-    let count = f
-        .group("results")
-        .ok()
-        .and_then(|r| read_attr_u64(&r, "redirection_count").ok())
-        .map(|n| n.to_string())
-        .unwrap_or_default();
-    let stop = f
-        .group("run")
-        .ok()
-        .and_then(|r| read_attr_str(&r, "stop_reason").ok())
-        .unwrap_or_default();
-    Ok([
-        num("packing_fraction"),
-        num("contacts_per_grain"),
-        num("penetration_resistance_n"),
-        num("shape_parameter_rad"),
-        count,
-        stop,
-    ])
-}
-
-/// Writes DIR/summary.csv (the `csv` crate: RFC 4180 quoting): one line per run with its
-/// status, wall time and, when done, Φ and z (packings), H (penetrations and growths), S, θ
-/// count and stop reason (growths), read from its result file.
-pub fn summary_csv(dir: &Path) -> Result<()> {
-    let rows = folder_status(dir, None)?;
-    let job = Job::load(&dir.join(exec::JOB_COPY))?;
-    let plan = Plan::new(&job)?;
-    let entries = crate::ensemble::manifest::merged(dir)?;
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let io = |e: csv::Error| Error::Other(format!("summary.csv: {e}"));
-    w.write_record(SUMMARY_COLUMNS).map_err(io)?;
-    for (t, r) in plan.tasks.iter().zip(&rows) {
-        let (seed, protocol, beta, kb) = match &t.kind {
-            TaskKind::Packing { seed, protocol } => (*seed, protocol, None, None),
-            TaskKind::Penetration {
-                seed,
-                protocol,
-                beta,
-            } => (*seed, protocol, Some(*beta), None),
-            TaskKind::Growth {
-                seed,
-                protocol,
-                beta,
-                kb_n_m,
-            } => (*seed, protocol, Some(*beta), Some(*kb_n_m)),
-        };
-        let out = entries
-            .get(&t.id)
-            .and_then(|e| e.outputs.first())
-            .filter(|_| r.status == "done");
-        let results = match out {
-            // An unreadable file is reported by `status` and `aggregate`; its cells stay empty.
-            Some(o) => summary_results(&dir.join(o)).unwrap_or_default(),
-            None => Default::default(),
-        };
-        let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-        let mut rec = vec![
-            t.id.clone(),
-            t.kind_name().to_string(),
-            seed.to_string(),
-            protocol.clone(),
-            opt(beta),
-            opt(kb),
-            r.status.clone(),
-            format!("{:.3}", r.wall_s),
-        ];
-        rec.extend(results);
-        rec.push(out.cloned().unwrap_or_default());
-        w.write_record(&rec).map_err(io)?;
+    for line in aggregate_folder(dir)? {
+        println!("{line}");
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| Error::Other(format!("summary.csv: {e}")))?;
-    let text = String::from_utf8(bytes).map_err(|e| Error::Other(e.to_string()))?;
-    let path = dir.join("summary.csv");
-    crate::storage::atomic::write_text(&path, &text)?;
-    let done = rows.iter().filter(|r| r.status == "done").count();
-    println!("{}: {} runs, {done} done", path.display(), rows.len());
     Ok(())
 }

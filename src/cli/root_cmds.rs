@@ -70,7 +70,7 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut g = Growth::new(&a.packing, cfg)?;
-    let mut bar = Progress::new("grow");
+    let mut bar = Progress::single("grow");
     drive(
         &mut g,
         20_000,
@@ -114,8 +114,8 @@ pub fn grow(a: GrowArgs) -> Result<()> {
         Some(w) => println!("WARNING: {w}"),
         None => println!(
             "energy balance: W_growth = {:.3e} J, D = {:.3e} J, error {:.3e} J ({:.2}% at worst)",
-            g.energy_account[crate::scenes::grow::account::GROWTH_WORK],
-            g.energy_account[crate::scenes::grow::account::DISSIPATED],
+            g.energy_account.growth_work_j,
+            g.energy_account.dissipated_j,
             g.balance_error(),
             100.0 * g.max_relative_balance_error()
         ),
@@ -136,7 +136,7 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut p = Penetration::new(&a.packing, cfg)?;
-    let mut bar = Progress::new("penetrate");
+    let mut bar = Progress::single("penetrate");
     drive(
         &mut p,
         20_000,

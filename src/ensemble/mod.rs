@@ -9,18 +9,26 @@
 //!   the packing, penetration and growth runners.
 //! - [`manifest`]: per-runner manifest files, the source of truth for what is done.
 //! - [`verify`]: checks of a done run's result files (lost, truncated, corrupt).
-//! - [`exec`]: the scheduler, folder lock, signals, status.
+//! - [`exec`]: the scheduler: physics check, manifest, signals, the worker pool.
+//! - [`observer`]: the [`observer::Observer`] trait through which a display follows a run.
+//! - [`lock`]: the output folder's locks (unsharded runner, shards).
+//! - [`status`]: each run's [`status::RunStatus`] for `rootdem status` and summary.csv.
 //!
 //! Folder layout and checkpoint groups: data_schema.md, section "Ensemble output folders".
 
 pub mod exec;
 pub mod job;
+pub mod lock;
 pub mod manifest;
+pub mod observer;
 pub mod plan;
 pub mod runners;
+pub mod status;
 pub mod verify;
 
-pub use exec::{RunOptions, RunReport, run};
+pub use exec::{RunOptions, RunReport, run, run_observed};
 pub use job::Job;
+pub use observer::{Observer, PlannedRun};
 pub use plan::{Plan, Shard, Task, TaskKind};
 pub use runners::{RunContext, Runners, TaskOutcome, TaskRunner};
+pub use status::RunStatus;

@@ -11,6 +11,7 @@
 
 use super::driver::{self, Scene};
 use super::soil_setup::{PreparedSoil, grains_overlapping, load_packing, remove_grains};
+use super::warning::Warning;
 use crate::analysis::windows::Bulk;
 use crate::engine::Soil;
 use crate::engine::timestep::{Mode, Stepping, stiffest};
@@ -183,24 +184,117 @@ pub struct EnergyLog {
     pub balance_error_j: Vec<f64>,
 }
 
-/// Indices into [`Growth::energy_account`] (the running sums, restart state).
-pub mod account {
+/// Why a growth stopped; files store [`StopReason::name`] as `/run@stop_reason`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// Not stopped yet (stored as "").
+    Growing,
+    /// The tip reached the target depth.
+    TargetDepth,
+    /// The root reached its largest length.
+    MaxLength,
+    /// The tip came back out above the surface by more than d_max: nothing then holds a root
+    /// without gravitropism.
+    Emerged,
+    /// The tip's cap reached the box's floor wall: the domain ends there.
+    Floor,
+}
+
+impl StopReason {
+    const ALL: [StopReason; 5] = [
+        StopReason::Growing,
+        StopReason::TargetDepth,
+        StopReason::MaxLength,
+        StopReason::Emerged,
+        StopReason::Floor,
+    ];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            StopReason::Growing => "",
+            StopReason::TargetDepth => "target_depth",
+            StopReason::MaxLength => "max_length",
+            StopReason::Emerged => "emerged",
+            StopReason::Floor => "floor",
+        }
+    }
+
+    /// The reason a file names, None for a name no version of the program writes.
+    pub fn from_name(name: &str) -> Option<StopReason> {
+        Self::ALL.into_iter().find(|r| r.name() == name)
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+impl PartialEq<&str> for StopReason {
+    fn eq(&self, other: &&str) -> bool {
+        self.name() == *other
+    }
+}
+
+/// Running sums of a growth's energy balance and the overlap maxima of its checks (restart
+/// state: saved in checkpoints as `/energy/account`, in field order).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyAccount {
     /// E(0), J.
-    pub const INITIAL: usize = 0;
+    pub initial_j: f64,
     /// W_growth so far, J.
-    pub const GROWTH_WORK: usize = 1;
+    pub growth_work_j: f64,
     /// W_events so far, J.
-    pub const EVENT_WORK: usize = 2;
+    pub event_work_j: f64,
     /// D so far, J.
-    pub const DISSIPATED: usize = 3;
+    pub dissipated_j: f64,
     /// Growth power at the last step (for the trapezoidal rule), W.
-    pub const GROWTH_POWER: usize = 4;
+    pub growth_power_w: f64,
     /// Largest grain-root overlap seen at the checks, m.
-    pub const MAX_ROOT_OVERLAP: usize = 5;
+    pub max_root_overlap_m: f64,
     /// Largest grain-grain or grain-wall overlap seen at the checks, m.
-    pub const MAX_GRAIN_OVERLAP: usize = 6;
-    /// Number of entries.
+    pub max_grain_overlap_m: f64,
+}
+
+impl EnergyAccount {
+    /// Number of fields (the length of `/energy/account`).
     pub const LEN: usize = 7;
+
+    /// The fields in file order.
+    pub fn to_array(&self) -> [f64; Self::LEN] {
+        [
+            self.initial_j,
+            self.growth_work_j,
+            self.event_work_j,
+            self.dissipated_j,
+            self.growth_power_w,
+            self.max_root_overlap_m,
+            self.max_grain_overlap_m,
+        ]
+    }
+
+    /// From the fields in file order.
+    pub fn from_array(a: [f64; Self::LEN]) -> Self {
+        let [
+            initial_j,
+            growth_work_j,
+            event_work_j,
+            dissipated_j,
+            growth_power_w,
+            max_root_overlap_m,
+            max_grain_overlap_m,
+        ] = a;
+        EnergyAccount {
+            initial_j,
+            growth_work_j,
+            event_work_j,
+            dissipated_j,
+            growth_power_w,
+            max_root_overlap_m,
+            max_grain_overlap_m,
+        }
+    }
 }
 
 /// Relative balance error |E − E0 − W + D| / max(W_growth + |W_events|, D, |E − E0|) above which a
@@ -240,15 +334,13 @@ pub struct Growth {
     pub accumulator: [f64; 3],
     /// Energy balance time series.
     pub energy: EnergyLog,
-    /// Running sums of the energy balance and overlap maxima, see [`account`].
-    pub energy_account: [f64; account::LEN],
+    /// Running sums of the energy balance and overlap maxima.
+    pub energy_account: EnergyAccount,
     /// What limits the time step.
     pub stiffest_mode: String,
     pub done: bool,
-    /// Why growth stopped: `target_depth`, `max_length`, `emerged` (the tip came back out
-    /// above the surface by more than d_max: nothing then holds a root without gravitropism) or
-    /// `floor` (the tip's cap reached the box's floor wall: the domain ends there).
-    pub stop_reason: String,
+    /// Why growth stopped ([`StopReason::Growing`] until it does).
+    pub stop_reason: StopReason,
     /// Height of the root-only lid, m (None without a lid).
     pub lid_y_m: Option<f64>,
 }
@@ -371,10 +463,10 @@ impl Growth {
             tip_forces: TipForces::default(),
             accumulator: [0.0; 3],
             energy: EnergyLog::default(),
-            energy_account: [0.0; account::LEN],
+            energy_account: EnergyAccount::default(),
             stiffest_mode,
             done: false,
-            stop_reason: String::new(),
+            stop_reason: StopReason::Growing,
             lid_y_m: config_lid,
         };
         g.soil.account_energy = true;
@@ -383,8 +475,8 @@ impl Growth {
         g.root
             .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0);
         g.push_frame(false);
-        g.energy_account[account::INITIAL] = g.total_energy();
-        g.energy_account[account::GROWTH_POWER] = g.root.last_growth_power_w;
+        g.energy_account.initial_j = g.total_energy();
+        g.energy_account.growth_power_w = g.root.last_growth_power_w;
         g.record_energy();
         Ok(g)
     }
@@ -407,16 +499,15 @@ impl Growth {
     /// E(t) − E(0) − W_growth − W_events + D(t), J.
     pub fn balance_error(&self) -> f64 {
         let a = &self.energy_account;
-        self.total_energy() - a[account::INITIAL] - a[account::GROWTH_WORK] - a[account::EVENT_WORK]
-            + a[account::DISSIPATED]
+        self.total_energy() - a.initial_j - a.growth_work_j - a.event_work_j + a.dissipated_j
     }
 
     /// The energy scale the balance error is compared with: max(W_growth + |W_events|, D, |E − E0|), J.
     pub fn energy_scale(&self) -> f64 {
         let a = &self.energy_account;
-        (a[account::GROWTH_WORK].abs() + a[account::EVENT_WORK].abs())
-            .max(a[account::DISSIPATED].abs())
-            .max((self.total_energy() - a[account::INITIAL]).abs())
+        (a.growth_work_j.abs() + a.event_work_j.abs())
+            .max(a.dissipated_j.abs())
+            .max((self.total_energy() - a.initial_j).abs())
     }
 
     /// Largest |balance error| / scale over the recorded rows, the scale being the largest so far
@@ -440,7 +531,7 @@ impl Growth {
                             + e.elastic_contacts_j[k]
                             + e.elastic_root_j[k]
                             + e.potential_j[k]
-                            - self.energy_account[account::INITIAL])
+                            - self.energy_account.initial_j)
                             .abs(),
                     );
                 running = running.max(scale);
@@ -454,18 +545,15 @@ impl Growth {
     }
 
     /// The warning a run carries if its balance is off by more than [`ENERGY_WARNING_RELATIVE`].
-    pub fn energy_warning(&self) -> Option<String> {
+    pub fn energy_warning(&self) -> Option<Warning> {
         let rel = self.max_relative_balance_error();
-        (rel > ENERGY_WARNING_RELATIVE).then(|| {
-            format!(
-                "energy balance off by {:.1}% of the energy exchanged (limit {:.0}%): final error {:.3e} J, W_growth = {:.3e} J, D = {:.3e} J; lower dt_safety (dt = {:.3e} s)",
-                100.0 * rel,
-                100.0 * ENERGY_WARNING_RELATIVE,
-                self.balance_error(),
-                self.energy_account[account::GROWTH_WORK],
-                self.energy_account[account::DISSIPATED],
-                self.soil.dt
-            )
+        (rel > ENERGY_WARNING_RELATIVE).then(|| Warning::EnergyBalance {
+            relative_error: rel,
+            limit: ENERGY_WARNING_RELATIVE,
+            final_error_j: self.balance_error(),
+            growth_work_j: self.energy_account.growth_work_j,
+            dissipated_j: self.energy_account.dissipated_j,
+            dt_s: self.soil.dt,
         })
     }
 
@@ -476,11 +564,8 @@ impl Growth {
         let er = self.root.elastic_energy();
         let pot = self.soil.potential_energy();
         let a = self.energy_account;
-        let err = kg + kr + ec + er + pot
-            - a[account::INITIAL]
-            - a[account::GROWTH_WORK]
-            - a[account::EVENT_WORK]
-            + a[account::DISSIPATED];
+        let err = kg + kr + ec + er + pot - a.initial_j - a.growth_work_j - a.event_work_j
+            + a.dissipated_j;
         let e = &mut self.energy;
         e.time_s.push(self.soil.time);
         e.grown_length_m.push(self.root.grown_length());
@@ -489,9 +574,9 @@ impl Growth {
         e.elastic_contacts_j.push(ec);
         e.elastic_root_j.push(er);
         e.potential_j.push(pot);
-        e.growth_work_j.push(a[account::GROWTH_WORK]);
-        e.event_work_j.push(a[account::EVENT_WORK]);
-        e.dissipated_j.push(a[account::DISSIPATED]);
+        e.growth_work_j.push(a.growth_work_j);
+        e.event_work_j.push(a.event_work_j);
+        e.dissipated_j.push(a.dissipated_j);
         e.balance_error_j.push(err);
     }
 
@@ -583,10 +668,10 @@ impl Growth {
         // Energy balance: trapezoidal growth work, dissipation and growth events of the step.
         let a = &mut self.energy_account;
         let p = self.root.last_growth_power_w;
-        a[account::GROWTH_WORK] += 0.5 * dt * (a[account::GROWTH_POWER] + p);
-        a[account::GROWTH_POWER] = p;
-        a[account::DISSIPATED] += self.soil.last_dissipated_j + self.root.last_dissipated_j;
-        a[account::EVENT_WORK] += self.root.last_event_energy_j;
+        a.growth_work_j += 0.5 * dt * (a.growth_power_w + p);
+        a.growth_power_w = p;
+        a.dissipated_j += self.soil.last_dissipated_j + self.root.last_dissipated_j;
+        a.event_work_j += self.root.last_event_energy_j;
         // Tip force sample.
         let t = self.root.len() - 1;
         let u = self.root.axis(t);
@@ -633,12 +718,12 @@ impl Growth {
     fn check_and_stop(&mut self) -> Result<()> {
         let b = self.config.stepping.monitor;
         let a = &mut self.energy_account;
-        a[account::MAX_ROOT_OVERLAP] = a[account::MAX_ROOT_OVERLAP].max(self.root.last_max_overlap);
+        a.max_root_overlap_m = a.max_root_overlap_m.max(self.root.last_max_overlap);
         let mut grain_overlap = self.soil.last_max_overlap;
         if let Some(w) = &self.soil.walls {
             grain_overlap = grain_overlap.max(w.max_overlap(&self.soil.grains));
         }
-        a[account::MAX_GRAIN_OVERLAP] = a[account::MAX_GRAIN_OVERLAP].max(grain_overlap);
+        a.max_grain_overlap_m = a.max_grain_overlap_m.max(grain_overlap);
         self.soil.check(&b)?;
         self.root.check(
             self.soil.time,
@@ -648,24 +733,24 @@ impl Growth {
             b.max_speed_m_s,
         )?;
         let reason = if self.tip_depth() >= self.target_depth_m {
-            "target_depth"
+            StopReason::TargetDepth
         } else if self.root.grown_length() >= self.max_length_m {
-            "max_length"
+            StopReason::MaxLength
         } else if self
             .soil
             .walls
             .and_then(|w| w.bottom_y_m)
             .is_some_and(|floor| self.root.tip()[1] - self.root.cfg.radius_m <= floor)
         {
-            "floor"
+            StopReason::Floor
         } else if self.tip_depth() < -self.d_max_m {
-            "emerged"
+            StopReason::Emerged
         } else {
-            ""
+            StopReason::Growing
         };
-        if !reason.is_empty() {
+        if reason != StopReason::Growing {
             self.done = true;
-            self.stop_reason = reason.into();
+            self.stop_reason = reason;
             self.push_frame(true);
         }
         let last = self.energy.grown_length_m.last().copied().unwrap_or(0.0);

@@ -10,6 +10,7 @@
 //! - [`size_distribution`], [`packing_fraction`]: grain sizes and Φ in a window.
 //! - [`results`]: the `/results` and `/run` attributes of result files.
 //! - [`study`]: the work-precision study.
+//! - [`warning`]: warnings a finished scene's results carry.
 
 pub mod deposit;
 pub mod driver;
@@ -22,6 +23,7 @@ pub mod scene_file;
 pub mod size_distribution;
 pub mod soil_setup;
 pub mod study;
+pub mod warning;
 
 #[cfg(test)]
 mod tests {

@@ -1,6 +1,6 @@
 //! Result attributes of root scenes: shape statistics of a grown root, H of a penetration test.
 
-use super::grow::{Growth, account};
+use super::grow::Growth;
 use super::penetrate::Resistance;
 use crate::analysis::shape::{mean, redirection_angles, shape_parameter, tortuosity};
 use crate::analysis::windows::{PHASES, phase_averaged_s, phased_bulk_windows};
@@ -69,12 +69,9 @@ pub fn growth_results(g: &Growth) -> Attrs {
         ),
         ("tip_axial_force_mean_n".into(), Value::F64(mean_axial)),
         ("tip_axial_force_max_n".into(), Value::F64(max_axial)),
-        ("growth_work_j".into(), Value::F64(a[account::GROWTH_WORK])),
-        (
-            "growth_event_work_j".into(),
-            Value::F64(a[account::EVENT_WORK]),
-        ),
-        ("dissipated_j".into(), Value::F64(a[account::DISSIPATED])),
+        ("growth_work_j".into(), Value::F64(a.growth_work_j)),
+        ("growth_event_work_j".into(), Value::F64(a.event_work_j)),
+        ("dissipated_j".into(), Value::F64(a.dissipated_j)),
         (
             "energy_balance_error_j".into(),
             Value::F64(g.balance_error()),
@@ -85,15 +82,19 @@ pub fn growth_results(g: &Growth) -> Attrs {
         ),
         (
             "energy_balance_warning".into(),
-            Value::Str(g.energy_warning().unwrap_or_default()),
+            Value::Str(
+                g.energy_warning()
+                    .map(|w| w.to_string())
+                    .unwrap_or_default(),
+            ),
         ),
         (
             "max_root_overlap_m".into(),
-            Value::F64(a[account::MAX_ROOT_OVERLAP]),
+            Value::F64(a.max_root_overlap_m),
         ),
         (
             "max_grain_overlap_m".into(),
-            Value::F64(a[account::MAX_GRAIN_OVERLAP]),
+            Value::F64(a.max_grain_overlap_m),
         ),
     ]
 }

@@ -29,7 +29,7 @@
 //! (2 + 3) d_max; the default 200-grain packing is ≈ 10 d_max deep.
 
 use super::deposit::{Deposit, DepositConfig};
-use super::grow::{GrowConfig, Growth, account};
+use super::grow::{GrowConfig, Growth};
 use super::penetrate::{PenetrateConfig, Penetration};
 use super::results::growth_results;
 use super::soil_setup::PreparedSoil;
@@ -393,8 +393,8 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
             dt_s: g.soil.dt,
             inertia_scale: g.root.inertia_scale,
             shape_parameter_rad: shape,
-            max_root_overlap_r: a[account::MAX_ROOT_OVERLAP] / g.root.cfg.radius_m,
-            max_grain_overlap_r: a[account::MAX_GRAIN_OVERLAP] / g.soil.grains.min_radius(),
+            max_root_overlap_r: a.max_root_overlap_m / g.root.cfg.radius_m,
+            max_grain_overlap_r: a.max_grain_overlap_m / g.soil.grains.min_radius(),
             energy_relative_error: g.max_relative_balance_error(),
             tip_track,
             ..Default::default()

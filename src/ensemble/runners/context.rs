@@ -19,6 +19,7 @@ use crate::ensemble::manifest::now_unix_s;
 use crate::ensemble::plan::TaskKind;
 use crate::error::{Error, Result};
 use crate::scenes::driver::{Control, Scene};
+use crate::scenes::warning::Warning;
 use crate::storage::h5util::{
     attr_f64, attr_str, attr_u64, read_attr_f64, read_attr_str, read_attr_u64,
 };
@@ -111,6 +112,7 @@ pub(crate) enum Event {
     Finished {
         index: usize,
         result: Result<TaskOutcome>,
+        warnings: Vec<Warning>,
         wall_s: f64,
     },
 }
@@ -130,6 +132,7 @@ pub struct RunContext {
     log: Mutex<Option<std::fs::File>>,
     pending: Option<mpsc::Receiver<Result<()>>>,
     sequence: u64,
+    warnings: Vec<Warning>,
     /// Wall seconds spent on this run in earlier sessions.
     pub earlier_wall_s: f64,
 }
@@ -186,6 +189,7 @@ impl RunContext {
             log: Mutex::new(Some(log)),
             pending: None,
             sequence: 0,
+            warnings: Vec::new(),
             earlier_wall_s,
         })
     }
@@ -232,6 +236,18 @@ impl RunContext {
         {
             let _ = writeln!(f, "[{:.3}] {msg}", now_unix_s());
         }
+    }
+
+    /// Flags the run's results (e.g. its energy balance): the warning goes to the log, the
+    /// closing line and the run's reason in `rootdem status`.
+    pub fn warn(&mut self, w: Warning) {
+        self.log(&format!("WARNING: {w}"));
+        self.warnings.push(w);
+    }
+
+    /// The warnings raised so far (the scheduler takes them when the run ends).
+    pub(crate) fn take_warnings(&mut self) -> Vec<Warning> {
+        std::mem::take(&mut self.warnings)
     }
 
     /// Shows progress (fraction of the run in [0, 1], and a short message such as steps/s).

@@ -70,11 +70,14 @@ impl TaskRunner for GrowthRunner {
                 Value::F64(g.config.root.kb_n_m / (h * d)),
             ));
         }
-        results.push(("stop_reason".into(), Value::Str(g.stop_reason.clone())));
+        results.push((
+            "stop_reason".into(),
+            Value::Str(g.stop_reason.name().into()),
+        ));
         let mut run = run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall);
         run.extend(task.provenance());
         let steps = g.soil.step;
-        let mut summary = format!(
+        let summary = format!(
             "length {:.1} mm, depth {:.1} mm, {} ({} steps)",
             1e3 * g.root.grown_length(),
             1e3 * g.tip_depth(),
@@ -82,8 +85,7 @@ impl TaskRunner for GrowthRunner {
             steps
         );
         if let Some(w) = g.energy_warning() {
-            ctx.log(&format!("WARNING: {w}"));
-            summary.push_str(&format!("; WARNING: {w}"));
+            ctx.warn(w);
         }
         let path = ctx.write_verified(
             GROWTH_FILE,

@@ -2,7 +2,9 @@
 //! energy). A growth file holds everything a growth run reads, so it doubles as the run's
 //! checkpoint. Layout in data_schema.md.
 
-use super::{EnergyLog, GrainFrames, GrowConfig, Growth, RootFrame, TipForces, account};
+use super::{
+    EnergyAccount, EnergyLog, GrainFrames, GrowConfig, Growth, RootFrame, StopReason, TipForces,
+};
 use crate::error::{Error, Result};
 use crate::storage::h5util::*;
 use crate::storage::root_file::{read_root_state, root_attrs, write_root_state};
@@ -86,7 +88,7 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
         attr_f64(&r, "start_depth_m", g.surface_y_m - g.root.end(0)[1])?;
         attr_str(&r, "stiffest_mode", &g.stiffest_mode)?;
         attr_u64(&r, "done", g.done as u64)?;
-        attr_str(&r, "stop_reason", &g.stop_reason)?;
+        attr_str(&r, "stop_reason", g.stop_reason.name())?;
         if let Some(y) = g.lid_y_m {
             attr_f64(&r, "lid_y_m", y)?;
         }
@@ -155,7 +157,7 @@ fn energy_columns(e: &EnergyLog) -> [&Vec<f64>; 11] {
     ]
 }
 
-fn write_energy(g: &Group, e: &EnergyLog, acc: &[f64; account::LEN]) -> Result<()> {
+fn write_energy(g: &Group, e: &EnergyLog, acc: &EnergyAccount) -> Result<()> {
     for (k, ((name, what), col)) in ENERGY_COLUMNS.iter().zip(energy_columns(e)).enumerate() {
         let unit = match k {
             0 => "s",
@@ -167,14 +169,14 @@ fn write_energy(g: &Group, e: &EnergyLog, acc: &[f64; account::LEN]) -> Result<(
     dataset_f64(
         g,
         "account",
-        acc,
+        &acc.to_array(),
         "J, J, J, J, W, m, m",
         "running sums (restart state): E(0), W_growth, W_events, D, growth power of the last step, largest grain-root overlap, largest grain-grain/grain-wall overlap seen at the monitor checks",
     )?;
     Ok(())
 }
 
-fn read_energy(g: &Group) -> Result<(EnergyLog, [f64; account::LEN])> {
+fn read_energy(g: &Group) -> Result<(EnergyLog, EnergyAccount)> {
     let time_s: Vec<f64> = read_flat(g, "time", &[usize::MAX])?;
     let n = time_s.len();
     let mut cols: Vec<Vec<f64>> = vec![time_s];
@@ -196,10 +198,10 @@ fn read_energy(g: &Group) -> Result<(EnergyLog, [f64; account::LEN])> {
         dissipated_j: next(),
         balance_error_j: next(),
     };
-    let a = read_f64(g, "account", account::LEN)?;
-    let mut acc = [0.0; account::LEN];
+    let a = read_f64(g, "account", EnergyAccount::LEN)?;
+    let mut acc = [0.0; EnergyAccount::LEN];
     acc.copy_from_slice(&a);
-    Ok((log, acc))
+    Ok((log, EnergyAccount::from_array(acc)))
 }
 
 fn write_frames(g: &Group, frames: &[RootFrame]) -> Result<()> {
@@ -411,7 +413,7 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
             accumulator: [acc[0], acc[1], acc[2]],
             stiffest_mode: read_attr_str(&r, "stiffest_mode")?,
             done: read_attr_u64(&r, "done")? != 0,
-            stop_reason: read_attr_str(&r, "stop_reason")?,
+            stop_reason: read_stop_reason(&r)?,
             lid_y_m: if has_attr(&r, "lid_y_m") {
                 Some(read_attr_f64(&r, "lid_y_m")?)
             } else {
@@ -423,5 +425,16 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
     inner().map_err(|e| match e {
         Error::BadFile { .. } | Error::Input { .. } => e,
         other => Error::bad_file(path.display(), format!("incomplete growth file: {other}")),
+    })
+}
+
+/// `/run@stop_reason`, refused when it names no [`StopReason`].
+pub fn read_stop_reason(run: &Group) -> Result<StopReason> {
+    let name = read_attr_str(run, "stop_reason")?;
+    StopReason::from_name(&name).ok_or_else(|| {
+        Error::bad_file(
+            run.filename(),
+            format!("/run@stop_reason = {name:?} is no stop reason"),
+        )
     })
 }

@@ -1,0 +1,125 @@
+//! DIR/summary.csv: one line per planned run with its status, wall time and headline results,
+//! for a spreadsheet (the full results are in aggregate.h5 and the run files).
+
+use crate::ensemble::exec::{self, folder_status};
+use crate::ensemble::plan::{Plan, TaskKind};
+use crate::ensemble::{Job, RunStatus};
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// Name of the summary file in an output folder.
+pub const SUMMARY_FILE: &str = "summary.csv";
+
+/// Columns of DIR/summary.csv (empty where a value does not apply or the run is not done).
+const SUMMARY_COLUMNS: [&str; 15] = [
+    "id",
+    "kind",
+    "seed",
+    "protocol",
+    "beta",
+    "kb_n_m",
+    "status",
+    "wall_time_s",
+    "packing_fraction",
+    "contacts_per_grain",
+    "penetration_resistance_n",
+    "shape_parameter_rad",
+    "theta_count",
+    "stop_reason",
+    "output",
+];
+
+/// The result columns of a finished run's file: Φ, z, H, S, θ count, stop reason.
+fn summary_results(path: &Path) -> Result<[String; 6]> {
+    use crate::storage::h5util::{read_attr_str, read_attr_u64};
+    use crate::storage::soil_file::{open_checked, read_result_f64};
+    let f = open_checked(path, &["packing", "penetration", "growth"])?;
+    let num = |name: &str| {
+        read_result_f64(&f, name)
+            .map(|x| x.to_string())
+            .unwrap_or_default()
+    };
+    let count = f
+        .group("results")
+        .ok()
+        .and_then(|r| read_attr_u64(&r, "redirection_count").ok())
+        .map(|n| n.to_string())
+        .unwrap_or_default();
+    let stop = f
+        .group("run")
+        .ok()
+        .and_then(|r| read_attr_str(&r, "stop_reason").ok())
+        .unwrap_or_default();
+    Ok([
+        num("packing_fraction"),
+        num("contacts_per_grain"),
+        num("penetration_resistance_n"),
+        num("shape_parameter_rad"),
+        count,
+        stop,
+    ])
+}
+
+/// Writes DIR/summary.csv (the `csv` crate: RFC 4180 quoting): one line per run with its
+/// status, wall time and, when done, Φ and z (packings), H (penetrations and growths), S, θ
+/// count and stop reason (growths), read from its result file. Returns a line saying so.
+pub fn summary_csv(dir: &Path) -> Result<String> {
+    let rows = folder_status(dir, None)?;
+    let job = Job::load(&dir.join(exec::JOB_COPY))?;
+    let plan = Plan::new(&job)?;
+    let entries = crate::ensemble::manifest::merged(dir)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| Error::Other(format!("summary.csv: {e}"));
+    w.write_record(SUMMARY_COLUMNS).map_err(io)?;
+    for (t, r) in plan.tasks.iter().zip(&rows) {
+        let (seed, protocol, beta, kb) = match &t.kind {
+            TaskKind::Packing { seed, protocol } => (*seed, protocol, None, None),
+            TaskKind::Penetration {
+                seed,
+                protocol,
+                beta,
+            } => (*seed, protocol, Some(*beta), None),
+            TaskKind::Growth {
+                seed,
+                protocol,
+                beta,
+                kb_n_m,
+            } => (*seed, protocol, Some(*beta), Some(*kb_n_m)),
+        };
+        let out = entries
+            .get(&t.id)
+            .and_then(|e| e.outputs.first())
+            .filter(|_| r.status == RunStatus::Done);
+        let results = match out {
+            // An unreadable file is reported by `status` and `aggregate`; its cells stay empty.
+            Some(o) => summary_results(&dir.join(o)).unwrap_or_default(),
+            None => Default::default(),
+        };
+        let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+        let mut rec = vec![
+            t.id.clone(),
+            t.kind_name().to_string(),
+            seed.to_string(),
+            protocol.clone(),
+            opt(beta),
+            opt(kb),
+            r.status.name().to_string(),
+            format!("{:.3}", r.wall_s),
+        ];
+        rec.extend(results);
+        rec.push(out.cloned().unwrap_or_default());
+        w.write_record(&rec).map_err(io)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::Other(format!("summary.csv: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| Error::Other(e.to_string()))?;
+    let path = dir.join(SUMMARY_FILE);
+    crate::storage::atomic::write_text(&path, &text)?;
+    let done = rows.iter().filter(|r| r.status == RunStatus::Done).count();
+    Ok(format!(
+        "{}: {} runs, {done} done",
+        path.display(),
+        rows.len()
+    ))
+}
