@@ -28,12 +28,10 @@ use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 pub use super::lock::{FolderLock, folder_busy, lock_folder};
-pub use super::status::{StatusRow, folder_status, folder_status_checked};
+pub use super::status::{JOB_COPY, StatusRow, folder_status, folder_status_checked};
 
 /// The folder's canonical physics file.
 pub const PHYSICS_FILE: &str = "job-physics.toml";
-/// Copy of the last job file run in the folder (read by `rootdem status`).
-pub const JOB_COPY: &str = "job.toml";
 /// Exit code of a run stopped by a signal.
 pub const EXIT_INTERRUPTED: i32 = 130;
 

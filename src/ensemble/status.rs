@@ -1,7 +1,6 @@
 //! A folder's run states for `rootdem status` (and summary.csv), from its job copy, all its
 //! manifests, its locks and the checks of done runs' result files.
 
-use super::exec::JOB_COPY;
 use super::job::Job;
 use super::lock::{folder_busy, shard_lock_busy};
 use super::manifest::{Entry, Status, merged};
@@ -11,6 +10,9 @@ use crate::error::{Error, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// Copy of the last job file run in the folder (read by `rootdem status`).
+pub const JOB_COPY: &str = "job.toml";
 
 /// What `rootdem status` says of a run: a manifest [`Status`], or one derived from the folder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

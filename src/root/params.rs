@@ -4,20 +4,45 @@ use crate::engine::ContactLaw;
 use crate::error::{Error, Result, require_in, require_positive};
 use serde::{Deserialize, Serialize};
 
-/// How the root's inertia is scaled (the stiff-root remedy, see [`super`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+/// How the root's inertia is scaled (the stiff-root remedy, see [`super`]). In TOML: a number
+/// ≥ 1 or the string `"auto"`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum InertiaScaling {
     /// A fixed factor λ ≥ 1 (1 = the unremedied model).
     Factor(f64),
     /// `"auto"`: the smallest λ ≥ 1 that makes the root's stiffest internal mode no faster than
     /// the soil's stiffest contact mode.
-    Auto(String),
+    #[default]
+    Auto,
 }
 
-impl Default for InertiaScaling {
-    fn default() -> Self {
-        InertiaScaling::Auto("auto".into())
+/// The TOML spelling of [`InertiaScaling::Auto`].
+const AUTO: &str = "auto";
+
+impl Serialize for InertiaScaling {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            InertiaScaling::Factor(f) => s.serialize_f64(*f),
+            InertiaScaling::Auto => s.serialize_str(AUTO),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for InertiaScaling {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(f64),
+            Name(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(f) => Ok(InertiaScaling::Factor(f)),
+            Raw::Name(n) if n == AUTO => Ok(InertiaScaling::Auto),
+            Raw::Name(n) => Err(serde::de::Error::custom(format!(
+                "root.inertia_scaling = {n:?}: must be a number >= 1 or \"auto\""
+            ))),
+        }
     }
 }
 
@@ -125,14 +150,7 @@ impl RootConfig {
         }
         match &self.inertia_scaling {
             InertiaScaling::Factor(f) => require_in("root.inertia_scaling", *f, 1.0, 1e12)?,
-            InertiaScaling::Auto(s) if s == "auto" => {}
-            InertiaScaling::Auto(s) => {
-                return Err(Error::input(
-                    "root.inertia_scaling",
-                    s,
-                    "must be a number >= 1 or \"auto\"",
-                ));
-            }
+            InertiaScaling::Auto => {}
         }
         Ok(())
     }

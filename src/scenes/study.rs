@@ -265,7 +265,7 @@ pub fn run_study(config: StudyConfig, mut log: impl FnMut(&str)) -> Result<Study
         g.root.growth_rate_m_s = s.growth_rate;
         g.root.inertia_scaling = match s.inertia_factor {
             Some(f) => InertiaScaling::Factor((f * lambda_auto).max(1.0)),
-            None => InertiaScaling::Auto("auto".into()),
+            None => InertiaScaling::Auto,
         };
         g.max_length_m = Some(config.grow_length_m);
         g.target_depth_m = Some(10.0);
