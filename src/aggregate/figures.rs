@@ -105,223 +105,276 @@ where
 {
     root.fill(&WHITE)?;
     match *fig {
-        Fig::Trajectories(c, beta) => {
-            let protocol = c
-                .protocols
-                .iter()
-                .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p));
-            let Some(protocol) = protocol else {
-                return Ok(());
-            };
-            let seed = c
-                .growth
-                .iter()
-                .filter(|g| g.beta == beta && &g.protocol == protocol)
-                .map(|g| g.seed)
-                .min()
-                .unwrap_or(0);
-            let mut runs: Vec<&GrowthRun> = c
-                .growth
-                .iter()
-                .filter(|g| g.beta == beta && &g.protocol == protocol && g.seed == seed)
-                .collect();
-            runs.sort_by(|a, b| a.kb_n_m.total_cmp(&b.kb_n_m));
-            let lines: Vec<Vec<(f64, f64)>> = runs
-                .iter()
-                .map(|g| {
-                    let x0 = g.line.first().map(|p| p[0]).unwrap_or(0.0);
-                    g.line
-                        .iter()
-                        .map(|p| {
-                            (
-                                (p[0] - x0) / g.mean_diameter_m,
-                                (p[1] - g.surface_y_m) / g.mean_diameter_m,
-                            )
-                        })
-                        .collect()
-                })
-                .collect();
-            let (x0, x1) = lin_range(lines.iter().flatten().map(|p| p.0)).unwrap_or((-1.0, 1.0));
-            let (y0, y1) = lin_range(lines.iter().flatten().map(|p| p.1)).unwrap_or((-1.0, 1.0));
-            let half = (x1 - x0).max(y1 - y0) * 0.5;
-            let xm = 0.5 * (x0 + x1);
-            let mut ch = ChartBuilder::on(root)
-                .caption(
-                    format!("Root trajectories, β = {beta}, {protocol}, seed {seed}"),
-                    ("sans-serif", 22),
-                )
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(60)
-                .build_cartesian_2d(xm - half..xm + half, y1 - 2.0 * half..y1)?;
-            ch.configure_mesh()
-                .x_desc("x / <d> (from the root's start)")
-                .y_desc("(y − y_surface) / <d>")
-                .label_style(("sans-serif", 14))
-                .draw()?;
-            for (i, (g, l)) in runs.iter().zip(&lines).enumerate() {
-                let col = color(i);
-                ch.draw_series(LineSeries::new(l.clone(), col.stroke_width(2)))?
-                    .label(format!(
-                        "K_b = {} N m{}",
-                        fmt_g(g.kb_n_m),
-                        if g.emerged { " (emerged)" } else { "" }
-                    ))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
-            }
-            ch.configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()?;
-        }
-        Fig::PTheta(_c, s, beta, protocol) => {
-            let cells: Vec<&Cell> = s
-                .cells
-                .iter()
-                .filter(|k| k.beta == beta && k.protocol == protocol && k.theta_count > 0)
-                .collect();
-            let e = &s.hist_edges_rad;
-            let centres: Vec<f64> = e.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-            let ymax = cells
-                .iter()
-                .flat_map(|k| k.hist_density.iter().copied())
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max)
-                .max(0.1)
-                * 1.1;
-            let mut ch = ChartBuilder::on(root)
-                .caption(
-                    format!("P(θ), β = {beta}, {protocol} (pooled over seeds)"),
-                    ("sans-serif", 22),
-                )
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(60)
-                .build_cartesian_2d(e[0]..e[e.len() - 1], 0.0..ymax)?;
-            ch.configure_mesh()
-                .x_desc("θ (rad)")
-                .y_desc("P(θ) (1/rad)")
-                .label_style(("sans-serif", 14))
-                .draw()?;
-            for (i, k) in cells.iter().enumerate() {
-                let col = color(i);
-                let pts: Vec<(f64, f64)> = centres
-                    .iter()
-                    .copied()
-                    .zip(k.hist_density.iter().copied())
-                    .collect();
-                ch.draw_series(LineSeries::new(pts, col.stroke_width(2)))?
-                    .label(format!(
-                        "K_b = {} N m ({} θ)",
-                        fmt_g(k.kb_n_m),
-                        k.theta_count
-                    ))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
-            }
-            ch.configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()?;
-        }
-        Fig::SvsKb(s) => {
-            let curves: Vec<&Curve> = s
-                .curves
-                .iter()
-                .filter(|c| c.protocol != COLLAPSED && !c.x.is_empty())
-                .collect();
-            log_log(
-                root,
-                "S against K_b (error bars: bootstrap over seeds; lines: power-law fits below K_b*)",
-                "K_b (N m/rad)",
-                &curves,
-                |c| format!("β = {}, {}", c.beta, c.protocol),
-                None,
-            )?;
-        }
-        Fig::SvsKbLinear(c, s, beta) => {
-            let curves: Vec<&Curve> = s
-                .curves
-                .iter()
-                .filter(|k| k.beta == beta && k.protocol != COLLAPSED && !k.x.is_empty())
-                .collect();
-            let Some((x0, x1)) = log_range(curves.iter().flat_map(|k| k.x.iter().copied())) else {
-                return Ok(());
-            };
-            let ymax = curves
-                .iter()
-                .flat_map(|k| k.s_hi.iter().chain(&k.s))
-                .copied()
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max)
-                * 1.1;
-            let mut ch = ChartBuilder::on(root)
-                .caption(
-                    format!("(a) S against K_b for each Φ, β = {beta}"),
-                    ("sans-serif", 22),
-                )
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(60)
-                .build_cartesian_2d((x0..x1).log_scale(), 0.0..ymax.max(0.1))?;
-            ch.configure_mesh()
-                .x_desc("K_b (N m/rad)")
-                .y_desc("S (rad)")
-                .x_label_formatter(&|x| format!("{x:.0e}"))
-                .label_style(("sans-serif", 14))
-                .draw()?;
-            for (i, k) in curves.iter().enumerate() {
-                let col = color(i);
-                let phi = nan_mean(
-                    c.packings
-                        .iter()
-                        .filter(|p| p.protocol == k.protocol)
-                        .map(|p| p.packing_fraction),
-                );
-                let pts: Vec<(f64, f64)> = k.x.iter().copied().zip(k.s.iter().copied()).collect();
-                ch.draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
-                    .label(format!("{} (Φ = {:.3})", k.protocol, phi))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
-                ch.draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))?;
-                ch.draw_series((0..k.x.len()).filter(|&j| k.s_lo[j].is_finite()).map(|j| {
-                    ErrorBar::new_vertical(k.x[j], k.s_lo[j], k.s[j], k.s_hi[j], col.filled(), 8)
-                }))?;
-            }
-            ch.configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()?;
-        }
-        Fig::Collapsed(s, beta) => {
-            let mut curves: Vec<Curve> = s
-                .curves
-                .iter()
-                .filter(|k| k.beta == beta && k.protocol != COLLAPSED && !k.x.is_empty())
-                .cloned()
-                .collect();
-            for k in curves.iter_mut() {
-                let hd = k.h_d;
-                k.x.iter_mut().for_each(|x| *x /= hd);
-                k.gamma_fit = None;
-            }
-            let collapsed = s
-                .curves
-                .iter()
-                .find(|k| k.beta == beta && k.protocol == COLLAPSED);
-            let refs: Vec<&Curve> = curves.iter().collect();
-            log_log(
-                root,
-                &format!("(b) S against K_b/(H<d>), β = {beta} (line: fit of all Φ)"),
-                "K_b / (H<d>)",
-                &refs,
-                |c| c.protocol.clone(),
-                collapsed,
-            )?;
-        }
+        Fig::Trajectories(c, beta) => trajectories(root, c, beta)?,
+        Fig::PTheta(_c, s, beta, protocol) => p_theta(root, s, beta, protocol)?,
+        Fig::SvsKb(s) => s_vs_kb(root, s)?,
+        Fig::SvsKbLinear(c, s, beta) => s_vs_kb_linear(root, c, s, beta)?,
+        Fig::Collapsed(s, beta) => collapsed(root, s, beta)?,
     }
     root.present()?;
+    Ok(())
+}
+
+/// Root trajectories of the lowest seed of the first protocol with runs at β, one line per K_b.
+fn trajectories<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &Collected,
+    beta: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let protocol = c
+        .protocols
+        .iter()
+        .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p));
+    let Some(protocol) = protocol else {
+        return Ok(());
+    };
+    let seed = c
+        .growth
+        .iter()
+        .filter(|g| g.beta == beta && &g.protocol == protocol)
+        .map(|g| g.seed)
+        .min()
+        .unwrap_or(0);
+    let mut runs: Vec<&GrowthRun> = c
+        .growth
+        .iter()
+        .filter(|g| g.beta == beta && &g.protocol == protocol && g.seed == seed)
+        .collect();
+    runs.sort_by(|a, b| a.kb_n_m.total_cmp(&b.kb_n_m));
+    let lines: Vec<Vec<(f64, f64)>> = runs
+        .iter()
+        .map(|g| {
+            let x0 = g.line.first().map(|p| p[0]).unwrap_or(0.0);
+            g.line
+                .iter()
+                .map(|p| {
+                    (
+                        (p[0] - x0) / g.mean_diameter_m,
+                        (p[1] - g.surface_y_m) / g.mean_diameter_m,
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let (x0, x1) = lin_range(lines.iter().flatten().map(|p| p.0)).unwrap_or((-1.0, 1.0));
+    let (y0, y1) = lin_range(lines.iter().flatten().map(|p| p.1)).unwrap_or((-1.0, 1.0));
+    let half = (x1 - x0).max(y1 - y0) * 0.5;
+    let xm = 0.5 * (x0 + x1);
+    let mut ch = ChartBuilder::on(root)
+        .caption(
+            format!("Root trajectories, β = {beta}, {protocol}, seed {seed}"),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(xm - half..xm + half, y1 - 2.0 * half..y1)?;
+    ch.configure_mesh()
+        .x_desc("x / <d> (from the root's start)")
+        .y_desc("(y − y_surface) / <d>")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    for (i, (g, l)) in runs.iter().zip(&lines).enumerate() {
+        let col = color(i);
+        ch.draw_series(LineSeries::new(l.clone(), col.stroke_width(2)))?
+            .label(format!(
+                "K_b = {} N m{}",
+                fmt_g(g.kb_n_m),
+                if g.emerged { " (emerged)" } else { "" }
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}
+
+/// P(θ) of each cell of (β, protocol), one line per K_b.
+fn p_theta<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    s: &Summary,
+    beta: f64,
+    protocol: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let cells: Vec<&Cell> = s
+        .cells
+        .iter()
+        .filter(|k| k.beta == beta && k.protocol == protocol && k.theta_count > 0)
+        .collect();
+    let e = &s.hist_edges_rad;
+    let centres: Vec<f64> = e.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+    let ymax = cells
+        .iter()
+        .flat_map(|k| k.hist_density.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        .max(0.1)
+        * 1.1;
+    let mut ch = ChartBuilder::on(root)
+        .caption(
+            format!("P(θ), β = {beta}, {protocol} (pooled over seeds)"),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(e[0]..e[e.len() - 1], 0.0..ymax)?;
+    ch.configure_mesh()
+        .x_desc("θ (rad)")
+        .y_desc("P(θ) (1/rad)")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    for (i, k) in cells.iter().enumerate() {
+        let col = color(i);
+        let pts: Vec<(f64, f64)> = centres
+            .iter()
+            .copied()
+            .zip(k.hist_density.iter().copied())
+            .collect();
+        ch.draw_series(LineSeries::new(pts, col.stroke_width(2)))?
+            .label(format!(
+                "K_b = {} N m ({} θ)",
+                fmt_g(k.kb_n_m),
+                k.theta_count
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    }
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}
+
+/// S against K_b, every (β, protocol) curve with its fits.
+fn s_vs_kb<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Summary) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let curves: Vec<&Curve> = s
+        .curves
+        .iter()
+        .filter(|c| c.protocol != COLLAPSED && !c.x.is_empty())
+        .collect();
+    log_log(
+        root,
+        "S against K_b (error bars: bootstrap over seeds; lines: power-law fits below K_b*)",
+        "K_b (N m/rad)",
+        &curves,
+        |c| format!("β = {}, {}", c.beta, c.protocol),
+        None,
+    )?;
+    Ok(())
+}
+
+/// The paper's Fig. 6a: S against K_b (log x, linear S) for each Φ at β.
+fn s_vs_kb_linear<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &Collected,
+    s: &Summary,
+    beta: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let curves: Vec<&Curve> = s
+        .curves
+        .iter()
+        .filter(|k| k.beta == beta && k.protocol != COLLAPSED && !k.x.is_empty())
+        .collect();
+    let Some((x0, x1)) = log_range(curves.iter().flat_map(|k| k.x.iter().copied())) else {
+        return Ok(());
+    };
+    let ymax = curves
+        .iter()
+        .flat_map(|k| k.s_hi.iter().chain(&k.s))
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        * 1.1;
+    let mut ch = ChartBuilder::on(root)
+        .caption(
+            format!("(a) S against K_b for each Φ, β = {beta}"),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0..x1).log_scale(), 0.0..ymax.max(0.1))?;
+    ch.configure_mesh()
+        .x_desc("K_b (N m/rad)")
+        .y_desc("S (rad)")
+        .x_label_formatter(&|x| format!("{x:.0e}"))
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    for (i, k) in curves.iter().enumerate() {
+        let col = color(i);
+        let phi = nan_mean(
+            c.packings
+                .iter()
+                .filter(|p| p.protocol == k.protocol)
+                .map(|p| p.packing_fraction),
+        );
+        let pts: Vec<(f64, f64)> = k.x.iter().copied().zip(k.s.iter().copied()).collect();
+        ch.draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
+            .label(format!("{} (Φ = {:.3})", k.protocol, phi))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+        ch.draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))?;
+        ch.draw_series((0..k.x.len()).filter(|&j| k.s_lo[j].is_finite()).map(|j| {
+            ErrorBar::new_vertical(k.x[j], k.s_lo[j], k.s[j], k.s_hi[j], col.filled(), 8)
+        }))?;
+    }
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}
+
+/// The paper's Fig. 6b: S against K_b/(H⟨d⟩) at β, with the fit of all Φ.
+fn collapsed<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    s: &Summary,
+    beta: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let mut curves: Vec<Curve> = s
+        .curves
+        .iter()
+        .filter(|k| k.beta == beta && k.protocol != COLLAPSED && !k.x.is_empty())
+        .cloned()
+        .collect();
+    for k in curves.iter_mut() {
+        let hd = k.h_d;
+        k.x.iter_mut().for_each(|x| *x /= hd);
+        k.gamma_fit = None;
+    }
+    let collapsed = s
+        .curves
+        .iter()
+        .find(|k| k.beta == beta && k.protocol == COLLAPSED);
+    let refs: Vec<&Curve> = curves.iter().collect();
+    log_log(
+        root,
+        &format!("(b) S against K_b/(H<d>), β = {beta} (line: fit of all Φ)"),
+        "K_b / (H<d>)",
+        &refs,
+        |c| c.protocol.clone(),
+        collapsed,
+    )?;
     Ok(())
 }
 

@@ -21,6 +21,7 @@ pub mod movie;
 pub mod report;
 pub mod study;
 pub mod summary;
+pub mod tables;
 pub mod write;
 pub mod xdmf;
 

@@ -8,6 +8,7 @@
 //! - [`atomic`]: the one crash-safe writer; [`checksum`]: file checksums; [`outputs`]: output
 //!   paths that never replace an input.
 //! - [`lammps`]: LAMMPS data import.
+//! - [`table`]: column tables (name, unit, description, getter) and their one writer.
 
 pub mod atomic;
 pub mod checksum;
@@ -17,5 +18,6 @@ pub mod outputs;
 pub mod packing_file;
 pub mod root_file;
 pub mod soil_file;
+pub mod table;
 
 pub use soil_file::{Attrs, SCHEMA_VERSION, Value};

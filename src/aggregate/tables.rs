@@ -1,0 +1,609 @@
+//! The column tables of the aggregate's records (aggregate.h5's groups, data_schema.md
+//! "Aggregate file"): each record type lists its columns once, with unit and description.
+
+use super::study::{HGroup, t_half_width};
+use super::*;
+use crate::analysis::fit::TwoRegimeFit;
+use crate::storage::table::{Column, Table};
+
+/// The run id, seed and protocol columns every run table starts with.
+fn run_key<T: 'static>(
+    id: fn(&T) -> &String,
+    seed: fn(&T) -> u64,
+    protocol: fn(&T) -> &String,
+) -> Vec<Column<T>> {
+    vec![
+        Column::str("id", "run id", move |x| id(x).clone()),
+        Column::u64("seed", "seed", seed),
+        Column::str("protocol", "packing protocol", move |x| protocol(x).clone()),
+    ]
+}
+
+/// Phase-0 windows counted and excluded with the reason, and the excluded share.
+fn window_columns<T: 'static>(w: fn(&T) -> WindowCounts) -> Vec<Column<T>> {
+    vec![
+        Column::u64(
+            "windows_counted",
+            "θ windows in the bulk (phase 0)",
+            move |x| w(x).counted as u64,
+        ),
+        Column::u64(
+            "windows_excluded_floor",
+            "windows within d_max + R_r of the floor",
+            move |x| w(x).floor as u64,
+        ),
+        Column::u64(
+            "windows_excluded_surface",
+            "windows within d_max + R_r of the free surface",
+            move |x| w(x).surface as u64,
+        ),
+        Column::u64(
+            "windows_excluded_wall",
+            "windows within d_max + R_r of a side wall",
+            move |x| w(x).wall as u64,
+        ),
+        Column::f64(
+            "windows_excluded_share",
+            "1",
+            "excluded / all phase-0 windows",
+            move |x| w(x).excluded_share(),
+        ),
+    ]
+}
+
+const WALL_TIME: &str = "run time (manifest)";
+
+impl Table for MissingRun {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::str("id", "run id", |x: &Self| x.id.clone()),
+            Column::str("kind", "packing, penetration or growth", |x: &Self| {
+                x.kind.clone()
+            }),
+            Column::str(
+                "status",
+                "pending, running, interrupted, failed, unreadable",
+                |x: &Self| x.status.clone(),
+            ),
+            Column::str("reason", "manifest reason or read error", |x: &Self| {
+                x.reason.clone()
+            }),
+        ]
+    }
+}
+
+impl Table for PackingRun {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = run_key(|x: &Self| &x.id, |x| x.seed, |x| &x.protocol);
+        c.extend([
+            Column::f64("packing_fraction", "1", "Φ", |x: &Self| x.packing_fraction),
+            Column::f64("mean_diameter_m", "m", "⟨d⟩", |x: &Self| {
+                x.mean_diameter_m
+            }),
+            Column::f64("wall_time_s", "s", WALL_TIME, |x: &Self| x.wall_time_s),
+        ]);
+        c
+    }
+}
+
+impl Table for PenetrationRun {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = run_key(|x: &Self| &x.id, |x| x.seed, |x| &x.protocol);
+        c.extend([
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::f64(
+                "penetration_resistance_n",
+                "N",
+                "window H: total rod force over the steady window",
+                |x: &Self| x.h_n,
+            ),
+            Column::f64(
+                "penetration_resistance_cap_n",
+                "N",
+                "cap force over the steady window (NaN without a cap profile)",
+                |x: &Self| x.h_cap_n,
+            ),
+            Column::f64(
+                "force_depth_slope_n_per_m",
+                "N/m",
+                "least-squares slope of the total force against depth over the window",
+                |x: &Self| x.slope_n_per_m,
+            ),
+            Column::f64(
+                "penetration_resistance_stderr_n",
+                "N",
+                "standard error of H",
+                |x: &Self| x.h_stderr_n,
+            ),
+            Column::f64("mean_diameter_m", "m", "⟨d⟩", |x: &Self| {
+                x.mean_diameter_m
+            }),
+            Column::f64(
+                "h_times_mean_diameter_n_m",
+                "N m",
+                "H⟨d⟩",
+                |x: &Self| x.h_n * x.mean_diameter_m,
+            ),
+            Column::f64("wall_time_s", "s", WALL_TIME, |x: &Self| x.wall_time_s),
+        ]);
+        c
+    }
+}
+
+impl Table for GrowthRun {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = run_key(|x: &Self| &x.id, |x| x.seed, |x| &x.protocol);
+        c.extend([
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::f64("kb_n_m", "N m/rad", "K_b", |x: &Self| x.kb_n_m),
+            Column::str("stop_reason", "why the growth stopped", |x: &Self| {
+                x.stop_reason.name().to_string()
+            }),
+            Column::u64("emerged", "1 = line cut at the soil surface", |x: &Self| {
+                x.emerged as u64
+            }),
+            Column::u64("theta_count", "number of θ_i", |x: &Self| {
+                x.theta_rad.len() as u64
+            }),
+            Column::f64("theta_mean_rad", "rad", "⟨θ⟩", |x: &Self| {
+                x.theta_mean_rad
+            }),
+            Column::f64(
+                "shape_parameter_rad",
+                "rad",
+                "phase-averaged S of the in-soil bulk θ_i (the headline)",
+                |x: &Self| x.shape_parameter_rad,
+            ),
+            Column::f64(
+                "shape_parameter_literal_rad",
+                "rad",
+                "S of the bulk θ_i of the paper's grid (phase 0)",
+                |x: &Self| x.shape_parameter_literal_rad,
+            ),
+        ]);
+        c.extend(window_columns(|x: &Self| x.windows));
+        c.extend([
+            Column::f64(
+                "shape_parameter_file_rad",
+                "rad",
+                "S of the whole grown line (growth file /results)",
+                |x: &Self| x.shape_parameter_file_rad,
+            ),
+            Column::f64(
+                "tortuosity",
+                "1",
+                "arc length / end-to-end distance of the in-soil line",
+                |x: &Self| x.tortuosity,
+            ),
+            Column::f64(
+                "tip_axial_force_mean_n",
+                "N",
+                "mean of /tip_force/axial",
+                |x: &Self| x.tip_axial_mean_n,
+            ),
+            Column::f64(
+                "tip_axial_force_max_n",
+                "N",
+                "max of /tip_force/axial",
+                |x: &Self| x.tip_axial_max_n,
+            ),
+            Column::f64(
+                "tip_lateral_force_rms_n",
+                "N",
+                "rms of /tip_force/lateral",
+                |x: &Self| x.tip_lateral_rms_n,
+            ),
+            Column::f64(
+                "penetration_resistance_n",
+                "N",
+                "the H that normalises K_b (h_definition): cap force of the run's packing and β over the depth band of its counted θ windows",
+                |x: &Self| x.h_n,
+            ),
+            Column::str(
+                "h_definition",
+                "cap_band (cap force over the θ band) or window (fallback: the window H)",
+                |x: &Self| x.h_definition.clone(),
+            ),
+            Column::f64(
+                "penetration_resistance_window_n",
+                "N",
+                "window H of the same penetration test, for comparison",
+                |x: &Self| x.h_window_n,
+            ),
+            Column::f64(
+                "h_band_top_depth_m",
+                "m",
+                "top of the depth band of the counted θ windows (below the surface)",
+                |x: &Self| x.band_depth_m[0],
+            ),
+            Column::f64(
+                "h_band_bottom_depth_m",
+                "m",
+                "bottom of that band",
+                |x: &Self| x.band_depth_m[1],
+            ),
+            Column::f64("mean_diameter_m", "m", "⟨d⟩ = θ window", |x: &Self| {
+                x.mean_diameter_m
+            }),
+            Column::f64("kb_over_h_d", "1", "K_b/(H⟨d⟩)", |x: &Self| {
+                x.kb_n_m / (x.h_n * x.mean_diameter_m)
+            }),
+            Column::f64("wall_time_s", "s", WALL_TIME, |x: &Self| x.wall_time_s),
+        ]);
+        c
+    }
+}
+
+/// One θ_i of a run: a row of `/theta` (long format).
+pub struct ThetaRow {
+    /// Row of /runs.
+    pub run: usize,
+    pub id: String,
+    /// i along the run's centre line.
+    pub index: usize,
+    pub theta_rad: f64,
+}
+
+impl ThetaRow {
+    /// Every θ_i of every run, runs in order.
+    pub fn all(runs: &[GrowthRun]) -> Vec<ThetaRow> {
+        runs.iter()
+            .enumerate()
+            .flat_map(|(k, x)| {
+                x.theta_rad
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, &th)| ThetaRow {
+                        run: k,
+                        id: x.id.clone(),
+                        index: i,
+                        theta_rad: th,
+                    })
+            })
+            .collect()
+    }
+}
+
+impl Table for ThetaRow {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::u64("run", "row of /runs", |x: &Self| x.run as u64),
+            Column::str("id", "run id", |x: &Self| x.id.clone()),
+            Column::u64(
+                "index",
+                "i of θ_i along the run's centre line (from the top)",
+                |x: &Self| x.index as u64,
+            ),
+            Column::f64("theta_rad", "rad", "re-direction angle θ_i", |x: &Self| {
+                x.theta_rad
+            }),
+        ]
+    }
+}
+
+impl Table for Cell {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = vec![
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::str("protocol", "packing protocol", |x: &Self| {
+                x.protocol.clone()
+            }),
+            Column::f64("kb_n_m", "N m/rad", "K_b", |x: &Self| x.kb_n_m),
+            Column::u64("seeds", "finished seeds (runs) in the cell", |x: &Self| {
+                x.runs.len() as u64
+            }),
+            Column::u64("seeds_planned", "planned seeds", |x: &Self| {
+                x.seeds_planned as u64
+            }),
+            Column::u64(
+                "emerged_count",
+                "runs that emerged from the surface",
+                |x: &Self| x.emerged as u64,
+            ),
+            Column::u64("theta_count", "pooled θ_i", |x: &Self| {
+                x.theta_count as u64
+            }),
+            Column::f64(
+                "theta_mean_rad",
+                "rad",
+                "mean of the pooled θ",
+                |x: &Self| x.theta_mean_rad,
+            ),
+            Column::f64(
+                "shape_parameter_rad",
+                "rad",
+                "phase-averaged S of the pooled bulk θ (the headline)",
+                |x: &Self| x.s_rad,
+            ),
+            Column::f64(
+                "shape_parameter_literal_rad",
+                "rad",
+                "S of the pooled bulk θ of the paper's grid (phase 0)",
+                |x: &Self| x.s_literal_rad,
+            ),
+        ];
+        c.extend(window_columns(|x: &Self| x.windows));
+        c.extend([
+            Column::f64(
+                "shape_parameter_lo_rad",
+                "rad",
+                "bootstrap lower bound (confidence_level); NaN below 5 seeds",
+                |x: &Self| x.s_lo_rad,
+            ),
+            Column::f64(
+                "shape_parameter_hi_rad",
+                "rad",
+                "bootstrap upper bound",
+                |x: &Self| x.s_hi_rad,
+            ),
+            Column::f64(
+                "shape_parameter_seed_mean_rad",
+                "rad",
+                "mean over seeds of the per-run S",
+                |x: &Self| x.s_seed_mean_rad,
+            ),
+            Column::f64(
+                "shape_parameter_seed_stderr_rad",
+                "rad",
+                "its standard error",
+                |x: &Self| x.s_seed_stderr_rad,
+            ),
+            Column::f64(
+                "penetration_resistance_mean_n",
+                "N",
+                "mean H of the cell's packings",
+                |x: &Self| x.h_mean_n,
+            ),
+            Column::f64("mean_diameter_m", "m", "mean ⟨d⟩", |x: &Self| {
+                x.mean_diameter_m
+            }),
+            Column::f64(
+                "h_times_mean_diameter_n_m",
+                "N m",
+                "mean over packings of H⟨d⟩",
+                |x: &Self| x.h_d_n_m,
+            ),
+            Column::f64("kb_over_h_d", "1", "K_b / H⟨d⟩", |x: &Self| x.kb_over_h_d),
+            Column::f64(
+                "packing_fraction_mean",
+                "1",
+                "mean Φ of the cell's packings",
+                |x: &Self| x.packing_fraction_mean,
+            ),
+            Column::f64("tortuosity_mean", "1", "mean tortuosity", |x: &Self| {
+                x.tortuosity_mean
+            }),
+            Column::f64(
+                "tip_axial_force_mean_n",
+                "N",
+                "mean over runs of the mean tip axial force",
+                |x: &Self| x.tip_axial_mean_n,
+            ),
+            Column::f64(
+                "shape_parameter_statistical_half_width_rad",
+                "rad",
+                "half-width of the bootstrap interval of S (to compare with /discretisation s_discretisation_error_rad)",
+                |k: &Self| 0.5 * (k.s_hi_rad - k.s_lo_rad),
+            ),
+            Column::u64(
+                "hist_outside",
+                "θ outside [−π, π], not in the histogram",
+                |x: &Self| x.hist_outside,
+            ),
+        ]);
+        c
+    }
+}
+
+/// One histogram bin of a cell: a row of `/p_theta` (long format).
+pub struct PThetaRow {
+    /// Row of /cells.
+    pub cell: usize,
+    pub beta: f64,
+    pub protocol: String,
+    pub kb_n_m: f64,
+    pub bin: usize,
+    pub lo_rad: f64,
+    pub hi_rad: f64,
+    pub count: u64,
+    pub density: f64,
+}
+
+impl PThetaRow {
+    /// Every bin of every cell, cells in order.
+    pub fn all(s: &Summary) -> Vec<PThetaRow> {
+        let e = &s.hist_edges_rad;
+        s.cells
+            .iter()
+            .enumerate()
+            .flat_map(|(k, c)| {
+                (0..THETA_BINS).map(move |b| PThetaRow {
+                    cell: k,
+                    beta: c.beta,
+                    protocol: c.protocol.clone(),
+                    kb_n_m: c.kb_n_m,
+                    bin: b,
+                    lo_rad: e[b],
+                    hi_rad: e[b + 1],
+                    count: c.hist_counts[b],
+                    density: c.hist_density[b],
+                })
+            })
+            .collect()
+    }
+}
+
+impl Table for PThetaRow {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::u64("cell", "row of /cells", |x: &Self| x.cell as u64),
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::str("protocol", "protocol", |x: &Self| x.protocol.clone()),
+            Column::f64("kb_n_m", "N m/rad", "K_b", |x: &Self| x.kb_n_m),
+            Column::u64("bin", "bin index", |x: &Self| x.bin as u64),
+            Column::f64(
+                "theta_lo_rad",
+                "rad",
+                "bin lower edge (bins over [−π, π])",
+                |x: &Self| x.lo_rad,
+            ),
+            Column::f64("theta_hi_rad", "rad", "bin upper edge", |x: &Self| x.hi_rad),
+            Column::u64("count", "pooled θ count in the bin", |x: &Self| x.count),
+            Column::f64(
+                "density",
+                "1/rad",
+                "P(θ): count / (N_inside · bin width); NaN for an empty cell",
+                |x: &Self| x.density,
+            ),
+        ]
+    }
+}
+
+/// NaN for a fit that does not exist.
+fn opt(v: Option<f64>) -> f64 {
+    v.unwrap_or(f64::NAN)
+}
+
+/// x is K_b (N m/rad) on a protocol's curve and K_b/(H⟨d⟩) (1) on a collapsed one: each
+/// quantity of x gets both columns, so every column has one unit (NaN where it does not apply).
+fn raw(x: &Curve, v: f64) -> f64 {
+    if x.protocol == COLLAPSED { f64::NAN } else { v }
+}
+
+fn norm(x: &Curve, v: f64) -> f64 {
+    v / x.h_d
+}
+
+impl Table for Curve {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = vec![
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::str(
+                "protocol",
+                "protocol, or 'collapsed' = all protocols against K_b/(H⟨d⟩)",
+                |x: &Self| x.protocol.clone(),
+            ),
+            Column::u64("points", "cells with S > 0 on the curve", |x: &Self| {
+                x.x.len() as u64
+            }),
+            Column::f64(
+                "h_times_mean_diameter_n_m",
+                "N m",
+                "H⟨d⟩ of the curve (1 for collapsed: x is already normalised)",
+                |x: &Self| x.h_d,
+            ),
+            Column::f64(
+                "gamma",
+                "1",
+                "γ of S ∝ x^−γ below the break",
+                |x: &Self| opt(x.gamma_fit.map(|g| g.gamma)),
+            ),
+            Column::f64("gamma_lo", "1", "Student-t lower bound", |x: &Self| {
+                opt(x.gamma_fit.map(|g| g.gamma_ci(LEVEL).0))
+            }),
+            Column::f64("gamma_hi", "1", "Student-t upper bound", |x: &Self| {
+                opt(x.gamma_fit.map(|g| g.gamma_ci(LEVEL).1))
+            }),
+            Column::u64("gamma_points", "points in the γ fit", |x: &Self| {
+                x.gamma_points as u64
+            }),
+            Column::f64(
+                "gamma_kb_max_n_m",
+                "N m/rad",
+                "the γ fit uses K_b <= this (NaN on collapsed rows)",
+                |x: &Self| raw(x, x.gamma_x_max),
+            ),
+            Column::f64(
+                "gamma_x_max_over_h_d",
+                "1",
+                "the γ fit uses K_b/(H⟨d⟩) <= this",
+                |x: &Self| norm(x, x.gamma_x_max),
+            ),
+            Column::str(
+                "gamma_regime",
+                "how the fit range was chosen",
+                |x: &Self| x.gamma_regime.clone(),
+            ),
+        ];
+        type Pick = fn(&TwoRegimeFit) -> f64;
+        let picks: [(&str, Pick, &str); 3] = [
+            ("", |t| t.x_break, "break of the two-regime fit"),
+            (
+                "_lo",
+                |t| t.x_break_lo,
+                "profile interval lower bound of the break",
+            ),
+            (
+                "_hi",
+                |t| t.x_break_hi,
+                "profile interval upper bound of the break",
+            ),
+        ];
+        for (suffix, pick, what) in picks {
+            c.push(Column::f64(
+                format!("kb_star{suffix}_n_m"),
+                "N m/rad",
+                format!("K_b*: {what} (NaN on collapsed rows)"),
+                move |x: &Self| raw(x, opt(x.two_regime.map(|t| pick(&t)))),
+            ));
+            c.push(Column::f64(
+                format!("kb_star_over_h_d{suffix}"),
+                "1",
+                format!("K_b*/(H⟨d⟩): {what} (paper: ≈ 1)"),
+                move |x: &Self| norm(x, opt(x.two_regime.map(|t| pick(&t)))),
+            ));
+        }
+        c
+    }
+}
+
+impl Table for Collapse {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::u64("curves", "protocol curves compared", |x: &Self| {
+                x.curves as u64
+            }),
+            Column::f64(
+                "quality_normalized",
+                "1",
+                "analysis::fit::collapse_quality of S vs K_b/(H⟨d⟩) (mean squared ln-distance; 0 = perfect)",
+                |x: &Self| x.normalized,
+            ),
+            Column::f64(
+                "quality_raw",
+                "1",
+                "the same for S vs raw K_b",
+                |x: &Self| x.raw,
+            ),
+        ]
+    }
+}
+
+/// The H groups of `/discretisation`; `h_discretisation_n` needs the study, so the writer
+/// adds it.
+impl Table for HGroup {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::f64(
+                "h_beta",
+                "1",
+                "β of each (β, protocol) H group",
+                |h: &Self| h.beta,
+            ),
+            Column::str("h_protocol", "protocol of the group", |h: &Self| {
+                h.protocol.clone()
+            }),
+            Column::u64("h_tests", "penetration tests in the group", |h: &Self| {
+                h.n as u64
+            }),
+            Column::f64("h_mean_n", "N", "mean H over seeds", |h: &Self| h.h_mean_n),
+            Column::f64(
+                "h_statistical_half_width_n",
+                "N",
+                "half-width of the Student-t interval (confidence_level) of the mean H over seeds",
+                |h: &Self| t_half_width(h.h_seed_stderr_n, h.n, LEVEL),
+            ),
+        ]
+    }
+}
