@@ -51,8 +51,8 @@ impl Error {
     ) -> Self {
         Error::Input {
             field: field.into(),
-            value: value.to_string(),
-            allowed: allowed.into(),
+            value: bounded_numbers(&value.to_string()),
+            allowed: bounded_numbers(&allowed.into()),
         }
     }
 
@@ -60,7 +60,7 @@ impl Error {
     pub fn bad_file(path: impl fmt::Display, reason: impl Into<String>) -> Self {
         Error::BadFile {
             path: path.to_string(),
-            reason: reason.into(),
+            reason: bounded_numbers(&reason.into()),
         }
     }
 
@@ -71,6 +71,36 @@ impl Error {
             _ => 1,
         }
     }
+}
+
+/// `text` with every long plain number in exponent form: `{}` prints an f64 in full
+/// (`1e300` as 301 digits, `1e-300` as 302), which no message should carry. A number of up to
+/// 16 characters, or an integer of up to 20 digits, is kept as written; a longer one becomes the shortest exponent form that
+/// reads back to the same f64 (`1e300`).
+pub fn bounded_numbers(text: &str) -> String {
+    const LONGEST: usize = 16;
+    let mut out = String::with_capacity(text.len().min(256));
+    let mut number = String::new();
+    let flush = |number: &mut String, out: &mut String| {
+        match number.parse::<f64>() {
+            // Integers of up to 20 digits (every u64: seeds, counts) stay exact.
+            Ok(x) if number.len() > LONGEST && (number.contains('.') || number.len() > 20) => {
+                out.push_str(&format!("{x:e}"))
+            }
+            _ => out.push_str(number),
+        }
+        number.clear();
+    };
+    for c in text.chars() {
+        if c.is_ascii_digit() || c == '.' {
+            number.push(c);
+        } else {
+            flush(&mut number, &mut out);
+            out.push(c);
+        }
+    }
+    flush(&mut number, &mut out);
+    out
 }
 
 /// Checks that `value` is finite and strictly positive.
@@ -117,5 +147,30 @@ pub fn prefix_field(err: Error, prefix: &str) -> Error {
             allowed,
         },
         other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_carry_no_long_numbers() {
+        let e = Error::input("x", 1e300, format!("must be <= {}", 1e-300));
+        let text = e.to_string();
+        assert_eq!(text, "invalid input: x = 1e300: must be <= 1e-300");
+        assert_eq!(
+            bounded_numbers("seed 12345 at 0.0042 m"),
+            "seed 12345 at 0.0042 m"
+        );
+        let max = u64::MAX.to_string();
+        assert_eq!(bounded_numbers(&max), max);
+        assert_eq!(
+            bounded_numbers(&format!("{}", 0.1 + 0.2)),
+            "0.30000000000000004"
+                .parse::<f64>()
+                .map(|x| format!("{x:e}"))
+                .unwrap()
+        );
     }
 }

@@ -458,3 +458,266 @@ fn the_physics_guard_survives_a_lost_physics_file() {
     assert_eq!(std::fs::read_to_string(&physics).unwrap(), kept);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// One line, exit code 2, naming `field`: the CLI's answer to a bad value.
+fn refused_naming(args: &[&str], cwd: &Path, field: &str) -> String {
+    let (code, err) = rootdem(args, cwd);
+    assert_eq!(code, 2, "{args:?}: {err}");
+    assert!(err.contains(field), "{args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    err
+}
+
+/// Case 6: `seeds = { start = 1, count = 1e10 }` aborted allocating 80 GB before the range
+/// check, `start = u64::MAX, count = 2` wrapped to seed 0, `kn_n_per_m = 1e300` / `dt_s = 1e-300`
+/// ran forever at 0.0 %, and a 20 000-value K_b list took 47 s to check (quadratic). All are
+/// refused (or checked) before anything is allocated or simulated, naming the field.
+#[test]
+fn limits_are_checked_before_anything_is_allocated() {
+    let head = "[ensemble]\nprotocols = ['dense']\n";
+    let refused = |text: &str, field: &str| {
+        let e = Job::parse(text).and_then(|j| Plan::new(&j).map(|_| ()));
+        match e {
+            Err(e @ rootdem::Error::Input { .. }) => {
+                let m = e.to_string();
+                assert!(m.contains(field), "{text}: {m}");
+                assert!(m.len() < 400, "{m}");
+                m
+            }
+            other => panic!("{text}: accepted or wrong error: {other:?}"),
+        }
+    };
+    refused(
+        &format!("{head}seeds = {{ start = 1, count = 10000000000 }}\n"),
+        "ensemble.seeds.count",
+    );
+    refused(
+        &format!("{head}seeds = {{ start = {}, count = 2 }}\n", u64::MAX),
+        "ensemble.seeds.start",
+    );
+    // The last seed of the range is u64::MAX itself: allowed.
+    let j = Job::parse(&format!(
+        "{head}seeds = {{ start = {}, count = 2 }}\n",
+        u64::MAX - 1
+    ))
+    .unwrap();
+    assert_eq!(j.ensemble.seeds.expand(), vec![u64::MAX - 1, u64::MAX]);
+    let pack = format!("{head}seeds = [1]\n[deposit]\ngrains = 100\n");
+    let m = refused(
+        &format!("{pack}[deposit.contact]\nkn_n_per_m = 1e300\n"),
+        "deposit.contact.kn_n_per_m",
+    );
+    assert!(m.contains("steps"), "{m}");
+    refused(&format!("{pack}dt_s = 1e-300\n"), "deposit.dt_s");
+    // A root that grows at 1 nm/s would take ~1e13 steps.
+    refused(
+        &format!(
+            "{head}seeds = [1]\nbeta = [1.54]\nkb_n_m = [1e-5]\n[deposit]\ngrains = 100\n[root]\ngrowth_rate_m_s = 1e-9\n"
+        ),
+        "root.growth_rate_m_s",
+    );
+
+    // 20 000 distinct K_b values (4 significant digits apart) and the same list with the last
+    // value repeating entry 123: the repeat is found and both entries named.
+    let values: Vec<String> = (0..20_000)
+        .map(|i| format!("{:.3}e{}", 1.0 + (i % 9000) as f64 / 1000.0, -8 + i / 9000))
+        .collect();
+    let job = |extra: &str| {
+        format!(
+            "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nbeta = [1.0]\nkb_n_m = [{}{extra}]\n[deposit]\ngrains = 100\n",
+            values.join(", ")
+        )
+    };
+    let j = Job::parse(&job("")).unwrap();
+    assert_eq!(j.ensemble.kb_n_m.expand().len(), 20_000);
+    let m = refused(
+        &job(&format!(", {}", values[123])),
+        "ensemble.kb_n_m[20000]",
+    );
+    assert!(m.contains("entry 123"), "{m}");
+}
+
+/// Case 6: `--checkpoint-interval-s 1e300` panicked (exit 101) and `--threads 100000` spawned
+/// thousands of threads. Both are refused with the limit before the output folder is made.
+#[test]
+fn run_flags_are_capped() {
+    let dir = tmpdir("flags");
+    std::fs::write(dir.join("job.toml"), ONE_PACKING).unwrap();
+    for bad in ["1e300", "NaN", "-1", "inf"] {
+        let flag = format!("--checkpoint-interval-s={bad}");
+        let m = refused_naming(
+            &["run", "job.toml", "--out", "o", &flag],
+            &dir,
+            "--checkpoint-interval-s",
+        );
+        assert!(m.contains("1e7"), "{m}");
+    }
+    let cores = std::thread::available_parallelism().unwrap().get();
+    let cap = rootdem::ensemble::job::THREADS_PER_CORE * cores;
+    let m = refused_naming(
+        &["run", "job.toml", "--out", "o", "--threads", "100000"],
+        &dir,
+        "--threads",
+    );
+    assert!(m.contains(&format!("[0, {cap}]")), "{m}");
+    let m = refused_naming(
+        &[
+            "run",
+            "job.toml",
+            "--out",
+            "o",
+            "--threads",
+            &(cap + 1).to_string(),
+        ],
+        &dir,
+        "--threads",
+    );
+    assert!(m.contains("per core"), "{m}");
+    assert!(!dir.join("o").exists(), "nothing is written");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Case 6: with the most threads allowed, SIGTERM still stops a run at once: it checkpoints,
+/// exits 130, and the same command resumes it.
+#[test]
+fn sigterm_is_honoured_at_the_thread_cap() {
+    let dir = tmpdir("sigterm");
+    let text = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense']\n[deposit]\ngrains = 400\n";
+    std::fs::write(dir.join("job.toml"), text).unwrap();
+    let cap = rootdem::ensemble::job::THREADS_PER_CORE
+        * std::thread::available_parallelism().unwrap().get();
+    let mut child = std::process::Command::new(common::BIN)
+        .args([
+            "run",
+            "job.toml",
+            "--out",
+            "o",
+            "--threads",
+            &cap.to_string(),
+        ])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Once both runs have started (their logs exist), ask it to stop.
+    let logs = || {
+        std::fs::read_dir(dir.join("o").join("runs"))
+            .map(|d| {
+                d.flatten()
+                    .filter(|e| e.path().join("log.txt").exists())
+                    .count()
+            })
+            .unwrap_or(0)
+    };
+    let t0 = std::time::Instant::now();
+    while logs() < 2 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let asked = std::time::Instant::now();
+    unsafe { libc_kill(child.id() as i32, 15) };
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert!(asked.elapsed().as_secs() < 20);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+unsafe extern "C" {
+    #[link_name = "kill"]
+    fn libc_kill(pid: i32, sig: i32) -> i32;
+}
+
+/// Case 6: a 29-million core-hour job was "valid" without a word. `check` prints the estimate
+/// and the guard; `run` refuses a job above the guard before writing anything, naming
+/// --allow-cost.
+#[test]
+fn run_refuses_a_job_above_the_cost_guard() {
+    let dir = tmpdir("cost");
+    // 2 × 100 000 packings of 1500 grains: over 1000 core-hours.
+    let text =
+        "[ensemble]\nseeds = { start = 1, count = 100000 }\nprotocols = ['dense', 'loose']\n";
+    std::fs::write(dir.join("job.toml"), text).unwrap();
+    let m = refused_naming(&["run", "job.toml", "--out", "o"], &dir, "--allow-cost");
+    assert!(m.contains("core-hours") && m.contains("1000"), "{m}");
+    assert!(!dir.join("o").exists(), "nothing is written");
+    let out = std::process::Command::new(common::BIN)
+        .args(["check", "job.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let cost = text
+        .lines()
+        .find(|l| l.starts_with("estimated cost"))
+        .unwrap();
+    assert!(
+        cost.contains("core-hours") && cost.contains("--allow-cost"),
+        "{cost}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Case 6: `--grains 1e7` allocated 1.9 GB with no progress shown. A large deposit says what it
+/// is setting up at once, then shows progress within seconds (chunks of bounded work).
+#[test]
+fn a_large_deposit_shows_progress_from_the_start() {
+    use std::io::{BufRead, BufReader};
+    let dir = tmpdir("progress");
+    let mut child = std::process::Command::new(common::BIN)
+        .args(["deposit", "--grains", "200000", "--out", "big.h5"])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    assert!(first.contains("placing 200000 grains"), "{first}");
+    let second = lines.next().unwrap().unwrap();
+    assert!(
+        second.starts_with("deposit:") && second.contains('%'),
+        "{second}"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Case 11: deposits of <= 10 grains wrote Φ = NaN with exit 0, `--grains 1` was refused naming
+/// `box_width_m`, negative `settle.min_phase_time_s` was accepted, and messages carried
+/// 300-digit numbers. Each is refused up front, naming the field and its range, in one short
+/// line.
+#[test]
+fn deposit_inputs_are_refused_with_the_field_and_its_range() {
+    let dir = tmpdir("deposit-input");
+    for n in ["1", "10"] {
+        let m = refused_naming(&["deposit", "--grains", n, "--out", "p.h5"], &dir, "grains");
+        assert!(
+            m.contains("packing fraction") && m.contains("10000000]"),
+            "{m}"
+        );
+        assert!(!m.contains("box_width_m"), "{m}");
+    }
+    std::fs::write(dir.join("c.toml"), "[settle]\nmin_phase_time_s = -0.1\n").unwrap();
+    refused_naming(
+        &["deposit", "--config", "c.toml", "--out", "p.h5"],
+        &dir,
+        "settle.min_phase_time_s",
+    );
+    std::fs::write(dir.join("g.toml"), "gravity_m_s2 = 1e300\n").unwrap();
+    let m = refused_naming(
+        &["deposit", "--config", "g.toml", "--out", "p.h5"],
+        &dir,
+        "gravity_m_s2",
+    );
+    assert!(m.contains("1e300") && m.len() < 200, "{m}");
+    assert!(!dir.join("p.h5").exists());
+    let e = Job::parse(&format!(
+        "{}[deposit]\ngrains = 10\n",
+        ONE_PACKING.split("[deposit]").next().unwrap()
+    ))
+    .unwrap_err();
+    assert!(e.to_string().contains("deposit.grains"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -13,6 +13,11 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Grain count from which `deposit` announces its set-up before it starts.
+const LARGE_SOIL: usize = 100_000;
+/// Memory per grain of a deposit, bytes (1.9 GB for 1e7 grains, as issue 12 reports).
+const BYTES_PER_GRAIN: f64 = 190.0;
+
 #[derive(Args, Debug)]
 pub struct DepositArgs {
     /// Deposit settings (TOML, the fields of DepositConfig); flags override it.
@@ -61,7 +66,17 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     }
     let inputs: Vec<&Path> = a.config.iter().map(|p| p.as_path()).collect();
     check_output_file("--out", &a.out, &inputs, a.force)?;
+    cfg.validate()?;
+    cfg.check_measurable()?;
     let start = Instant::now();
+    if cfg.grains >= LARGE_SOIL {
+        // Placing the grains and building the contact lists takes seconds at this size.
+        eprintln!(
+            "deposit: placing {} grains and building their neighbour lists (about {:.0} MB)...",
+            cfg.grains,
+            cfg.grains as f64 * BYTES_PER_GRAIN / 1e6
+        );
+    }
     let mut dep = Deposit::new(cfg)?;
     let mut bar = Progress::new("deposit");
     let max_t = dep.config.settle.max_time_s;
@@ -77,6 +92,7 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         )
     })?;
     let stats = dep.stats();
+    stats.check(dep.soil.grains.len())?;
     let wall = start.elapsed().as_secs_f64();
     bar.finish(&format!("Φ = {:.4}", stats.packing_fraction));
     write_packing(

@@ -14,6 +14,16 @@ pub const DEMO_JOB: &str = include_str!("../../jobs/demo.toml");
 /// benchmark with a root (BENCHMARKS.md: ~3.7e7 soil only, ×1/1.2 with a root).
 pub const ASSUMED_RATE: f64 = 3.0e7;
 
+/// Estimated core-hours above which `run` refuses to start without `--allow-cost`: about 20
+/// times the paper's job (`jobs/paper.toml`, 54 core-hours), a day of a 40-core node. A job
+/// above it is most often a slip (a seed count or a stiffness off by powers of ten).
+pub const COST_GUARD_CORE_HOURS: f64 = 1000.0;
+
+/// Core-hours of `particle_steps` at [`ASSUMED_RATE`].
+fn core_hours(particle_steps: f64) -> f64 {
+    particle_steps / ASSUMED_RATE / 3600.0
+}
+
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// Job file (TOML); without it, the built-in demo job.
@@ -33,6 +43,10 @@ pub struct RunArgs {
     /// Override run.checkpoint_interval_s (never changes results).
     #[arg(long)]
     pub checkpoint_interval_s: Option<f64>,
+    /// Run even when the estimated cost of the runs to do exceeds the guard of
+    /// 1000 core-hours (`rootdem check` prints the estimate).
+    #[arg(long)]
+    pub allow_cost: bool,
 }
 
 #[derive(Args, Debug)]
@@ -89,10 +103,17 @@ pub fn check(job: &Path) -> Result<()> {
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
+    let hours = core_hours(total);
     println!(
-        "estimated cost: {total:.2e} particle-steps = {:.1} core-hours at {ASSUMED_RATE:.1e} particle-steps/s per core, ~{:.2} h on {threads} cores",
-        total / ASSUMED_RATE / 3600.0,
-        total / ASSUMED_RATE / 3600.0 / threads as f64
+        "estimated cost: {total:.2e} particle-steps = {hours:.3} core-hours at {ASSUMED_RATE:.1e} particle-steps/s per core, ~{:.3} h on {threads} cores{}",
+        hours / threads as f64,
+        if hours > COST_GUARD_CORE_HOURS {
+            format!(
+                "; above the {COST_GUARD_CORE_HOURS} core-hour guard: `rootdem run` needs --allow-cost"
+            )
+        } else {
+            String::new()
+        }
     );
     println!(
         "cost model: N × T / dt with T = t_fall + 2 min_phase_time + 0.25 s (packing), travel depth / speed (penetration), 1.5 × travel depth / v_g (growth); travel depth = settled height − 3 d_max"
@@ -104,14 +125,8 @@ pub fn check(job: &Path) -> Result<()> {
 pub fn run(a: RunArgs) -> Result<i32> {
     crate::storage::outputs::check_output_folder("--out", &a.out, a.job.as_deref())?;
     let (job, text) = load(a.job.as_deref())?;
-    if let Some(s) = a.checkpoint_interval_s
-        && !(s.is_finite() && s >= 0.0)
-    {
-        return Err(Error::input(
-            "--checkpoint-interval-s",
-            s,
-            "must be a finite number >= 0",
-        ));
+    if !a.allow_cost {
+        guard_cost(&job, &a.out, a.shard)?;
     }
     let opts = RunOptions {
         out: a.out.clone(),
@@ -147,6 +162,34 @@ pub fn run(a: RunArgs) -> Result<i32> {
         a.out.display()
     );
     Ok(0)
+}
+
+/// Refuses, before anything is written, a run whose runs still to do (this shard's, not done
+/// in `out`'s manifests) are estimated above [`COST_GUARD_CORE_HOURS`].
+fn guard_cost(job: &Job, out: &Path, shard: Option<Shard>) -> Result<()> {
+    let plan = Plan::new(job)?;
+    let done = crate::ensemble::manifest::merged(out)?;
+    let todo: f64 = plan
+        .select(shard)
+        .into_iter()
+        .map(|i| &plan.tasks[i])
+        .filter(|t| {
+            done.get(&t.id)
+                .is_none_or(|e| e.status != crate::ensemble::manifest::Status::Done)
+        })
+        .map(|t| t.cost)
+        .sum();
+    let hours = core_hours(todo);
+    if hours <= COST_GUARD_CORE_HOURS {
+        return Ok(());
+    }
+    Err(Error::input(
+        "estimated cost",
+        format!("{hours:.3e} core-hours"),
+        format!(
+            "exceeds the guard of {COST_GUARD_CORE_HOURS} core-hours (at {ASSUMED_RATE:.1e} particle-steps/s per core; `rootdem check` lists the runs): pass --allow-cost to run it"
+        ),
+    ))
 }
 
 pub fn status(a: StatusArgs) -> Result<()> {

@@ -2,7 +2,7 @@
 
 use super::progress::Progress;
 use crate::error::Result;
-use crate::scenes::driver::{OnProgress, Scene, drive};
+use crate::scenes::driver::{OnProgress, Scene, chunk_steps, drive};
 use crate::scenes::grow::file::write_growth;
 use crate::scenes::grow::{GrowConfig, Growth};
 use crate::scenes::penetrate::file::write_penetration;
@@ -71,9 +71,10 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     let start = Instant::now();
     let mut g = Growth::new(&a.packing, cfg)?;
     let mut bar = Progress::new("grow");
+    let chunk = chunk_steps(g.soil.grains.len(), 20_000);
     drive(
         &mut g,
-        20_000,
+        chunk,
         &mut OnProgress(|g: &Growth| {
             bar.update(
                 g.progress(),
@@ -137,9 +138,10 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     let start = Instant::now();
     let mut p = Penetration::new(&a.packing, cfg)?;
     let mut bar = Progress::new("penetrate");
+    let chunk = chunk_steps(p.soil.grains.len(), 20_000);
     drive(
         &mut p,
-        20_000,
+        chunk,
         &mut OnProgress(|p: &Penetration| bar.update(p.progress(), &p.status())),
     )?;
     let wall = start.elapsed().as_secs_f64();

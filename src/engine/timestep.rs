@@ -26,6 +26,8 @@ pub struct Mode {
     pub what: String,
     /// Single-oscillator critical step (2/ω)(sqrt(1+ξ²) − ξ), s.
     pub dt_crit_s: f64,
+    /// The config field that sets the spring and its value, where one does (for messages).
+    pub field: Option<(&'static str, f64)>,
 }
 
 impl Mode {
@@ -36,9 +38,23 @@ impl Mode {
         Mode {
             what: what.into(),
             dt_crit_s: 2.0 / omega * ((1.0 + xi * xi).sqrt() - xi),
+            field: None,
+        }
+    }
+
+    /// The same mode, naming the config field that sets its spring.
+    pub fn set_by(self, field: &'static str, value: f64) -> Self {
+        Mode {
+            field: Some((field, value)),
+            ..self
         }
     }
 }
+
+/// Most time steps one run may take. 1e9 steps are about an hour per 100 grains on one core
+/// (at 3e7 particle-steps/s), 100 times the steps of a default deposit; a run asking for more
+/// is a unit slip (`kn_n_per_m = 1e300`, `dt_s = 1e-300`) that would run for years at 0.0 %.
+pub const MAX_STEPS: f64 = 1e9;
 
 /// The stiffest of a set of modes (smallest critical step).
 pub fn stiffest(modes: &[Mode]) -> Option<&Mode> {
@@ -131,5 +147,36 @@ impl Stepping {
     /// The time step for these modes ([`choose_dt`]).
     pub fn dt(&self, modes: &[Mode]) -> Result<f64> {
         choose_dt(modes, self.dt_s, self.dt_safety)
+    }
+
+    /// Refuses a run of `duration_s` (`duration` says what sets it) at the step `dt` chosen for
+    /// `modes` when it would take more than [`MAX_STEPS`] steps, naming the field that set dt:
+    /// `dt_s`, else the stiffest spring's field.
+    pub fn check_steps(
+        &self,
+        modes: &[Mode],
+        dt: f64,
+        duration_s: f64,
+        duration: &str,
+    ) -> Result<()> {
+        let steps = duration_s / dt;
+        if steps <= MAX_STEPS {
+            return Ok(());
+        }
+        let mode = stiffest(modes);
+        let (field, value) = match (self.dt_s, mode.and_then(|m| m.field)) {
+            (Some(dt), _) => ("dt_s", dt),
+            (None, Some(f)) => f,
+            (None, None) => ("dt_safety", self.dt_safety),
+        };
+        let spring = mode.map(|m| format!(" (stiffest spring: {})", m.what));
+        Err(Error::input(
+            field,
+            format!("{value:e}"),
+            format!(
+                "gives dt = {dt:.3e} s{}, so {duration} = {duration_s:.3e} s takes {steps:.3e} steps: must be <= {MAX_STEPS:e} steps per run",
+                spring.unwrap_or_default()
+            ),
+        ))
     }
 }

@@ -136,15 +136,18 @@ impl Soil {
         let xi = self.law.xi();
         let f = self.material.inertia_factor();
         let kt_eff = self.law.kt_n_per_m * (1.0 + 1.0 / f);
-        let mut modes = vec![Mode::new(
-            format!(
-                "grain normal contact k_n = {:.3e} N/m on m_eff = {:.3e} kg",
-                self.law.kn_n_per_m, m_eff
-            ),
-            self.law.kn_n_per_m,
-            m_eff,
-            xi,
-        )];
+        let mut modes = vec![
+            Mode::new(
+                format!(
+                    "grain normal contact k_n = {:.3e} N/m on m_eff = {:.3e} kg",
+                    self.law.kn_n_per_m, m_eff
+                ),
+                self.law.kn_n_per_m,
+                m_eff,
+                xi,
+            )
+            .set_by("contact.kn_n_per_m", self.law.kn_n_per_m),
+        ];
         if kt_eff > 0.0 {
             modes.push(Mode::new(
                 format!(
@@ -153,7 +156,8 @@ impl Soil {
                 kt_eff,
                 m_eff,
                 xi * self.law.tangential_damping_ratio,
-            ));
+            )
+            .set_by("contact.kt_n_per_m", self.law.kt_n_per_m));
         }
         modes
     }

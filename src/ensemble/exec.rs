@@ -261,10 +261,33 @@ impl Display {
     }
 }
 
+/// The worker count and checkpoint interval of a run (options over the job's `[run]`), checked
+/// against their limits: workers at most [`super::job::THREADS_PER_CORE`] per available core.
+fn run_settings(job: &Job, opts: &RunOptions) -> Result<(usize, f64)> {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let (field, threads) = match (opts.threads, job.run.threads) {
+        (0, 0) => ("--threads", cores),
+        (0, t) => ("run.threads", t),
+        (t, _) => ("--threads", t),
+    };
+    super::job::check_threads(field, threads, Some(cores))?;
+    let interval = match opts.checkpoint_interval_s {
+        Some(s) => {
+            super::job::check_checkpoint_interval("--checkpoint-interval-s", s)?;
+            s
+        }
+        None => job.run.checkpoint_interval_s,
+    };
+    Ok((threads, interval))
+}
+
 /// Runs the job's plan (or one shard of it) into `opts.out`.
 pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> Result<RunReport> {
     let out = &opts.out;
     crate::storage::outputs::check_output_folder("--out", out, None)?;
+    let (threads, interval) = run_settings(job, opts)?;
     std::fs::create_dir_all(out).map_err(|e| {
         Error::Other(format!(
             "cannot create the output folder {}: {e}",
@@ -310,16 +333,6 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
     manifest.physics_hash = hash.clone();
     manifest.write(&manifest_path)?;
     let known = merged(out)?;
-    let threads = match (opts.threads, job.run.threads) {
-        (0, 0) => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-        (0, t) => t,
-        (t, _) => t,
-    };
-    let interval = opts
-        .checkpoint_interval_s
-        .unwrap_or(job.run.checkpoint_interval_s);
 
     // State of every selected run.
     #[derive(Clone, Copy, PartialEq, Debug)]
@@ -395,6 +408,9 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
     }
 
     let (io, io_thread) = Io::start();
+    let todo_total = selected.iter().filter(|&&i| state[i] == S::Todo).count();
+    // No idle workers: at most one per run to do.
+    let threads = threads.min(todo_total.max(1));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|k| format!("rootdem-run-{k}"))
@@ -402,7 +418,6 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
         .map_err(|e| Error::Other(format!("thread pool: {e}")))?;
     let (tx, rx) = mpsc::channel::<Event>();
     let job_arc = Arc::new(job.clone());
-    let todo_total = selected.iter().filter(|&&i| state[i] == S::Todo).count();
     let mut display = task_display(threads, opts.quiet, todo_total);
     display.line(&format!(
         "rootdem run: {} runs in {}{}, {} already done, {} to do, {threads} threads, checkpoint every {interval} s",

@@ -92,6 +92,51 @@ pub struct RunSettings {
     pub threads: usize,
 }
 
+/// Longest checkpoint interval, s (about 116 days: longer than any batch allocation).
+pub const MAX_CHECKPOINT_INTERVAL_S: f64 = 1e7;
+/// Most worker threads a job may name, whatever the machine.
+pub const MAX_THREADS: usize = 4096;
+/// Workers allowed per core the process may use. Each run is one thread, so workers beyond
+/// the cores only share them (every run slower, none finished sooner), and thousands of
+/// threads delay the response to signals.
+pub const THREADS_PER_CORE: usize = 4;
+
+/// A checkpoint interval (`field` names its source) in [0, [`MAX_CHECKPOINT_INTERVAL_S`]].
+pub fn check_checkpoint_interval(field: &str, s: f64) -> Result<()> {
+    if s.is_finite() && (0.0..=MAX_CHECKPOINT_INTERVAL_S).contains(&s) {
+        Ok(())
+    } else {
+        Err(Error::input(
+            field,
+            s,
+            format!("must be in [0, {MAX_CHECKPOINT_INTERVAL_S:e}] s"),
+        ))
+    }
+}
+
+/// A worker count (`field` names its source, 0 = all cores): at most [`MAX_THREADS`], and with
+/// `cores` (the cores this process may use) at most [`THREADS_PER_CORE`] per core.
+pub fn check_threads(field: &str, n: usize, cores: Option<usize>) -> Result<()> {
+    let (limit, why) = match cores {
+        Some(c) => (
+            (THREADS_PER_CORE * c).min(MAX_THREADS),
+            format!(
+                "; {THREADS_PER_CORE} per core of the {c} this process may use: each run is one thread, so more workers only share the cores"
+            ),
+        ),
+        None => (MAX_THREADS, String::new()),
+    };
+    if n <= limit {
+        Ok(())
+    } else {
+        Err(Error::input(
+            field,
+            n,
+            format!("must be in [0, {limit}] (0 = all cores{why})"),
+        ))
+    }
+}
+
 impl Default for RunSettings {
     fn default() -> Self {
         RunSettings {
@@ -101,13 +146,83 @@ impl Default for RunSettings {
     }
 }
 
+/// Most seeds a job may list or span: far above any ensemble (the paper has 8), low enough that
+/// the plan stays small.
+pub const MAX_SEEDS: u64 = 100_000;
+
 impl Seeds {
+    /// The seeds; call [`Seeds::validate`] first (a range is expanded as given).
     pub fn expand(&self) -> Vec<u64> {
         match self {
             Seeds::List(v) => v.clone(),
             Seeds::Range { start, count } => (0..*count).map(|k| start + k).collect(),
         }
     }
+
+    /// At least one, at most [`MAX_SEEDS`], no repeats, and a range that stays below 2⁶⁴: all
+    /// checked before anything is allocated.
+    fn validate(&self) -> Result<()> {
+        match *self {
+            Seeds::Range { start, count } => {
+                if !(1..=MAX_SEEDS).contains(&count) {
+                    return Err(Error::input(
+                        "ensemble.seeds.count",
+                        count,
+                        format!("must be in [1, {MAX_SEEDS}]"),
+                    ));
+                }
+                if start.checked_add(count - 1).is_none() {
+                    return Err(Error::input(
+                        "ensemble.seeds.start",
+                        start,
+                        format!(
+                            "must be <= {} so that start + count - 1 fits in 64 bits (count = {count})",
+                            u64::MAX - (count - 1)
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            Seeds::List(ref v) => {
+                if v.is_empty() {
+                    return Err(Error::input(
+                        "ensemble.seeds",
+                        "[]",
+                        "must hold at least one seed",
+                    ));
+                }
+                if v.len() as u64 > MAX_SEEDS {
+                    return Err(Error::input(
+                        "ensemble.seeds",
+                        format!("{} seeds", v.len()),
+                        format!("must hold at most {MAX_SEEDS} seeds"),
+                    ));
+                }
+                match first_repeat(v) {
+                    Some((k, _)) => Err(Error::input(
+                        format!("ensemble.seeds[{k}]"),
+                        v[k],
+                        "must not repeat",
+                    )),
+                    None => Ok(()),
+                }
+            }
+        }
+    }
+}
+
+/// The first entry (in list order) equal to an earlier one, as (its index, the earlier index):
+/// O(n log n) (a stable sort of the indices by key), so long lists check at once.
+fn first_repeat<K: Ord>(keys: &[K]) -> Option<(usize, usize)> {
+    let mut order: Vec<usize> = (0..keys.len()).collect();
+    order.sort_by(|&a, &b| keys[a].cmp(&keys[b]));
+    order
+        .windows(2)
+        .filter(|w| keys[w[0]] == keys[w[1]])
+        // Within a run of equal keys the indices ascend, so the least later index is the
+        // second of its run and its partner the first.
+        .map(|w| (w[1], w[0]))
+        .min()
 }
 
 impl Values {
@@ -169,19 +284,15 @@ impl Values {
             }
         }
         let v = self.expand();
-        for (a, x) in v.iter().enumerate() {
-            if let Some(b) = v[..a]
-                .iter()
-                .position(|y| format_value(*y) == format_value(*x))
-            {
-                return Err(Error::input(
-                    format!("ensemble.{field}[{a}]"),
-                    x,
-                    format!(
-                        "must differ from entry {b} (values are compared to 4 significant digits, as in run ids)"
-                    ),
-                ));
-            }
+        let keys: Vec<String> = v.iter().map(|&x| format_value(x)).collect();
+        if let Some((a, b)) = first_repeat(&keys) {
+            return Err(Error::input(
+                format!("ensemble.{field}[{a}]"),
+                v[a],
+                format!(
+                    "must differ from entry {b} (values are compared to 4 significant digits, as in run ids)"
+                ),
+            ));
         }
         Ok(())
     }
@@ -258,32 +369,7 @@ impl Job {
     /// Checks every field before any work.
     pub fn validate(&self) -> Result<()> {
         let e = &self.ensemble;
-        let seeds = e.seeds.expand();
-        if seeds.is_empty() {
-            return Err(Error::input(
-                "ensemble.seeds",
-                "[]",
-                "must hold at least one seed",
-            ));
-        }
-        if let Seeds::Range { count, .. } = e.seeds
-            && count > 100_000
-        {
-            return Err(Error::input(
-                "ensemble.seeds.count",
-                count,
-                "must be in [1, 100000]",
-            ));
-        }
-        for (k, s) in seeds.iter().enumerate() {
-            if seeds[..k].contains(s) {
-                return Err(Error::input(
-                    format!("ensemble.seeds[{k}]"),
-                    s,
-                    "must not repeat",
-                ));
-            }
-        }
+        e.seeds.validate()?;
         if e.protocols.is_empty() {
             return Err(Error::input(
                 "ensemble.protocols",
@@ -318,27 +404,11 @@ impl Job {
         }
         self.deposit
             .validate()
+            .and_then(|()| self.deposit.check_measurable())
             .map_err(|err| prefix_field(err, "deposit."))?;
         self.validate_root_tables()?;
-        let r = &self.run;
-        if !(r.checkpoint_interval_s.is_finite()
-            && r.checkpoint_interval_s >= 0.0
-            && r.checkpoint_interval_s <= 1e7)
-        {
-            return Err(Error::input(
-                "run.checkpoint_interval_s",
-                r.checkpoint_interval_s,
-                "must be in [0, 1e7] s",
-            ));
-        }
-        if r.threads > 4096 {
-            return Err(Error::input(
-                "run.threads",
-                r.threads,
-                "must be in [0, 4096] (0 = all cores)",
-            ));
-        }
-        Ok(())
+        check_checkpoint_interval("run.checkpoint_interval_s", self.run.checkpoint_interval_s)?;
+        check_threads("run.threads", self.run.threads, None)
     }
 
     /// The deposit settings of one packing.
@@ -609,9 +679,9 @@ mod tests {
         )
         .unwrap();
         assert_eq!(a.physics().hash(), b.physics().hash());
-        let c = Job::parse("[ensemble]\nseeds=[1]\nprotocols=['dense']\n[deposit]\ngrains=10\n")
+        let c = Job::parse("[ensemble]\nseeds=[1]\nprotocols=['dense']\n[deposit]\ngrains=100\n")
             .unwrap();
         let d = a.physics().diff(&c.physics());
-        assert_eq!(d, vec!["deposit.grains: 1500 -> 10".to_string()]);
+        assert_eq!(d, vec!["deposit.grains: 1500 -> 100".to_string()]);
     }
 }

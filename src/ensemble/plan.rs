@@ -13,7 +13,7 @@
 
 use super::job::{Job, fnv1a, format_value};
 use crate::error::{Error, Result};
-use crate::scenes::deposit::Deposit;
+use crate::scenes::deposit::{Deposit, expected_time_s};
 
 /// What a run does.
 #[derive(Clone, Debug, PartialEq)]
@@ -169,8 +169,9 @@ pub struct Plan {
 /// T ≈ t_fall + 2 min_phase_time + 0.25 s (the fall, then the two settling phases; 0.25 s is
 /// what 300-1500-grain deposits took beyond t_fall) and dt the deposit's time step.
 pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
-    let d = Deposit::new(job.deposit_config(seed, protocol))?;
-    let t = d.fall_time_s + 2.0 * d.config.settle.min_phase_time_s + 0.25;
+    let d = Deposit::new(job.deposit_config(seed, protocol))
+        .map_err(|e| crate::error::prefix_field(e, "deposit."))?;
+    let t = expected_time_s(d.fall_time_s, &d.config.settle);
     Ok(d.soil.grains.len() as f64 * t / d.soil.dt)
 }
 
@@ -192,7 +193,33 @@ pub fn penetration_cost(
     packing_time_s: f64,
 ) -> Result<f64> {
     let p = job.penetrate_config(beta)?;
-    Ok(packing_cost * (travel_depth(job) / p.speed_m_s) / packing_time_s)
+    let cost = packing_cost * (travel_depth(job) / p.speed_m_s) / packing_time_s;
+    let field = if job.penetration.contains_key("speed_m_s") {
+        "penetration.speed_m_s"
+    } else {
+        "root.growth_rate_m_s (the rod's speed)"
+    };
+    check_steps(job, cost, field, p.speed_m_s)?;
+    Ok(cost)
+}
+
+/// Refuses a run of `cost` particle-steps whose step count exceeds
+/// [`crate::engine::timestep::MAX_STEPS`], naming the speed `field` that makes it long (the
+/// packing's time step passed the same check).
+fn check_steps(job: &Job, cost: f64, field: &str, speed_m_s: f64) -> Result<()> {
+    use crate::engine::timestep::MAX_STEPS;
+    let steps = cost / job.deposit.grains as f64;
+    if steps <= MAX_STEPS {
+        return Ok(());
+    }
+    Err(Error::input(
+        field,
+        format!("{speed_m_s:e}"),
+        format!(
+            "makes the run {steps:.3e} steps long (travel depth {:.3e} m at the packing's time step): must be <= {MAX_STEPS:e} steps per run",
+            travel_depth(job)
+        ),
+    ))
 }
 
 /// Cost model of a growth run, particle-steps: N × (1.5 × travel depth / v_g) / dt (a root's
@@ -206,13 +233,15 @@ pub fn growth_cost(
     packing_time_s: f64,
 ) -> Result<f64> {
     let g = job.grow_config(kb, beta)?;
-    Ok(packing_cost * (1.5 * travel_depth(job) / g.root.growth_rate_m_s) / packing_time_s)
+    let cost = packing_cost * (1.5 * travel_depth(job) / g.root.growth_rate_m_s) / packing_time_s;
+    check_steps(job, cost, "root.growth_rate_m_s", g.root.growth_rate_m_s)?;
+    Ok(cost)
 }
 
 /// Simulated time of a packing in the cost model, s.
 fn packing_time(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
     let d = Deposit::new(job.deposit_config(seed, protocol))?;
-    Ok(d.fall_time_s + 2.0 * d.config.settle.min_phase_time_s + 0.25)
+    Ok(expected_time_s(d.fall_time_s, &d.config.settle))
 }
 
 impl Plan {

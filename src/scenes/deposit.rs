@@ -95,6 +95,9 @@ impl Sides {
     }
 }
 
+/// Most grains a deposit may have (about 2 GB of grain state and neighbour lists).
+pub const MAX_GRAINS: usize = 10_000_000;
+
 /// Settling criteria.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -175,11 +178,11 @@ impl Default for DepositConfig {
 impl DepositConfig {
     /// Checks every field before any work starts.
     pub fn validate(&self) -> Result<()> {
-        if self.grains == 0 || self.grains > 10_000_000 {
+        if self.grains == 0 || self.grains > MAX_GRAINS {
             return Err(Error::input(
                 "grains",
                 self.grains,
-                "must be in [1, 10000000]",
+                format!("must be in [1, {MAX_GRAINS}]"),
             ));
         }
         require_positive("d_min_m", self.d_min_m)?;
@@ -226,10 +229,65 @@ impl DepositConfig {
         require_positive("settle.max_speed_m_s", self.settle.max_speed_m_s)?;
         require_positive("settle.kinetic_per_weight", self.settle.kinetic_per_weight)?;
         require_positive("settle.max_time_s", self.settle.max_time_s)?;
+        require_in(
+            "settle.min_phase_time_s",
+            self.settle.min_phase_time_s,
+            0.0,
+            self.settle.max_time_s,
+        )?;
         if self.settle.check_every_steps == 0 {
             return Err(Error::input("settle.check_every_steps", 0, "must be >= 1"));
         }
         Ok(())
+    }
+
+    /// Settled height the grains are expected to reach, m: N π⟨d²⟩ / (4 Φ W) with Φ ≈ 0.82.
+    pub fn expected_height_m(&self) -> f64 {
+        self.grains as f64 * std::f64::consts::PI * self.sizes().mean_square_diameter()
+            / (4.0 * 0.82 * self.width())
+    }
+
+    /// Refuses a deposit too small for Φ to be measured: the bulk window stays 2 d_max from the
+    /// floor and from the free surface, so the expected height must exceed 4 d_max. Names
+    /// `grains` (or `box_width_m` when set) with the least grain count that qualifies.
+    pub fn check_measurable(&self) -> Result<()> {
+        let needed = 4.0 * self.d_max_m;
+        let h = self.expected_height_m();
+        if h > needed {
+            return Ok(());
+        }
+        let with = |n: usize| DepositConfig {
+            grains: n,
+            ..self.clone()
+        };
+        // The height grows with N (as N or √N): bisect for the least N that qualifies.
+        let (mut lo, mut hi) = (self.grains, MAX_GRAINS);
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if with(mid).expected_height_m() > needed {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let why = format!(
+            "is too few for a packing fraction: {} grains settle about {h:.3e} m deep, and the bulk window where Φ is measured stays 2 d_max from the floor and from the surface (needs > 4 d_max = {needed:.3e} m)",
+            self.grains
+        );
+        Err(match self.box_width_m {
+            Some(w) => Error::input(
+                "grains",
+                self.grains,
+                format!(
+                    "{why}: with box_width_m = {w:e} m use grains in [{hi}, {MAX_GRAINS}], or a narrower box"
+                ),
+            ),
+            None => Error::input(
+                "grains",
+                self.grains,
+                format!("{why}: must be in [{hi}, {MAX_GRAINS}]"),
+            ),
+        })
     }
 
     /// The protocol with any override applied.
@@ -292,6 +350,12 @@ fn remove_horizontal_drift(g: &mut Grains) {
     for v in &mut g.vel {
         v[0] -= drift;
     }
+}
+
+/// Simulated time a deposit is expected to take, s: the fall, then the two settling phases of
+/// at least `min_phase_time_s`, and 0.25 s (what 300-1500-grain deposits took beyond t_fall).
+pub fn expected_time_s(fall_time_s: f64, settle: &Settle) -> f64 {
+    fall_time_s + 2.0 * settle.min_phase_time_s + 0.25
 }
 
 /// Where a deposit is in its protocol.
@@ -393,10 +457,17 @@ impl Deposit {
         modes.extend(soil.modes());
         soil.set_law(law);
         soil.dt = config.stepping.dt(&modes)?;
+        let fall_time_s = (2.0 * top / config.gravity_m_s2).sqrt();
+        config.stepping.check_steps(
+            &modes,
+            soil.dt,
+            expected_time_s(fall_time_s, &config.settle),
+            "the expected deposit time t_fall + 2 settle.min_phase_time_s + 0.25 s",
+        )?;
         soil.drag_per_s = protocol.deposit_drag_per_s;
         soil.prime();
         Ok(Deposit {
-            fall_time_s: (2.0 * top / config.gravity_m_s2).sqrt(),
+            fall_time_s,
             config,
             soil,
             phase: Phase::Falling,
@@ -456,7 +527,8 @@ impl Deposit {
 
     /// Runs to completion, calling `progress` between chunks and at the end.
     pub fn run(&mut self, progress: impl FnMut(&Deposit)) -> Result<()> {
-        driver::drive(self, 20_000, &mut OnProgress(progress))?;
+        let chunk = driver::chunk_steps(self.soil.grains.len(), 20_000);
+        driver::drive(self, chunk, &mut OnProgress(progress))?;
         Ok(())
     }
 
@@ -513,6 +585,24 @@ impl Deposit {
             mean_diameter_m: self.config.sizes().mean_diameter(),
             surface_y_m: surface,
         }
+    }
+}
+
+impl PackingStats {
+    /// Refuses a Φ the window could not measure (empty window: too few grains for its margins),
+    /// so no packing is ever written with Φ = NaN.
+    pub fn check(&self, grains: usize) -> Result<()> {
+        if self.packing_fraction.is_finite() && self.packing_fraction > 0.0 {
+            return Ok(());
+        }
+        Err(Error::input(
+            "grains",
+            grains,
+            format!(
+                "too few for a packing fraction: the bulk window (2 d_max from the floor and from the surface) is y = {:.3e} to {:.3e} m, empty; use more grains",
+                self.window.y0, self.window.y1
+            ),
+        ))
     }
 }
 

@@ -68,6 +68,16 @@ pub enum Driven {
     Stopped,
 }
 
+/// Particle-steps in one chunk of a single command's run: about 0.3 s at the kernel's speed, so
+/// progress (and a stop request) is seen within a second at any size.
+pub const CHUNK_PARTICLE_STEPS: u64 = 10_000_000;
+
+/// Steps per chunk for a scene of `particles` particles: [`CHUNK_PARTICLE_STEPS`] worth, at
+/// least 1, at most `most`. Chunks never change results (checks fall on absolute steps).
+pub fn chunk_steps(particles: usize, most: u64) -> u64 {
+    (CHUNK_PARTICLE_STEPS / particles.max(1) as u64).clamp(1, most.max(1))
+}
+
 /// Advances `scene` by up to `max_steps` steps, checking it on every multiple of its check
 /// interval; returns true when it is done.
 pub fn advance<S: Scene>(scene: &mut S, max_steps: u64) -> Result<bool> {

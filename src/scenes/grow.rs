@@ -340,6 +340,12 @@ impl Growth {
         let mut modes: Vec<Mode> = soil_modes;
         modes.extend(root.modes(m_min));
         soil.dt = config.stepping.dt(&modes)?;
+        config.stepping.check_steps(
+            &modes,
+            soil.dt,
+            max_length_m / config.root.growth_rate_m_s,
+            "growth.max_length_m / root.growth_rate_m_s",
+        )?;
         // Growth per step must be a small part of an element (else an element would be born
         // longer than ℓ_r, and contacts would be hit rather than loaded).
         let per_step = config.root.growth_rate_m_s * soil.dt;

@@ -224,7 +224,14 @@ impl Penetration {
         );
         // A kinematic rod adds a grain contact of m_eff = m_grain: softer than grain pairs, so the
         // soil's modes set the step.
-        soil.dt = config.stepping.dt(&soil.modes())?;
+        let modes = soil.modes();
+        soil.dt = config.stepping.dt(&modes)?;
+        config.stepping.check_steps(
+            &modes,
+            soil.dt,
+            depth_total / config.speed_m_s,
+            "the travel depth / penetration.speed_m_s",
+        )?;
         soil.prime();
         let mut p = Penetration {
             config,

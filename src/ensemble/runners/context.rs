@@ -179,7 +179,8 @@ impl RunContext {
             deps,
             io,
             physics_hash,
-            interval: Duration::from_secs_f64(interval_s),
+            // Validated up front; a library caller's huge interval means never.
+            interval: Duration::try_from_secs_f64(interval_s).unwrap_or(Duration::MAX),
             last_checkpoint: Instant::now(),
             stop,
             events,

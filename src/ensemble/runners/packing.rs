@@ -39,9 +39,13 @@ impl TaskRunner for PackingRunner {
                 fresh
             }
         };
-        // Chunks of whole check periods: the clock is read about every 5000 steps.
+        // Chunks of whole check periods: the clock is read about every 5000 steps (fewer for
+        // large soils, so signals are seen within a second).
         let every = dep.check_interval();
-        let chunk = every * 5000u64.div_ceil(every);
+        let chunk = (every * 5000u64.div_ceil(every)).min(crate::scenes::driver::chunk_steps(
+            dep.soil.grains.len(),
+            u64::MAX,
+        ));
         let start = Instant::now();
         if drive(&mut dep, chunk, ctx)? == Driven::Stopped {
             ctx.wait_checkpoint()?;
@@ -53,6 +57,7 @@ impl TaskRunner for PackingRunner {
             return Ok(TaskOutcome::Interrupted);
         }
         let stats = dep.stats();
+        stats.check(dep.soil.grains.len())?;
         let wall = ctx.earlier_wall_s + start.elapsed().as_secs_f64();
         let mut provenance = deposit_provenance(&dep.config)?;
         provenance.extend(
