@@ -78,7 +78,7 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         );
     }
     let mut dep = Deposit::new(cfg)?;
-    let mut bar = Progress::new("deposit");
+    let mut bar = Progress::single("deposit");
     let max_t = dep.config.settle.max_time_s;
     dep.run(|d| {
         bar.update(
