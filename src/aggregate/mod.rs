@@ -16,6 +16,7 @@
 //! - A run counts only when its manifest entry is `done` and its file reads; everything else
 //!   of the plan is listed as missing with its status and reason.
 
+pub mod compare;
 pub mod figures;
 pub mod movie;
 pub mod report;

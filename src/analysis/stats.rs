@@ -160,9 +160,101 @@ where
     )
 }
 
+/// Two-sided p-value of the paired sign-flip (permutation) test of "the differences are
+/// symmetric about 0": the share of the 2ⁿ sign assignments whose |mean| is at least the
+/// observed |mean|. Exact for n ≤ [`SIGN_FLIP_EXACT_MAX`]; above, `SIGN_FLIP_DRAWS` random
+/// assignments from a fixed seed (deterministic) plus the observed one. NaN for n = 0.
+/// Distribution-free, so it suits S differences, which are far from normal for few seeds.
+pub fn sign_flip_p_value(diffs: &[f64]) -> f64 {
+    let n = diffs.len();
+    if n == 0 || diffs.iter().any(|d| !d.is_finite()) {
+        return f64::NAN;
+    }
+    let observed = diffs.iter().sum::<f64>().abs();
+    // Sums equal to the observed up to round-off count as "at least as extreme".
+    let tol = 1e-12 * diffs.iter().map(|d| d.abs()).sum::<f64>();
+    let flipped_sum = |mask: u64| -> f64 {
+        diffs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| if mask >> i & 1 == 1 { -d } else { *d })
+            .sum::<f64>()
+    };
+    if n <= SIGN_FLIP_EXACT_MAX {
+        let total = 1u64 << n;
+        let hits = (0..total)
+            .filter(|&m| flipped_sum(m).abs() >= observed - tol)
+            .count();
+        return hits as f64 / total as f64;
+    }
+    let mut rng = rng_from_seed(0x5167_f11b);
+    let mut hits = 1usize; // the observed assignment itself
+    for _ in 0..SIGN_FLIP_DRAWS {
+        let s: f64 = diffs
+            .iter()
+            .map(|d| if uniform01(&mut rng) < 0.5 { -d } else { *d })
+            .sum();
+        if s.abs() >= observed - tol {
+            hits += 1;
+        }
+    }
+    hits as f64 / (SIGN_FLIP_DRAWS + 1) as f64
+}
+
+/// Largest n for which [`sign_flip_p_value`] enumerates all 2ⁿ assignments.
+pub const SIGN_FLIP_EXACT_MAX: usize = 20;
+/// Random assignments of [`sign_flip_p_value`] above [`SIGN_FLIP_EXACT_MAX`].
+pub const SIGN_FLIP_DRAWS: usize = 200_000;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sign_flip_p_values_match_hand_enumeration() {
+        // ±1 ± 2 ± 3 takes 6, 4, 2, 0, 0, −2, −4, −6: only ±6 reach |6|, so p = 2/8.
+        assert_eq!(sign_flip_p_value(&[1.0, 2.0, 3.0]), 0.25);
+        // A mean of exactly zero is reached by every assignment.
+        assert_eq!(sign_flip_p_value(&[1.0, -1.0]), 1.0);
+        // Order and overall sign do not matter.
+        assert_eq!(
+            sign_flip_p_value(&[3.0, -1.0, 2.0]),
+            sign_flip_p_value(&[-2.0, 1.0, -3.0])
+        );
+        assert!(sign_flip_p_value(&[]).is_nan());
+        // Above the exact limit: 24 equal differences, exact p = 2/2²⁴; the Monte-Carlo estimate
+        // is bounded by (1 + a few hits)/(draws + 1).
+        let p = sign_flip_p_value(&[1.0; 24]);
+        assert!(p > 0.0 && p < 1e-4, "{p}");
+        let alternating: Vec<f64> = (0..30)
+            .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        assert_eq!(sign_flip_p_value(&alternating), 1.0);
+    }
+
+    #[test]
+    fn sign_flip_test_holds_its_level_under_the_null() {
+        // Differences symmetric about 0: P(p ≤ 0.05) ≤ 0.05 for an exact permutation test. 2000
+        // replicates of n = 8 normal differences: binomial standard error 0.005.
+        let mut rng = rng_from_seed(11);
+        let reps = 2000;
+        let rejected = (0..reps)
+            .filter(|_| {
+                let d: Vec<f64> = (0..8).map(|_| standard_normal(&mut rng)).collect();
+                sign_flip_p_value(&d) <= 0.05
+            })
+            .count() as f64
+            / reps as f64;
+        assert!(rejected < 0.065 && rejected > 0.02, "{rejected}");
+        // And it has power: a shift of 1.5 standard deviations is found most of the time.
+        let found = (0..200)
+            .filter(|_| {
+                let d: Vec<f64> = (0..8).map(|_| 1.5 + standard_normal(&mut rng)).collect();
+                sign_flip_p_value(&d) <= 0.05
+            })
+            .count();
+        assert!(found > 150, "{found}");
+    }
 
     fn plain_mean(x: &[f64]) -> f64 {
         x.iter().sum::<f64>() / x.len() as f64

@@ -213,6 +213,18 @@ pub fn aggregate(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// `rootdem compare A B [--csv OUT]`: prints the paired comparison, optionally writes it as CSV.
+pub fn compare(a: &Path, b: &Path, csv: Option<&Path>, force: bool) -> Result<()> {
+    let c = crate::aggregate::compare::compare(a, b)?;
+    print!("{}", crate::aggregate::compare::table_text(&c));
+    if let Some(out) = csv {
+        crate::storage::outputs::check_output_file("--csv", out, &[a, b], force)?;
+        crate::storage::atomic::write_text(out, &crate::aggregate::compare::csv_text(&c)?)?;
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
 /// Columns of DIR/summary.csv (empty where a value does not apply or the run is not done).
 const SUMMARY_COLUMNS: [&str; 15] = [
     "id",

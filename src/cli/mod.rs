@@ -77,6 +77,21 @@ pub enum Command {
         /// Output folder of `rootdem run`.
         dir: PathBuf,
     },
+    /// Compare two output folders that differ in one setting, run against run on the same
+    /// packings: mean paired ΔS per cell with its 95 % interval and sign-flip p-value, the
+    /// root's kinetic-energy share, wall time.
+    Compare {
+        /// Output folder A (the baseline).
+        a: PathBuf,
+        /// Output folder B (the changed setting).
+        b: PathBuf,
+        /// Also write the table as CSV here.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Replace an existing CSV.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 /// Entry point used by the binary: parses, runs the command, prints an error; returns the
@@ -103,6 +118,9 @@ pub fn main() -> i32 {
         Command::Status(a) => ensemble::status(a).map(|()| 0),
         Command::Aggregate { dir } => ensemble::aggregate(&dir).map(|()| 0),
         Command::Study(a) => study::run(a).map(|()| 0),
+        Command::Compare { a, b, csv, force } => {
+            ensemble::compare(&a, &b, csv.as_deref(), force).map(|()| 0)
+        }
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,426 @@
+//! `rootdem compare A B`: two ensemble folders that differ in one setting (λ, v_g, dt_safety, …)
+//! and share everything else, judged run against run.
+//!
+//! Root paths are chaotic: any perturbation sends a tip round the other side of a grain after a
+//! few ⟨d⟩, so |S_A − S_B| of one packing measures that sensitivity, not a bias. What a setting
+//! may not change is the *distribution* of S. The runs of A and B on the same packing (seed,
+//! protocol, β, K_b) are paired; per cell (β, protocol, K_b) and pooled over cells this reports
+//! the mean paired difference ΔS = S_B − S_A with its standard error, its 95 % Student-t interval
+//! and the two-sided p-value of the exact sign-flip permutation test
+//! ([`crate::analysis::stats::sign_flip_p_value`]); the statistical error it is judged against is
+//! the standard error of a cell's mean S over its seeds (sd(S_A)/√n). The two settings "agree"
+//! in a cell when the interval of ΔS contains 0. Also per cell: the root's share of the kinetic
+//! energy, Σ_t KE_root / Σ_t (KE_root + KE_grains) over the growth file's `/energy` samples
+//! (a ratio of time sums, so quiet instants do not dominate), and the mean wall time per run.
+
+use super::study::t_half_width;
+use super::{Collected, GrowthRun, LEVEL, collect};
+use crate::analysis::stats::{mean_std_err, sign_flip_p_value};
+use crate::error::{Error, Result};
+use crate::storage::h5util::read_flat;
+use std::path::Path;
+
+/// Paired values of A and B: the mean difference B − A with its interval and test.
+#[derive(Clone, Debug)]
+pub struct Paired {
+    pub pairs: usize,
+    pub a_mean: f64,
+    pub b_mean: f64,
+    /// Mean of B − A over the pairs.
+    pub diff_mean: f64,
+    pub diff_stderr: f64,
+    /// Half-width of the 95 % Student-t interval of the mean difference.
+    pub diff_half_width: f64,
+    /// Two-sided exact sign-flip p-value of the mean difference.
+    pub p_value: f64,
+    /// Standard error of the mean of A over its pairs (the cell's statistical error).
+    pub a_stderr: f64,
+}
+
+impl Paired {
+    /// Pairs `(a_i, b_i)` of finite values (pairs with a non-finite member are left out).
+    pub fn new(pairs: &[(f64, f64)]) -> Paired {
+        let (a, b): (Vec<f64>, Vec<f64>) = pairs
+            .iter()
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .copied()
+            .unzip();
+        let diffs: Vec<f64> = a.iter().zip(&b).map(|(a, b)| b - a).collect();
+        let (d, d_se) = mean_std_err(&diffs);
+        let (a_mean, a_stderr) = mean_std_err(&a);
+        Paired {
+            pairs: diffs.len(),
+            a_mean,
+            b_mean: mean_std_err(&b).0,
+            diff_mean: d,
+            diff_stderr: d_se,
+            diff_half_width: t_half_width(d_se, diffs.len(), LEVEL),
+            p_value: sign_flip_p_value(&diffs),
+            a_stderr,
+        }
+    }
+
+    /// The interval of the mean difference contains 0 (false when it is undefined).
+    pub fn agree(&self) -> bool {
+        self.diff_mean.abs() <= self.diff_half_width
+    }
+}
+
+/// One (β, protocol, K_b) cell of growth runs, or the pool of all (`protocol` = "all", NaN β
+/// and K_b).
+#[derive(Clone, Debug)]
+pub struct CellComparison {
+    pub beta: f64,
+    pub protocol: String,
+    pub kb_n_m: f64,
+    /// Headline S (rad) of the runs done in both folders on the same packing.
+    pub s: Paired,
+    /// Root share of the kinetic energy, mean over the runs of A and of B.
+    pub ke_root_share_a: f64,
+    pub ke_root_share_b: f64,
+    /// Mean wall time per growth run, s.
+    pub wall_a_s: f64,
+    pub wall_b_s: f64,
+}
+
+/// Penetration tests of one (β, protocol) on the same packings.
+#[derive(Clone, Debug)]
+pub struct HComparison {
+    pub beta: f64,
+    pub protocol: String,
+    /// Window H (total rod force over the steady window), N.
+    pub h: Paired,
+    /// Cap force over the same window, N.
+    pub h_cap: Paired,
+    pub wall_a_s: f64,
+    pub wall_b_s: f64,
+}
+
+/// The comparison of two folders.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    pub cells: Vec<CellComparison>,
+    /// All pairs of all cells together.
+    pub pooled: Option<CellComparison>,
+    /// Penetration tests per (β, protocol).
+    pub h: Vec<HComparison>,
+    /// Growth runs done in only one of the folders (not paired).
+    pub unpaired: usize,
+}
+
+/// A growth run with its root kinetic-energy share.
+struct Run<'a> {
+    g: &'a GrowthRun,
+    ke_share: f64,
+}
+
+/// Compares the finished growth runs and penetration tests of folders `a` and `b` (see the
+/// module docs).
+pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
+    let (ca, cb) = (collect(a)?, collect(b)?);
+    let (ra, rb) = (with_shares(a, &ca)?, with_shares(b, &cb)?);
+    let mut pairs: Vec<(&Run, &Run)> = Vec::new();
+    for x in &ra {
+        if let Some(y) = rb.iter().find(|y| same_case(x.g, y.g)) {
+            pairs.push((x, y));
+        }
+    }
+    let h = compare_h(&ca, &cb);
+    if pairs.is_empty() && h.is_empty() {
+        return Err(Error::input(
+            "B",
+            b.display(),
+            "has no growth run or penetration test on the same packing as a done run of A",
+        ));
+    }
+    let unpaired = ra.len() + rb.len() - 2 * pairs.len();
+    let mut keys: Vec<(f64, String, f64)> = Vec::new();
+    for (x, _) in &pairs {
+        let k = (x.g.beta, x.g.protocol.clone(), x.g.kb_n_m);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.sort_by(|p, q| p.partial_cmp(q).unwrap_or(std::cmp::Ordering::Equal));
+    let cells = keys
+        .into_iter()
+        .map(|(beta, protocol, kb)| {
+            let in_cell: Vec<_> = pairs
+                .iter()
+                .filter(|(x, _)| x.g.beta == beta && x.g.protocol == protocol && x.g.kb_n_m == kb)
+                .copied()
+                .collect();
+            summarize(beta, protocol, kb, &in_cell)
+        })
+        .collect();
+    let pooled = (!pairs.is_empty()).then(|| summarize(f64::NAN, "all".into(), f64::NAN, &pairs));
+    Ok(Comparison {
+        cells,
+        pooled,
+        h,
+        unpaired,
+    })
+}
+
+/// Penetration tests of the same (seed, protocol, β) in both folders, per (β, protocol).
+fn compare_h(a: &Collected, b: &Collected) -> Vec<HComparison> {
+    let mut keys: Vec<(f64, String)> = Vec::new();
+    for p in &a.penetrations {
+        if !keys.contains(&(p.beta, p.protocol.clone())) {
+            keys.push((p.beta, p.protocol.clone()));
+        }
+    }
+    keys.sort_by(|p, q| p.partial_cmp(q).unwrap_or(std::cmp::Ordering::Equal));
+    keys.into_iter()
+        .filter_map(|(beta, protocol)| {
+            let pairs: Vec<_> = a
+                .penetrations
+                .iter()
+                .filter(|p| p.beta == beta && p.protocol == protocol)
+                .filter_map(|p| {
+                    b.penetrations
+                        .iter()
+                        .find(|q| q.seed == p.seed && q.protocol == p.protocol && q.beta == p.beta)
+                        .map(|q| (p, q))
+                })
+                .collect();
+            if pairs.is_empty() {
+                return None;
+            }
+            let of = |f: fn(&super::PenetrationRun) -> f64| -> Vec<(f64, f64)> {
+                pairs.iter().map(|(p, q)| (f(p), f(q))).collect()
+            };
+            let walls = Paired::new(&of(|p| p.wall_time_s));
+            Some(HComparison {
+                beta,
+                protocol,
+                h: Paired::new(&of(|p| p.h_n)),
+                h_cap: Paired::new(&of(|p| p.h_cap_n)),
+                wall_a_s: walls.a_mean,
+                wall_b_s: walls.b_mean,
+            })
+        })
+        .collect()
+}
+
+fn same_case(x: &GrowthRun, y: &GrowthRun) -> bool {
+    x.seed == y.seed && x.protocol == y.protocol && x.beta == y.beta && x.kb_n_m == y.kb_n_m
+}
+
+fn with_shares<'a>(dir: &Path, c: &'a Collected) -> Result<Vec<Run<'a>>> {
+    c.growth
+        .iter()
+        .filter(|g| g.shape_parameter_rad.is_finite())
+        .map(|g| {
+            let h5 = dir.join("runs").join(&g.id).join("growth.h5");
+            Ok(Run {
+                g,
+                ke_share: root_kinetic_share(&h5)?,
+            })
+        })
+        .collect()
+}
+
+/// Σ KE_root / Σ (KE_root + KE_grains) over a growth file's energy samples (NaN when the soil
+/// never moved or the file has no energy history).
+pub fn root_kinetic_share(h5: &Path) -> Result<f64> {
+    let f = crate::storage::soil_file::open_checked(h5, &["growth"])?;
+    let Ok(e) = f.group("energy") else {
+        return Ok(f64::NAN);
+    };
+    let root: Vec<f64> = read_flat(&e, "kinetic_root", &[usize::MAX])?;
+    let grains: Vec<f64> = read_flat(&e, "kinetic_grains", &[usize::MAX])?;
+    let r: f64 = root.iter().sum();
+    let total = r + grains.iter().sum::<f64>();
+    Ok(if total > 0.0 { r / total } else { f64::NAN })
+}
+
+fn summarize(beta: f64, protocol: String, kb_n_m: f64, pairs: &[(&Run, &Run)]) -> CellComparison {
+    let of = |f: fn(&Run) -> f64| -> Paired {
+        Paired::new(&pairs.iter().map(|(x, y)| (f(x), f(y))).collect::<Vec<_>>())
+    };
+    let (ke, wall) = (of(|r| r.ke_share), of(|r| r.g.wall_time_s));
+    CellComparison {
+        beta,
+        protocol,
+        kb_n_m,
+        s: of(|r| r.g.shape_parameter_rad),
+        ke_root_share_a: ke.a_mean,
+        ke_root_share_b: ke.b_mean,
+        wall_a_s: wall.a_mean,
+        wall_b_s: wall.b_mean,
+    }
+}
+
+/// One printed or CSV row: what is compared, its cell, the paired statistics and extras.
+struct Row<'a> {
+    quantity: &'static str,
+    unit: &'static str,
+    beta: f64,
+    protocol: &'a str,
+    kb_n_m: f64,
+    p: &'a Paired,
+    ke: [f64; 2],
+    wall: [f64; 2],
+}
+
+fn rows<'a>(c: &'a Comparison) -> Vec<Row<'a>> {
+    let cell = |r: &'a CellComparison| Row {
+        quantity: "S",
+        unit: "rad",
+        beta: r.beta,
+        protocol: &r.protocol,
+        kb_n_m: r.kb_n_m,
+        p: &r.s,
+        ke: [r.ke_root_share_a, r.ke_root_share_b],
+        wall: [r.wall_a_s, r.wall_b_s],
+    };
+    let mut out: Vec<Row> = c.cells.iter().chain(c.pooled.iter()).map(cell).collect();
+    for h in &c.h {
+        for (quantity, p) in [("H", &h.h), ("H_cap", &h.h_cap)] {
+            out.push(Row {
+                quantity,
+                unit: "N",
+                beta: h.beta,
+                protocol: &h.protocol,
+                kb_n_m: f64::NAN,
+                p,
+                ke: [f64::NAN; 2],
+                wall: [h.wall_a_s, h.wall_b_s],
+            });
+        }
+    }
+    out
+}
+
+/// Columns of [`csv_text`].
+pub const CSV_COLUMNS: [&str; 18] = [
+    "quantity",
+    "unit",
+    "beta",
+    "protocol",
+    "kb_n_m",
+    "pairs",
+    "a_mean",
+    "b_mean",
+    "diff_mean",
+    "diff_stderr",
+    "diff_half_width_95",
+    "sign_flip_p",
+    "agree",
+    "a_cell_stderr",
+    "ke_root_share_a",
+    "ke_root_share_b",
+    "wall_a_s",
+    "wall_b_s",
+];
+
+/// The comparison as CSV text: S rows per growth cell then the pool, H and H_cap rows per
+/// (β, protocol); `unit` says the unit of the value columns.
+pub fn csv_text(c: &Comparison) -> Result<String> {
+    let err = |e: String| Error::Other(format!("compare CSV: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(CSV_COLUMNS)
+        .map_err(|e| err(e.to_string()))?;
+    for r in rows(c) {
+        let num = |x: f64| x.to_string();
+        w.write_record([
+            r.quantity.to_string(),
+            r.unit.to_string(),
+            num(r.beta),
+            r.protocol.to_string(),
+            num(r.kb_n_m),
+            r.p.pairs.to_string(),
+            num(r.p.a_mean),
+            num(r.p.b_mean),
+            num(r.p.diff_mean),
+            num(r.p.diff_stderr),
+            num(r.p.diff_half_width),
+            num(r.p.p_value),
+            r.p.agree().to_string(),
+            num(r.p.a_stderr),
+            num(r.ke[0]),
+            num(r.ke[1]),
+            num(r.wall[0]),
+            num(r.wall[1]),
+        ])
+        .map_err(|e| err(e.to_string()))?;
+    }
+    let bytes = w.into_inner().map_err(|e| err(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| err(e.to_string()))
+}
+
+/// The comparison as aligned text for the terminal.
+pub fn table_text(c: &Comparison) -> String {
+    let mut s = format!(
+        "{:<6} {:<6} {:<6} {:<8} {:<10} {:>5} {:>10} {:>10} {:>22} {:>7} {:>7} {:>9} {:>13} {:>13}\n",
+        "",
+        "unit",
+        "β",
+        "protocol",
+        "K_b (N m)",
+        "pairs",
+        "A",
+        "B",
+        "B − A (95 % CI)",
+        "",
+        "p",
+        "SE(A)",
+        "KE root A/B",
+        "wall A/B (s)"
+    );
+    for r in rows(c) {
+        s.push_str(&format!(
+            "{:<6} {:<6} {:<6.3} {:<8} {:<10.2e} {:>5} {:>10.4} {:>10.4} {:>+11.4} ± {:<8.4} {:>7} {:>7.3} {:>9.4} {:>6.2}/{:<6.2} {:>6.1}/{:<6.1}\n",
+            r.quantity,
+            r.unit,
+            r.beta,
+            r.protocol,
+            r.kb_n_m,
+            r.p.pairs,
+            r.p.a_mean,
+            r.p.b_mean,
+            r.p.diff_mean,
+            r.p.diff_half_width,
+            if r.p.agree() { "agree" } else { "DIFFER" },
+            r.p.p_value,
+            r.p.a_stderr,
+            r.ke[0],
+            r.ke[1],
+            r.wall[0],
+            r.wall[1],
+        ));
+    }
+    if c.unpaired > 0 {
+        s.push_str(&format!(
+            "{} growth runs done in only one folder were left out\n",
+            c.unpaired
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paired_statistics_match_hand_computation() {
+        // Differences 1, 2, 3: mean 2, sd 1, SE 1/√3; t(0.975, 2 dof) = 4.302653; the sign-flip
+        // p is 2/8 (only ±6 reach |6|). The NaN pair is left out.
+        let p = Paired::new(&[(1.0, 2.0), (2.0, 4.0), (f64::NAN, 1.0), (3.0, 6.0)]);
+        assert_eq!(p.pairs, 3);
+        assert_eq!((p.a_mean, p.b_mean, p.diff_mean), (2.0, 4.0, 2.0));
+        assert!((p.diff_stderr - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+        assert!((p.diff_half_width - 4.302653 / 3f64.sqrt()).abs() < 1e-5);
+        assert_eq!(p.p_value, 0.25);
+        assert!((p.a_stderr - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+        assert!(p.agree(), "2 ± 2.48 contains 0");
+        let q = Paired::new(&[(0.0, 1.0), (0.0, 1.1), (0.0, 0.9), (0.0, 1.0)]);
+        assert!(!q.agree(), "{q:?}");
+        assert!(
+            !Paired::new(&[(1.0, 2.0)]).agree(),
+            "one pair has no interval"
+        );
+    }
+}
