@@ -1,9 +1,15 @@
 //! Schema drift (issue 13, item 6): the machine-readable listing in data_schema.md against the
 //! files the program writes, both ways: every group, dataset and attribute of a fresh file is
 //! listed, and everything listed is in the file. File kinds covered: packing, penetration,
-//! growth and aggregate (from a tiny `rootdem run`) and state (`rootdem simulate`).
-//! (Checkpoints and study files are not covered yet.)
+//! growth and aggregate (from a tiny ensemble run), the checkpoints of the three run kinds (the
+//! same run interrupted in each stage: every chunk checkpointed, then the result write failing as
+//! on a full disk), state (`rootdem simulate`) and study (`rootdem study`).
 
+mod common;
+
+use rootdem::ensemble::exec::run;
+use rootdem::ensemble::{Job, Runners};
+use rootdem::storage::atomic::fail_writes_to;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::process::Command;
@@ -24,6 +30,7 @@ fn listing() -> BTreeMap<String, BTreeSet<String>> {
     for line in block.lines().filter(|l| !l.trim().is_empty()) {
         if let Some(k) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
             kind = k.to_string();
+            out.entry(kind.clone()).or_default();
             continue;
         }
         let mut words = line.split_whitespace();
@@ -70,40 +77,71 @@ fn walk(path: &Path) -> BTreeSet<String> {
 
 const JOB: &str = "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-3]\n[deposit]\ngrains = 100\n[root]\ngrowth_rate_m_s = 0.05\n[growth]\nmax_length_m = 0.008\n[penetration]\nspeed_m_s = 0.1\n";
 
-#[test]
-fn files_and_data_schema_listing_agree_both_ways() {
-    let bin = env!("CARGO_BIN_EXE_rootdem");
-    let dir = std::env::temp_dir().join(format!("rootdem-drift-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("job.toml"), JOB).unwrap();
-    let out = dir.join("out");
-    let st = Command::new(bin)
-        .arg("run")
-        .arg(dir.join("job.toml"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+const STUDY: &str = "grow_length_m = 0.003\nreference_growth_rate_m_s = 0.05\nreference_dt_safety = 0.1\ndt_safety = [0.2]\ngrowth_rate_m_s = []\nkn_factor = []\ninertia_factor = [10.0]\n[deposit]\ngrains = 150\n";
+
+/// The run folder under `out/runs` whose id starts with `prefix` (`pack-`, `pen-`, `grow-`).
+fn run_dir(out: &Path, prefix: &str) -> std::path::PathBuf {
+    std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.file_name().unwrap().to_string_lossy().starts_with(prefix))
+        .unwrap_or_else(|| panic!("no runs/{prefix}*"))
+}
+
+/// Runs JOB into `out`, stopping once in each stage with a checkpoint: copies each stage's
+/// checkpoint to `dir/<kind>-checkpoint.h5`, then finishes the job and aggregates it.
+fn run_with_checkpoints(dir: &Path, out: &Path) {
+    let job = Job::parse(JOB).unwrap();
+    let mut o = common::opts(out, 1);
+    o.checkpoint_interval_s = Some(0.0);
+    for (prefix, result, kind) in [
+        ("pack-", "packing.h5", "packing"),
+        ("pen-", "penetration.h5", "penetration"),
+        ("grow-", "growth.h5", "growth"),
+    ] {
+        fail_writes_to(&[result]);
+        let err = run(&job, JOB, &Runners::builtin(), &o);
+        fail_writes_to(&[]);
+        assert!(err.is_err(), "the {result} write was meant to fail");
+        let ckpt = run_dir(out, prefix).join("checkpoint.h5");
+        std::fs::copy(&ckpt, dir.join(format!("{kind}-checkpoint.h5"))).unwrap();
+    }
+    let summary = run(&job, JOB, &Runners::builtin(), &o).unwrap();
+    assert_eq!(summary.failed, 0);
+    rootdem::aggregate::aggregate(out).unwrap();
+}
+
+fn ok(st: std::process::Output) {
     assert!(
         st.status.success(),
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
+}
+
+#[test]
+fn files_and_data_schema_listing_agree_both_ways() {
+    let bin = env!("CARGO_BIN_EXE_rootdem");
+    let dir = common::tmpdir("drift");
+    let out = dir.join("out");
+    run_with_checkpoints(&dir, &out);
     let scene = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/jobs/examples/bouncing_disk.toml"
     );
-    let st = Command::new(bin)
+    ok(Command::new(bin)
         .args(["simulate", scene, "--out"])
         .arg(dir.join("state.h5"))
         .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+        .unwrap());
+    std::fs::write(dir.join("study.toml"), STUDY).unwrap();
+    ok(Command::new(bin)
+        .arg("study")
+        .arg(dir.join("study.toml"))
+        .arg("--out")
+        .arg(dir.join("study.h5"))
+        .output()
+        .unwrap());
     let find = |name: &str| -> std::path::PathBuf {
         std::fs::read_dir(out.join("runs"))
             .unwrap()
@@ -117,6 +155,13 @@ fn files_and_data_schema_listing_agree_both_ways() {
         ("growth", find("growth.h5")),
         ("aggregate", out.join("aggregate.h5")),
         ("state", dir.join("state.h5")),
+        ("packing-checkpoint", dir.join("packing-checkpoint.h5")),
+        (
+            "penetration-checkpoint",
+            dir.join("penetration-checkpoint.h5"),
+        ),
+        ("growth-checkpoint", dir.join("growth-checkpoint.h5")),
+        ("study", dir.join("study.h5")),
     ];
     let doc = listing();
     let mut problems = Vec::new();

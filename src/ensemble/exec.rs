@@ -500,7 +500,8 @@ pub fn run(job: &Job, job_text: &str, runners: &Runners, opts: &RunOptions) -> R
                     stop.clone(),
                     tx.clone(),
                     earlier,
-                );
+                )
+                .map(|c| c.with_provenance(t.provenance()));
                 state[i] = S::Active;
                 active += 1;
                 started.insert(i, Instant::now());

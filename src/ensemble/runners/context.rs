@@ -22,7 +22,7 @@ use crate::scenes::driver::{Control, Scene};
 use crate::storage::h5util::{
     attr_f64, attr_str, attr_u64, read_attr_f64, read_attr_str, read_attr_u64,
 };
-use crate::storage::soil_file::{open_checked, write_header};
+use crate::storage::soil_file::{open_checked, write_attrs, write_header};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -130,6 +130,8 @@ pub struct RunContext {
     log: Mutex<Option<std::fs::File>>,
     pending: Option<mpsc::Receiver<Result<()>>>,
     sequence: u64,
+    /// Which run this is (run id, packing id, seed, protocol, β, K_b), for its checkpoints.
+    provenance: crate::storage::Attrs,
     /// Wall seconds spent on this run in earlier sessions.
     pub earlier_wall_s: f64,
 }
@@ -145,6 +147,12 @@ pub fn previous_checkpoint_path(run_dir: &Path) -> PathBuf {
 }
 
 impl RunContext {
+    /// Records which run this is in every checkpoint it writes (`/checkpoint` attributes).
+    pub(crate) fn with_provenance(mut self, provenance: crate::storage::Attrs) -> Self {
+        self.provenance = provenance;
+        self
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         index: usize,
@@ -186,6 +194,7 @@ impl RunContext {
             log: Mutex::new(Some(log)),
             pending: None,
             sequence: 0,
+            provenance: Vec::new(),
             earlier_wall_s,
         })
     }
@@ -271,10 +280,14 @@ impl RunContext {
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
         let seq = self.sequence;
-        self.pending = Some(
-            self.io
-                .post(move || write_checkpoint(&path, &prev, &id, &hash, seq, fill)),
-        );
+        let provenance = self.provenance.clone();
+        self.pending = Some(self.io.post(move || {
+            write_checkpoint(&path, &prev, &id, &hash, seq, |file| {
+                fill(file)?;
+                let g = file.create_group("checkpoint")?;
+                write_attrs(&g, &provenance)
+            })
+        }));
         self.last_checkpoint = Instant::now();
         self.log(&format!("checkpoint {seq} queued"));
         Ok(())
@@ -408,8 +421,9 @@ fn write_checkpoint(
 ) -> Result<()> {
     crate::storage::atomic::write_hdf5_keeping(path, Some(prev), |file| {
         write_header(file, "checkpoint")?;
+        attr_str(file, "source", "rootdem run")?;
         fill(file)?;
-        let g = file.create_group("checkpoint")?;
+        let g = file.group("checkpoint")?;
         attr_u64(&g, "checkpoint_schema_version", CHECKPOINT_SCHEMA_VERSION)?;
         attr_str(&g, "task_id", id)?;
         attr_str(&g, "physics_hash", hash)?;
