@@ -504,7 +504,8 @@ impl<'p> Scheduler<'p> {
                 shared.stop.clone(),
                 tx.clone(),
                 earlier,
-            );
+            )
+            .map(|c| c.with_provenance(t.provenance()));
             self.state[i] = State::Active;
             self.active += 1;
             obs.started(i, &t.id);
