@@ -23,7 +23,7 @@ use crate::scenes::warning::Warning;
 use crate::storage::h5util::{
     attr_f64, attr_str, attr_u64, read_attr_f64, read_attr_str, read_attr_u64,
 };
-use crate::storage::soil_file::{open_checked, write_header};
+use crate::storage::soil_file::{open_checked, write_attrs, write_header};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -132,6 +132,8 @@ pub struct RunContext {
     log: Mutex<Option<std::fs::File>>,
     pending: Option<mpsc::Receiver<Result<()>>>,
     sequence: u64,
+    /// Which run this is (run id, packing id, seed, protocol, β, K_b), for its checkpoints.
+    provenance: crate::storage::Attrs,
     warnings: Vec<Warning>,
     /// Wall seconds spent on this run in earlier sessions.
     pub earlier_wall_s: f64,
@@ -148,6 +150,12 @@ pub fn previous_checkpoint_path(run_dir: &Path) -> PathBuf {
 }
 
 impl RunContext {
+    /// Records which run this is in every checkpoint it writes (`/checkpoint` attributes).
+    pub(crate) fn with_provenance(mut self, provenance: crate::storage::Attrs) -> Self {
+        self.provenance = provenance;
+        self
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         index: usize,
@@ -182,13 +190,15 @@ impl RunContext {
             deps,
             io,
             physics_hash,
-            interval: Duration::from_secs_f64(interval_s),
+            // Validated up front; a library caller's huge interval means never.
+            interval: Duration::try_from_secs_f64(interval_s).unwrap_or(Duration::MAX),
             last_checkpoint: Instant::now(),
             stop,
             events,
             log: Mutex::new(Some(log)),
             pending: None,
             sequence: 0,
+            provenance: Vec::new(),
             warnings: Vec::new(),
             earlier_wall_s,
         })
@@ -287,10 +297,14 @@ impl RunContext {
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
         let seq = self.sequence;
-        self.pending = Some(
-            self.io
-                .post(move || write_checkpoint(&path, &prev, &id, &hash, seq, fill)),
-        );
+        let provenance = self.provenance.clone();
+        self.pending = Some(self.io.post(move || {
+            write_checkpoint(&path, &prev, &id, &hash, seq, |file| {
+                fill(file)?;
+                let g = file.create_group("checkpoint")?;
+                write_attrs(&g, &provenance)
+            })
+        }));
         self.last_checkpoint = Instant::now();
         self.log(&format!("checkpoint {seq} queued"));
         Ok(())
@@ -424,8 +438,9 @@ fn write_checkpoint(
 ) -> Result<()> {
     crate::storage::atomic::write_hdf5_keeping(path, Some(prev), |file| {
         write_header(file, "checkpoint")?;
+        attr_str(file, "source", "rootdem run")?;
         fill(file)?;
-        let g = file.create_group("checkpoint")?;
+        let g = file.group("checkpoint")?;
         attr_u64(&g, "checkpoint_schema_version", CHECKPOINT_SCHEMA_VERSION)?;
         attr_str(&g, "task_id", id)?;
         attr_str(&g, "physics_hash", hash)?;
