@@ -2,21 +2,40 @@
 //! (Fakih, Delenne, Radjai, Fourcaud, Powders & Grains 2017), and an ensemble runner around it.
 //!
 //! Layout (library core under a thin CLI), top layer first; a module imports only the layers
-//! below it (`tests/layering.rs` checks it):
-//! - [`cli`]: the command line: parses arguments, calls the library, prints (its progress
-//!   display is the ensemble's observer), maps errors to exit codes.
+//! below it (`tests/layering.rs` checks it). Every module:
+//! - [`cli`]: the command line: parses arguments, calls the library, prints, maps errors to
+//!   exit codes. `commands` (deposit, simulate, import-lammps), `root_cmds` (grow, penetrate,
+//!   movie), `ensemble` (check, run, status, aggregate, compare), `study`, `bench`, `progress`
+//!   (the one progress display: the ensemble's observer; `-q`/`-v`).
 //! - [`pipeline`]: a whole job as `rootdem run` does it (runs, summary.csv, aggregation), the
 //!   demo job.
-//! - [`aggregate`]: an ensemble folder's statistics over seeds, fits, figures, report,
-//!   aggregate.h5 and XDMF sidecars.
-//! - [`ensemble`]: job files, the plan of runs, the scheduler with checkpoints and exact resume,
-//!   manifests, shards.
-//! - [`scenes`]: deposit, penetration, growth, scene files, the work-precision study; each
-//!   composes only the parts it needs.
-//! - [`storage`]: HDF5 helpers, soil/packing and root files, crash-safe writes, LAMMPS import.
-//! - [`root`]: the root chain, capsule-grain contacts, the penetrometer rod.
-//! - [`engine`]: grains, contacts, walls, cell lists, integrator, time step, stability monitor.
-//! - [`analysis`]: re-direction angles, shape parameter, statistics and fits (pure math).
+//! - [`aggregate`]: an ensemble folder's statistics over seeds and fits (`mod`), the records'
+//!   column tables (`tables`), aggregate.h5 (`write`), summary.csv (`summary`), figures
+//!   (`figures`), report.md (`report`), movies and thumbnails (`movie`), XDMF sidecars
+//!   (`xdmf`), the study's files and figure (`study`), paired folder comparison (`compare`).
+//! - [`ensemble`]: job files (`job`), the plan of runs (`plan`), the scheduler (`exec`), its
+//!   observer and cost-weighted progress (`observer`), folder locks (`lock`), run states for
+//!   `status` (`status`), manifests (`manifest`), result-file checks (`verify`), and `runners`
+//!   (the task trait `task`, the run context with checkpoints `context`, the `packing`,
+//!   `penetration` and `growth` runners).
+//! - [`scenes`]: the `Scene` trait and its one driver (`driver`), `deposit`, `penetrate` and
+//!   `grow` (each with its result file, `penetrate::file`, `grow::file`), scene files
+//!   (`scene_file`), LAMMPS-imported soils (`imported`), a packing loaded for a root scene
+//!   (`soil_setup`), grain sizes (`size_distribution`), Φ in a window (`packing_fraction`),
+//!   result attributes (`results`), typed warnings (`warning`), the work-precision study
+//!   (`study`).
+//! - [`storage`]: HDF5 helpers (`h5util`), column tables (`table`), soil state and file header
+//!   (`soil_file`), packing files (`packing_file`), root-chain state (`root_file`), the one
+//!   crash-safe writer (`atomic`), checksums (`checksum`), output paths (`outputs`), LAMMPS
+//!   import (`lammps`).
+//! - [`root`]: the root chain (`chain`), its parameters (`params`), capsule-grain contacts
+//!   (`capsule_contacts`), the penetrometer rod (`rod`).
+//! - [`engine`]: grains (`grains`), material (`material`), the contact law (`contact_law`),
+//!   walls (`walls`), periodic sides (`periodic`), cell grid (`cells`), neighbour list
+//!   (`neighbors`), integration phases (`world`), time step and `Stepping` (`timestep`),
+//!   stability monitor (`monitor`).
+//! - [`analysis`]: re-direction angles and shape parameter (`shape`), θ windows (`windows`),
+//!   statistics (`stats`), fits (`fit`); pure math.
 //! - [`error`]: the error type; user-input errors map to exit code 2.
 
 pub mod aggregate;

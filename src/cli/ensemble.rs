@@ -2,6 +2,7 @@
 
 use super::progress::Progress;
 use crate::ensemble::exec::{self, EXIT_INTERRUPTED, RunOptions};
+use crate::ensemble::observer::human_duration;
 use crate::ensemble::plan::{Plan, Shard};
 use crate::ensemble::{RunStatus, Runners};
 use crate::error::{Error, Result};
@@ -27,9 +28,9 @@ fn core_hours(particle_steps: f64) -> f64 {
 pub struct RunArgs {
     /// Job file (TOML); without it, the built-in demo job.
     pub job: Option<PathBuf>,
-    /// Output folder.
-    #[arg(long, default_value = "out/demo")]
-    pub out: PathBuf,
+    /// Output folder [default: out/NAME for a job file NAME.toml, out/demo for the demo].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Worker threads (default: the job's run.threads, else all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -60,6 +61,9 @@ pub struct StatusArgs {
     /// their presence, size and recorded checksum).
     #[arg(long)]
     pub verify: bool,
+    /// Print the status as JSON (the runs, the counts and the cost left) instead of a table.
+    #[arg(long, conflicts_with = "pending_shards")]
+    pub json: bool,
 }
 
 pub fn check(job: &Path) -> Result<()> {
@@ -92,9 +96,16 @@ pub fn check(job: &Path) -> Result<()> {
         .map(|n| n.get())
         .unwrap_or(1);
     let hours = core_hours(total);
+    let core_s = total / ASSUMED_RATE;
     println!(
-        "estimated cost: {total:.2e} particle-steps = {hours:.3} core-hours at {ASSUMED_RATE:.1e} particle-steps/s per core, ~{:.3} h on {threads} cores{}",
-        hours / threads as f64,
+        "estimated cost: {total:.2e} particle-steps = {}{} of core time at {ASSUMED_RATE:.1e} particle-steps/s per core, about {} on {threads} cores{}",
+        human_duration(core_s),
+        if hours >= 0.1 {
+            format!(" ({hours:.1} core-hours)")
+        } else {
+            String::new()
+        },
+        human_duration(core_s / threads as f64),
         if hours > COST_GUARD_CORE_HOURS {
             format!(
                 "; above the {COST_GUARD_CORE_HOURS} core-hour guard: `rootdem run` needs --allow-cost"
@@ -135,15 +146,28 @@ fn guard_cost(job: &crate::ensemble::Job, out: &Path, shard: Option<Shard>) -> R
     ))
 }
 
+/// `out/NAME` for a job file `NAME.toml`, `out/demo` for the demo.
+fn default_out(job: Option<&Path>) -> PathBuf {
+    let name = job
+        .and_then(|p| p.file_stem())
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "demo".into());
+    Path::new("out").join(name)
+}
+
 /// Runs the job; returns the exit code (0, or `EXIT_INTERRUPTED` after a signal).
 pub fn run(a: RunArgs) -> Result<i32> {
-    crate::storage::outputs::check_output_folder("--out", &a.out, a.job.as_deref())?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(a.job.as_deref()));
+    crate::storage::outputs::check_output_folder("--out", &out, a.job.as_deref())?;
     let (job, text) = load_job(a.job.as_deref())?;
     if !a.allow_cost {
-        guard_cost(&job, &a.out, a.shard)?;
+        guard_cost(&job, &out, a.shard)?;
     }
     let opts = RunOptions {
-        out: a.out.clone(),
+        out: out.clone(),
         threads: a.threads,
         shard: a.shard,
         retry: a.retry,
@@ -167,14 +191,14 @@ pub fn run(a: RunArgs) -> Result<i32> {
             "{} runs failed and {} are blocked by them; see `rootdem status {}`, retry with --retry ID",
             runs.failed,
             runs.blocked,
-            a.out.display()
+            out.display()
         )));
     }
     println!(
         "rootdem run: {} runs done now, {} were already done, in {}",
         runs.done,
         runs.skipped,
-        a.out.display()
+        out.display()
     );
     Ok(0)
 }
@@ -208,23 +232,53 @@ pub fn status(a: StatusArgs) -> Result<()> {
         );
         return Ok(());
     }
+    let counts: Vec<(RunStatus, usize)> = RunStatus::ALL
+        .iter()
+        .map(|&st| (st, rows.iter().filter(|r| r.status == st).count()))
+        .collect();
+    let left: f64 = rows.iter().map(|r| r.remaining_cost).sum();
+    if a.json {
+        let json = serde_json::json!({
+            "dir": a.dir.display().to_string(),
+            "runs": rows,
+            "counts": counts.iter().map(|(st, n)| (st.name(), n)).collect::<std::collections::BTreeMap<_, _>>(),
+            "remaining_particle_steps": left,
+            "remaining_core_s": left / ASSUMED_RATE,
+            "assumed_particle_steps_per_core_s": ASSUMED_RATE,
+        });
+        println!("{json:#}");
+        return Ok(());
+    }
+    print_status_table(&rows);
+    let counts: Vec<String> = counts.iter().map(|(st, n)| format!("{n} {st}")).collect();
+    println!("{} runs: {}", rows.len(), counts.join(", "));
+    println!(
+        "left to do: {left:.2e} particle-steps, about {} of core time at {ASSUMED_RATE:.1e} particle-steps/s per core (failed and blocked runs not counted)",
+        human_duration(left / ASSUMED_RATE)
+    );
+    Ok(())
+}
+
+/// One line per run: kind, status, progress, cost left, wall time, attempts, reason.
+fn print_status_table(rows: &[crate::ensemble::status::StatusRow]) {
     let w = rows.iter().map(|r| r.id.len()).max().unwrap_or(2).max(2);
     println!(
-        "{:w$}  {:11}  {:11}  {:>10}  {:>8}  reason",
-        "id", "kind", "status", "wall (s)", "attempts"
+        "{:w$}  {:11}  {:11}  {:>6}  {:>9}  {:>10}  {:>8}  reason",
+        "id", "kind", "status", "done", "left", "wall (s)", "attempts"
     );
-    for r in &rows {
+    for r in rows {
         println!(
-            "{:w$}  {:11}  {:11}  {:>10.1}  {:>8}  {}",
-            r.id, r.kind, r.status, r.wall_s, r.attempts, r.reason
+            "{:w$}  {:11}  {:11}  {:>5.1}%  {:>9.2e}  {:>10.1}  {:>8}  {}",
+            r.id,
+            r.kind,
+            r.status,
+            100.0 * r.progress,
+            r.remaining_cost,
+            r.wall_s,
+            r.attempts,
+            r.reason
         );
     }
-    let counts: Vec<String> = RunStatus::ALL
-        .iter()
-        .map(|&s| format!("{} {s}", rows.iter().filter(|r| r.status == s).count()))
-        .collect();
-    println!("{} runs: {}", rows.len(), counts.join(", "));
-    Ok(())
 }
 
 /// `rootdem aggregate DIR`: summary.csv, aggregate.h5, figures, report.md, XDMF sidecars.
@@ -240,7 +294,7 @@ pub fn compare(a: &Path, b: &Path, csv: Option<&Path>, force: bool) -> Result<()
     let c = crate::aggregate::compare::compare(a, b)?;
     print!("{}", crate::aggregate::compare::table_text(&c));
     if let Some(out) = csv {
-        crate::storage::outputs::check_output_file("--csv", out, &[a, b], force)?;
+        crate::storage::outputs::check_output_file("--out", out, &[a, b], force)?;
         crate::storage::atomic::write_text(out, &crate::aggregate::compare::csv_text(&c)?)?;
         println!("wrote {}", out.display());
     }

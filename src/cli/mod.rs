@@ -18,6 +18,12 @@ use std::path::PathBuf;
     about = "2D DEM of a root growing in a granular soil, with an ensemble runner"
 )]
 pub struct Cli {
+    /// Say nothing on stderr but errors and warnings (no progress, no per-run lines).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Say more: the runs to do with their cost weights, each run's progress more often.
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -31,7 +37,7 @@ pub enum Command {
         /// Scene file (TOML).
         scene: PathBuf,
         /// Output HDF5 file.
-        #[arg(long)]
+        #[arg(long, default_value = "state.h5")]
         out: PathBuf,
         /// Replace an existing output file.
         #[arg(long)]
@@ -41,9 +47,9 @@ pub enum Command {
     ImportLammps {
         /// LAMMPS data file.
         data: PathBuf,
-        /// Output HDF5 file.
+        /// Output HDF5 file [default: NAME.h5 in the current folder for NAME.data].
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Gap d_g between inner radii, m.
         #[arg(long, default_value_t = 0.0006)]
         gap_m: f64,
@@ -85,8 +91,8 @@ pub enum Command {
         a: PathBuf,
         /// Output folder B (the changed setting).
         b: PathBuf,
-        /// Also write the table as CSV here.
-        #[arg(long)]
+        /// Also write the table as CSV here (`--csv` is the old spelling).
+        #[arg(long = "out", alias = "csv")]
         csv: Option<PathBuf>,
         /// Replace an existing CSV.
         #[arg(long)]
@@ -94,10 +100,21 @@ pub enum Command {
     },
 }
 
+/// `NAME.ext` in the current folder for an input `…/NAME.*`.
+fn default_beside_cwd(input: &std::path::Path, ext: &str) -> PathBuf {
+    let stem = input.file_stem().unwrap_or_default();
+    PathBuf::from(stem).with_extension(ext)
+}
+
 /// Entry point used by the binary: parses, runs the command, prints an error; returns the
 /// process exit code (the binary exits with it; no function below exits the process).
 pub fn main() -> i32 {
     let cli = Cli::parse();
+    progress::set_verbosity(match (cli.quiet, cli.verbose) {
+        (true, _) => progress::Verbosity::Quiet,
+        (_, true) => progress::Verbosity::Verbose,
+        _ => progress::Verbosity::Normal,
+    });
     let result = match cli.command {
         Command::Deposit(a) => commands::deposit(a).map(|()| 0),
         Command::Simulate { scene, out, force } => {
@@ -108,7 +125,10 @@ pub fn main() -> i32 {
             out,
             gap_m,
             force,
-        } => commands::import_lammps(&data, &out, gap_m, force).map(|()| 0),
+        } => {
+            let out = out.unwrap_or_else(|| default_beside_cwd(&data, "h5"));
+            commands::import_lammps(&data, &out, gap_m, force).map(|()| 0)
+        }
         Command::Bench(a) => bench::run(a).map(|()| 0),
         Command::Grow(a) => root_cmds::grow(a).map(|()| 0),
         Command::Penetrate(a) => root_cmds::penetrate(a).map(|()| 0),

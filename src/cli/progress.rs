@@ -1,36 +1,74 @@
-//! The one progress display: indicatif bars on a terminal (an overall bar and one per active
-//! run), plain lines otherwise (logs, Slurm). It is the ensemble's [`Observer`]; a single-scene
-//! command is an ensemble of one run ([`Progress::single`]).
+//! The one progress display: indicatif bars on a terminal (an overall bar weighted by the runs'
+//! estimated costs, and one bar per active run), plain lines otherwise (logs, Slurm): one line
+//! per started and finished run, each finished one followed by the overall `[k/N runs, P% of
+//! the estimated cost, …, about T left]`. It is the ensemble's [`Observer`]; a single-scene
+//! command is an ensemble of one run ([`Progress::single`]). `-q` shows nothing, `-v` also
+//! lists the runs with their cost weights and shows each run's progress more often.
 
+use crate::ensemble::observer::{CostProgress, human_duration};
 use crate::ensemble::{Observer, PlannedRun};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::io::IsTerminal;
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
+
+/// How much the commands say on stderr (global `-q` / `-v`; errors are always shown).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Verbosity {
+    Quiet,
+    Normal,
+    Verbose,
+}
+
+static VERBOSITY: OnceLock<Verbosity> = OnceLock::new();
+
+/// Sets the verbosity once, from the command line.
+pub fn set_verbosity(v: Verbosity) {
+    let _ = VERBOSITY.set(v);
+}
+
+/// The verbosity the command line asked for (normal if it said nothing).
+pub fn verbosity() -> Verbosity {
+    VERBOSITY.get().copied().unwrap_or(Verbosity::Normal)
+}
 
 /// Progress of one or more runs.
 pub struct Progress {
+    verbosity: Verbosity,
     multi: Option<MultiProgress>,
     overall: Option<ProgressBar>,
     bars: HashMap<usize, ProgressBar>,
     labels: HashMap<usize, String>,
     last_line: HashMap<usize, Instant>,
+    /// Least time between two plain progress lines of a run.
+    every: Duration,
     /// Indentation of plain progress lines (ensembles indent theirs under the run lines).
     indent: &'static str,
-    finished: u64,
+    cost: CostProgress,
+    began: Instant,
 }
 
 impl Progress {
     /// The display of an ensemble run: bars on a terminal.
     pub fn ensemble() -> Self {
+        let verbosity = verbosity();
+        let shown = verbosity > Verbosity::Quiet;
         Progress {
-            multi: std::io::stderr().is_terminal().then(MultiProgress::new),
+            verbosity,
+            multi: (shown && std::io::stderr().is_terminal()).then(MultiProgress::new),
             overall: None,
             bars: HashMap::new(),
             labels: HashMap::new(),
             last_line: HashMap::new(),
+            every: Duration::from_secs(if verbosity == Verbosity::Verbose {
+                10
+            } else {
+                60
+            }),
             indent: "  ",
-            finished: 0,
+            cost: CostProgress::default(),
+            began: Instant::now(),
         }
     }
 
@@ -38,6 +76,7 @@ impl Progress {
     pub fn single(label: &str) -> Self {
         let mut p = Progress {
             indent: "",
+            every: Duration::from_secs(10),
             ..Progress::ensemble()
         };
         p.started(0, label);
@@ -54,8 +93,13 @@ impl Progress {
     pub fn finish(&mut self, msg: &str) {
         match self.bars.remove(&0) {
             Some(b) => b.finish_with_message(msg.to_string()),
-            None => eprintln!("{}: done {msg}", self.label(0)),
+            None if self.shown() => eprintln!("{}: done {msg}", self.label(0)),
+            None => {}
         }
+    }
+
+    fn shown(&self) -> bool {
+        self.verbosity > Verbosity::Quiet
     }
 
     fn label(&self, index: usize) -> String {
@@ -73,20 +117,45 @@ impl Progress {
             .expect("template")
             .progress_chars("=> ")
     }
+
+    /// The overall bar follows the cost-weighted share and says k/N and the time left.
+    fn update_overall(&self) {
+        if let Some(o) = &self.overall {
+            let (k, n) = self.cost.counts();
+            let left = match self.cost.eta_s(self.began.elapsed().as_secs_f64()) {
+                Some(s) => format!("about {} left", human_duration(s)),
+                None => "time left not known yet".into(),
+            };
+            o.set_position((1000.0 * self.cost.fraction()) as u64);
+            o.set_message(format!("{k}/{n} runs, {left}"));
+        }
+    }
 }
 
 impl Observer for Progress {
     fn begin(&mut self, runs: &[PlannedRun]) {
+        self.cost = CostProgress::new(runs);
+        self.began = Instant::now();
+        if self.verbosity == Verbosity::Verbose {
+            let total: f64 = runs.iter().map(|r| r.cost).sum();
+            for r in runs {
+                self.line(&format!(
+                    "plan {} : {:.2e} particle-steps ({:.1}% of the cost)",
+                    r.id,
+                    r.cost,
+                    100.0 * r.cost / total.max(f64::MIN_POSITIVE)
+                ));
+            }
+        }
         if let Some(m) = &self.multi {
-            let b = m.add(ProgressBar::new(runs.len() as u64));
+            let b = m.add(ProgressBar::new(1000));
             b.set_style(
-                ProgressStyle::with_template(
-                    "runs [{bar:40}] {pos}/{len} ({elapsed} < {eta}) {msg}",
-                )
-                .expect("template")
-                .progress_chars("=> "),
+                ProgressStyle::with_template("runs [{bar:40}] {percent:>3}% of the cost, {msg}")
+                    .expect("template")
+                    .progress_chars("=> "),
             );
             self.overall = Some(b);
+            self.update_overall();
         }
     }
 
@@ -95,7 +164,8 @@ impl Observer for Progress {
             Some(m) => {
                 let _ = m.println(text);
             }
-            None => eprintln!("{text}"),
+            None if self.shown() => eprintln!("{text}"),
+            None => {}
         }
     }
 
@@ -111,31 +181,35 @@ impl Observer for Progress {
 
     fn progress(&mut self, index: usize, id: &str, fraction: f64, msg: &str) {
         let f = fraction.clamp(0.0, 1.0);
+        self.cost.progress(index, f);
         if let Some(b) = self.bars.get(&index) {
             b.set_position((f * 1000.0) as u64);
             b.set_message(msg.to_string());
+            self.update_overall();
             return;
         }
         let due = self
             .last_line
             .get(&index)
-            .is_none_or(|t| t.elapsed() >= Duration::from_secs(10));
-        if due {
+            .is_none_or(|t| t.elapsed() >= self.every);
+        if due && self.shown() {
             eprintln!("{}{id}: {:5.1}% {msg}", self.indent, 100.0 * f);
             self.last_line.insert(index, Instant::now());
         }
     }
 
     fn finished(&mut self, index: usize, _id: &str) {
-        self.finished += 1;
+        self.cost.finished(index);
         if let Some(b) = self.bars.remove(&index) {
             b.finish_and_clear();
             if let Some(m) = &self.multi {
                 m.remove(&b);
             }
         }
-        if let Some(o) = &self.overall {
-            o.set_position(self.finished);
+        if self.overall.is_some() {
+            self.update_overall();
+        } else if self.shown() {
+            eprintln!("{}", self.cost.summary(self.began.elapsed().as_secs_f64()));
         }
     }
 

@@ -19,8 +19,8 @@ use std::time::Instant;
 pub struct GrowArgs {
     /// Packing file.
     pub packing: PathBuf,
-    /// Bending stiffness K_b of the growing joint, N m/rad.
-    #[arg(long)]
+    /// Bending stiffness K_b of the growing joint, N m/rad (`--kb` is the old spelling).
+    #[arg(long = "kb-n-m", alias = "kb")]
     pub kb: Option<f64>,
     /// β = 2 R_r / d_g.
     #[arg(long)]
@@ -29,7 +29,7 @@ pub struct GrowArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output file (growth file).
-    #[arg(long)]
+    #[arg(long, default_value = "growth.h5")]
     pub out: PathBuf,
     /// Replace an existing output file.
     #[arg(long)]
@@ -47,7 +47,7 @@ pub struct PenetrateArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output file (penetration file, with H in its /results).
-    #[arg(long)]
+    #[arg(long, default_value = "penetration.h5")]
     pub out: PathBuf,
     /// Replace an existing output file.
     #[arg(long)]

@@ -330,6 +330,8 @@ struct Scheduler<'p> {
     manifest_path: PathBuf,
     report: RunReport,
     active: usize,
+    /// Latest progress fraction of each active run (recorded when it is interrupted).
+    progress: HashMap<usize, f64>,
     first_error: Option<Error>,
 }
 
@@ -353,6 +355,7 @@ impl<'p> Scheduler<'p> {
             manifest_path,
             report: RunReport::default(),
             active: 0,
+            progress: HashMap::new(),
             first_error: None,
         };
         for (i, t) in plan.tasks.iter().enumerate() {
@@ -434,7 +437,10 @@ impl<'p> Scheduler<'p> {
                     index,
                     fraction,
                     msg,
-                }) => obs.progress(index, &self.plan.tasks[index].id, fraction, &msg),
+                }) => {
+                    self.progress.insert(index, fraction);
+                    obs.progress(index, &self.plan.tasks[index].id, fraction, &msg)
+                }
                 Ok(Event::Finished {
                     index,
                     result,
@@ -571,12 +577,14 @@ impl<'p> Scheduler<'p> {
     ) {
         self.active -= 1;
         let id = self.plan.tasks[index].id.clone();
+        let progress = self.progress.remove(&index);
         let entry = self.manifest.entries.get_mut(&id).expect("entry");
         entry.wall_time_s += wall_s;
         entry.updated_unix_s = now_unix_s();
         let (status, note) = match result {
             Ok(TaskOutcome::Done { outputs, summary }) => {
                 entry.status = Status::Done;
+                entry.progress = 1.0;
                 // A finished run's warnings (e.g. its energy balance) show in `status`.
                 let flagged: Vec<String> =
                     warnings.iter().map(|w| format!("WARNING: {w}")).collect();
@@ -597,6 +605,7 @@ impl<'p> Scheduler<'p> {
             }
             Ok(TaskOutcome::Interrupted) => {
                 entry.status = Status::Interrupted;
+                entry.progress = progress.unwrap_or(entry.progress);
                 entry.reason = "stopped by a signal after a checkpoint".into();
                 self.state[index] = State::Todo;
                 self.report.interrupted = true;
@@ -606,6 +615,7 @@ impl<'p> Scheduler<'p> {
                 // Disk full or permissions: not the run's fault. It stays resumable from its
                 // last good checkpoint; every active run is asked to stop.
                 entry.status = Status::Interrupted;
+                entry.progress = progress.unwrap_or(entry.progress);
                 entry.reason = e.to_string();
                 self.state[index] = State::Todo;
                 self.report.interrupted = true;
@@ -627,8 +637,8 @@ impl<'p> Scheduler<'p> {
             // Disk full or permissions: stop starting runs; checkpoints stay intact.
             self.first_error.get_or_insert(e);
         }
-        obs.finished(index, &id);
         obs.line(&format!("{status} {id} ({wall_s:.1} s): {note}"));
+        obs.finished(index, &id);
         self.report.rows.push(SummaryRow {
             id,
             status,

@@ -60,6 +60,9 @@ pub struct Entry {
     /// Unix time of the last change, s.
     #[serde(default)]
     pub updated_unix_s: f64,
+    /// Fraction of the run done at its last checkpoint, when it was interrupted (1 when done).
+    #[serde(default)]
+    pub progress: f64,
 }
 
 /// A manifest file's content.
@@ -78,6 +81,27 @@ pub fn now_unix_s() -> f64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0)
+}
+
+/// A Unix time as ISO 8601 UTC with milliseconds, `2026-12-14T00:41:05.123Z` (the proleptic
+/// Gregorian calendar; days from the epoch to a civil date after H. Hinnant's algorithm).
+pub fn iso8601_utc(unix_s: f64) -> String {
+    let ms_total = (unix_s * 1e3).round() as i64;
+    let (days, ms) = (
+        ms_total.div_euclid(86_400_000),
+        ms_total.rem_euclid(86_400_000),
+    );
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    let (h, m, sec, milli) = (ms / 3_600_000, ms / 60_000 % 60, ms / 1000 % 60, ms % 1000);
+    format!("{year:04}-{month:02}-{day:02}T{h:02}:{m:02}:{sec:02}.{milli:03}Z")
 }
 
 impl Manifest {
@@ -158,4 +182,26 @@ pub fn merged(dir: &Path) -> Result<BTreeMap<String, Entry>> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::iso8601_utc;
+
+    /// Dates whose Unix times are counted by hand: the epoch, a leap day of a century year
+    /// divisible by 400 and the days around it, and an instant before the epoch.
+    #[test]
+    fn iso8601_of_known_instants() {
+        assert_eq!(iso8601_utc(0.0), "1970-01-01T00:00:00.000Z");
+        // 2000-02-29: 30 years of 365 days + 7 leap days (72, 76, …, 96) + 31 + 28 days.
+        let leap_day = ((30 * 365 + 7 + 31 + 28) * 86_400) as f64;
+        assert_eq!(iso8601_utc(leap_day), "2000-02-29T00:00:00.000Z");
+        assert_eq!(
+            iso8601_utc(leap_day + 86_400.0 - 0.001),
+            "2000-02-29T23:59:59.999Z"
+        );
+        assert_eq!(iso8601_utc(leap_day + 86_400.0), "2000-03-01T00:00:00.000Z");
+        // One second before the epoch.
+        assert_eq!(iso8601_utc(-1.0), "1969-12-31T23:59:59.000Z");
+    }
 }

@@ -101,6 +101,11 @@ pub struct StatusRow {
     pub wall_s: f64,
     pub attempts: u32,
     pub reason: String,
+    /// Fraction done: 1 when done, the last checkpoint's for an interrupted run, else 0.
+    pub progress: f64,
+    /// Estimated cost still to do (the plan's cost model × (1 − progress)), particle-steps;
+    /// 0 for done runs and for failed and blocked ones (they wait for `--retry`).
+    pub remaining_cost: f64,
     /// The run's shard of N (with `--pending-shards N`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shard_of: Option<u32>,
@@ -151,6 +156,16 @@ pub fn folder_status_checked(
             }
             _ => (status, reason),
         };
+        let progress = match status {
+            RunStatus::Done => 1.0,
+            RunStatus::Pending => 0.0,
+            _ => e.map(|e| e.progress.clamp(0.0, 1.0)).unwrap_or(0.0),
+        };
+        let remaining_cost = if status.has_work_left() {
+            t.cost * (1.0 - progress)
+        } else {
+            0.0
+        };
         rows.push(StatusRow {
             id: t.id.clone(),
             kind: t.kind_name().into(),
@@ -158,6 +173,8 @@ pub fn folder_status_checked(
             wall_s: e.map(|e| e.wall_time_s).unwrap_or(0.0),
             attempts: e.map(|e| e.attempts).unwrap_or(0),
             reason,
+            progress,
+            remaining_cost,
             shard_of: shards.map(|n| t.shard(n)),
         });
     }

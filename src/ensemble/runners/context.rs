@@ -15,7 +15,7 @@
 //! `.prev`, and reports in the run's log why one was refused.
 
 use crate::ensemble::job::Job;
-use crate::ensemble::manifest::now_unix_s;
+use crate::ensemble::manifest::{iso8601_utc, now_unix_s};
 use crate::ensemble::plan::TaskKind;
 use crate::error::{Error, Result};
 use crate::scenes::driver::{Control, Scene};
@@ -239,12 +239,12 @@ impl RunContext {
         self.stop.load(Ordering::SeqCst)
     }
 
-    /// Appends a time-stamped line to the run's `log.txt`.
+    /// Appends a line to the run's `log.txt`, stamped with the UTC time (ISO 8601).
     pub fn log(&self, msg: &str) {
         if let Ok(mut g) = self.log.lock()
             && let Some(f) = g.as_mut()
         {
-            let _ = writeln!(f, "[{:.3}] {msg}", now_unix_s());
+            let _ = writeln!(f, "[{}] {msg}", iso8601_utc(now_unix_s()));
         }
     }
 

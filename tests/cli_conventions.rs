@@ -1,0 +1,312 @@
+//! The command line's conventions (issue 13 item 7), checked on the built binary: global
+//! `-q`/`-v`, cost-weighted overall progress in piped logs, ISO-8601 UTC stamps in log.txt,
+//! `status` with progress, cost left and `--json`, human durations in `check`, and one `--out`
+//! spelling with the old flag names kept as aliases.
+
+mod common;
+
+use common::{BIN, tmpdir};
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+/// Two small packings of different seeds (a second or so).
+const TINY: &str = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense']\n[deposit]\ngrains = 40\n";
+
+/// Runs the binary in `cwd`: (exit code, stdout, stderr).
+fn rootdem(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let o = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// The per-run costs `rootdem check` prints (id → particle-steps), the plan's cost model.
+fn check_costs(dir: &Path) -> Vec<(String, f64)> {
+    let (code, out, err) = rootdem(&["check", "job.toml"], dir);
+    assert_eq!(code, 0, "{err}");
+    out.lines()
+        .filter(|l| l.contains("particle-steps") && l.starts_with("  "))
+        .map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            (w[0].to_string(), w[2].parse().unwrap())
+        })
+        .collect()
+}
+
+/// A piped run's log gets, after each finished run, the overall count and the share of the
+/// estimated cost, which grows to 100 %; `-q` says nothing on stderr; `-v` lists the runs with
+/// their cost weights first.
+#[test]
+fn piped_logs_show_cost_weighted_progress_and_q_v_change_what_is_said() {
+    let dir = tmpdir("piped");
+    std::fs::write(dir.join("job.toml"), TINY).unwrap();
+    let (code, _, err) = rootdem(&["run", "job.toml", "--out", "a"], &dir);
+    assert_eq!(code, 0, "{err}");
+    let overall: Vec<&str> = err.lines().filter(|l| l.starts_with('[')).collect();
+    assert_eq!(
+        overall.len(),
+        2,
+        "one overall line per finished run:\n{err}"
+    );
+    assert!(overall[0].starts_with("[1/2 runs, "), "{err}");
+    assert!(
+        overall[1].starts_with("[2/2 runs, 100% of the estimated cost"),
+        "{err}"
+    );
+    assert!(
+        overall
+            .iter()
+            .all(|l| l.contains(" left]") || l.contains("not known yet"))
+    );
+    // Each overall line follows a run's closing line.
+    let lines: Vec<&str> = err.lines().collect();
+    for (k, _) in lines.iter().enumerate().filter(|(_, l)| l.starts_with('[')) {
+        assert!(lines[k - 1].starts_with("done "), "{err}");
+    }
+
+    let (code, out, err) = rootdem(&["-q", "run", "job.toml", "--out", "b"], &dir);
+    assert_eq!(code, 0);
+    assert!(err.is_empty(), "-q printed on stderr: {err}");
+    assert!(out.contains("rootdem run: 2 runs done now"), "{out}");
+
+    let (code, _, err) = rootdem(&["run", "job.toml", "--out", "c", "--verbose"], &dir);
+    assert_eq!(code, 0);
+    let costs = check_costs(&dir);
+    let total: f64 = costs.iter().map(|c| c.1).sum();
+    for (id, cost) in &costs {
+        let line = err
+            .lines()
+            .find(|l| l.starts_with(&format!("plan {id} ")))
+            .unwrap_or_else(|| panic!("-v lists no plan line for {id}:\n{err}"));
+        let share: f64 = line
+            .split('(')
+            .nth(1)
+            .and_then(|s| s.split('%').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((share - 100.0 * cost / total).abs() < 0.1, "{line}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Days since 1970-01-01 of a civil date, counted year by year and month by month (a
+/// different route from the program's closed formula).
+fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    let leap = |y: i64| (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+    let mut days: i64 = (1970..y).map(|y| if leap(y) { 366 } else { 365 }).sum();
+    let month = [31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+    days += (1..m).map(|k| month[k as usize - 1]).sum::<i64>();
+    if m > 2 && leap(y) {
+        days += 1;
+    }
+    days + d - 1
+}
+
+/// Every line of a run's log.txt starts with an ISO-8601 UTC stamp
+/// (`[YYYY-MM-DDTHH:MM:SS.mmmZ]`) within a minute of the clock.
+#[test]
+fn run_logs_are_stamped_in_iso_8601_utc() {
+    let dir = tmpdir("iso");
+    std::fs::write(dir.join("job.toml"), TINY).unwrap();
+    let before = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    let (code, _, err) = rootdem(&["-q", "run", "job.toml", "--out", "o"], &dir);
+    assert_eq!(code, 0, "{err}");
+    let mut lines = 0;
+    for e in std::fs::read_dir(dir.join("o/runs")).unwrap().flatten() {
+        for l in std::fs::read_to_string(e.path().join("log.txt"))
+            .unwrap()
+            .lines()
+        {
+            let b = l.as_bytes();
+            assert!(b.len() > 26 && b[0] == b'[' && &b[24..26] == b"Z]", "{l}");
+            let num = |r: std::ops::Range<usize>| l[r].parse::<i64>().unwrap();
+            assert_eq!(
+                (b[5], b[8], b[11], b[14], b[17], b[20]),
+                (b'-', b'-', b'T', b':', b':', b'.'),
+                "{l}"
+            );
+            let t = days_from_civil(num(1..5), num(6..8), num(9..11)) * 86_400
+                + num(12..14) * 3600
+                + num(15..17) * 60
+                + num(18..20);
+            let t = t as f64 + num(21..24) as f64 / 1e3;
+            assert!(
+                t >= before - 1.0 && t <= before + 60.0,
+                "{l}: {t} vs {before}"
+            );
+            lines += 1;
+        }
+    }
+    assert!(lines >= 4, "{lines} log lines");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A run interrupted by SIGINT after it showed progress: `status` shows its progress (strictly
+/// between 0 and 100 %) and the cost left, (1 − progress) × the plan's cost; `--json` says the
+/// same as data.
+#[test]
+fn status_shows_progress_and_cost_left_of_an_interrupted_run() {
+    let dir = tmpdir("status");
+    // One packing big enough to be interrupted mid-run.
+    let job = "[ensemble]\nseeds = [1]\nprotocols = ['dense']\n[deposit]\ngrains = 600\n";
+    std::fs::write(dir.join("job.toml"), job).unwrap();
+    let mut child = Command::new(BIN)
+        .args([
+            "run",
+            "job.toml",
+            "--out",
+            "o",
+            "--checkpoint-interval-s",
+            "0",
+        ])
+        .current_dir(&dir)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    // The first progress line of the run (after "start ...").
+    while err.read_line(&mut line).unwrap() > 0 && !line.contains("%") {
+        line.clear();
+    }
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let rest: String = err
+        .lines()
+        .map_while(|l| l.ok())
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_eq!(child.wait().unwrap().code(), Some(130), "{rest}");
+
+    let (code, out, e) = rootdem(&["status", "o", "--json"], &dir);
+    assert_eq!(code, 0, "{e}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let run = &v["runs"][0];
+    assert_eq!(run["status"], "interrupted", "{out}");
+    let p = run["progress"].as_f64().unwrap();
+    assert!(p > 0.0 && p < 1.0, "progress {p}");
+    let cost = check_costs(&dir)[0].1;
+    let left = run["remaining_cost"].as_f64().unwrap();
+    // check prints the cost to 3 digits.
+    assert!(
+        (left - (1.0 - p) * cost).abs() <= 0.01 * cost,
+        "{left} vs {}",
+        (1.0 - p) * cost
+    );
+    assert_eq!(v["remaining_particle_steps"].as_f64().unwrap(), left);
+    assert_eq!(v["counts"]["interrupted"], 1);
+
+    let (code, table, _) = rootdem(&["status", "o"], &dir);
+    assert_eq!(code, 0);
+    assert!(table.contains(&format!("{:.1}%", 100.0 * p)), "{table}");
+    assert!(table.contains("left to do: "), "{table}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `check` states durations as a person would ("0.8 s", "3 min 20 s", "27 h"), never
+/// "0.00 h"; the paper's job is about 54 h of core time.
+#[test]
+fn check_prints_human_durations() {
+    let dir = tmpdir("check");
+    std::fs::write(dir.join("job.toml"), TINY).unwrap();
+    let (code, out, err) = rootdem(&["check", "job.toml"], &dir);
+    assert_eq!(code, 0, "{err}");
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("estimated cost"))
+        .unwrap();
+    assert!(
+        !line.contains("0.00 h") && !line.contains("0.0 core-hours"),
+        "{line}"
+    );
+    // The cost over the assumed rate, as seconds with one decimal.
+    let total: f64 = check_costs(&dir).iter().map(|c| c.1).sum();
+    let rate: f64 = line
+        .split(" of core time at ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        line.contains(&format!("= {:.1} s of core time", total / rate)),
+        "{line}"
+    );
+    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("jobs/paper.toml");
+    let (code, out, _) = rootdem(&["check", paper.to_str().unwrap()], &dir);
+    assert_eq!(code, 0);
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("estimated cost"))
+        .unwrap();
+    assert!(
+        line.contains(" h (") && line.contains("core-hours)"),
+        "{line}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every command that writes a file takes `--out` with a default; renamed flags keep their
+/// old spelling (`grow --kb`, `compare --csv`) as hidden aliases; `-q`/`-v` are global.
+#[test]
+fn out_is_optional_everywhere_and_old_spellings_still_parse() {
+    let dir = tmpdir("flags");
+    for cmd in [
+        "deposit",
+        "simulate",
+        "import-lammps",
+        "grow",
+        "penetrate",
+        "movie",
+        "run",
+        "study",
+        "compare",
+    ] {
+        let (code, help, _) = rootdem(&[cmd, "--help"], &dir);
+        assert_eq!(code, 0);
+        assert!(
+            help.lines().any(|l| l.trim_start().starts_with("--out")),
+            "{cmd} has no --out:\n{help}"
+        );
+        let usage = help.lines().find(|l| l.starts_with("Usage:")).unwrap();
+        assert!(
+            !usage.contains("--out"),
+            "{cmd}: --out is required: {usage}"
+        );
+        assert!(help.contains("-q, --quiet") && help.contains("-v, --verbose"));
+    }
+    // The long forms with units; the old spellings parse (and fail only on the missing file).
+    let (_, help, _) = rootdem(&["grow", "--help"], &dir);
+    assert!(
+        help.contains("--kb-n-m") && !help.contains("--kb <"),
+        "{help}"
+    );
+    let (code, _, err) = rootdem(&["grow", "missing.h5", "--kb", "1e-5"], &dir);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("missing.h5"), "{err}");
+    let (code, _, err) = rootdem(&["compare", "x", "y", "--csv", "t.csv"], &dir);
+    assert_ne!(code, 0);
+    assert!(!err.contains("unexpected argument"), "{err}");
+    // A deposit without --out writes packing.h5 in the current folder.
+    let (code, _, err) = rootdem(&["-q", "deposit", "--grains", "100"], &dir);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "{err}");
+    assert!(dir.join("packing.h5").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
