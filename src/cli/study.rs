@@ -96,21 +96,24 @@ pub fn run(a: StudyArgs) -> Result<()> {
 pub fn seeds_table(s: &SeedStudy) -> String {
     let mut t = format!(
         "# seeds {:?}; statistical error of a {CELL_SEEDS}-seed cell (sd over seeds of the reference / sqrt({CELL_SEEDS})): S {:.4e} rad, H {:.4e} N\n\
-         setting,value,seeds,abs_delta_s_mean_rad,abs_delta_s_stderr_rad,abs_delta_h_mean_n,wall_time_mean_s,passes_half_cell_stderr\n",
+         setting,value,seeds,abs_delta_s_mean_rad,abs_delta_s_stderr_rad,delta_s_mean_rad,delta_s_stderr_rad,abs_delta_h_mean_n,wall_time_mean_s,passes_half_cell_stderr,resolved_half_cell_stderr\n",
         s.seeds, s.s_cell_stderr_rad, s.h_cell_stderr_n
     );
     for r in &s.settings {
         let _ = writeln!(
             t,
-            "{},{},{},{:.6e},{:.6e},{:.6e},{:.3},{}",
+            "{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.3},{},{}",
             r.setting,
             r.value,
             r.seeds,
             r.abs_delta_s_mean_rad,
             r.abs_delta_s_stderr_rad,
+            r.delta_s_mean_rad,
+            r.delta_s_stderr_rad,
             r.abs_delta_h_mean_n,
             r.wall_time_mean_s,
-            r.acceptable(s.s_cell_stderr_rad)
+            r.acceptable(s.s_cell_stderr_rad),
+            r.resolved(s.s_cell_stderr_rad)
         );
     }
     t

@@ -489,8 +489,14 @@ pub struct SettingOverSeeds {
     /// Seeds where this setting ran (and stayed stable).
     pub seeds: usize,
     /// Mean over seeds of |ΔS| against the same seed's reference, and its standard error, rad.
+    /// Paths branch after a few ⟨d⟩, so this measures path sensitivity (it stays near the seed
+    /// spread of S however fine the setting), not a bias: reported, not used to judge.
     pub abs_delta_s_mean_rad: f64,
     pub abs_delta_s_stderr_rad: f64,
+    /// Mean over seeds of the signed ΔS = S − S_ref (same packing), and its standard error, rad:
+    /// the estimate of the setting's bias (its discretisation error) and how well it is known.
+    pub delta_s_mean_rad: f64,
+    pub delta_s_stderr_rad: f64,
     /// Mean over seeds of |ΔH|, N (NaN where no penetration test applies).
     pub abs_delta_h_mean_n: f64,
     /// Mean wall time of the growth run, s.
@@ -511,10 +517,18 @@ pub struct SeedStudy {
 }
 
 impl SettingOverSeeds {
-    /// The acceptance rule: discretisation error ≤ half the statistical error of a
-    /// 10-seed cell.
+    /// The acceptance rule: the estimated discretisation error (the mean signed ΔS over the
+    /// seeds, a bias) is at most half the statistical error of a 10-seed cell.
     pub fn acceptable(&self, s_cell_stderr_rad: f64) -> bool {
-        self.abs_delta_s_mean_rad <= 0.5 * s_cell_stderr_rad
+        self.delta_s_mean_rad.abs() <= 0.5 * s_cell_stderr_rad
+    }
+
+    /// Stricter: the whole 95 % interval of the bias lies within ± half the 10-seed cell's
+    /// statistical error (needs many seeds: the interval shrinks as 1/√seeds).
+    pub fn resolved(&self, s_cell_stderr_rad: f64) -> bool {
+        let hw = crate::analysis::fit::student_t_quantile(0.975, (self.seeds.max(2) - 1) as f64)
+            * self.delta_s_stderr_rad;
+        self.seeds >= 2 && self.delta_s_mean_rad.abs() + hw <= 0.5 * s_cell_stderr_rad
     }
 }
 
@@ -552,13 +566,22 @@ pub fn summarize_over_seeds(seeds: Vec<u64>, studies: Vec<Study>) -> SeedStudy {
     let settings = keys
         .into_iter()
         .map(|(setting, value)| {
-            let runs: Vec<&StudyRun> = studies
+            let with_ref: Vec<(&StudyRun, f64)> = studies
                 .iter()
-                .flat_map(|st| st.runs.iter())
-                .filter(|r| r.setting == setting && r.value == value)
+                .flat_map(|st| {
+                    let s_ref = st.reference().shape_parameter_rad;
+                    st.runs.iter().map(move |r| (r, s_ref))
+                })
+                .filter(|(r, _)| r.setting == setting && r.value == value)
                 .collect();
+            let runs: Vec<&StudyRun> = with_ref.iter().map(|(r, _)| *r).collect();
             let ds: Vec<f64> = runs.iter().map(|r| r.abs_delta_s_rad).collect();
             let (m, se) = mean_std_err(&ds);
+            let signed: Vec<f64> = with_ref
+                .iter()
+                .map(|(r, s_ref)| r.shape_parameter_rad - s_ref)
+                .collect();
+            let (bias, bias_se) = mean_std_err(&signed);
             let dh: Vec<f64> = runs
                 .iter()
                 .filter_map(|r| r.h)
@@ -571,6 +594,8 @@ pub fn summarize_over_seeds(seeds: Vec<u64>, studies: Vec<Study>) -> SeedStudy {
                 seeds: runs.len(),
                 abs_delta_s_mean_rad: m,
                 abs_delta_s_stderr_rad: se,
+                delta_s_mean_rad: bias,
+                delta_s_stderr_rad: bias_se,
                 abs_delta_h_mean_n: mean_std_err(&dh).0,
                 wall_time_mean_s: mean_std_err(&wall).0,
             }
@@ -612,7 +637,8 @@ mod tests {
         runs.extend(deltas.iter().map(|&(k, v, d)| StudyRun {
             setting: k.into(),
             value: v,
-            abs_delta_s_rad: d,
+            shape_parameter_rad: s_ref + d,
+            abs_delta_s_rad: d.abs(),
             wall_time_s: 1.0,
             ..Default::default()
         }));
@@ -624,6 +650,33 @@ mod tests {
             runs,
             unstable: Vec::new(),
         }
+    }
+
+    #[test]
+    fn a_setting_that_only_reshuffles_paths_has_no_bias() {
+        // Paths branch: ΔS of ±0.3 rad on each seed, but they cancel over the seeds. The mean
+        // |ΔS| (0.3) is far above half the cell's statistical error; the bias (0) is not.
+        let st = vec![
+            study(0.2, &[("growth_rate_m_s", 0.04, 0.3)]),
+            study(0.9, &[("growth_rate_m_s", 0.04, -0.3)]),
+            study(0.5, &[("growth_rate_m_s", 0.04, 0.3)]),
+            study(0.6, &[("growth_rate_m_s", 0.04, -0.3)]),
+        ];
+        let s = summarize_over_seeds(vec![1, 2, 3, 4], st);
+        let r = &s
+            .settings
+            .iter()
+            .find(|r| r.setting == "growth_rate_m_s")
+            .unwrap();
+        assert!((r.abs_delta_s_mean_rad - 0.3).abs() < 1e-12);
+        assert!(r.delta_s_mean_rad.abs() < 1e-12);
+        // sd of ±0.3 (n − 1 = 3): 0.3·√(4/3); its standard error over 4 seeds: 0.3/√3.
+        assert!((r.delta_s_stderr_rad - 0.3 / 3f64.sqrt()).abs() < 1e-12);
+        assert!(r.acceptable(s.s_cell_stderr_rad));
+        assert!(
+            !r.resolved(s.s_cell_stderr_rad),
+            "4 seeds cannot resolve it"
+        );
     }
 
     #[test]
@@ -648,7 +701,11 @@ mod tests {
         assert!((a.abs_delta_s_mean_rad - 0.02).abs() < 1e-12);
         assert!((a.abs_delta_s_stderr_rad - 0.01 / 3f64.sqrt()).abs() < 1e-12);
         assert!((b.abs_delta_s_mean_rad - 0.06).abs() < 1e-12);
+        // All ΔS are positive here, so the bias equals the mean |ΔS|.
+        assert!((a.delta_s_mean_rad - 0.02).abs() < 1e-12);
         assert!(a.acceptable(s.s_cell_stderr_rad) && !b.acceptable(s.s_cell_stderr_rad));
+        // 0.02 ± t(0.975, 2)·0.00577 = 0.02 ± 0.0248 reaches past 0.0316: not resolved.
+        assert!(!a.resolved(s.s_cell_stderr_rad));
         assert!((a.wall_time_mean_s - 1.0).abs() < 1e-12);
     }
 }
