@@ -283,9 +283,69 @@ pub fn tortuosity(line: &[[f64; 2]]) -> f64 {
     }
 }
 
+/// Number of places where a centre line crosses itself: pairs of non-adjacent segments that
+/// properly intersect (touching end points do not count). The model has no root-root contact,
+/// so a soft root that curls round can pass through its own older part, which a real root
+/// cannot; the aggregate reports this per run so the affected runs can be seen. O(n²) in the
+/// segments, fine for the ≤ a few hundred elements of a root.
+pub fn self_crossings(line: &[[f64; 2]]) -> usize {
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let proper = |p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]| {
+        let (d1, d2) = (cross(r, s, p), cross(r, s, q));
+        let (d3, d4) = (cross(p, q, r), cross(p, q, s));
+        d1 * d2 < 0.0 && d3 * d4 < 0.0
+    };
+    let n = line.len().saturating_sub(1);
+    let mut count = 0;
+    for i in 0..n {
+        for j in i + 2..n {
+            if proper(line[i], line[i + 1], line[j], line[j + 1]) {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn self_crossings_count_proper_intersections_of_non_adjacent_segments() {
+        // A straight line and an L never cross themselves.
+        assert_eq!(self_crossings(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), 0);
+        assert_eq!(self_crossings(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), 0);
+        // A loop: (0,0)→(2,0)→(2,1)→(1,1)→(1,−1) crosses the first segment at (1,0) once.
+        let loop1 = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, -1.0]];
+        assert_eq!(self_crossings(&loop1), 1);
+        // The same loop mirrored, shifted and traversed backwards: still one crossing.
+        let moved: Vec<[f64; 2]> = loop1
+            .iter()
+            .rev()
+            .map(|p| [5.0 - p[0], p[1] + 3.0])
+            .collect();
+        assert_eq!(self_crossings(&moved), 1);
+        // A figure of a square spiral going round twice crosses itself more than once.
+        let zigzag = [
+            [0.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 3.0],
+            [1.0, 3.0],
+            [1.0, -1.0],
+            [2.0, -1.0],
+            [2.0, 4.0],
+        ];
+        assert_eq!(self_crossings(&zigzag), 3);
+        // Touching at an end point is not a crossing.
+        assert_eq!(
+            self_crossings(&[[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 0.0]]),
+            0
+        );
+        assert_eq!(self_crossings(&[]), 0);
+    }
     use std::f64::consts::{FRAC_PI_2, PI, SQRT_2, TAU};
 
     fn arc(r: f64, angle: f64, n: usize) -> Vec<[f64; 2]> {
