@@ -133,6 +133,7 @@ pub fn run_observed(
     obs: &mut dyn Observer,
 ) -> Result<RunReport> {
     let out = &opts.out;
+    let (threads, interval) = run_settings(job, opts)?;
     let _lock = prepare_folder(out, opts.shard, job, job_text)?;
     let plan = Plan::new(job)?;
     let selected = plan.select(opts.shard);
@@ -145,20 +146,18 @@ pub fn run_observed(
     };
     manifest.physics_hash = job.physics().hash();
     manifest.write(&manifest_path)?;
-    let threads = thread_count(opts.threads, job.run.threads);
-    let interval = opts
-        .checkpoint_interval_s
-        .unwrap_or(job.run.checkpoint_interval_s);
     let mut s = Scheduler::new(&plan, &selected, manifest, manifest_path, opts)?;
     let stop = Arc::new(AtomicBool::new(false));
     let signals = Signals::register(&stop)?;
     let (io, io_thread) = Io::start();
+    let todo: Vec<PlannedRun> = s.todo(&selected);
+    // No idle workers: at most one per run to do.
+    let threads = threads.min(todo.len().max(1));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|k| format!("rootdem-run-{k}"))
         .build()
         .map_err(|e| Error::Other(format!("thread pool: {e}")))?;
-    let todo: Vec<PlannedRun> = s.todo(&selected);
     obs.begin(&todo);
     obs.line(&format!(
         "rootdem run: {} runs in {}{}, {} already done, {} to do, {threads} threads, checkpoint every {interval} s",
@@ -244,15 +243,27 @@ fn check_retry(plan: &Plan, selected: &[usize], retry: &[String]) -> Result<()> 
     Ok(())
 }
 
-/// Worker threads: the option, else the job's `run.threads`, else all cores.
-fn thread_count(option: usize, job: usize) -> usize {
-    match (option, job) {
-        (0, 0) => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-        (0, t) => t,
-        (t, _) => t,
-    }
+/// The worker count (the option, else the job's `run.threads`, else all cores) and checkpoint
+/// interval (the option, else the job's) of a run, checked against their limits: workers at
+/// most [`super::job::THREADS_PER_CORE`] per available core.
+fn run_settings(job: &Job, opts: &RunOptions) -> Result<(usize, f64)> {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let (field, threads) = match (opts.threads, job.run.threads) {
+        (0, 0) => ("--threads", cores),
+        (0, t) => ("run.threads", t),
+        (t, _) => ("--threads", t),
+    };
+    super::job::check_threads(field, threads, Some(cores))?;
+    let interval = match opts.checkpoint_interval_s {
+        Some(s) => {
+            super::job::check_checkpoint_interval("--checkpoint-interval-s", s)?;
+            s
+        }
+        None => job.run.checkpoint_interval_s,
+    };
+    Ok((threads, interval))
 }
 
 /// SIGINT, SIGTERM and SIGUSR1 set the stop flag; a second SIGINT/SIGTERM while stopping exits
