@@ -721,3 +721,59 @@ fn deposit_inputs_are_refused_with_the_field_and_its_range() {
     assert!(e.to_string().contains("deposit.grains"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Case 7: concurrent shard runners with different N on one folder ran the same runs and
+/// collided on checkpoint renames. Each run is locked by the runner running it: a runner of
+/// another shard count waits for it (or finds it done) instead, so every run runs once.
+#[test]
+fn runners_of_different_shard_counts_never_run_one_run_twice() {
+    let text = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
+    let job = Job::parse(text).unwrap();
+    let plan = Plan::new(&job).unwrap();
+    // The shard of 2 holding the first packing, which the unsplit runner starts with too.
+    let shard = plan.tasks[0].shard(2);
+    let dir = tmpdir("shards");
+    std::fs::write(dir.join("job.toml"), text).unwrap();
+    let spawn = |s: &str| {
+        std::process::Command::new(common::BIN)
+            .args([
+                "run",
+                "job.toml",
+                "--out",
+                "o",
+                "--threads",
+                "1",
+                "--shard",
+                s,
+            ])
+            .current_dir(&dir)
+            .stderr(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    // The folder exists first, so neither runner is refused for creating it.
+    std::fs::create_dir_all(dir.join("o")).unwrap();
+    let a = spawn("0/1");
+    let b = spawn(&format!("{shard}/2"));
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let said = |o: &std::process::Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(a.status.code(), Some(0), "{}", said(&a));
+    assert_eq!(b.status.code(), Some(0), "{}", said(&b));
+    for t in &plan.tasks {
+        let log = std::fs::read_to_string(dir.join("o/runs").join(&t.id).join("log.txt")).unwrap();
+        assert_eq!(log.matches("(attempt").count(), 1, "{}: {log}", t.id);
+    }
+    let both = said(&a) + &said(&b);
+    assert!(
+        both.contains("another runner is running it") || both.contains("done by another runner"),
+        "the runners did not meet: {both}"
+    );
+    let m = rootdem::ensemble::manifest::merged(&dir.join("o")).unwrap();
+    assert!(
+        plan.tasks
+            .iter()
+            .all(|t| m[&t.id].status == rootdem::ensemble::manifest::Status::Done)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

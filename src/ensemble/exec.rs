@@ -331,6 +331,10 @@ struct Scheduler<'p> {
     report: RunReport,
     active: usize,
     first_error: Option<Error>,
+    /// Run locks held for the active runs (released once the manifest records the outcome).
+    run_locks: HashMap<usize, std::fs::File>,
+    /// Runs to do that another runner holds: started here if it lets go of them undone.
+    elsewhere: std::collections::BTreeSet<usize>,
 }
 
 impl<'p> Scheduler<'p> {
@@ -354,6 +358,8 @@ impl<'p> Scheduler<'p> {
             report: RunReport::default(),
             active: 0,
             first_error: None,
+            run_locks: HashMap::new(),
+            elsewhere: Default::default(),
         };
         for (i, t) in plan.tasks.iter().enumerate() {
             let entry = s.manifest.entries.get(&t.id).or_else(|| known.get(&t.id));
@@ -426,7 +432,8 @@ impl<'p> Scheduler<'p> {
             if !stopping {
                 self.start_ready(pool, shared, threads, &tx, obs);
             }
-            if self.active == 0 {
+            // Runs another runner holds are waited for (polled every 200 ms below).
+            if self.active == 0 && (stopping || self.elsewhere.is_empty()) {
                 break;
             }
             match rx.recv_timeout(Duration::from_millis(200)) {
@@ -489,6 +496,15 @@ impl<'p> Scheduler<'p> {
             {
                 continue;
             }
+            match self.claim(i, obs) {
+                Ok(true) => {}
+                Ok(false) => continue,
+                Err(e) => {
+                    self.first_error = Some(e);
+                    break;
+                }
+            }
+            let t = &self.plan.tasks[i];
             let earlier = self.mark_running(t);
             if let Err(e) = self.manifest.write(&self.manifest_path) {
                 self.first_error = Some(e);
@@ -526,6 +542,38 @@ impl<'p> Scheduler<'p> {
                 });
             });
         }
+    }
+
+    /// Takes run `i`'s lock so that no other runner on the folder (another shard count) runs it
+    /// at once. True: this runner runs it. False: another runner holds it (waited for), or has
+    /// finished it meanwhile (then it is done here too, with its verified files).
+    fn claim(&mut self, i: usize, obs: &mut dyn Observer) -> Result<bool> {
+        use super::lock::{RunClaim, claim_run};
+        let id = &self.plan.tasks[i].id;
+        let lock = match claim_run(&self.out.join("runs").join(id))? {
+            RunClaim::Mine(f) => f,
+            RunClaim::Elsewhere => {
+                if self.elsewhere.insert(i) {
+                    obs.line(&format!("wait {id}: another runner is running it"));
+                }
+                return Ok(false);
+            }
+        };
+        self.elsewhere.remove(&i);
+        // Held now: did another runner finish it since this session read the manifests?
+        let theirs = merged(&self.out)?.remove(id);
+        if let Some(e) = theirs.filter(|e| e.status == Status::Done)
+            && verify::problem(&self.out, &e, Check::Full).is_none()
+        {
+            obs.line(&format!("skip {id}: done by another runner"));
+            let files = e.outputs.iter().map(|p| self.out.join(p)).collect();
+            self.outputs.insert(i, files);
+            self.state[i] = State::Done;
+            self.report.skipped += 1;
+            return Ok(false);
+        }
+        self.run_locks.insert(i, lock);
+        Ok(true)
     }
 
     /// The manifest entry of a run that starts: running, one more attempt. Returns the wall
@@ -627,6 +675,8 @@ impl<'p> Scheduler<'p> {
             // Disk full or permissions: stop starting runs; checkpoints stay intact.
             self.first_error.get_or_insert(e);
         }
+        // Only now may another runner take the run: it finds the outcome in the manifest.
+        self.run_locks.remove(&index);
         obs.finished(index, &id);
         obs.line(&format!("{status} {id} ({wall_s:.1} s): {note}"));
         self.report.rows.push(SummaryRow {

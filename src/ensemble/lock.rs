@@ -87,3 +87,41 @@ pub fn shard_lock_busy(dir: &Path) -> bool {
             Err(_) => false,
         })
 }
+
+/// A run's lock file in its folder `runs/<id>/`: held (flock, exclusive) by the runner running
+/// that run, so runners of different shard counts (or shards beside `--retry`) on one folder
+/// never run one run at once. The kernel drops it when its holder dies, so it is never stale.
+pub const RUN_LOCK: &str = ".run.lock";
+
+/// How a try to take a run's lock went.
+pub enum RunClaim {
+    /// This runner holds the run until the file is dropped.
+    Mine(File),
+    /// Another runner (process) holds it.
+    Elsewhere,
+}
+
+/// Tries to take the lock of the run folder `run_dir` (creating the folder and the file).
+pub fn claim_run(run_dir: &Path) -> Result<RunClaim> {
+    std::fs::create_dir_all(run_dir)
+        .map_err(|e| Error::Other(format!("creating {}: {e}", run_dir.display())))?;
+    let path = run_dir.join(RUN_LOCK);
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| {
+            Error::Other(format!(
+                "cannot create the lock file {}: {e}",
+                path.display()
+            ))
+        })?;
+    match f.try_lock() {
+        Ok(()) => Ok(RunClaim::Mine(f)),
+        Err(std::fs::TryLockError::WouldBlock) => Ok(RunClaim::Elsewhere),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(Error::Other(format!("cannot lock {}: {e}", path.display())))
+        }
+    }
+}
