@@ -777,3 +777,117 @@ fn runners_of_different_shard_counts_never_run_one_run_twice() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Sets `/results@surface_y_m` (or the first value of a float dataset) of a packing to NaN, as
+/// a hand edit would, and drops the checksum (a hand-made file carries none).
+fn poison(path: &Path, what: &str) {
+    let f = hdf5::File::open_rw(path).unwrap();
+    f.delete_attr(rootdem::storage::checksum::ATTR).unwrap();
+    if what == "surface_y_m" {
+        let r = f.group("results").unwrap();
+        r.attr("surface_y_m")
+            .unwrap()
+            .write_scalar(&f64::NAN)
+            .unwrap();
+    } else {
+        let ds = f.dataset(what).unwrap();
+        let mut v: Vec<f64> = ds.read_raw().unwrap();
+        v[0] = f64::NAN;
+        ds.write_raw(&v).unwrap();
+    }
+}
+
+/// Case 9: a packing with NaN `/results/surface_y_m` made `penetrate` hang ("NaN% depth") and
+/// `grow` write NaN. A non-finite stored number is refused on load, naming where it is.
+#[test]
+fn a_packing_with_a_non_finite_value_is_refused_naming_it() {
+    let dir = tmpdir("nan-packing");
+    let (code, err) = rootdem(&["deposit", "--grains", "100", "--out", "pk.h5"], &dir);
+    assert_eq!(code, 0, "{err}");
+    for (what, named) in [
+        ("surface_y_m", "/results@surface_y_m"),
+        ("grains/velocity", "/grains/velocity[0]"),
+    ] {
+        std::fs::copy(dir.join("pk.h5"), dir.join("bad.h5")).unwrap();
+        poison(&dir.join("bad.h5"), what);
+        for args in [
+            vec!["penetrate", "bad.h5", "--beta", "1.54", "--out", "o.h5"],
+            vec![
+                "grow", "bad.h5", "--kb", "1e-5", "--beta", "1.54", "--out", "o.h5",
+            ],
+        ] {
+            let m = refused_naming(&args, &dir, named);
+            assert!(m.contains("NaN") && m.contains("bad.h5"), "{m}");
+        }
+        assert!(!dir.join("o.h5").exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A LAMMPS data file of atom_style sphere with the given box and Atoms lines.
+fn lammps_file(dir: &Path, x: &str, atoms: &[&str]) -> &'static str {
+    let text = format!(
+        "LAMMPS data file\n\n{} atoms\n1 atom types\n\n{x} xlo xhi\n0 0.05 ylo yhi\n-0.002 0.002 zlo zhi\n\nAtoms # sphere\n\n{}\n",
+        atoms.len(),
+        atoms.join("\n")
+    );
+    std::fs::write(dir.join("a.data"), text).unwrap();
+    "a.data"
+}
+
+/// Case 9: `import-lammps` accepted xlo > xhi, atoms outside the box, duplicate ids and
+/// coincident atoms, which later failed with a time-step message blaming the wrong thing; a
+/// scene file with coincident grains too; `position_m = [x, y, z]` was accepted, z dropped.
+/// Each is refused before any step, naming the atoms (ids) or grains.
+#[test]
+fn imported_and_listed_grains_are_checked_before_any_step() {
+    let dir = tmpdir("bad-grains");
+    let import = |x: &str, atoms: &[&str], named: &str| {
+        let f = lammps_file(&dir, x, atoms);
+        let m = refused_naming(&["import-lammps", f, "--out", "p.h5"], &dir, named);
+        assert!(!dir.join("p.h5").exists(), "{m}");
+        m
+    };
+    let a = "1 1 0.002 2600 0.010 0.010 0";
+    let b = "2 1 0.002 2600 0.020 0.010 0";
+    // A well-formed file imports.
+    let f = lammps_file(&dir, "0 0.05", &[a, b]);
+    let (code, err) = rootdem(&["import-lammps", f, "--out", "ok.h5"], &dir);
+    assert_eq!(code, 0, "{err}");
+    import("0.05 0", &[a, b], "lo must be below hi");
+    import("0 0.05", &[a, "2 1 0.002 2600 0.080 0.010 0"], "atom 2");
+    import(
+        "0 0.05",
+        &[a, "1 1 0.002 2600 0.020 0.010 0"],
+        "atom id 1 appears twice",
+    );
+    let m = import(
+        "0 0.05",
+        &[a, b, "7 1 0.002 2600 0.0101 0.010 0"],
+        "atoms 1 and 7",
+    );
+    assert!(m.contains("overlap") && !m.contains("dt"), "{m}");
+    let m = import("0 0.05", &[a, "2 1 0.004 2600 0.0005 0.010 0"], "atom 2");
+    assert!(m.contains("left wall"), "{m}");
+
+    let scene = |grains: &str| {
+        std::fs::write(
+            dir.join("s.toml"),
+            format!("duration_s = 1e-3\n[walls]\nbottom_y_m = 0.0\n{grains}"),
+        )
+        .unwrap();
+    };
+    let grain = |x: f64| format!("[[grain]]\nposition_m = [{x}, 0.01]\nradius_m = 0.001\n");
+    scene(&[grain(0.01), grain(0.02), grain(0.0100001)].concat());
+    let m = refused_naming(
+        &["simulate", "s.toml", "--out", "s.h5"],
+        &dir,
+        "grain[0] and grain[2]",
+    );
+    assert!(m.contains("coincident") && !m.contains("dt"), "{m}");
+    scene("[[grain]]\nposition_m = [0.01, 0.01, 0.5]\nradius_m = 0.001\n");
+    let m = refused_naming(&["simulate", "s.toml", "--out", "s.h5"], &dir, "2D");
+    assert!(m.contains("line"), "{m}");
+    assert!(!dir.join("s.h5").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

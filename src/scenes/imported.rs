@@ -1,9 +1,39 @@
 //! A soil from a LAMMPS data file, set up like the peer benchmark (../shared/bench/lammps-2d):
 //! walls at x = xlo, x = xhi and y = ylo, gravity −9.81 m/s² along y, the given contact law.
 
+use crate::engine::monitor::Bounds;
 use crate::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use crate::error::{Error, Result};
 use crate::storage::lammps::LammpsData;
+
+/// Refuses atoms that overlap each other or a wall by more than the stability monitor allows
+/// (`max_overlap_fraction` of the smallest radius): coincident or duplicated atoms, named by
+/// their LAMMPS ids, instead of a time-step message at the first check.
+fn check_overlaps(data: &LammpsData, walls: &Walls, bounds: &Bounds) -> Result<()> {
+    use super::overlaps::{outside_walls, worst_overlap};
+    let r_min = data.radius.iter().copied().fold(f64::INFINITY, f64::min);
+    let limit = bounds.max_overlap_fraction * r_min;
+    let id = |k: usize| data.ids.get(k).copied().unwrap_or(k as u64 + 1);
+    let allowed = format!(
+        "the {limit:.3e} m the contact model allows (monitor.max_overlap_fraction = {} of the smallest radius {r_min:.3e} m)",
+        bounds.max_overlap_fraction
+    );
+    if let Some(o) = worst_overlap(&data.pos, &data.radius, limit) {
+        return Err(Error::input(
+            format!("atoms {} and {}", id(o.first), id(o.second)),
+            format!("overlap {:.3e} m", o.overlap_m),
+            format!("more than {allowed}: coincident or duplicated atoms"),
+        ));
+    }
+    if let Some((k, wall)) = outside_walls(&data.pos, &data.radius, walls, limit) {
+        return Err(Error::input(
+            format!("atom {}", id(k)),
+            format!("({:e}, {:e}) m", data.pos[k][0], data.pos[k][1]),
+            format!("overlaps the {wall} wall of the box (xlo, xhi, ylo) by more than {allowed}"),
+        ));
+    }
+    Ok(())
+}
 
 /// Builds the soil; all grains must share one density (it becomes the material density).
 pub fn soil_from_lammps(
@@ -52,6 +82,7 @@ pub fn soil_from_lammps(
         bottom_y_m: Some(data.y_bounds[0]),
         top_y_m: None,
     };
+    check_overlaps(data, &walls, &Bounds::default())?;
     let mut soil = Soil::new(
         grains,
         material,

@@ -6,7 +6,8 @@
 //! - [`deposit`], [`penetrate`], [`grow`]: the three scenes of an ensemble; `penetrate::file` and
 //!   `grow::file` write and read their result files (which double as checkpoints).
 //! - [`scene_file`]: explicit scenes from TOML (`rootdem simulate`); [`imported`]: soils from
-//!   LAMMPS data; [`soil_setup`]: a packing loaded for a root scene.
+//!   LAMMPS data; [`overlaps`]: user-given grains checked before they run; [`soil_setup`]: a
+//!   packing loaded for a root scene.
 //! - [`size_distribution`], [`packing_fraction`]: grain sizes and Φ in a window.
 //! - [`results`]: the `/results` and `/run` attributes of result files.
 //! - [`study`]: the work-precision study.
@@ -16,6 +17,7 @@ pub mod deposit;
 pub mod driver;
 pub mod grow;
 pub mod imported;
+pub mod overlaps;
 pub mod packing_fraction;
 pub mod penetrate;
 pub mod results;

@@ -23,15 +23,32 @@ use crate::storage::soil_file::{open_checked, read_soil, write_header, write_soi
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// `[x, y]` exactly: a third component is refused (the model is 2D), never dropped.
+fn vec2<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Vec2, D::Error> {
+    let v: Vec<f64> = Vec::deserialize(d)?;
+    <[f64; 2]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "expected [x, y], got {} numbers: rootdem is 2D (no z)",
+            v.len()
+        ))
+    })
+}
+
+/// As [`vec2`], for an optional vector.
+fn opt_vec2<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Option<Vec2>, D::Error> {
+    vec2(d).map(Some)
+}
+
 /// One listed grain.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GrainSpec {
+    #[serde(deserialize_with = "vec2")]
     pub position_m: Vec2,
     pub radius_m: f64,
     #[serde(default)]
     pub inner_radius_m: Option<f64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "vec2")]
     pub velocity_m_s: Vec2,
     #[serde(default)]
     pub angular_velocity_rad_s: f64,
@@ -51,7 +68,7 @@ pub struct OutputSpec {
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
     pub duration_s: f64,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "opt_vec2")]
     pub gravity_m_s2: Option<Vec2>,
     #[serde(default)]
     pub gap_m: f64,
@@ -144,6 +161,7 @@ impl SceneFile {
                     require_in(&format!("gravity_m_s2[{k}]"), *c, -1e4, 1e4)?;
                 }
             }
+            self.check_overlaps(&grains)?;
             let skin = self.skin_m.unwrap_or(0.2 * grains.max_radius());
             require_non_negative("skin_m", skin)?;
             let mut soil = Soil::new(
@@ -157,8 +175,49 @@ impl SceneFile {
             soil.prime();
             soil
         };
-        soil.dt = self.stepping.dt(&soil.modes())?;
+        let modes = soil.modes();
+        soil.dt = self.stepping.dt(&modes)?;
+        self.stepping
+            .check_steps(&modes, soil.dt, self.duration_s, "duration_s")?;
         Ok(soil)
+    }
+
+    /// Refuses listed grains that overlap each other or a wall by more than the stability
+    /// monitor allows (coincident or repeated entries), naming them, before any step.
+    fn check_overlaps(&self, g: &Grains) -> Result<()> {
+        use super::overlaps::{outside_walls, worst_overlap};
+        for (i, p) in g.pos.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(Error::input(
+                    format!("grain[{i}].position_m"),
+                    format!("[{}, {}]", p[0], p[1]),
+                    "must be finite",
+                ));
+            }
+        }
+        let bounds = &self.stepping.monitor;
+        let limit = bounds.max_overlap_fraction * g.min_radius();
+        let allowed = format!(
+            "more than the {limit:.3e} m the contact model allows (monitor.max_overlap_fraction = {} of the smallest radius)",
+            bounds.max_overlap_fraction
+        );
+        if let Some(o) = worst_overlap(&g.pos, &g.radius, limit) {
+            return Err(Error::input(
+                format!("grain[{}] and grain[{}]", o.first, o.second),
+                format!("overlap {:.3e} m", o.overlap_m),
+                format!("{allowed}: coincident or repeated grains"),
+            ));
+        }
+        if let Some(w) = &self.walls
+            && let Some((k, wall)) = outside_walls(&g.pos, &g.radius, w, limit)
+        {
+            return Err(Error::input(
+                format!("grain[{k}].position_m"),
+                format!("[{:e}, {:e}]", g.pos[k][0], g.pos[k][1]),
+                format!("overlaps the {wall} wall by {allowed}"),
+            ));
+        }
+        Ok(())
     }
 }
 

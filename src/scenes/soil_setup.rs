@@ -3,7 +3,7 @@
 
 use crate::engine::{Grains, Soil, Vec2};
 use crate::error::{Error, Result};
-use crate::storage::soil_file::{open_checked, read_result_f64, read_soil};
+use crate::storage::soil_file::{open_checked, read_result_finite, read_soil, results_finite};
 use std::path::Path;
 
 /// A packing ready for a root scene.
@@ -23,6 +23,7 @@ pub struct PreparedSoil {
 pub fn load_packing(path: &Path, gap_m: f64) -> Result<PreparedSoil> {
     let file = open_checked(path, &["packing", "state"])?;
     let mut soil = read_soil(&file, path)?;
+    results_finite(&file, path)?;
     if soil.grains.is_empty() {
         return Err(Error::bad_file(path.display(), "the packing has no grains"));
     }
@@ -41,9 +42,9 @@ pub fn load_packing(path: &Path, gap_m: f64) -> Result<PreparedSoil> {
         soil.grains.inner_radius[i] = soil.grains.radius[i] - 0.5 * gap_m;
     }
     let g = &soil.grains;
-    let mean_d = read_result_f64(&file, "mean_diameter_m")
+    let mean_d = read_result_finite(&file, path, "mean_diameter_m")?
         .unwrap_or(2.0 * g.radius.iter().sum::<f64>() / g.len() as f64);
-    let surface = read_result_f64(&file, "surface_y_m").unwrap_or_else(|| {
+    let surface = read_result_finite(&file, path, "surface_y_m")?.unwrap_or_else(|| {
         let mut tops: Vec<f64> = g.pos.iter().zip(&g.radius).map(|(p, r)| p[1] + r).collect();
         tops.sort_by(f64::total_cmp);
         tops[((tops.len() - 1) as f64 * 0.98) as usize]

@@ -15,6 +15,8 @@ pub struct LammpsData {
     pub density: Vec<f64>,
     pub vel: Vec<[f64; 2]>,
     pub omega: Vec<f64>,
+    /// LAMMPS atom ids, ascending (grain k is atom `ids[k]`), for messages.
+    pub ids: Vec<u64>,
 }
 
 fn parse_err(path: &Path, line: usize, what: &str) -> Error {
@@ -29,6 +31,8 @@ pub fn read_lammps_data(path: &Path) -> Result<LammpsData> {
     let mut out = LammpsData::default();
     let mut atoms: Vec<(u64, [f64; 2], f64, f64)> = Vec::new();
     let mut vels: Vec<(u64, [f64; 2], f64)> = Vec::new();
+    // (atom id, line) of every Atoms line, for messages.
+    let mut lines: Vec<(u64, usize)> = Vec::new();
     let mut section = "";
     let (mut have_x, mut have_y) = (false, false);
     for (ln, raw) in text.lines().enumerate().skip(1) {
@@ -90,7 +94,14 @@ pub fn read_lammps_data(path: &Path) -> Result<LammpsData> {
                         "diameter must be > 0 (point particles are not supported)",
                     ));
                 }
+                if nums.iter().any(|x| !x.is_finite()) {
+                    return Err(parse_err(path, ln, "every number must be finite"));
+                }
+                if nums[0] < 1.0 || nums[0].fract() != 0.0 {
+                    return Err(parse_err(path, ln, "an atom id must be an integer >= 1"));
+                }
                 atoms.push((nums[0] as u64, [nums[4], nums[5]], 0.5 * d, nums[3]));
+                lines.push((nums[0] as u64, ln));
             }
             "velocities" => {
                 if nums.len() < 7 {
@@ -126,12 +137,43 @@ pub fn read_lammps_data(path: &Path) -> Result<LammpsData> {
             ),
         ));
     }
+    for (axis, [lo, hi]) in [("xlo xhi", out.x_bounds), ("ylo yhi", out.y_bounds)] {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(Error::bad_file(
+                path.display(),
+                format!("box '{lo} {hi} {axis}': lo must be below hi (both finite)"),
+            ));
+        }
+    }
+    lines.sort();
+    if let Some(w) = lines.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(Error::bad_file(
+            path.display(),
+            format!(
+                "atom id {} appears twice (lines {} and {}): ids must be unique",
+                w[0].0, w[0].1, w[1].1
+            ),
+        ));
+    }
     atoms.sort_by_key(|a| a.0);
     vels.sort_by_key(|v| v.0);
-    for a in &atoms {
+    let ([xlo, xhi], [ylo, yhi]) = (out.x_bounds, out.y_bounds);
+    for (a, &(_, ln)) in atoms.iter().zip(&lines) {
+        let [x, y] = a.1;
+        if !(xlo..=xhi).contains(&x) || !(ylo..=yhi).contains(&y) {
+            return Err(parse_err(
+                path,
+                ln,
+                &format!(
+                    "atom {} at ({x:e}, {y:e}) m lies outside the box [{xlo:e}, {xhi:e}] × [{ylo:e}, {yhi:e}] m",
+                    a.0
+                ),
+            ));
+        }
         out.pos.push(a.1);
         out.radius.push(a.2);
         out.density.push(a.3);
+        out.ids.push(a.0);
     }
     if vels.len() == n && vels.iter().zip(&atoms).all(|(v, a)| v.0 == a.0) {
         out.vel = vels.iter().map(|v| v.1).collect();

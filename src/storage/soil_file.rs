@@ -277,6 +277,17 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
         let inner_radius = read_f64(&grains, "inner_radius", n)?;
         let force = read_vec2(&grains, "force", n)?;
         let torque = read_f64(&grains, "torque", n)?;
+        for (name, v) in [
+            ("position", pos.as_flattened()),
+            ("velocity", vel.as_flattened()),
+            ("angular_velocity", &omega[..]),
+            ("radius", &radius[..]),
+            ("inner_radius", &inner_radius[..]),
+            ("force", force.as_flattened()),
+            ("torque", &torque[..]),
+        ] {
+            all_finite(path, &format!("/grains/{name}"), v)?;
+        }
 
         let p = file.group("parameters")?;
         let law = ContactLaw {
@@ -308,6 +319,9 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
             None
         };
         let skin = read_attr_f64(&p, "skin_m")?;
+        let gx = gravity.unwrap_or_default();
+        all_finite(path, "/parameters@gravity_x_m_s2, gravity_y_m_s2", &gx)?;
+        all_finite(path, "/parameters@skin_m", &[skin])?;
         let (walls, period) = if file.link_exists("box") {
             let b = file.group("box")?;
             let get = |name: &str| -> Result<Option<f64>> {
@@ -323,6 +337,8 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
                 bottom_y_m: get("bottom_y_m")?,
                 top_y_m: get("top_y_m")?,
             };
+            let planes: Vec<f64> = w.planes().iter().flatten().copied().collect();
+            all_finite(path, "/box (wall positions)", &planes)?;
             let period = get("periodic_width_m")?.map(|width_m| PeriodicX { width_m });
             if let Some(p) = period
                 && !(p.width_m.is_finite() && p.width_m > 0.0)
@@ -349,6 +365,7 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
         let m = read_attr_u64(&c, "count")? as usize;
         let pairs: Vec<u32> = read_flat(&c, "pairs", &[m, 2])?;
         let shear = read_f64(&c, "tangential_displacement", m)?;
+        all_finite(path, "/contacts/tangential_displacement", &shear)?;
         soil.neighbors.build(&soil.grains.pos, &soil.grains.radius);
         for k in 0..m {
             let (i, j) = (pairs[2 * k], pairs[2 * k + 1]);
@@ -369,6 +386,10 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
         soil.time = read_attr_f64(&s, "time_s")?;
         soil.step = read_attr_u64(&s, "step")?;
         soil.dt = read_attr_f64(&s, "dt_s")?;
+        all_finite(path, "/state@time_s", &[soil.time])?;
+        if !(soil.dt.is_finite() && soil.dt > 0.0) {
+            return Err(bad(path, format!("/state@dt_s = {}: must be > 0", soil.dt)));
+        }
         Ok(soil)
     };
     inner().map_err(|e| match e {
@@ -384,4 +405,42 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
 pub fn read_result_f64(file: &File, name: &str) -> Option<f64> {
     let r = file.group("results").ok()?;
     read_attr_f64(&r, name).ok()
+}
+
+/// A /results attribute the caller computes with: absent is `None`; present, it must be
+/// finite, else the file is refused naming it (a NaN surface would make a root scene hang).
+pub fn read_result_finite(file: &File, path: &Path, name: &str) -> Result<Option<f64>> {
+    match read_result_f64(file, name) {
+        Some(x) if !x.is_finite() => Err(bad(
+            path,
+            format!("/results@{name} = {x}: a stored result must be finite"),
+        )),
+        other => Ok(other),
+    }
+}
+
+/// Refuses a file whose /results hold a non-finite number (every f64 attribute), naming it:
+/// a packing is an input, and every result it carries must be usable.
+pub fn results_finite(file: &File, path: &Path) -> Result<()> {
+    let Ok(r) = file.group("results") else {
+        return Ok(());
+    };
+    for name in r.attr_names()? {
+        if let Ok(x) = read_attr_f64(&r, &name) {
+            all_finite(path, &format!("/results@{name}"), &[x])?;
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a non-finite value in `v` (the values of `what` in the file at `path`), naming
+/// `what`, the first bad index and its value.
+fn all_finite(path: &Path, what: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(bad(
+            path,
+            format!("{what}[{k}] = {}: stored values must be finite", v[k]),
+        )),
+    }
 }
