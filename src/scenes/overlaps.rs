@@ -18,7 +18,7 @@ pub struct Overlap {
 /// (on a tie, the first in index order), found on a cell grid of side 2 r_max: O(N).
 pub fn worst_overlap(pos: &[Vec2], radius: &[f64], max_overlap_m: f64) -> Option<Overlap> {
     let r_max = radius.iter().copied().fold(0.0, f64::max);
-    if pos.len() < 2 || !(r_max > 0.0) {
+    if pos.len() < 2 || r_max <= 0.0 || r_max.is_nan() {
         return None;
     }
     let side = 2.0 * r_max;
