@@ -122,24 +122,51 @@ impl LawCoefficients {
         shear: &mut f64,
         dt: f64,
     ) -> (f64, f64, f64) {
+        self.force_if(true, overlap, vn, vt, sqrt_meff, shear, dt)
+    }
+
+    /// [`LawCoefficients::force`] evaluated whether or not the bodies touch, for a loop without
+    /// branches on `touching`: its results are those of `force` when `touching`, and are to be
+    /// discarded otherwise (the Coulomb test is skipped then, so that an open pair never takes
+    /// the sliding branch).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn force_if(
+        &self,
+        touching: bool,
+        overlap: f64,
+        vn: f64,
+        vt: f64,
+        sqrt_meff: f64,
+        shear: &mut f64,
+        dt: f64,
+    ) -> (f64, f64, f64) {
         let cn = self.two_xi_sqrt_kn * sqrt_meff;
         let s_old = *shear;
         let fn_ = self.kn * overlap - cn * vn;
         let ct = self.ct_ratio * cn;
         let s = *shear + vt * dt;
-        let mut ft = -self.kt * s - ct * vt;
-        let limit = self.mu * fn_.max(0.0);
-        if ft.abs() > limit {
-            ft = limit.copysign(ft);
-            *shear = if self.kt > 0.0 {
-                -(ft + ct * vt) / self.kt
-            } else {
-                0.0
-            };
+        let ft_stick = -self.kt * s - ct * vt;
+        // An open pair gets an unreachable limit (a select, not a branch on `touching`).
+        let limit = if touching {
+            self.mu * fn_.max(0.0)
         } else {
-            *shear = s;
-        }
-        let s_new = *shear;
+            f64::MAX
+        };
+        let sliding = ft_stick.abs() > limit;
+        let ft = if sliding {
+            limit.copysign(ft_stick)
+        } else {
+            ft_stick
+        };
+        // Both histories computed, one selected (a vector select in the pair loop).
+        let s_slide = if self.kt > 0.0 {
+            -(ft + ct * vt) / self.kt
+        } else {
+            0.0
+        };
+        let s_new = if sliding { s_slide } else { s };
+        *shear = s_new;
         let dissipated = if dt > 0.0 {
             dt * (cn * vn * vn - ft * vt) - 0.5 * self.kt * (s_new * s_new - s_old * s_old)
         } else {

@@ -9,6 +9,7 @@
 
 pub mod cells;
 pub mod contact_law;
+pub mod contacts;
 pub mod grains;
 pub mod material;
 pub mod monitor;

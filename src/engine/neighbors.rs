@@ -31,7 +31,13 @@ pub struct NeighborList {
     pub builds: u64,
     /// Cell grid used for building (kept to reuse its buffers).
     grid: CellGrid,
+    /// Identifies this build among all lists of the process, so that tables derived from the
+    /// pairs (see [`super::contacts::PairTable`]) know when to rebuild.
+    generation: u64,
 }
+
+/// Source of list generations (unique per build in the process; no effect on results).
+static GENERATIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl NeighborList {
     /// An empty list with the given skin (m).
@@ -40,6 +46,11 @@ impl NeighborList {
             skin_m,
             ..Default::default()
         }
+    }
+
+    /// The build this list holds (0: never built); changes with every build.
+    pub fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// Number of pairs in the list.
@@ -101,29 +112,22 @@ impl NeighborList {
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(&pos[..n]);
         self.builds += 1;
+        self.generation = GENERATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     }
 
     /// Sets the history of pair (i, j) if it is in the list (used when loading a saved state).
-    /// Returns false if the pair is not in the list.
+    /// Returns false if the pair is not in the list. O(log pairs): the list is sorted by (i, j).
     pub fn set_shear(&mut self, i: u32, j: u32, value: f64) -> bool {
         let (a, b) = if i < j { (i, j) } else { (j, i) };
-        let key = ((a as u64) << 32) | b as u64;
-        let found = self.keys().binary_search(&key);
-        match found {
-            Ok(k) => {
-                self.shear[k] = value;
-                true
-            }
-            Err(_) => false,
+        let lo = self.first.partition_point(|&f| f < a);
+        let hi = lo + self.first[lo..].partition_point(|&f| f == a);
+        let k = lo + self.second[lo..hi].partition_point(|&s| s < b);
+        if k < hi && self.second[k] == b {
+            self.shear[k] = value;
+            true
+        } else {
+            false
         }
-    }
-
-    fn keys(&self) -> Vec<u64> {
-        self.first
-            .iter()
-            .zip(&self.second)
-            .map(|(&a, &b)| ((a as u64) << 32) | b as u64)
-            .collect()
     }
 
     /// All pairs (i < j) with |x_i − x_j| < r_i + r_j + skin, sorted by (i, j), via a cell grid

@@ -53,16 +53,32 @@ impl Walls {
         law: &LawCoefficients,
         dt: f64,
     ) -> f64 {
+        let everyone: Vec<u32> = (0..grains.len() as u32).collect();
+        let near = [&everyone[..]; 4];
+        self.add_forces_near(grains, history, law, dt, near)
+    }
+
+    /// [`Walls::add_forces`] for the grains listed per wall (increasing indices) only: the others
+    /// must be out of reach with zero history, so that skipping them changes nothing.
+    pub fn add_forces_near(
+        &self,
+        grains: &mut Grains,
+        history: &mut [[f64; 4]],
+        law: &LawCoefficients,
+        dt: f64,
+        near: [&[u32]; 4],
+    ) -> f64 {
         let mut dissipated = 0.0;
         let planes = self.planes();
         for (k, plane) in planes.iter().enumerate() {
             let Some(plane) = *plane else { continue };
             let n = NORMALS[k];
             let t = [-n[1], n[0]];
-            for (i, hist) in history[..grains.len()].iter_mut().enumerate() {
+            for &i in near[k] {
+                let i = i as usize;
                 let r = grains.radius[i];
                 let overlap = r - Self::gap(k, plane, grains.pos[i]);
-                let h = &mut hist[k];
+                let h = &mut history[i][k];
                 if overlap <= 0.0 {
                     dissipated += 0.5 * law.kt * *h * *h;
                     *h = 0.0;
@@ -79,6 +95,19 @@ impl Walls {
             }
         }
         dissipated
+    }
+
+    /// Per wall, the grains (increasing indices) closer to it than their radius plus `reach_m`.
+    pub fn grains_near(&self, grains: &Grains, reach_m: f64) -> [Vec<u32>; 4] {
+        let mut out: [Vec<u32>; 4] = Default::default();
+        for (k, plane) in self.planes().iter().enumerate() {
+            let Some(plane) = *plane else { continue };
+            out[k] = (0..grains.len())
+                .filter(|&i| Self::gap(k, plane, grains.pos[i]) < grains.radius[i] + reach_m)
+                .map(|i| i as u32)
+                .collect();
+        }
+        out
     }
 
     /// Largest overlap of any grain with any wall, m.

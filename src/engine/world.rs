@@ -13,12 +13,17 @@
 //! wraps every grain back into [0, W) and pairs interact through their nearest image.
 
 use super::contact_law::LawCoefficients;
+use super::contacts::{
+    GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PairInputs, PairSlice, PairTable, Scatter, grain_pass,
+    pair_pass,
+};
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
 use super::periodic::{PeriodicX, displacement};
 use super::timestep::Mode;
 use super::{ContactLaw, Grains, Material, Vec2, Walls};
 use crate::error::{Error, Result};
+use rayon::prelude::*;
 
 /// Grains with their contacts, walls and gravity.
 #[derive(Clone, Debug)]
@@ -50,6 +55,24 @@ pub struct Soil {
     pub account_energy: bool,
     /// Viscous drag rate γ on every grain, 1/s (0: none). Only a preparation protocol uses it.
     pub drag_per_s: f64,
+    /// Threads the contact passes may split over (1: one loop). The passes give bitwise the
+    /// same forces for any value (see [`super::contacts`]); more than one uses the current
+    /// rayon pool, whose idle workers then help this run.
+    pub force_threads: usize,
+    /// Per-pair constants and force buffers, in neighbour-list order.
+    pairs: PairTable,
+    /// Per wall, the grains that can reach it before the next list build.
+    wall_near: WallNear,
+}
+
+/// The grains that can touch each wall before the next neighbour-list build: those within their
+/// radius plus one skin of it when the list was built (a grain moves at most half a skin from
+/// its position at the build, and the wall list is made at most half a skin after it).
+#[derive(Clone, Debug, Default)]
+struct WallNear {
+    /// List generation and walls the lists were made for.
+    made_for: Option<(u64, Walls)>,
+    grains: [Vec<u32>; 4],
 }
 
 impl Soil {
@@ -85,6 +108,9 @@ impl Soil {
             last_dissipated_j: 0.0,
             account_energy: false,
             drag_per_s: 0.0,
+            force_threads: 1,
+            pairs: PairTable::default(),
+            wall_near: WallNear::default(),
         }
     }
 
@@ -218,19 +244,82 @@ impl Soil {
         }
         g.torque.iter_mut().for_each(|t| *t = 0.0);
         self.neighbors.update(&g.pos, &g.radius);
-        let nl = &mut self.neighbors;
-        let c = &self.coeffs;
-        let (max_overlap, mut dissipated) = match (self.account_energy, nl.period) {
-            (true, None) => pair_forces::<true, false>(g, nl, c, 0.0, dt),
-            (false, None) => pair_forces::<false, false>(g, nl, c, 0.0, dt),
-            (true, Some(p)) => pair_forces::<true, true>(g, nl, c, p.width_m, dt),
-            (false, Some(p)) => pair_forces::<false, true>(g, nl, c, p.width_m, dt),
-        };
+        self.pairs.sync(&self.neighbors, &g.radius, &g.mass);
+        let max_overlap = self.grain_contacts(dt);
         self.last_max_overlap = max_overlap;
-        if let Some(walls) = &self.walls {
-            dissipated += walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
+        let mut dissipated = if self.account_energy {
+            self.pairs.de.iter().fold(0.0, |acc, de| acc + de)
+        } else {
+            0.0
+        };
+        if let Some(walls) = self.walls {
+            dissipated += self.wall_contacts(walls, dt);
         }
         self.last_dissipated_j = dissipated;
+    }
+
+    /// Grain-grain forces over the neighbour list, in the two passes of [`super::contacts`],
+    /// each split over `force_threads` when there is enough work. Returns the largest overlap, m.
+    fn grain_contacts(&mut self, dt: f64) -> f64 {
+        let g = &mut self.grains;
+        let nl = &mut self.neighbors;
+        let table = &mut self.pairs;
+        let inp = PairInputs {
+            pos: &g.pos,
+            vel: &g.vel_pred,
+            omega: &g.omega_pred,
+            law: &self.coeffs,
+            width: nl.period.map_or(0.0, |p| p.width_m),
+            dt,
+        };
+        let pass = match (self.account_energy, nl.period.is_some()) {
+            (true, false) => pair_pass::<true, false>,
+            (false, false) => pair_pass::<false, false>,
+            (true, true) => pair_pass::<true, true>,
+            (false, true) => pair_pass::<false, true>,
+        };
+        let parallel = self.force_threads > 1 && nl.len() > PAIR_CHUNK;
+        if !parallel {
+            // One loop: each block's forces are added to the grains as soon as computed.
+            let scatter = Scatter {
+                force: &mut g.force,
+                torque: &mut g.torque,
+            };
+            let all = table.slices(nl, usize::MAX).next();
+            return all.map_or(0.0, |s| pass(&inp, s, Some(scatter)));
+        }
+        let slices: Vec<PairSlice> = table.slices(nl, PAIR_CHUNK).collect();
+        let max_overlap = slices
+            .into_par_iter()
+            .map(|s| pass(&inp, s, None))
+            .reduce(|| 0.0, f64::max);
+        let ginp = GrainInputs {
+            table,
+            radius: &g.radius,
+        };
+        g.force
+            .par_chunks_mut(GRAIN_CHUNK)
+            .zip(g.torque.par_chunks_mut(GRAIN_CHUNK))
+            .enumerate()
+            .for_each(|(c, (f, t))| grain_pass(&ginp, c * GRAIN_CHUNK, f, t));
+        max_overlap
+    }
+
+    /// Grain-wall forces; returns the energy dissipated, J. Right after a list build every grain
+    /// is visited (which also clears the history of any grain off its wall) and the grains
+    /// within reach are listed; until the next build only those are visited, which gives the
+    /// same forces and the same sums.
+    fn wall_contacts(&mut self, walls: Walls, dt: f64) -> f64 {
+        let stamp = (self.neighbors.generation(), walls);
+        let g = &mut self.grains;
+        if self.wall_near.made_for != Some(stamp) {
+            self.wall_near.grains = walls.grains_near(g, self.neighbors.skin_m);
+            self.wall_near.made_for = Some(stamp);
+            return walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
+        }
+        let near = &self.wall_near.grains;
+        let near = [&near[0][..], &near[1][..], &near[2][..], &near[3][..]];
+        walls.add_forces_near(g, &mut self.wall_shear, &self.coeffs, dt, near)
     }
 
     /// Phase 2 with history advancing (the normal case).
@@ -395,69 +484,4 @@ impl Soil {
             })
             .count()
     }
-}
-
-/// Grain-grain forces over the neighbour list; returns the largest overlap, m, and (if `ACCOUNT`)
-/// the energy dissipated in the step, J. The hot loop: plain arrays, one pass, no allocation;
-/// without accounting the dissipation terms compile away, and without `PERIODIC` (period
-/// `width` along x, minimum image) so does the image selection.
-fn pair_forces<const ACCOUNT: bool, const PERIODIC: bool>(
-    g: &mut Grains,
-    nl: &mut NeighborList,
-    law: &LawCoefficients,
-    width: f64,
-    dt: f64,
-) -> (f64, f64) {
-    let image = PeriodicX { width_m: width };
-    let mut max_overlap: f64 = 0.0;
-    let mut dissipated = 0.0;
-    let pos = &g.pos;
-    // Dashpots and tangential springs see the velocities predicted at t + dt.
-    let vel = &g.vel_pred;
-    let omega = &g.omega_pred;
-    for k in 0..nl.first.len() {
-        let i = nl.first[k] as usize;
-        let j = nl.second[k] as usize;
-        let mut dx = pos[j][0] - pos[i][0];
-        if PERIODIC {
-            dx = image.nearest(dx);
-        }
-        let dy = pos[j][1] - pos[i][1];
-        let (ri, rj) = (g.radius[i], g.radius[j]);
-        let rsum = ri + rj;
-        let d2 = dx * dx + dy * dy;
-        if d2 >= rsum * rsum {
-            // An opening contact gives up its tangential spring energy.
-            if ACCOUNT {
-                let s = nl.shear[k];
-                dissipated += 0.5 * law.kt * s * s;
-            }
-            nl.shear[k] = 0.0;
-            continue;
-        }
-        let d = d2.sqrt();
-        let inv_d = 1.0 / d;
-        let (nx, ny) = (dx * inv_d, dy * inv_d);
-        let overlap = rsum - d;
-        max_overlap = max_overlap.max(overlap);
-        let dvx = vel[j][0] - vel[i][0];
-        let dvy = vel[j][1] - vel[i][1];
-        let vn = dvx * nx + dvy * ny;
-        let vt = -dvx * ny + dvy * nx - (omega[i] * ri + omega[j] * rj);
-        let (mi, mj) = (g.mass[i], g.mass[j]);
-        let sqrt_meff = (mi * mj / (mi + mj)).sqrt();
-        let (fn_, ft, de) = law.force(overlap, vn, vt, sqrt_meff, &mut nl.shear[k], dt);
-        if ACCOUNT {
-            dissipated += de;
-        }
-        let fx = fn_ * nx - ft * ny;
-        let fy = fn_ * ny + ft * nx;
-        g.force[j][0] += fx;
-        g.force[j][1] += fy;
-        g.force[i][0] -= fx;
-        g.force[i][1] -= fy;
-        g.torque[i] -= ri * ft;
-        g.torque[j] -= rj * ft;
-    }
-    (max_overlap, dissipated)
 }

@@ -1,0 +1,430 @@
+//! The grain-grain contact kernel: two passes over plain arrays in neighbour-list order.
+//!
+//! 1. [`pair_pass`]: each pair's force (normal + tangential, lab frame) and the update of its
+//!    tangential history, written to per-pair buffers. A pair reads only its two grains' state
+//!    and writes only its own slots; the hot loop has no data-dependent branch (contact or not,
+//!    sticking or sliding are selects).
+//! 2. [`grain_pass`]: each grain adds its pairs' forces in increasing pair order: first the
+//!    pairs where it is the second grain (they come earlier in the (i, j)-sorted list), then the
+//!    contiguous run of pairs where it is the first.
+//!
+//! Every grain therefore adds the same terms in the same order as one loop that scatters each
+//! pair's force to its two grains, and each pass may be split over threads in any partition
+//! without changing a bit: the parallel force loop is bitwise the single-threaded one.
+//!
+//! [`PairTable`] holds what the passes need beyond the list: per-pair radii and sqrt(m_eff)
+//! (constants between two list builds), the force buffers, and the grain → pair index.
+
+use super::Vec2;
+use super::contact_law::LawCoefficients;
+use super::neighbors::NeighborList;
+use super::periodic::PeriodicX;
+
+/// Pairs per parallel task: large enough that scheduling costs little against the work.
+pub const PAIR_CHUNK: usize = 2048;
+/// Grains per parallel task in the grain pass.
+pub const GRAIN_CHUNK: usize = 1024;
+
+/// Per-pair constants and force buffers in neighbour-list order, plus the grain → pair index.
+/// Rebuilt whenever the list is (see [`PairTable::sync`]).
+#[derive(Clone, Debug, Default)]
+pub struct PairTable {
+    /// Generation of the neighbour list these entries describe.
+    generation: Option<u64>,
+    /// Radii of each pair's first and second grain, m.
+    pub(crate) r1: Vec<f64>,
+    pub(crate) r2: Vec<f64>,
+    /// sqrt(m_i m_j / (m_i + m_j)) per pair, kg^½.
+    pub(crate) sqrt_meff: Vec<f64>,
+    /// Force on the second grain of each pair (the first gets its opposite), N.
+    pub(crate) fx: Vec<f64>,
+    pub(crate) fy: Vec<f64>,
+    /// Tangential force F_t along t = ẑ × n (torque −r F_t on both grains), N.
+    pub(crate) ft: Vec<f64>,
+    /// Energy dissipated by each pair in the last evaluation, J (only with accounting).
+    pub(crate) de: Vec<f64>,
+    /// Pairs whose first grain is i: `first_start[i]..first_start[i + 1]`.
+    first_start: Vec<u32>,
+    /// Pairs whose second grain is i: `second_pairs[second_start[i]..second_start[i + 1]]`,
+    /// increasing.
+    second_start: Vec<u32>,
+    second_pairs: Vec<u32>,
+}
+
+impl PairTable {
+    /// Rebuilds the table if the list was rebuilt since (or never seen). `mass` in kg, `radius`
+    /// in m, one entry per grain.
+    pub fn sync(&mut self, nl: &NeighborList, radius: &[f64], mass: &[f64]) {
+        if self.generation == Some(nl.generation())
+            && self.r1.len() == nl.len()
+            && self.first_start.len() == radius.len() + 1
+        {
+            return;
+        }
+        let (first, second) = (&nl.first, &nl.second);
+        let m = first.len();
+        let n = radius.len();
+        self.r1.clear();
+        self.r2.clear();
+        self.sqrt_meff.clear();
+        for k in 0..m {
+            let (i, j) = (first[k] as usize, second[k] as usize);
+            self.r1.push(radius[i]);
+            self.r2.push(radius[j]);
+            let (mi, mj) = (mass[i], mass[j]);
+            self.sqrt_meff.push((mi * mj / (mi + mj)).sqrt());
+        }
+        for buf in [&mut self.fx, &mut self.fy, &mut self.ft, &mut self.de] {
+            buf.clear();
+            buf.resize(m, 0.0);
+        }
+        // Counting sorts: pairs by first grain (already sorted) and by second grain.
+        self.first_start.clear();
+        self.first_start.resize(n + 1, 0);
+        self.second_start.clear();
+        self.second_start.resize(n + 1, 0);
+        for k in 0..m {
+            self.first_start[first[k] as usize + 1] += 1;
+            self.second_start[second[k] as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.first_start[i + 1] += self.first_start[i];
+            self.second_start[i + 1] += self.second_start[i];
+        }
+        self.second_pairs.clear();
+        self.second_pairs.resize(m, 0);
+        let mut fill = self.second_start.clone();
+        for (k, &j) in second.iter().enumerate() {
+            self.second_pairs[fill[j as usize] as usize] = k as u32;
+            fill[j as usize] += 1;
+        }
+        self.generation = Some(nl.generation());
+    }
+
+    /// The pairs in consecutive slices of `chunk` pairs (the last may be shorter), with the
+    /// list's indices and histories beside the table's entries.
+    pub fn slices<'a>(
+        &'a mut self,
+        nl: &'a mut NeighborList,
+        chunk: usize,
+    ) -> impl Iterator<Item = PairSlice<'a>> {
+        let c = chunk.max(1);
+        let consts = nl
+            .first
+            .chunks(c)
+            .zip(nl.second.chunks(c))
+            .zip(self.r1.chunks(c))
+            .zip(self.r2.chunks(c))
+            .zip(self.sqrt_meff.chunks(c));
+        let outs = nl
+            .shear
+            .chunks_mut(c)
+            .zip(self.fx.chunks_mut(c))
+            .zip(self.fy.chunks_mut(c))
+            .zip(self.ft.chunks_mut(c))
+            .zip(self.de.chunks_mut(c));
+        consts.zip(outs).map(
+            |(((((first, second), r1), r2), sqrt_meff), ((((shear, fx), fy), ft), de))| PairSlice {
+                first,
+                second,
+                r1,
+                r2,
+                sqrt_meff,
+                shear,
+                fx,
+                fy,
+                ft,
+                de,
+            },
+        )
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.r1.len()
+    }
+
+    /// True when there is no pair.
+    pub fn is_empty(&self) -> bool {
+        self.r1.is_empty()
+    }
+
+    /// Bytes held, for memory reports.
+    pub fn bytes(&self) -> usize {
+        8 * (self.r1.capacity()
+            + self.r2.capacity()
+            + self.sqrt_meff.capacity()
+            + self.fx.capacity()
+            + self.fy.capacity()
+            + self.ft.capacity()
+            + self.de.capacity())
+            + 4 * (self.first_start.capacity()
+                + self.second_start.capacity()
+                + self.second_pairs.capacity())
+    }
+}
+
+/// Grain state the pair pass reads (velocities predicted at t + dt).
+#[derive(Clone, Copy)]
+pub struct PairInputs<'a> {
+    pub pos: &'a [Vec2],
+    pub vel: &'a [Vec2],
+    pub omega: &'a [f64],
+    pub law: &'a LawCoefficients,
+    /// Period along x, m (used only when `PERIODIC`).
+    pub width: f64,
+    /// Step by which histories advance, s (0: evaluate without advancing).
+    pub dt: f64,
+}
+
+/// One slice of the per-pair arrays (consecutive pairs of the list).
+pub struct PairSlice<'a> {
+    pub first: &'a [u32],
+    pub second: &'a [u32],
+    pub r1: &'a [f64],
+    pub r2: &'a [f64],
+    pub sqrt_meff: &'a [f64],
+    pub shear: &'a mut [f64],
+    pub fx: &'a mut [f64],
+    pub fy: &'a mut [f64],
+    pub ft: &'a mut [f64],
+    pub de: &'a mut [f64],
+}
+
+/// Pairs per block of pass 1: the block's gathered relative state stays in L1.
+const BLOCK: usize = 128;
+
+/// Pass 1 over one slice of pairs: forces into the slice's buffers, histories advanced (when
+/// `dt` > 0), and, if `ACCOUNT`, each pair's dissipated energy (an opening contact gives up its
+/// tangential spring energy ½ k_t s²). Returns the largest overlap in the slice, m (0 if none).
+/// Without `PERIODIC` the minimum-image select compiles away.
+///
+/// Each block of pairs is first gathered (relative position and velocity, random access by
+/// grain) and then computed in a loop over contiguous arrays with selects only, which the
+/// compiler vectorizes; with AVX2 present at run time that loop uses 4 lanes. The lanes do the
+/// scalar operations (no fused multiply-add), so the result is the same bit for bit.
+pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool>(
+    inp: &PairInputs,
+    s: PairSlice,
+    scatter: Option<Scatter>,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { pair_pass_avx2::<ACCOUNT, PERIODIC>(inp, s, scatter) };
+    }
+    pair_pass_blocks::<ACCOUNT, PERIODIC>(inp, s, scatter)
+}
+
+/// Where a one-thread pass 1 adds each block's forces right away (in pair order, so exactly as
+/// [`grain_pass`] would): the grains' force and torque accumulators.
+pub struct Scatter<'a> {
+    pub force: &'a mut [Vec2],
+    pub torque: &'a mut [f64],
+}
+
+impl Scatter<'_> {
+    /// Adds the forces of pairs `lo..hi` of `s` to both grains of each pair.
+    #[inline(always)]
+    fn add(&mut self, s: &PairSlice, lo: usize, hi: usize) {
+        for k in lo..hi {
+            let (i, j) = (s.first[k] as usize, s.second[k] as usize);
+            let (fx, fy, ft) = (s.fx[k], s.fy[k], s.ft[k]);
+            self.force[j][0] += fx;
+            self.force[j][1] += fy;
+            self.force[i][0] -= fx;
+            self.force[i][1] -= fy;
+            self.torque[i] -= s.r1[k] * ft;
+            self.torque[j] -= s.r2[k] * ft;
+        }
+    }
+}
+
+/// [`pair_pass_blocks`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pair_pass_avx2<const ACCOUNT: bool, const PERIODIC: bool>(
+    inp: &PairInputs,
+    s: PairSlice,
+    scatter: Option<Scatter>,
+) -> f64 {
+    pair_pass_blocks::<ACCOUNT, PERIODIC>(inp, s, scatter)
+}
+
+/// Relative state of a block of pairs, gathered from the grains.
+struct Gathered {
+    dx: [f64; BLOCK],
+    dy: [f64; BLOCK],
+    dvx: [f64; BLOCK],
+    dvy: [f64; BLOCK],
+    /// ω_i r_i + ω_j r_j, m/s.
+    spin: [f64; BLOCK],
+    overlap: [f64; BLOCK],
+}
+
+#[inline(always)]
+fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool>(
+    inp: &PairInputs,
+    s: PairSlice,
+    mut scatter: Option<Scatter>,
+) -> f64 {
+    let mut g = Gathered {
+        dx: [0.0; BLOCK],
+        dy: [0.0; BLOCK],
+        dvx: [0.0; BLOCK],
+        dvy: [0.0; BLOCK],
+        spin: [0.0; BLOCK],
+        overlap: [0.0; BLOCK],
+    };
+    let mut max_overlap: f64 = 0.0;
+    let n = s.first.len();
+    let mut lo = 0;
+    while lo < n {
+        let hi = (lo + BLOCK).min(n);
+        gather::<PERIODIC>(inp, &s, lo, hi, &mut g);
+        let block = PairSlice {
+            first: &s.first[lo..hi],
+            second: &s.second[lo..hi],
+            r1: &s.r1[lo..hi],
+            r2: &s.r2[lo..hi],
+            sqrt_meff: &s.sqrt_meff[lo..hi],
+            shear: &mut s.shear[lo..hi],
+            fx: &mut s.fx[lo..hi],
+            fy: &mut s.fy[lo..hi],
+            ft: &mut s.ft[lo..hi],
+            de: &mut s.de[lo..hi],
+        };
+        compute::<ACCOUNT>(inp, block, &mut g);
+        max_overlap = max_of(max_overlap, &g.overlap[..hi - lo]);
+        if let Some(out) = scatter.as_mut() {
+            out.add(&s, lo, hi);
+        }
+        lo = hi;
+    }
+    max_overlap
+}
+
+/// Relative positions (minimum image if `PERIODIC`) and velocities of pairs `lo..hi`.
+#[inline(always)]
+fn gather<const PERIODIC: bool>(
+    inp: &PairInputs,
+    s: &PairSlice,
+    lo: usize,
+    hi: usize,
+    g: &mut Gathered,
+) {
+    let image = PeriodicX { width_m: inp.width };
+    let (pos, vel, omega) = (inp.pos, inp.vel, inp.omega);
+    for (b, k) in (lo..hi).enumerate() {
+        let i = s.first[k] as usize;
+        let j = s.second[k] as usize;
+        let mut dx = pos[j][0] - pos[i][0];
+        if PERIODIC {
+            dx = image.nearest(dx);
+        }
+        g.dx[b] = dx;
+        g.dy[b] = pos[j][1] - pos[i][1];
+        g.dvx[b] = vel[j][0] - vel[i][0];
+        g.dvy[b] = vel[j][1] - vel[i][1];
+        g.spin[b] = omega[i] * s.r1[k] + omega[j] * s.r2[k];
+    }
+}
+
+/// The contact law over one gathered block: contiguous arrays, selects only.
+#[inline(always)]
+fn compute<const ACCOUNT: bool>(inp: &PairInputs, s: PairSlice, g: &mut Gathered) {
+    // Copied: loop-invariant values the vectorizer can keep in registers.
+    let (law, dt) = (*inp.law, inp.dt);
+    let n = s.r1.len();
+    let (dx, dy, dvx, dvy, spin) = (
+        &g.dx[..n],
+        &g.dy[..n],
+        &g.dvx[..n],
+        &g.dvy[..n],
+        &g.spin[..n],
+    );
+    let (r1, r2, sqrt_meff) = (&s.r1[..n], &s.r2[..n], &s.sqrt_meff[..n]);
+    let (shear, fx, fy, ft, de) = (
+        &mut s.shear[..n],
+        &mut s.fx[..n],
+        &mut s.fy[..n],
+        &mut s.ft[..n],
+        &mut s.de[..n],
+    );
+    let overlap_out = &mut g.overlap[..n];
+    for k in 0..n {
+        let rsum = r1[k] + r2[k];
+        let d2 = dx[k] * dx[k] + dy[k] * dy[k];
+        let touching = d2 < rsum * rsum;
+        let d = d2.sqrt();
+        let inv_d = 1.0 / d;
+        let (nx, ny) = (dx[k] * inv_d, dy[k] * inv_d);
+        // Negative for a pair not touching, so it never raises the maximum.
+        let overlap = rsum - d;
+        overlap_out[k] = overlap;
+        let vn = dvx[k] * nx + dvy[k] * ny;
+        let vt = -dvx[k] * ny + dvy[k] * nx - spin[k];
+        let s_old = shear[k];
+        let mut s_new = s_old;
+        let (fn_, f_t, d_e) = law.force_if(touching, overlap, vn, vt, sqrt_meff[k], &mut s_new, dt);
+        shear[k] = if touching { s_new } else { 0.0 };
+        let f_t = if touching { f_t } else { 0.0 };
+        let fn_ = if touching { fn_ } else { 0.0 };
+        fx[k] = fn_ * nx - f_t * ny;
+        fy[k] = fn_ * ny + f_t * nx;
+        ft[k] = f_t;
+        if ACCOUNT {
+            de[k] = if touching {
+                d_e
+            } else {
+                0.5 * law.kt * s_old * s_old
+            };
+        }
+    }
+}
+
+/// max(m, max of `x`), four accumulators so the loop vectorizes (max is exact in any order).
+#[inline(always)]
+fn max_of(m: f64, x: &[f64]) -> f64 {
+    let mut acc = [m; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            acc[l] = acc[l].max(c[l]);
+        }
+    }
+    let tail = chunks.remainder().iter().fold(m, |a, &b| a.max(b));
+    acc.iter().fold(tail, |a, &b| a.max(b))
+}
+
+/// The grain → pair index and per-pair forces pass 2 reads.
+#[derive(Clone, Copy)]
+pub struct GrainInputs<'a> {
+    pub table: &'a PairTable,
+    pub radius: &'a [f64],
+}
+
+/// Pass 2 over grains `offset..offset + force.len()`: adds each grain's pair forces and
+/// torques, in increasing pair order, to what `force` and `torque` already hold.
+pub fn grain_pass(inp: &GrainInputs, offset: usize, force: &mut [Vec2], torque: &mut [f64]) {
+    let t = inp.table;
+    for (a, (f, tq)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+        let i = offset + a;
+        let r = inp.radius[i];
+        let (mut fx, mut fy, mut tz) = (f[0], f[1], *tq);
+        let seconds = t.second_start[i] as usize..t.second_start[i + 1] as usize;
+        for &k in &t.second_pairs[seconds] {
+            let k = k as usize;
+            fx += t.fx[k];
+            fy += t.fy[k];
+            tz -= r * t.ft[k];
+        }
+        for k in t.first_start[i] as usize..t.first_start[i + 1] as usize {
+            fx -= t.fx[k];
+            fy -= t.fy[k];
+            tz -= r * t.ft[k];
+        }
+        *f = [fx, fy];
+        *tq = tz;
+    }
+}

@@ -1,0 +1,224 @@
+//! The grain-grain force kernel against a brute-force reference, and the parallel force loop
+//! against the one-thread loop: both bit for bit.
+//!
+//! The reference visits every pair (i < j) of the soil in lexicographic order, applies the
+//! contact law and adds each touching pair's force to its two grains at once, then sweeps every
+//! grain past every wall. That is the definition of the force sum (each grain's terms in
+//! increasing pair order); the kernel's neighbour list, per-pair tables, blocks, SIMD lanes,
+//! wall lists and thread partition must all reproduce it exactly.
+
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::{Rng, SeedableRng};
+use rootdem::engine::timestep::choose_dt;
+use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
+use std::collections::HashMap;
+
+fn uni(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A jittered triangular lattice of `nx` × `ny` disks (radius 0.99-1.01 mm at pitch 2 mm, so
+/// some neighbours overlap), random velocities and spins, in a box open at the top, with gravity:
+/// it expands, collides and rebuilds its list during the run.
+fn lattice_soil(nx: usize, ny: usize, seed: u64) -> Soil {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let pitch = 2e-3;
+    let (mut pos, mut radius, mut vel, mut omega) = (vec![], vec![], vec![], vec![]);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let shift = if iy % 2 == 1 { 0.5 * pitch } else { 0.0 };
+            let x = (ix as f64 + 0.75) * pitch + shift + 1e-4 * (uni(&mut rng) - 0.5);
+            let y = (iy as f64 * 0.87 + 0.6) * pitch + 1e-4 * (uni(&mut rng) - 0.5);
+            pos.push([x, y]);
+            radius.push(0.99e-3 + 0.02e-3 * uni(&mut rng));
+            vel.push([0.05 * (uni(&mut rng) - 0.5), 0.05 * (uni(&mut rng) - 0.5)]);
+            omega.push(20.0 * (uni(&mut rng) - 0.5));
+        }
+    }
+    let m = Material::default();
+    let g = Grains::new(pos, radius, vel, omega, 0.0, &m).unwrap();
+    let walls = Walls::open_box((nx as f64 + 1.5) * pitch);
+    let mut soil = Soil::new(
+        g,
+        m,
+        ContactLaw::default(),
+        Some(walls),
+        Some([0.0, -9.81]),
+        2e-4,
+    );
+    soil.dt = choose_dt(&soil.modes(), None, 0.1).unwrap();
+    soil.prime();
+    soil
+}
+
+/// Forces, torques, pair and wall histories and dissipated energy of one force evaluation on
+/// the state of `s` (after its drift), by brute force over all pairs and then all walls.
+struct Reference {
+    force: Vec<[f64; 2]>,
+    torque: Vec<f64>,
+    shear: HashMap<(u32, u32), f64>,
+    wall_shear: Vec<[f64; 4]>,
+    dissipated: f64,
+}
+
+fn reference(s: &Soil) -> Reference {
+    let g = &s.grains;
+    let law = s.law.coefficients();
+    let n = g.len();
+    let mut shear: HashMap<(u32, u32), f64> = HashMap::new();
+    for k in 0..s.neighbors.len() {
+        shear.insert(
+            (s.neighbors.first[k], s.neighbors.second[k]),
+            s.neighbors.shear[k],
+        );
+    }
+    let [gx, gy] = s.gravity.unwrap_or([0.0, 0.0]);
+    let mut grains = g.clone();
+    for i in 0..n {
+        grains.force[i] = [g.mass[i] * gx, g.mass[i] * gy];
+        grains.torque[i] = 0.0;
+    }
+    let (pos, vel, omega) = (&g.pos, &g.vel_pred, &g.omega_pred);
+    let mut dissipated = 0.0;
+    for i in 0..n {
+        for j in i + 1..n {
+            let key = (i as u32, j as u32);
+            let dx = pos[j][0] - pos[i][0];
+            let dy = pos[j][1] - pos[i][1];
+            let (ri, rj) = (g.radius[i], g.radius[j]);
+            let rsum = ri + rj;
+            let d2 = dx * dx + dy * dy;
+            if d2 >= rsum * rsum {
+                if let Some(h) = shear.get_mut(&key) {
+                    dissipated += 0.5 * law.kt * *h * *h;
+                    *h = 0.0;
+                }
+                continue;
+            }
+            let d = d2.sqrt();
+            let inv_d = 1.0 / d;
+            let (nx, ny) = (dx * inv_d, dy * inv_d);
+            let dvx = vel[j][0] - vel[i][0];
+            let dvy = vel[j][1] - vel[i][1];
+            let vn = dvx * nx + dvy * ny;
+            let vt = -dvx * ny + dvy * nx - (omega[i] * ri + omega[j] * rj);
+            let (mi, mj) = (g.mass[i], g.mass[j]);
+            let sqrt_meff = (mi * mj / (mi + mj)).sqrt();
+            let h = shear
+                .get_mut(&key)
+                .expect("a touching pair missing from the neighbour list");
+            let (fn_, ft, de) = law.force(rsum - d, vn, vt, sqrt_meff, h, s.dt);
+            dissipated += de;
+            let fx = fn_ * nx - ft * ny;
+            let fy = fn_ * ny + ft * nx;
+            grains.force[j][0] += fx;
+            grains.force[j][1] += fy;
+            grains.force[i][0] -= fx;
+            grains.force[i][1] -= fy;
+            grains.torque[i] -= ri * ft;
+            grains.torque[j] -= rj * ft;
+        }
+    }
+    let mut wall_shear = s.wall_shear.clone();
+    if let Some(w) = &s.walls {
+        dissipated += w.add_forces(&mut grains, &mut wall_shear, &law, s.dt);
+    }
+    Reference {
+        force: grains.force,
+        torque: grains.torque,
+        shear,
+        wall_shear,
+        dissipated,
+    }
+}
+
+fn bits2(v: &[[f64; 2]]) -> Vec<[u64; 2]> {
+    v.iter().map(|a| [a[0].to_bits(), a[1].to_bits()]).collect()
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|a| a.to_bits()).collect()
+}
+
+#[test]
+fn kernel_equals_brute_force_bitwise() {
+    for account in [false, true] {
+        let mut soil = lattice_soil(24, 20, 7);
+        soil.account_energy = account;
+        let (mut compared, builds_before) = (0, soil.neighbors.builds);
+        for step in 0..600 {
+            if step % 75 == 74 {
+                soil.kick_drift();
+                let r = reference(&soil);
+                // Enough contacts for the comparison to mean something.
+                assert!(
+                    soil.contact_count() > 50,
+                    "{} contacts",
+                    soil.contact_count()
+                );
+                soil.compute_forces();
+                soil.kick();
+                assert_eq!(bits2(&soil.grains.force), bits2(&r.force), "step {step}");
+                assert_eq!(bits(&soil.grains.torque), bits(&r.torque), "step {step}");
+                for k in 0..soil.neighbors.len() {
+                    let key = (soil.neighbors.first[k], soil.neighbors.second[k]);
+                    // A pair new to a list rebuilt in this evaluation was not touching.
+                    let want = r.shear.get(&key).copied().unwrap_or(0.0);
+                    assert_eq!(soil.neighbors.shear[k].to_bits(), want.to_bits());
+                }
+                let ws: Vec<u64> = soil
+                    .wall_shear
+                    .iter()
+                    .flatten()
+                    .map(|x| x.to_bits())
+                    .collect();
+                let wr: Vec<u64> = r.wall_shear.iter().flatten().map(|x| x.to_bits()).collect();
+                assert_eq!(ws, wr, "wall histories at step {step}");
+                if account {
+                    assert_eq!(soil.last_dissipated_j.to_bits(), r.dissipated.to_bits());
+                }
+                compared += 1;
+            } else {
+                soil.step();
+            }
+        }
+        assert_eq!(compared, 8);
+        // The run must have exercised list rebuilds, contacts and wall contacts.
+        assert!(soil.neighbors.builds > builds_before + 1, "no list rebuild");
+        assert!(soil.wall_shear.iter().flatten().any(|&h| h != 0.0));
+    }
+}
+
+#[test]
+fn parallel_force_loop_is_bitwise_the_serial_one() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut serial = lattice_soil(60, 50, 11);
+    let mut parallel = serial.clone();
+    parallel.force_threads = 2;
+    serial.account_energy = true;
+    parallel.account_energy = true;
+    assert!(serial.neighbors.len() > 2 * rootdem::engine::contacts::PAIR_CHUNK);
+    for _ in 0..300 {
+        serial.step();
+    }
+    pool.install(|| {
+        for _ in 0..300 {
+            parallel.step();
+        }
+    });
+    assert_eq!(bits2(&serial.grains.pos), bits2(&parallel.grains.pos));
+    assert_eq!(bits2(&serial.grains.vel), bits2(&parallel.grains.vel));
+    assert_eq!(bits(&serial.grains.omega), bits(&parallel.grains.omega));
+    assert_eq!(
+        bits(&serial.neighbors.shear),
+        bits(&parallel.neighbors.shear)
+    );
+    assert_eq!(
+        serial.last_dissipated_j.to_bits(),
+        parallel.last_dissipated_j.to_bits()
+    );
+    assert!(serial.neighbors.builds > 1);
+}
