@@ -8,7 +8,8 @@
 //!   restitution is e; friction uses max(F_n, 0).
 //! - tangential force F_t = −k_t s − c_t v_t, c_t = `tangential_damping_ratio` · c_n, where the stored
 //!   elastic displacement s grows by v_t dt each step; if |F_t| > μ max(F_n, 0) the force is set to
-//!   the Coulomb limit and s rescaled to match (s = −(F_t + c_t v_t)/k_t).
+//!   the Coulomb limit and s rescaled to match (s = −(F_t + c_t v_t)/k_t, computed as a product with
+//!   1/k_t, and 0 without a tangential spring).
 //! - s is reset to zero when the contact opens.
 //! - Energy dissipated in the step (returned beside the forces, for the energy balance):
 //!   D = c_n v_n² dt (normal dashpot) + [−F_t v_t dt − ½ k_t (s_new² − s_old²)] (tangential: the
@@ -90,6 +91,11 @@ impl ContactLaw {
             two_xi_sqrt_kn: 2.0 * self.xi() * self.kn_n_per_m.sqrt(),
             ct_ratio: self.tangential_damping_ratio,
             mu: self.friction,
+            inv_kt: if self.kt_n_per_m > 0.0 {
+                1.0 / self.kt_n_per_m
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -103,6 +109,9 @@ pub struct LawCoefficients {
     pub two_xi_sqrt_kn: f64,
     pub ct_ratio: f64,
     pub mu: f64,
+    /// 1/k_t (0 without a tangential spring), m/N: a multiply instead of a division in the
+    /// sliding update, which the vector pair loop computes for every lane.
+    pub inv_kt: f64,
 }
 
 impl LawCoefficients {
@@ -160,11 +169,7 @@ impl LawCoefficients {
             ft_stick
         };
         // Both histories computed, one selected (a vector select in the pair loop).
-        let s_slide = if self.kt > 0.0 {
-            -(ft + ct * vt) / self.kt
-        } else {
-            0.0
-        };
+        let s_slide = -(ft + ct * vt) * self.inv_kt;
         let s_new = if sliding { s_slide } else { s };
         *shear = s_new;
         let dissipated = if dt > 0.0 {

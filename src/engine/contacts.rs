@@ -209,6 +209,11 @@ pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool>(
     scatter: Option<Scatter>,
 ) -> f64 {
     #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F (checked just above).
+        return unsafe { pair_pass_avx512::<ACCOUNT, PERIODIC>(inp, s, scatter) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked just above).
         return unsafe { pair_pass_avx2::<ACCOUNT, PERIODIC>(inp, s, scatter) };
@@ -244,6 +249,17 @@ impl Scatter<'_> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn pair_pass_avx2<const ACCOUNT: bool, const PERIODIC: bool>(
+    inp: &PairInputs,
+    s: PairSlice,
+    scatter: Option<Scatter>,
+) -> f64 {
+    pair_pass_blocks::<ACCOUNT, PERIODIC>(inp, s, scatter)
+}
+
+/// [`pair_pass_blocks`] compiled for AVX-512.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn pair_pass_avx512<const ACCOUNT: bool, const PERIODIC: bool>(
     inp: &PairInputs,
     s: PairSlice,
     scatter: Option<Scatter>,

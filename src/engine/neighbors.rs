@@ -70,10 +70,22 @@ impl NeighborList {
             return true;
         }
         let limit = 0.25 * self.skin_m * self.skin_m;
-        pos.iter().zip(&self.ref_pos).any(|(p, q)| {
+        // The largest squared displacement, without an early exit: a loop that vectorizes
+        // (the list almost never needs rebuilding).
+        let d2 = |(p, q): (&Vec2, &Vec2)| {
             let [dx, dy] = displacement(period, *q, *p);
-            dx * dx + dy * dy > limit
-        })
+            dx * dx + dy * dy
+        };
+        let mut worst = [0.0f64; 4];
+        let mut chunks = pos.chunks_exact(4).zip(self.ref_pos.chunks_exact(4));
+        for (p, q) in &mut chunks {
+            for l in 0..4 {
+                worst[l] = worst[l].max(d2((&p[l], &q[l])));
+            }
+        }
+        let n4 = pos.len() / 4 * 4;
+        let tail = pos[n4..].iter().zip(&self.ref_pos[n4..]).map(d2);
+        tail.chain(worst).fold(0.0, f64::max) > limit
     }
 
     /// Rebuilds the list if needed. Returns true if it did.

@@ -189,16 +189,21 @@ impl Soil {
         let dt = self.dt;
         let h = 0.5 * dt;
         let g = &mut self.grains;
-        for i in 0..g.pos.len() {
-            let im = g.inv_mass[i];
-            g.vel[i][0] += h * g.force[i][0] * im;
-            g.vel[i][1] += h * g.force[i][1] * im;
-            g.omega[i] += h * g.torque[i] * g.inv_inertia[i];
-            g.pos[i][0] += dt * g.vel[i][0];
-            g.pos[i][1] += dt * g.vel[i][1];
-            g.vel_pred[i][0] = g.vel[i][0] + h * g.force[i][0] * im;
-            g.vel_pred[i][1] = g.vel[i][1] + h * g.force[i][1] * im;
-            g.omega_pred[i] = g.omega[i] + h * g.torque[i] * g.inv_inertia[i];
+        let linear = (g.pos.iter_mut().zip(g.vel.iter_mut()))
+            .zip(g.vel_pred.iter_mut())
+            .zip(g.force.iter().zip(&g.inv_mass));
+        for (((x, v), vp), (f, &im)) in linear {
+            for a in 0..2 {
+                v[a] += h * f[a] * im;
+                x[a] += dt * v[a];
+                vp[a] = v[a] + h * f[a] * im;
+            }
+        }
+        let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
+            .zip(g.torque.iter().zip(&g.inv_inertia));
+        for ((w, wp), (t, &ii)) in angular {
+            *w += h * t * ii;
+            *wp = *w + h * t * ii;
         }
         if let Some(p) = self.neighbors.period {
             for x in &mut g.pos {
@@ -211,11 +216,12 @@ impl Soil {
     pub fn kick(&mut self) {
         let h = 0.5 * self.dt;
         let g = &mut self.grains;
-        for i in 0..g.pos.len() {
-            let im = g.inv_mass[i];
-            g.vel[i][0] += h * g.force[i][0] * im;
-            g.vel[i][1] += h * g.force[i][1] * im;
-            g.omega[i] += h * g.torque[i] * g.inv_inertia[i];
+        for ((v, f), &im) in g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass) {
+            v[0] += h * f[0] * im;
+            v[1] += h * f[1] * im;
+        }
+        for ((w, t), &ii) in g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia) {
+            *w += h * t * ii;
         }
         self.time += self.dt;
         self.step += 1;
@@ -228,8 +234,8 @@ impl Soil {
         let g = &mut self.grains;
         match self.gravity {
             Some([gx, gy]) => {
-                for i in 0..g.pos.len() {
-                    g.force[i] = [g.mass[i] * gx, g.mass[i] * gy];
+                for (f, m) in g.force.iter_mut().zip(&g.mass) {
+                    *f = [m * gx, m * gy];
                 }
             }
             None => g.force.iter_mut().for_each(|f| *f = [0.0; 2]),
