@@ -2,7 +2,7 @@
 
 use super::progress::Progress;
 use crate::error::Result;
-use crate::scenes::driver::{OnProgress, Scene, drive};
+use crate::scenes::driver::{OnProgress, Scene, chunk_steps, drive};
 use crate::scenes::grow::file::write_growth;
 use crate::scenes::grow::{GrowConfig, Growth};
 use crate::scenes::penetrate::file::write_penetration;
@@ -70,10 +70,11 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut g = Growth::new(&a.packing, cfg)?;
-    let mut bar = Progress::new("grow");
+    let mut bar = Progress::single("grow");
+    let chunk = chunk_steps(g.soil.grains.len(), 20_000);
     drive(
         &mut g,
-        20_000,
+        chunk,
         &mut OnProgress(|g: &Growth| {
             bar.update(
                 g.progress(),
@@ -114,8 +115,8 @@ pub fn grow(a: GrowArgs) -> Result<()> {
         Some(w) => println!("WARNING: {w}"),
         None => println!(
             "energy balance: W_growth = {:.3e} J, D = {:.3e} J, error {:.3e} J ({:.2}% at worst)",
-            g.energy_account[crate::scenes::grow::account::GROWTH_WORK],
-            g.energy_account[crate::scenes::grow::account::DISSIPATED],
+            g.energy_account.growth_work_j,
+            g.energy_account.dissipated_j,
             g.balance_error(),
             100.0 * g.max_relative_balance_error()
         ),
@@ -136,10 +137,11 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     check_output_file("--out", &a.out, &inputs, a.force)?;
     let start = Instant::now();
     let mut p = Penetration::new(&a.packing, cfg)?;
-    let mut bar = Progress::new("penetrate");
+    let mut bar = Progress::single("penetrate");
+    let chunk = chunk_steps(p.soil.grains.len(), 20_000);
     drive(
         &mut p,
-        20_000,
+        chunk,
         &mut OnProgress(|p: &Penetration| bar.update(p.progress(), &p.status())),
     )?;
     let wall = start.elapsed().as_secs_f64();
