@@ -4,12 +4,13 @@
 //! and how the time per particle-step changes with the number of grains (the packing tiled side
 //! by side). Figures are medians over repeats.
 
-use crate::engine::{ContactLaw, MassModel, Soil};
-use crate::error::Result;
+use crate::engine::{ContactLaw, MassModel, PeriodicX, Soil};
+use crate::error::{Error, Result};
 use crate::scenes::imported::soil_from_lammps;
 use crate::storage::lammps::{LammpsData, read_lammps_data};
+use crate::storage::soil_file::{open_checked, read_soil};
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -29,6 +30,17 @@ pub struct BenchArgs {
     /// Also measure the cost of a root-growth step against a soil-only step on the same packing.
     #[arg(long)]
     pub root: bool,
+    /// Also measure a rootdem packing file (from `rootdem deposit`): ns per particle-step at the
+    /// benchmark's time step, list builds, memory per grain.
+    #[arg(long)]
+    pub packing: Option<PathBuf>,
+    /// Copies of the packing placed side by side (a periodic packing only: its copies join
+    /// without seams, being images of one another), for sizes beyond what a deposit can make.
+    #[arg(long, default_value_t = 1)]
+    pub copies: usize,
+    /// Threads of the force loop in the packing measurement (1: the one-thread figure).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
 }
 
 /// Tiles the packing `k` times along x; every other copy is mirrored so that grains pressed on a
@@ -101,6 +113,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
     );
     if a.root {
         root_cost(&data, a.steps, a.repeats)?;
+    }
+    if let Some(path) = &a.packing {
+        packing_cost(
+            path,
+            a.copies,
+            a.threads,
+            a.steps as f64 * 1500.0,
+            a.repeats,
+        )?;
     }
     if a.scaling {
         let budget = a.steps as f64 * data.pos.len() as f64;
@@ -178,4 +199,167 @@ fn root_cost(data: &LammpsData, steps: u64, repeats: usize) -> Result<()> {
         t_root / t_soil
     );
     Ok(())
+}
+
+/// The benchmark's time step t_c/20 for the lightest grain of `soil` under its law.
+fn bench_dt(soil: &Soil) -> f64 {
+    std::f64::consts::PI * (soil.grains.min_mass() / soil.law.kn_n_per_m).sqrt() / 20.0
+}
+
+/// Measures a packing file (optionally `copies` side by side) on `threads` force-loop threads:
+/// median ns per particle-step over `repeats` runs of about `budget` particle-steps each, after
+/// 200 steps of warm-up, with memory per grain and progress lines on stderr.
+fn packing_cost(
+    path: &Path,
+    copies: usize,
+    threads: usize,
+    budget: f64,
+    repeats: usize,
+) -> Result<()> {
+    if copies == 0 || threads == 0 {
+        return Err(Error::input("--copies/--threads", 0, "must be >= 1"));
+    }
+    let t0 = Instant::now();
+    let file = open_checked(path, &["packing"])?;
+    let mut soil = read_soil(&file, path)?;
+    if copies > 1 {
+        soil = side_by_side(&soil, copies)?;
+    }
+    let n = soil.grains.len();
+    eprintln!(
+        "bench: {n} grains loaded in {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+    soil.dt = bench_dt(&soil);
+    soil.account_energy = false;
+    soil.force_threads = threads;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Other(format!("thread pool: {e}")))?;
+    let steps = ((budget / n as f64) as u64).max(20);
+    let (rate, z, builds) = pool.install(|| {
+        soil.step();
+        let builds = soil.neighbors.builds;
+        for k in 0..200 {
+            soil.step();
+            if k % 50 == 49 {
+                eprintln!("bench: warm-up step {} of 200", k + 1);
+            }
+        }
+        let mut rates: Vec<f64> = (0..repeats)
+            .map(|r| {
+                let t = Instant::now();
+                for _ in 0..steps {
+                    soil.step();
+                }
+                let secs = t.elapsed().as_secs_f64();
+                eprintln!(
+                    "bench: repeat {} of {repeats}: {steps} steps in {secs:.1} s",
+                    r + 1
+                );
+                n as f64 * steps as f64 / secs
+            })
+            .collect();
+        rates.sort_by(f64::total_cmp);
+        let z = 2.0 * soil.contact_count() as f64 / n as f64;
+        (rates[rates.len() / 2], z, soil.neighbors.builds - builds)
+    });
+    println!(
+        "packing {} ({} cop{}, {} grains, {}): {:.2} ns per particle-step ({:.3e} particle-steps/s, median of {repeats} x {steps} steps, {threads} thread{}, dt = {:.4e} s, z = {z:.2}, {builds} list builds while timed)",
+        path.display(),
+        copies,
+        if copies == 1 { "y" } else { "ies" },
+        n,
+        crate::storage::soil_file::sides_name(&soil),
+        1e9 / rate,
+        rate,
+        if threads == 1 { "" } else { "s" },
+        soil.dt,
+    );
+    println!(
+        "memory: {:.0} bytes per grain in the soil's arrays, peak resident {:.0} MiB ({:.0} bytes per grain)",
+        soil.state_bytes() as f64 / n as f64,
+        peak_rss_bytes() as f64 / (1 << 20) as f64,
+        peak_rss_bytes() as f64 / n as f64
+    );
+    Ok(())
+}
+
+/// `copies` of a periodic soil side by side, a soil of period `copies` × W: grain i of copy c
+/// sits at x_i + c W, and each contact history goes to the same pair of the copy it belongs to
+/// (a pair across the period joins copy c to its neighbour). The copies are images of one
+/// another, so the wider soil is in the same state: no seams.
+fn side_by_side(soil: &Soil, copies: usize) -> Result<Soil> {
+    let Some(period) = soil.period() else {
+        return Err(Error::input(
+            "--copies",
+            copies,
+            "needs a periodic packing (deposit with sides = periodic)",
+        ));
+    };
+    let w = period.width_m;
+    let g = &soil.grains;
+    let n = g.len();
+    let rep = |v: &Vec<f64>| -> Vec<f64> { (0..copies).flat_map(|_| v.iter().copied()).collect() };
+    let rep2 = |v: &Vec<[f64; 2]>| -> Vec<[f64; 2]> {
+        (0..copies).flat_map(|_| v.iter().copied()).collect()
+    };
+    let pos: Vec<[f64; 2]> = (0..copies)
+        .flat_map(|c| g.pos.iter().map(move |p| [p[0] + c as f64 * w, p[1]]))
+        .collect();
+    let mut grains = crate::engine::Grains::with_inner(
+        pos,
+        rep(&g.radius),
+        rep(&g.inner_radius),
+        rep2(&g.vel),
+        rep(&g.omega),
+        &soil.material,
+    )?;
+    grains.force = rep2(&g.force);
+    grains.torque = rep(&g.torque);
+    let mut out = Soil::new(
+        grains,
+        soil.material,
+        soil.law,
+        soil.walls,
+        soil.gravity,
+        soil.neighbors.skin_m,
+    );
+    out.set_period(Some(PeriodicX {
+        width_m: copies as f64 * w,
+    }));
+    out.neighbors.build(&out.grains.pos, &out.grains.radius);
+    let nb = &soil.neighbors;
+    for k in 0..nb.len() {
+        let (i, j) = (nb.first[k] as usize, nb.second[k] as usize);
+        let dx = g.pos[j][0] - g.pos[i][0];
+        // The copy of j that i meets: its own, or the one across the period.
+        let shift: i64 = if dx > 0.5 * w {
+            -1
+        } else if dx < -0.5 * w {
+            1
+        } else {
+            0
+        };
+        for c in 0..copies as i64 {
+            let cj = (c + shift).rem_euclid(copies as i64);
+            let (a, b) = ((c as usize * n + i) as u32, (cj as usize * n + j) as u32);
+            out.neighbors.set_shear(a, b, nb.shear[k]);
+        }
+    }
+    out.wall_shear = (0..copies)
+        .flat_map(|_| soil.wall_shear.iter().copied())
+        .collect();
+    Ok(out)
+}
+
+/// Peak resident set size of this process, bytes (0 if unknown).
+fn peak_rss_bytes() -> u64 {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return 0;
+    }
+    u.ru_maxrss as u64 * 1024
 }

@@ -78,6 +78,11 @@ impl CellGrid {
         }
     }
 
+    /// Bytes held by the grid's buffers.
+    pub fn bytes(&self) -> usize {
+        4 * (self.start.capacity() + self.items.capacity())
+    }
+
     /// Column and row of a point, clamped to the grid.
     #[inline]
     pub fn coords(&self, p: Vec2) -> (usize, usize) {

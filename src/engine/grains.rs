@@ -116,6 +116,24 @@ impl Grains {
         })
     }
 
+    /// Bytes held by the arrays.
+    pub fn bytes(&self) -> usize {
+        let v2 = self.pos.capacity()
+            + self.vel.capacity()
+            + self.vel_pred.capacity()
+            + self.force.capacity();
+        let v1 = self.omega.capacity()
+            + self.radius.capacity()
+            + self.inner_radius.capacity()
+            + self.mass.capacity()
+            + self.inv_mass.capacity()
+            + self.inv_inertia.capacity()
+            + self.sqrt_mass.capacity()
+            + self.omega_pred.capacity()
+            + self.torque.capacity();
+        16 * v2 + 8 * v1
+    }
+
     /// Number of grains.
     pub fn len(&self) -> usize {
         self.pos.len()

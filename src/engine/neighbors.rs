@@ -53,6 +53,14 @@ impl NeighborList {
         self.generation
     }
 
+    /// Bytes held by the list, its histories and its grid.
+    pub fn bytes(&self) -> usize {
+        4 * (self.first.capacity() + self.second.capacity())
+            + 8 * self.shear.capacity()
+            + 16 * self.ref_pos.capacity()
+            + self.grid.bytes()
+    }
+
     /// Number of pairs in the list.
     pub fn len(&self) -> usize {
         self.first.len()

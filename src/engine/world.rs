@@ -479,6 +479,17 @@ impl Soil {
         }
     }
 
+    /// Bytes held by the soil's arrays (grains, lists, histories, per-pair tables), for
+    /// memory reports.
+    pub fn state_bytes(&self) -> usize {
+        let walls: usize = self.wall_near.grains.iter().map(|v| 4 * v.capacity()).sum();
+        self.grains.bytes()
+            + 32 * self.wall_shear.capacity()
+            + self.neighbors.bytes()
+            + self.pairs.bytes()
+            + walls
+    }
+
     /// Number of grain-grain pairs currently touching.
     pub fn contact_count(&self) -> usize {
         let g = &self.grains;
