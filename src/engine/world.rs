@@ -13,12 +13,17 @@
 //! wraps every grain back into [0, W) and pairs interact through their nearest image.
 
 use super::contact_law::LawCoefficients;
+use super::contacts::{
+    GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PairInputs, PairSlice, PairTable, Scatter, grain_pass,
+    pair_pass,
+};
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
 use super::periodic::{PeriodicX, displacement};
 use super::timestep::Mode;
 use super::{ContactLaw, Grains, Material, Vec2, Walls};
 use crate::error::{Error, Result};
+use rayon::prelude::*;
 
 /// Grains with their contacts, walls and gravity.
 #[derive(Clone, Debug)]
@@ -50,6 +55,24 @@ pub struct Soil {
     pub account_energy: bool,
     /// Viscous drag rate γ on every grain, 1/s (0: none). Only a preparation protocol uses it.
     pub drag_per_s: f64,
+    /// Threads the contact passes may split over (1: one loop). The passes give bitwise the
+    /// same forces for any value (see [`super::contacts`]); more than one uses the current
+    /// rayon pool, whose idle workers then help this run.
+    pub force_threads: usize,
+    /// Per-pair constants and force buffers, in neighbour-list order.
+    pairs: PairTable,
+    /// Per wall, the grains that can reach it before the next list build.
+    wall_near: WallNear,
+}
+
+/// The grains that can touch each wall before the next neighbour-list build: those within their
+/// radius plus one skin of it when the list was built (a grain moves at most half a skin from
+/// its position at the build, and the wall list is made at most half a skin after it).
+#[derive(Clone, Debug, Default)]
+struct WallNear {
+    /// List generation and walls the lists were made for.
+    made_for: Option<(u64, Walls)>,
+    grains: [Vec<u32>; 4],
 }
 
 impl Soil {
@@ -85,6 +108,9 @@ impl Soil {
             last_dissipated_j: 0.0,
             account_energy: false,
             drag_per_s: 0.0,
+            force_threads: 1,
+            pairs: PairTable::default(),
+            wall_near: WallNear::default(),
         }
     }
 
@@ -167,16 +193,21 @@ impl Soil {
         let dt = self.dt;
         let h = 0.5 * dt;
         let g = &mut self.grains;
-        for i in 0..g.pos.len() {
-            let im = g.inv_mass[i];
-            g.vel[i][0] += h * g.force[i][0] * im;
-            g.vel[i][1] += h * g.force[i][1] * im;
-            g.omega[i] += h * g.torque[i] * g.inv_inertia[i];
-            g.pos[i][0] += dt * g.vel[i][0];
-            g.pos[i][1] += dt * g.vel[i][1];
-            g.vel_pred[i][0] = g.vel[i][0] + h * g.force[i][0] * im;
-            g.vel_pred[i][1] = g.vel[i][1] + h * g.force[i][1] * im;
-            g.omega_pred[i] = g.omega[i] + h * g.torque[i] * g.inv_inertia[i];
+        let linear = (g.pos.iter_mut().zip(g.vel.iter_mut()))
+            .zip(g.vel_pred.iter_mut())
+            .zip(g.force.iter().zip(&g.inv_mass));
+        for (((x, v), vp), (f, &im)) in linear {
+            for a in 0..2 {
+                v[a] += h * f[a] * im;
+                x[a] += dt * v[a];
+                vp[a] = v[a] + h * f[a] * im;
+            }
+        }
+        let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
+            .zip(g.torque.iter().zip(&g.inv_inertia));
+        for ((w, wp), (t, &ii)) in angular {
+            *w += h * t * ii;
+            *wp = *w + h * t * ii;
         }
         if let Some(p) = self.neighbors.period {
             for x in &mut g.pos {
@@ -189,11 +220,12 @@ impl Soil {
     pub fn kick(&mut self) {
         let h = 0.5 * self.dt;
         let g = &mut self.grains;
-        for i in 0..g.pos.len() {
-            let im = g.inv_mass[i];
-            g.vel[i][0] += h * g.force[i][0] * im;
-            g.vel[i][1] += h * g.force[i][1] * im;
-            g.omega[i] += h * g.torque[i] * g.inv_inertia[i];
+        for ((v, f), &im) in g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass) {
+            v[0] += h * f[0] * im;
+            v[1] += h * f[1] * im;
+        }
+        for ((w, t), &ii) in g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia) {
+            *w += h * t * ii;
         }
         self.time += self.dt;
         self.step += 1;
@@ -206,8 +238,8 @@ impl Soil {
         let g = &mut self.grains;
         match self.gravity {
             Some([gx, gy]) => {
-                for i in 0..g.pos.len() {
-                    g.force[i] = [g.mass[i] * gx, g.mass[i] * gy];
+                for (f, m) in g.force.iter_mut().zip(&g.mass) {
+                    *f = [m * gx, m * gy];
                 }
             }
             None => g.force.iter_mut().for_each(|f| *f = [0.0; 2]),
@@ -222,19 +254,82 @@ impl Soil {
         }
         g.torque.iter_mut().for_each(|t| *t = 0.0);
         self.neighbors.update(&g.pos, &g.radius);
-        let nl = &mut self.neighbors;
-        let c = &self.coeffs;
-        let (max_overlap, mut dissipated) = match (self.account_energy, nl.period) {
-            (true, None) => pair_forces::<true, false>(g, nl, c, 0.0, dt),
-            (false, None) => pair_forces::<false, false>(g, nl, c, 0.0, dt),
-            (true, Some(p)) => pair_forces::<true, true>(g, nl, c, p.width_m, dt),
-            (false, Some(p)) => pair_forces::<false, true>(g, nl, c, p.width_m, dt),
-        };
+        self.pairs.sync(&self.neighbors, &g.radius, &g.mass);
+        let max_overlap = self.grain_contacts(dt);
         self.last_max_overlap = max_overlap;
-        if let Some(walls) = &self.walls {
-            dissipated += walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
+        let mut dissipated = if self.account_energy {
+            self.pairs.de.iter().fold(0.0, |acc, de| acc + de)
+        } else {
+            0.0
+        };
+        if let Some(walls) = self.walls {
+            dissipated += self.wall_contacts(walls, dt);
         }
         self.last_dissipated_j = dissipated;
+    }
+
+    /// Grain-grain forces over the neighbour list, in the two passes of [`super::contacts`],
+    /// each split over `force_threads` when there is enough work. Returns the largest overlap, m.
+    fn grain_contacts(&mut self, dt: f64) -> f64 {
+        let g = &mut self.grains;
+        let nl = &mut self.neighbors;
+        let table = &mut self.pairs;
+        let inp = PairInputs {
+            pos: &g.pos,
+            vel: &g.vel_pred,
+            omega: &g.omega_pred,
+            law: &self.coeffs,
+            width: nl.period.map_or(0.0, |p| p.width_m),
+            dt,
+        };
+        let pass = match (self.account_energy, nl.period.is_some()) {
+            (true, false) => pair_pass::<true, false>,
+            (false, false) => pair_pass::<false, false>,
+            (true, true) => pair_pass::<true, true>,
+            (false, true) => pair_pass::<false, true>,
+        };
+        let parallel = self.force_threads > 1 && nl.len() > PAIR_CHUNK;
+        if !parallel {
+            // One loop: each block's forces are added to the grains as soon as computed.
+            let scatter = Scatter {
+                force: &mut g.force,
+                torque: &mut g.torque,
+            };
+            let all = table.slices(nl, usize::MAX).next();
+            return all.map_or(0.0, |s| pass(&inp, s, Some(scatter)));
+        }
+        let slices: Vec<PairSlice> = table.slices(nl, PAIR_CHUNK).collect();
+        let max_overlap = slices
+            .into_par_iter()
+            .map(|s| pass(&inp, s, None))
+            .reduce(|| 0.0, f64::max);
+        let ginp = GrainInputs {
+            table,
+            radius: &g.radius,
+        };
+        g.force
+            .par_chunks_mut(GRAIN_CHUNK)
+            .zip(g.torque.par_chunks_mut(GRAIN_CHUNK))
+            .enumerate()
+            .for_each(|(c, (f, t))| grain_pass(&ginp, c * GRAIN_CHUNK, f, t));
+        max_overlap
+    }
+
+    /// Grain-wall forces; returns the energy dissipated, J. Right after a list build every grain
+    /// is visited (which also clears the history of any grain off its wall) and the grains
+    /// within reach are listed; until the next build only those are visited, which gives the
+    /// same forces and the same sums.
+    fn wall_contacts(&mut self, walls: Walls, dt: f64) -> f64 {
+        let stamp = (self.neighbors.generation(), walls);
+        let g = &mut self.grains;
+        if self.wall_near.made_for != Some(stamp) {
+            self.wall_near.grains = walls.grains_near(g, self.neighbors.skin_m);
+            self.wall_near.made_for = Some(stamp);
+            return walls.add_forces(g, &mut self.wall_shear, &self.coeffs, dt);
+        }
+        let near = &self.wall_near.grains;
+        let near = [&near[0][..], &near[1][..], &near[2][..], &near[3][..]];
+        walls.add_forces_near(g, &mut self.wall_shear, &self.coeffs, dt, near)
     }
 
     /// Phase 2 with history advancing (the normal case).
@@ -384,6 +479,17 @@ impl Soil {
         }
     }
 
+    /// Bytes held by the soil's arrays (grains, lists, histories, per-pair tables), for
+    /// memory reports.
+    pub fn state_bytes(&self) -> usize {
+        let walls: usize = self.wall_near.grains.iter().map(|v| 4 * v.capacity()).sum();
+        self.grains.bytes()
+            + 32 * self.wall_shear.capacity()
+            + self.neighbors.bytes()
+            + self.pairs.bytes()
+            + walls
+    }
+
     /// Number of grain-grain pairs currently touching.
     pub fn contact_count(&self) -> usize {
         let g = &self.grains;
@@ -399,69 +505,4 @@ impl Soil {
             })
             .count()
     }
-}
-
-/// Grain-grain forces over the neighbour list; returns the largest overlap, m, and (if `ACCOUNT`)
-/// the energy dissipated in the step, J. The hot loop: plain arrays, one pass, no allocation;
-/// without accounting the dissipation terms compile away, and without `PERIODIC` (period
-/// `width` along x, minimum image) so does the image selection.
-fn pair_forces<const ACCOUNT: bool, const PERIODIC: bool>(
-    g: &mut Grains,
-    nl: &mut NeighborList,
-    law: &LawCoefficients,
-    width: f64,
-    dt: f64,
-) -> (f64, f64) {
-    let image = PeriodicX { width_m: width };
-    let mut max_overlap: f64 = 0.0;
-    let mut dissipated = 0.0;
-    let pos = &g.pos;
-    // Dashpots and tangential springs see the velocities predicted at t + dt.
-    let vel = &g.vel_pred;
-    let omega = &g.omega_pred;
-    for k in 0..nl.first.len() {
-        let i = nl.first[k] as usize;
-        let j = nl.second[k] as usize;
-        let mut dx = pos[j][0] - pos[i][0];
-        if PERIODIC {
-            dx = image.nearest(dx);
-        }
-        let dy = pos[j][1] - pos[i][1];
-        let (ri, rj) = (g.radius[i], g.radius[j]);
-        let rsum = ri + rj;
-        let d2 = dx * dx + dy * dy;
-        if d2 >= rsum * rsum {
-            // An opening contact gives up its tangential spring energy.
-            if ACCOUNT {
-                let s = nl.shear[k];
-                dissipated += 0.5 * law.kt * s * s;
-            }
-            nl.shear[k] = 0.0;
-            continue;
-        }
-        let d = d2.sqrt();
-        let inv_d = 1.0 / d;
-        let (nx, ny) = (dx * inv_d, dy * inv_d);
-        let overlap = rsum - d;
-        max_overlap = max_overlap.max(overlap);
-        let dvx = vel[j][0] - vel[i][0];
-        let dvy = vel[j][1] - vel[i][1];
-        let vn = dvx * nx + dvy * ny;
-        let vt = -dvx * ny + dvy * nx - (omega[i] * ri + omega[j] * rj);
-        let (mi, mj) = (g.mass[i], g.mass[j]);
-        let sqrt_meff = (mi * mj / (mi + mj)).sqrt();
-        let (fn_, ft, de) = law.force(overlap, vn, vt, sqrt_meff, &mut nl.shear[k], dt);
-        if ACCOUNT {
-            dissipated += de;
-        }
-        let fx = fn_ * nx - ft * ny;
-        let fy = fn_ * ny + ft * nx;
-        g.force[j][0] += fx;
-        g.force[j][1] += fy;
-        g.force[i][0] -= fx;
-        g.force[i][1] -= fy;
-        g.torque[i] -= ri * ft;
-        g.torque[j] -= rj * ft;
-    }
-    (max_overlap, dissipated)
 }
