@@ -572,6 +572,7 @@ impl<'p> Scheduler<'p> {
             && verify::problem(&self.out, &e, Check::Full).is_none()
         {
             obs.line(&format!("skip {id}: done by another runner"));
+            obs.finished(i, id);
             let files = e.outputs.iter().map(|p| self.out.join(p)).collect();
             self.outputs.insert(i, files);
             self.state[i] = State::Done;

@@ -24,7 +24,8 @@ pub trait Observer {
     fn started(&mut self, _index: usize, _id: &str) {}
     /// Run `index` is `fraction` (in [0, 1]) done; `msg` is its short status.
     fn progress(&mut self, _index: usize, _id: &str, _fraction: f64, _msg: &str) {}
-    /// Run `index` ended (done, failed or interrupted).
+    /// Run `index` ended (done, failed or interrupted), or another runner was found to have
+    /// done it.
     fn finished(&mut self, _index: usize, _id: &str) {}
     /// No run is active any more; lines after this come after every bar.
     fn end(&mut self) {}
