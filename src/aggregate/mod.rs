@@ -66,6 +66,9 @@ pub struct GrowthRun {
     pub stop_reason: StopReason,
     /// The line was cut at the soil surface (stop_reason `emerged`, or any crossing).
     pub emerged: bool,
+    /// Places where the whole grown line crosses itself
+    /// ([`crate::analysis::shape::self_crossings`]; the model has no root-root contact).
+    pub self_crossings: usize,
     /// The run used the root-only surface lid.
     pub lid: bool,
     /// Grown centre line (without the fixed element), in-soil part, m.
@@ -275,6 +278,7 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
     let d = read_attr_f64(&run, "mean_diameter_m")?;
     let stop = read_stop_reason(&run)?;
     let full = grown_centre_line(&base, &end);
+    let self_crossings = crate::analysis::shape::self_crossings(&full);
     // With the root-only surface lid (`surface_lid = true`) the root cannot leave the soil: a root running
     // along the lid is in the surface layer, not out of it, so nothing is cut.
     let lid = crate::storage::h5util::has_attr(&run, "lid_y_m");
@@ -301,6 +305,7 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
         beta: read_attr_f64(&root, "beta")?,
         kb_n_m: read_attr_f64(&root, "kb_n_m")?,
         emerged: cut || stop == StopReason::Emerged,
+        self_crossings,
         lid,
         stop_reason: stop,
         surface_y_m: surface,

@@ -184,6 +184,14 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
          part of the root (cut where it first crosses the surface).\n",
         c.growth.len()
     );
+    let crossing = c.growth.iter().filter(|g| g.self_crossings > 0).count();
+    let _ = writeln!(
+        r,
+        "{crossing} of {} growth runs cross their own earlier path at least once (the model has \
+         no root-root contact, so a curling soft root can pass through itself; aggregate.h5 \
+         /runs/self_crossings has the count per run).\n",
+        c.growth.len()
+    );
     r.push_str("## Fits (confidence level 95 %)\n\n");
     r.push_str(
         "γ from a least-squares fit of ln S against ln K_b over the points below the break \

@@ -142,6 +142,11 @@ impl Table for GrowthRun {
             Column::u64("emerged", "1 = line cut at the soil surface", |x: &Self| {
                 x.emerged as u64
             }),
+            Column::u64(
+                "self_crossings",
+                "places where the grown line crosses itself (no root-root contact in the model)",
+                |x: &Self| x.self_crossings as u64,
+            ),
             Column::u64("theta_count", "number of θ_i", |x: &Self| {
                 x.theta_rad.len() as u64
             }),
