@@ -443,6 +443,8 @@ fn partial_folder_aggregates_and_reports_missing() {
     for stem in [
         "fig5_s_vs_kb",
         "fig2_trajectories_b1.54",
+        "fig2_paper_b1.54",
+        "fig2_seeds_b1.54",
         "fig6b_s_vs_kb_over_hd_b1.54",
     ] {
         assert!(dir.join("figures").join(format!("{stem}.png")).exists());

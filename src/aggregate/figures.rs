@@ -77,6 +77,8 @@ fn fmt_g(x: f64) -> String {
 /// Data of a figure, drawn identically on both backends.
 enum Fig<'a> {
     Trajectories(&'a Collected, f64),
+    TrajectoriesSideBySide(&'a Collected, f64),
+    TrajectoriesBySeed(&'a Collected, f64),
     PTheta(&'a Collected, &'a Summary, f64, &'a str),
     SvsKb(&'a Summary),
     SvsKbLinear(&'a Collected, &'a Summary, f64),
@@ -106,6 +108,8 @@ where
     root.fill(&WHITE)?;
     match *fig {
         Fig::Trajectories(c, beta) => trajectories(root, c, beta)?,
+        Fig::TrajectoriesSideBySide(c, beta) => trajectories_side_by_side(root, c, beta)?,
+        Fig::TrajectoriesBySeed(c, beta) => trajectories_by_seed(root, c, beta)?,
         Fig::PTheta(_c, s, beta, protocol) => p_theta(root, s, beta, protocol)?,
         Fig::SvsKb(s) => s_vs_kb(root, s)?,
         Fig::SvsKbLinear(c, s, beta) => s_vs_kb_linear(root, c, s, beta)?,
@@ -124,11 +128,7 @@ fn trajectories<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let protocol = c
-        .protocols
-        .iter()
-        .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p));
-    let Some(protocol) = protocol else {
+    let Some(protocol) = first_protocol(c, beta) else {
         return Ok(());
     };
     let seed = c
@@ -138,27 +138,8 @@ where
         .map(|g| g.seed)
         .min()
         .unwrap_or(0);
-    let mut runs: Vec<&GrowthRun> = c
-        .growth
-        .iter()
-        .filter(|g| g.beta == beta && &g.protocol == protocol && g.seed == seed)
-        .collect();
-    runs.sort_by(|a, b| a.kb_n_m.total_cmp(&b.kb_n_m));
-    let lines: Vec<Vec<(f64, f64)>> = runs
-        .iter()
-        .map(|g| {
-            let x0 = g.line.first().map(|p| p[0]).unwrap_or(0.0);
-            g.line
-                .iter()
-                .map(|p| {
-                    (
-                        (p[0] - x0) / g.mean_diameter_m,
-                        (p[1] - g.surface_y_m) / g.mean_diameter_m,
-                    )
-                })
-                .collect()
-        })
-        .collect();
+    let runs = runs_of(c, beta, protocol, seed);
+    let lines: Vec<Vec<(f64, f64)>> = runs.iter().map(|g| normalized(g)).collect();
     let (x0, x1) = lin_range(lines.iter().flatten().map(|p| p.0)).unwrap_or((-1.0, 1.0));
     let (y0, y1) = lin_range(lines.iter().flatten().map(|p| p.1)).unwrap_or((-1.0, 1.0));
     let half = (x1 - x0).max(y1 - y0) * 0.5;
@@ -192,6 +173,173 @@ where
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
         .draw()?;
+    Ok(())
+}
+
+/// The first protocol with growth runs at β.
+fn first_protocol<'a>(c: &'a Collected, beta: f64) -> Option<&'a String> {
+    c.protocols
+        .iter()
+        .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p))
+}
+
+/// The runs of (β, protocol, seed), by increasing K_b.
+fn runs_of<'a>(c: &'a Collected, beta: f64, protocol: &str, seed: u64) -> Vec<&'a GrowthRun> {
+    let mut runs: Vec<&GrowthRun> = c
+        .growth
+        .iter()
+        .filter(|g| g.beta == beta && g.protocol == protocol && g.seed == seed)
+        .collect();
+    runs.sort_by(|a, b| a.kb_n_m.total_cmp(&b.kb_n_m));
+    runs
+}
+
+/// A run's in-soil line in units of ⟨d⟩: x from the root's start, y below the surface.
+fn normalized(g: &GrowthRun) -> Vec<(f64, f64)> {
+    let x0 = g.line.first().map(|p| p[0]).unwrap_or(0.0);
+    g.line
+        .iter()
+        .map(|p| {
+            (
+                (p[0] - x0) / g.mean_diameter_m,
+                (p[1] - g.surface_y_m) / g.mean_diameter_m,
+            )
+        })
+        .collect()
+}
+
+/// Fig. 2 as the paper draws it: the trajectories of one seed side by side in increasing K_b,
+/// each shifted right by the widest excursion plus 2 ⟨d⟩ and numbered 1, 2, … at its start;
+/// the caption lists the K_b of each number. Equal scales on both axes (⟨d⟩).
+fn trajectories_side_by_side<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &Collected,
+    beta: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let Some(protocol) = first_protocol(c, beta) else {
+        return Ok(());
+    };
+    let seed = c
+        .seeds
+        .iter()
+        .copied()
+        .find(|&s| !runs_of(c, beta, protocol, s).is_empty());
+    let Some(seed) = seed else {
+        return Ok(());
+    };
+    let runs = runs_of(c, beta, protocol, seed);
+    let mut shifted = Vec::new();
+    let mut offset = 0.0;
+    for g in &runs {
+        let l = normalized(g);
+        let (lo, hi) = lin_range(l.iter().map(|p| p.0)).unwrap_or((0.0, 0.0));
+        offset += -lo.min(0.0);
+        shifted.push((
+            offset,
+            l.iter().map(|&(x, y)| (x + offset, y)).collect::<Vec<_>>(),
+        ));
+        offset += hi.max(0.0) + 2.0;
+    }
+    let (y0, y1) =
+        lin_range(shifted.iter().flat_map(|(_, l)| l.iter().map(|p| p.1))).unwrap_or((-1.0, 0.0));
+    let width = offset.max(y1 - y0);
+    let numbers: Vec<String> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, g)| format!("{} = {}", i + 1, fmt_g(g.kb_n_m)))
+        .collect();
+    let mut ch = ChartBuilder::on(root)
+        .caption(
+            format!("Root trajectories, β = {beta}, {protocol}, seed {seed}"),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(60)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-1.0..width, y1 + 1.5 - width * 0.75..y1 + 1.5)?;
+    ch.configure_mesh()
+        .x_desc(format!(
+            "x / <d>, shifted; K_b (N m): {}",
+            numbers.join(", ")
+        ))
+        .y_desc("(y − y_surface) / <d>")
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    for (i, (x0, l)) in shifted.iter().enumerate() {
+        ch.draw_series(LineSeries::new(l.clone(), BLACK.stroke_width(2)))?;
+        let top = l.first().map(|p| p.1).unwrap_or(0.0);
+        ch.draw_series(std::iter::once(Text::new(
+            format!("{}", i + 1),
+            (*x0 - 0.3, top + 1.2),
+            ("sans-serif", 16),
+        )))?;
+    }
+    Ok(())
+}
+
+/// Fig. 2 across seeds: one panel per seed (up to 12, lowest seeds first) of the first protocol
+/// at β, all K_b overlaid in the colours of the single-seed figure, on shared axes.
+fn trajectories_by_seed<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &Collected,
+    beta: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let Some(protocol) = first_protocol(c, beta) else {
+        return Ok(());
+    };
+    let seeds: Vec<u64> = c
+        .seeds
+        .iter()
+        .copied()
+        .filter(|&s| !runs_of(c, beta, protocol, s).is_empty())
+        .take(12)
+        .collect();
+    let lines: Vec<Vec<Vec<(f64, f64)>>> = seeds
+        .iter()
+        .map(|&s| {
+            runs_of(c, beta, protocol, s)
+                .iter()
+                .map(|g| normalized(g))
+                .collect()
+        })
+        .collect();
+    let all = || lines.iter().flatten().flatten();
+    let (x0, x1) = lin_range(all().map(|p| p.0)).unwrap_or((-1.0, 1.0));
+    let (y0, y1) = lin_range(all().map(|p| p.1)).unwrap_or((-1.0, 0.0));
+    let half = (x1 - x0).max(y1 - y0) * 0.5;
+    let xm = 0.5 * (x0 + x1);
+    let cols = (seeds.len() as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = seeds.len().div_ceil(cols).max(1);
+    let title = format!(
+        "Root trajectories, β = {beta}, {protocol}: one panel per seed, colours = K_b as in fig2_trajectories"
+    );
+    let (top, body) = root.split_vertically(30);
+    top.titled(&title, ("sans-serif", 16))?;
+    for (panel, (seed, ls)) in body
+        .split_evenly((rows, cols))
+        .iter()
+        .zip(seeds.iter().zip(&lines))
+    {
+        let mut ch = ChartBuilder::on(panel)
+            .caption(format!("seed {seed}"), ("sans-serif", 13))
+            .margin(6)
+            .x_label_area_size(22)
+            .y_label_area_size(30)
+            .build_cartesian_2d(xm - half..xm + half, y1 - 2.0 * half..y1)?;
+        ch.configure_mesh()
+            .label_style(("sans-serif", 10))
+            .max_light_lines(0)
+            .draw()?;
+        for (i, l) in ls.iter().enumerate() {
+            ch.draw_series(LineSeries::new(l.clone(), color(i).stroke_width(2)))?;
+        }
+    }
     Ok(())
 }
 
@@ -521,6 +669,17 @@ pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<Strin
             dir,
             &format!("fig2_trajectories_{}", tag(beta)),
             &Fig::Trajectories(c, beta),
+        )?);
+        out.push(both(
+            dir,
+            &format!("fig2_paper_{}", tag(beta)),
+            &Fig::TrajectoriesSideBySide(c, beta),
+        )?);
+        out.push(save_png_svg(
+            dir,
+            &format!("fig2_seeds_{}", tag(beta)),
+            (1200, 1000),
+            &Fig::TrajectoriesBySeed(c, beta),
         )?);
         for p in &c.protocols {
             if c.growth.iter().any(|g| g.beta == beta && &g.protocol == p) {
