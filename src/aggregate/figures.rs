@@ -177,7 +177,7 @@ where
 }
 
 /// The first protocol with growth runs at β.
-fn first_protocol<'a>(c: &'a Collected, beta: f64) -> Option<&'a String> {
+fn first_protocol(c: &Collected, beta: f64) -> Option<&String> {
     c.protocols
         .iter()
         .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p))
