@@ -262,21 +262,23 @@ fn check_prints_human_durations() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Every command that writes a file takes `--out` with a default; renamed flags keep their
-/// old spelling (`grow --kb`, `compare --csv`) as hidden aliases; `-q`/`-v` are global.
+/// Every command that writes takes its output as `--out`: required where the output is a
+/// file named by nothing else (so no default name lands in the current folder), defaulted where
+/// it is a folder or named after the input; renamed flags keep their old spelling (`grow --kb`,
+/// `compare --csv`) as hidden aliases; `-q`/`-v` are global.
 #[test]
-fn out_is_optional_everywhere_and_old_spellings_still_parse() {
+fn out_is_spelled_the_same_everywhere_and_old_spellings_still_parse() {
     let dir = tmpdir("flags");
-    for cmd in [
-        "deposit",
-        "simulate",
-        "import-lammps",
-        "grow",
-        "penetrate",
-        "movie",
-        "run",
-        "study",
-        "compare",
+    for (cmd, required) in [
+        ("deposit", true),
+        ("simulate", true),
+        ("import-lammps", true),
+        ("grow", true),
+        ("penetrate", true),
+        ("movie", false),
+        ("run", false),
+        ("study", false),
+        ("compare", false),
     ] {
         let (code, help, _) = rootdem(&[cmd, "--help"], &dir);
         assert_eq!(code, 0);
@@ -285,10 +287,7 @@ fn out_is_optional_everywhere_and_old_spellings_still_parse() {
             "{cmd} has no --out:\n{help}"
         );
         let usage = help.lines().find(|l| l.starts_with("Usage:")).unwrap();
-        assert!(
-            !usage.contains("--out"),
-            "{cmd}: --out is required: {usage}"
-        );
+        assert_eq!(usage.contains("--out"), required, "{cmd}: {usage}");
         assert!(help.contains("-q, --quiet") && help.contains("-v, --verbose"));
     }
     // The long forms with units; the old spellings parse (and fail only on the missing file).
@@ -297,16 +296,19 @@ fn out_is_optional_everywhere_and_old_spellings_still_parse() {
         help.contains("--kb-n-m") && !help.contains("--kb <"),
         "{help}"
     );
-    let (code, _, err) = rootdem(&["grow", "missing.h5", "--kb", "1e-5"], &dir);
+    let (code, _, err) = rootdem(
+        &["grow", "missing.h5", "--kb", "1e-5", "--out", "g.h5"],
+        &dir,
+    );
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("missing.h5"), "{err}");
     let (code, _, err) = rootdem(&["compare", "x", "y", "--csv", "t.csv"], &dir);
     assert_ne!(code, 0);
     assert!(!err.contains("unexpected argument"), "{err}");
-    // A deposit without --out writes packing.h5 in the current folder.
-    let (code, _, err) = rootdem(&["-q", "deposit", "--grains", "100"], &dir);
+    // -q after the command: a deposit says nothing on stderr.
+    let (code, _, err) = rootdem(&["deposit", "--grains", "100", "--out", "p.h5", "-q"], &dir);
     assert_eq!(code, 0, "{err}");
     assert!(err.is_empty(), "{err}");
-    assert!(dir.join("packing.h5").exists());
+    assert!(dir.join("p.h5").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -36,7 +36,7 @@ pub struct DepositArgs {
     #[arg(long)]
     pub sides: Option<String>,
     /// Output HDF5 file.
-    #[arg(long, default_value = "packing.h5")]
+    #[arg(long)]
     pub out: PathBuf,
     /// Replace an existing output file.
     #[arg(long)]

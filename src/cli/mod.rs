@@ -37,7 +37,7 @@ pub enum Command {
         /// Scene file (TOML).
         scene: PathBuf,
         /// Output HDF5 file.
-        #[arg(long, default_value = "state.h5")]
+        #[arg(long)]
         out: PathBuf,
         /// Replace an existing output file.
         #[arg(long)]
@@ -47,9 +47,9 @@ pub enum Command {
     ImportLammps {
         /// LAMMPS data file.
         data: PathBuf,
-        /// Output HDF5 file [default: NAME.h5 in the current folder for NAME.data].
+        /// Output HDF5 file.
         #[arg(long)]
-        out: Option<PathBuf>,
+        out: PathBuf,
         /// Gap d_g between inner radii, m.
         #[arg(long, default_value_t = 0.0006)]
         gap_m: f64,
@@ -100,12 +100,6 @@ pub enum Command {
     },
 }
 
-/// `NAME.ext` in the current folder for an input `…/NAME.*`.
-fn default_beside_cwd(input: &std::path::Path, ext: &str) -> PathBuf {
-    let stem = input.file_stem().unwrap_or_default();
-    PathBuf::from(stem).with_extension(ext)
-}
-
 /// Entry point used by the binary: parses, runs the command, prints an error; returns the
 /// process exit code (the binary exits with it; no function below exits the process).
 pub fn main() -> i32 {
@@ -125,10 +119,7 @@ pub fn main() -> i32 {
             out,
             gap_m,
             force,
-        } => {
-            let out = out.unwrap_or_else(|| default_beside_cwd(&data, "h5"));
-            commands::import_lammps(&data, &out, gap_m, force).map(|()| 0)
-        }
+        } => commands::import_lammps(&data, &out, gap_m, force).map(|()| 0),
         Command::Bench(a) => bench::run(a).map(|()| 0),
         Command::Grow(a) => root_cmds::grow(a).map(|()| 0),
         Command::Penetrate(a) => root_cmds::penetrate(a).map(|()| 0),

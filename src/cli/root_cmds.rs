@@ -29,7 +29,7 @@ pub struct GrowArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output file (growth file).
-    #[arg(long, default_value = "growth.h5")]
+    #[arg(long)]
     pub out: PathBuf,
     /// Replace an existing output file.
     #[arg(long)]
@@ -47,7 +47,7 @@ pub struct PenetrateArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output file (penetration file, with H in its /results).
-    #[arg(long, default_value = "penetration.h5")]
+    #[arg(long)]
     pub out: PathBuf,
     /// Replace an existing output file.
     #[arg(long)]
