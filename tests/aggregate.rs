@@ -15,7 +15,6 @@ use rootdem::storage::h5util::{attr_f64, attr_str, attr_u64, dataset_f64, datase
 use rootdem::storage::soil_file::write_header;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
 
 const D: f64 = 2.5e-3;
 const DEMO_JOB: &str = include_str!("../jobs/demo.toml");
@@ -557,7 +556,7 @@ fn partial_folder_aggregates_and_reports_missing() {
     let run = dir.join("runs").join(any);
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/plot_run.py");
     let png = dir.join("traj.png");
-    let out = Command::new("python3")
+    let out = common::command("python3")
         .arg(script)
         .arg(run.join("growth.h5"))
         .arg(&png)
@@ -570,7 +569,7 @@ fn partial_folder_aggregates_and_reports_missing() {
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("40 centre-line points"));
     assert!(png.exists());
-    let out = Command::new("python3")
+    let out = common::command("python3")
         .arg("-c")
         .arg("import sys, xml.etree.ElementTree as E; r = E.parse(sys.argv[1]).getroot(); print(len(r.iter('Grid').__next__()) , sum(1 for g in r.iter('Grid')))")
         .arg(run.join("growth.xmf"))

@@ -5,7 +5,6 @@ mod common;
 
 use common::tmpdir;
 use rootdem::scenes::deposit::{Deposit, DepositConfig};
-use std::process::Command;
 
 #[test]
 fn packing_opens_in_h5dump_and_h5py() {
@@ -30,7 +29,7 @@ fn packing_opens_in_h5dump_and_h5py() {
     )
     .unwrap();
 
-    let out = Command::new("h5dump")
+    let out = common::command("h5dump")
         .arg("-A")
         .arg(&path)
         .output()
@@ -51,7 +50,7 @@ fn packing_opens_in_h5dump_and_h5py() {
 
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/read_packing.py");
     let png = dir.join("p.png");
-    let out = Command::new("python3")
+    let out = common::command("python3")
         .arg(script)
         .arg(&path)
         .arg(&png)

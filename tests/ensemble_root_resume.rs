@@ -7,7 +7,7 @@ mod common;
 use common::{BIN, folder_fingerprint as folder, opts, tmpdir};
 use rootdem::ensemble::exec::run;
 use rootdem::ensemble::{Job, Runners};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Duration;
 
 const JOB: &str = r#"
@@ -50,7 +50,7 @@ fn killed_root_runs_resume_bitwise_and_threads_do_not_matter() {
         x ^= x >> 7;
         x ^= x << 17;
         let ms = 150 + x % 900;
-        let mut child = Command::new(BIN)
+        let mut child = common::command(BIN)
             .arg("run")
             .arg(&job_path)
             .arg("--out")
@@ -68,7 +68,7 @@ fn killed_root_runs_resume_bitwise_and_threads_do_not_matter() {
         child.wait().unwrap();
     }
     assert!(kills >= 3, "only {kills} kills landed");
-    let st = Command::new(BIN)
+    let st = common::command(BIN)
         .arg("run")
         .arg(&job_path)
         .arg("--out")

@@ -9,7 +9,7 @@ use rootdem::ensemble::manifest::{Status, merged};
 use rootdem::ensemble::runners::{PackingRunner, Runners, TaskOutcome, TaskRunner};
 use rootdem::ensemble::{Job, RunContext, Task, TaskKind};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -42,7 +42,7 @@ fn reference() -> &'static FolderPrint {
 }
 
 fn spawn_run(job: &Path, out: &Path, extra: &[&str]) -> std::process::Child {
-    Command::new(BIN)
+    common::command(BIN)
         .arg("run")
         .arg(job)
         .arg("--out")
@@ -75,7 +75,7 @@ fn sigint_checkpoints_then_resume_is_bitwise_identical_even_with_a_corrupt_check
         &["--checkpoint-interval-s", "0", "--threads", "2"],
     );
     std::thread::sleep(Duration::from_millis(400));
-    let st = Command::new("kill")
+    let st = common::command("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
@@ -98,7 +98,7 @@ fn sigint_checkpoints_then_resume_is_bitwise_identical_even_with_a_corrupt_check
             f.set_len(len / 2).unwrap();
         }
     }
-    let st = Command::new(BIN)
+    let st = common::command(BIN)
         .arg("run")
         .arg(&job)
         .arg("--out")
@@ -135,7 +135,7 @@ fn kill_9_at_random_moments_then_resume_is_bitwise_identical() {
     }
     assert!(kills >= 3, "only {kills} kills landed");
     let t0 = Instant::now();
-    let st = Command::new(BIN)
+    let st = common::command(BIN)
         .arg("run")
         .arg(&job)
         .arg("--out")
@@ -168,7 +168,7 @@ fn shards_into_one_folder_equal_a_single_run_and_status_merges_them() {
     assert_eq!(&folder_fingerprint(&out), reference());
     let rows = rootdem::ensemble::exec::folder_status(&out, Some(3)).unwrap();
     assert!(rows.iter().all(|r| r.status == "done"));
-    let st = Command::new(BIN)
+    let st = common::command(BIN)
         .args(["status", "--pending-shards", "3"])
         .arg(&out)
         .output()
@@ -321,12 +321,12 @@ fn bad_job_files_are_refused_with_exit_code_2() {
     ] {
         let p = dir.join("bad.toml");
         std::fs::write(&p, text).unwrap();
-        let o = Command::new(BIN).arg("check").arg(&p).output().unwrap();
+        let o = common::command(BIN).arg("check").arg(&p).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{text}: {err}");
         assert!(err.contains(needle), "{text}: {err}");
     }
-    let o = Command::new(BIN)
+    let o = common::command(BIN)
         .args(["check", "jobs/paper.toml"])
         .output()
         .unwrap();

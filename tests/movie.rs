@@ -7,7 +7,6 @@ use rootdem::root::RootConfig;
 use rootdem::scenes::grow::file::write_growth;
 use rootdem::scenes::grow::{GrowConfig, Growth};
 use rootdem::scenes::soil_setup::PreparedSoil;
-use std::process::Command;
 
 fn growth() -> Growth {
     let r = 1.5e-3;
@@ -65,7 +64,7 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
     std::fs::create_dir_all(&dir).unwrap();
     let h5 = dir.join("g.h5");
     write_growth(&h5, &g, &Vec::new(), &Vec::new()).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_rootdem"))
+    let out = common::command(env!("CARGO_BIN_EXE_rootdem"))
         .args(["movie", h5.to_str().unwrap(), "--width-px", "120"])
         .output()
         .unwrap();
@@ -89,7 +88,7 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
     assert_eq!(reds.len(), frames);
     assert!(reds[0] > 0 && reds[frames - 1] > 2 * reds[0], "{reds:?}");
     // A second run does not overwrite unasked (exit 2); --force does.
-    let again = Command::new(env!("CARGO_BIN_EXE_rootdem"))
+    let again = common::command(env!("CARGO_BIN_EXE_rootdem"))
         .args(["movie", h5.to_str().unwrap()])
         .output()
         .unwrap();

@@ -7,7 +7,7 @@ mod common;
 use common::{opts, rootdem, tmpdir};
 use rootdem::ensemble::exec::run;
 use rootdem::ensemble::{Job, Plan, Runners};
-use rootdem::storage::atomic::{TEMP_PREFIX, fail_writes_to, is_temporary};
+use rootdem::storage::atomic::{TEMP_PREFIX, failing_writes, is_temporary};
 use std::path::{Path, PathBuf};
 
 /// One 100-grain packing: the smallest real run.
@@ -101,9 +101,9 @@ fn a_full_disk_never_leaves_a_truncated_figure() {
     let png = dir.join("full_disk_fig.png");
     let before = std::fs::read(&png).unwrap();
     assert_eq!(&before[1..4], b"PNG");
-    fail_writes_to(&["full_disk_fig.png"]);
-    let err = save_png_svg(&dir, "full_disk_fig", (640, 480), &Square);
-    fail_writes_to(&[]);
+    let err = failing_writes(&["full_disk_fig.png"], || {
+        save_png_svg(&dir, "full_disk_fig", (640, 480), &Square)
+    });
     assert!(
         matches!(err, Err(rootdem::Error::Storage { .. })),
         "{err:?}"
@@ -256,11 +256,11 @@ fn interrupted_packing(name: &str) -> (Job, PathBuf, PathBuf) {
     let out = tmpdir(name);
     let run_dir = out.join("runs").join(&id);
     let result = run_dir.join("packing.h5");
-    fail_writes_to(&[result.to_str().unwrap()]);
     let mut o = opts(&out, 1);
     o.checkpoint_interval_s = Some(0.0);
-    let err = run(&job, ONE_PACKING, &Runners::builtin(), &o);
-    fail_writes_to(&[]);
+    let err = failing_writes(&[result.to_str().unwrap()], || {
+        run(&job, ONE_PACKING, &Runners::builtin(), &o)
+    });
     assert!(
         matches!(err, Err(rootdem::Error::Storage { .. })),
         "{err:?}"
@@ -586,7 +586,7 @@ fn sigterm_is_honoured_at_the_thread_cap() {
     std::fs::write(dir.join("job.toml"), text).unwrap();
     let cap = rootdem::ensemble::job::THREADS_PER_CORE
         * std::thread::available_parallelism().unwrap().get();
-    let mut child = std::process::Command::new(common::BIN)
+    let mut child = common::command(common::BIN)
         .args([
             "run",
             "job.toml",
@@ -640,7 +640,7 @@ fn run_refuses_a_job_above_the_cost_guard() {
     let m = refused_naming(&["run", "job.toml", "--out", "o"], &dir, "--allow-cost");
     assert!(m.contains("core-hours") && m.contains("1000"), "{m}");
     assert!(!dir.join("o").exists(), "nothing is written");
-    let out = std::process::Command::new(common::BIN)
+    let out = common::command(common::BIN)
         .args(["check", "job.toml"])
         .current_dir(&dir)
         .output()
@@ -664,7 +664,7 @@ fn run_refuses_a_job_above_the_cost_guard() {
 fn a_large_deposit_shows_progress_from_the_start() {
     use std::io::{BufRead, BufReader};
     let dir = tmpdir("progress");
-    let mut child = std::process::Command::new(common::BIN)
+    let mut child = common::command(common::BIN)
         .args(["deposit", "--grains", "200000", "--out", "big.h5"])
         .current_dir(&dir)
         .stderr(std::process::Stdio::piped())
@@ -735,7 +735,7 @@ fn runners_of_different_shard_counts_never_run_one_run_twice() {
     let dir = tmpdir("shards");
     std::fs::write(dir.join("job.toml"), text).unwrap();
     let spawn = |s: &str| {
-        std::process::Command::new(common::BIN)
+        common::command(common::BIN)
             .args([
                 "run",
                 "job.toml",
@@ -889,5 +889,32 @@ fn imported_and_listed_grains_are_checked_before_any_step() {
     let m = refused_naming(&["simulate", "s.toml", "--out", "s.h5"], &dir, "2D");
     assert!(m.contains("line"), "{m}");
     assert!(!dir.join("s.h5").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Open item (flaky under load): HDF5 "unable to lock file, errno = 11" in the ensemble and
+/// reliability tests. Cause: HDF5 opens files without close-on-exec and locks them with flock,
+/// so a child started (by any test thread) while a file is open for writing inherits its
+/// descriptor and keeps the write lock after the file is closed and renamed; opening it again
+/// fails until the child exits. Children started through `without_open_files` inherit nothing.
+#[test]
+fn a_child_process_keeps_no_hdf5_file_locked() {
+    let dir = tmpdir("h5lock");
+    let tmp = dir.join("tmp.h5");
+    let file = hdf5::File::create(&tmp).unwrap();
+    file.new_dataset::<f64>()
+        .shape(3)
+        .create("x")
+        .unwrap()
+        .write_raw(&[1.0, 2.0, 3.0])
+        .unwrap();
+    let mut child = common::command("sleep").arg("30").spawn().unwrap();
+    file.close().unwrap();
+    std::fs::rename(&tmp, dir.join("final.h5")).unwrap();
+    let reopened = hdf5::File::open(dir.join("final.h5"));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let x: Vec<f64> = reopened.unwrap().dataset("x").unwrap().read_raw().unwrap();
+    assert_eq!(x, vec![1.0, 2.0, 3.0]);
     let _ = std::fs::remove_dir_all(&dir);
 }

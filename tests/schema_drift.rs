@@ -12,7 +12,6 @@ use rootdem::ensemble::{Job, Runners};
 use rootdem::storage::atomic::fail_writes_to;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::process::Command;
 
 /// The listing: kind -> entries `/g/` (group), `/g/@a` (group attribute), `/g/d` (dataset),
 /// `/g/d@a` (dataset attribute other than units and description).
@@ -129,13 +128,13 @@ fn files_and_data_schema_listing_agree_both_ways() {
         env!("CARGO_MANIFEST_DIR"),
         "/jobs/examples/bouncing_disk.toml"
     );
-    ok(Command::new(bin)
+    ok(common::command(bin)
         .args(["simulate", scene, "--out"])
         .arg(dir.join("state.h5"))
         .output()
         .unwrap());
     std::fs::write(dir.join("study.toml"), STUDY).unwrap();
-    ok(Command::new(bin)
+    ok(common::command(bin)
         .arg("study")
         .arg(dir.join("study.toml"))
         .arg("--out")

@@ -33,6 +33,25 @@ pub fn fail_writes_to(names: &[&str]) {
     }
 }
 
+/// Fault injection for one test among parallel ones: writes of files whose path ends with one
+/// of `names` fail (as [`fail_writes_to`]) while `f` runs; other tests' names stay in force, and
+/// only these are removed afterwards.
+#[doc(hidden)]
+pub fn failing_writes<R>(names: &[&str], f: impl FnOnce() -> R) -> R {
+    if let Ok(mut g) = FAIL_FOR_TESTS.lock() {
+        g.extend(names.iter().map(|s| s.to_string()));
+    }
+    let r = f();
+    if let Ok(mut g) = FAIL_FOR_TESTS.lock() {
+        for n in names {
+            if let Some(k) = g.iter().position(|x| x == n) {
+                g.remove(k);
+            }
+        }
+    }
+    r
+}
+
 fn injected_failure(path: &Path) -> bool {
     FAIL_FOR_TESTS
         .lock()

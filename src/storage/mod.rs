@@ -7,11 +7,12 @@
 //! - [`root_file`]: the root chain's parameters and exact state.
 //! - [`atomic`]: the one crash-safe writer; [`checksum`]: file checksums; [`outputs`]: output
 //!   paths that never replace an input.
-//! - [`lammps`]: LAMMPS data import.
+//! - [`lammps`]: LAMMPS data import; [`child`]: child processes without HDF5's open files.
 //! - [`table`]: column tables (name, unit, description, getter) and their one writer.
 
 pub mod atomic;
 pub mod checksum;
+pub mod child;
 pub mod h5util;
 pub mod lammps;
 pub mod outputs;

@@ -107,13 +107,18 @@ pub fn opts(out: &Path, threads: usize) -> RunOptions {
     }
 }
 
+/// A command for `program` whose child inherits none of this process's open files: tests run
+/// in parallel threads, and a child holding a copy of another test's HDF5 descriptor would keep
+/// its file locked ([`rootdem::storage::child`]).
+pub fn command(program: impl AsRef<std::ffi::OsStr>) -> std::process::Command {
+    let mut c = std::process::Command::new(program);
+    rootdem::storage::child::without_open_files(&mut c);
+    c
+}
+
 /// Runs the binary with `args` in `cwd`; returns its exit code and stderr.
 pub fn rootdem(args: &[&str], cwd: &Path) -> (i32, String) {
-    let out = std::process::Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap();
+    let out = command(BIN).args(args).current_dir(cwd).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stderr).into_owned(),
