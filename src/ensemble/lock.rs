@@ -125,3 +125,16 @@ pub fn claim_run(run_dir: &Path) -> Result<RunClaim> {
         }
     }
 }
+
+/// True if a runner holds the lock of the run folder `run_dir` (probed with a try-lock that is
+/// released at once; a runner claiming the run at that instant waits one poll and tries again).
+pub fn run_held(run_dir: &Path) -> bool {
+    match File::open(run_dir.join(RUN_LOCK)) {
+        Ok(f) => {
+            let held = f.try_lock().is_err();
+            let _ = f.unlock();
+            held
+        }
+        Err(_) => false,
+    }
+}

@@ -2,7 +2,7 @@
 //! manifests, its locks and the checks of done runs' result files.
 
 use super::job::Job;
-use super::lock::{folder_busy, shard_lock_busy};
+use super::lock::{folder_busy, run_held, shard_lock_busy};
 use super::manifest::{Entry, Status, merged};
 use super::plan::Plan;
 use super::verify::{self, Check};
@@ -182,6 +182,13 @@ fn run_status(dir: &Path, e: Option<&Entry>, check: Check, busy: bool) -> (RunSt
         return (
             RunStatus::Stale,
             "marked running but no runner holds the folder (killed); resumes on the next run"
+                .into(),
+        );
+    }
+    if e.status == Status::Running && !run_held(&dir.join("runs").join(&e.id)) {
+        return (
+            RunStatus::Stale,
+            "marked running but no runner holds its lock (its runner was killed; other runners are alive); resumes on the next run"
                 .into(),
         );
     }
