@@ -111,6 +111,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
         z,
         soil.neighbors.builds
     );
+    match super::speed::store(rate) {
+        Ok(p) => println!(
+            "stored for `rootdem check` cost estimates in {}",
+            p.display()
+        ),
+        Err(e) => eprintln!("warning: the speed was not stored for `rootdem check`: {e}"),
+    }
     if a.root {
         root_cost(&data, a.steps, a.repeats)?;
     }

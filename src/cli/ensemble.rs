@@ -9,18 +9,14 @@ use crate::pipeline::{aggregate_folder, load_job, run_job};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
-/// Particle-steps per second of one thread assumed by the cost estimate: the dense-packing
-/// benchmark with a root (BENCHMARKS.md: ~3.7e7 soil only, ×1/1.2 with a root).
-pub const ASSUMED_RATE: f64 = 3.0e7;
-
 /// Estimated core-hours above which `run` refuses to start without `--allow-cost`: about 20
 /// times the paper's job (`jobs/paper.toml`, 54 core-hours), a day of a 40-core node. A job
 /// above it is most often a slip (a seed count or a stiffness off by powers of ten).
 pub const COST_GUARD_CORE_HOURS: f64 = 1000.0;
 
-/// Core-hours of `particle_steps` at [`ASSUMED_RATE`].
-fn core_hours(particle_steps: f64) -> f64 {
-    particle_steps / ASSUMED_RATE / 3600.0
+/// Core-hours of `particle_steps` at `rate` particle-steps/s per core.
+fn core_hours(particle_steps: f64, rate: f64) -> f64 {
+    particle_steps / rate / 3600.0
 }
 
 #[derive(Args, Debug)]
@@ -91,9 +87,11 @@ pub fn check(job: &Path) -> Result<()> {
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
-    let hours = core_hours(total);
+    let speed = super::speed::machine_speed();
+    let (hours, rate) = (core_hours(total, speed.rate), speed.rate);
     println!(
-        "estimated cost: {total:.2e} particle-steps = {hours:.3} core-hours at {ASSUMED_RATE:.1e} particle-steps/s per core, ~{:.3} h on {threads} cores{}",
+        "estimated cost: {total:.2e} particle-steps = {hours:.3} core-hours at {rate:.2e} particle-steps/s per core ({}), ~{:.3} h on {threads} cores{}",
+        speed.source,
         hours / threads as f64,
         if hours > COST_GUARD_CORE_HOURS {
             format!(
@@ -122,7 +120,8 @@ fn guard_cost(job: &crate::ensemble::Job, out: &Path, shard: Option<Shard>) -> R
         .filter(|t| done.get(&t.id).is_none_or(|e| e.status != Status::Done))
         .map(|t| t.cost)
         .sum();
-    let hours = core_hours(todo);
+    let rate = super::speed::machine_speed().rate;
+    let hours = core_hours(todo, rate);
     if hours <= COST_GUARD_CORE_HOURS {
         return Ok(());
     }
@@ -130,7 +129,7 @@ fn guard_cost(job: &crate::ensemble::Job, out: &Path, shard: Option<Shard>) -> R
         "estimated cost",
         format!("{hours:.3e} core-hours"),
         format!(
-            "exceeds the guard of {COST_GUARD_CORE_HOURS} core-hours (at {ASSUMED_RATE:.1e} particle-steps/s per core; `rootdem check` lists the runs): pass --allow-cost to run it"
+            "exceeds the guard of {COST_GUARD_CORE_HOURS} core-hours (at {rate:.2e} particle-steps/s per core; `rootdem check` lists the runs): pass --allow-cost to run it"
         ),
     ))
 }

@@ -6,6 +6,7 @@ mod commands;
 mod ensemble;
 pub mod progress;
 mod root_cmds;
+mod speed;
 mod study;
 
 use clap::{Parser, Subcommand};

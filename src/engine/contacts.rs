@@ -19,11 +19,34 @@ use super::Vec2;
 use super::contact_law::LawCoefficients;
 use super::neighbors::NeighborList;
 use super::periodic::PeriodicX;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Pairs per parallel task: large enough that scheduling costs little against the work.
-pub const PAIR_CHUNK: usize = 2048;
-/// Grains per parallel task in the grain pass.
-pub const GRAIN_CHUNK: usize = 1024;
+/// Workers of the running ensemble's pool that have no run of their own (0 outside one).
+static IDLE_WORKERS: AtomicUsize = AtomicUsize::new(0);
+
+/// Tells every soil how many pool workers are idle: while some are, soils split their contact
+/// passes over the current rayon pool so that those workers help. The passes give bitwise the
+/// same forces split or not, so this number (set by the ensemble executor as runs start and
+/// finish) never changes a result.
+pub fn set_idle_workers(n: usize) {
+    IDLE_WORKERS.store(n, Ordering::Relaxed);
+}
+
+/// See [`set_idle_workers`].
+pub fn idle_workers() -> usize {
+    IDLE_WORKERS.load(Ordering::Relaxed)
+}
+
+/// Fewest pairs per parallel task: below this, scheduling costs more than the work.
+pub const PAIR_CHUNK: usize = 256;
+/// Fewest grains per parallel task in the grain pass.
+pub const GRAIN_CHUNK: usize = 256;
+
+/// Task size for `items` split over `threads`: about four tasks per thread (so a busy worker
+/// does not hold the others up), never fewer than `min` items. Any size gives the same result.
+pub fn task_size(items: usize, threads: usize, min: usize) -> usize {
+    items.div_ceil(4 * threads.max(1)).max(min)
+}
 
 /// Per-pair constants and force buffers in neighbour-list order, plus the grain → pair index.
 /// Rebuilt whenever the list is (see [`PairTable::sync`]).

@@ -15,7 +15,7 @@
 use super::contact_law::LawCoefficients;
 use super::contacts::{
     GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PairInputs, PairSlice, PairTable, Scatter, grain_pass,
-    pair_pass,
+    idle_workers, pair_pass, task_size,
 };
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
@@ -55,9 +55,9 @@ pub struct Soil {
     pub account_energy: bool,
     /// Viscous drag rate γ on every grain, 1/s (0: none). Only a preparation protocol uses it.
     pub drag_per_s: f64,
-    /// Threads the contact passes may split over (1: one loop). The passes give bitwise the
-    /// same forces for any value (see [`super::contacts`]); more than one uses the current
-    /// rayon pool, whose idle workers then help this run.
+    /// Threads the contact passes may split over (1: one loop, unless an ensemble has idle
+    /// workers, see [`super::contacts::set_idle_workers`]). The passes give bitwise the same
+    /// forces either way; split, they run on the current rayon pool.
     pub force_threads: usize,
     /// Per-pair constants and force buffers, in neighbour-list order.
     pairs: PairTable,
@@ -288,7 +288,9 @@ impl Soil {
             (true, true) => pair_pass::<true, true>,
             (false, true) => pair_pass::<false, true>,
         };
-        let parallel = self.force_threads > 1 && nl.len() > PAIR_CHUNK;
+        let helpers = self.force_threads > 1 || idle_workers() > 0;
+        let threads = rayon::current_num_threads();
+        let parallel = helpers && threads > 1 && nl.len() >= 2 * PAIR_CHUNK;
         if !parallel {
             // One loop: each block's forces are added to the grains as soon as computed.
             let scatter = Scatter {
@@ -298,7 +300,8 @@ impl Soil {
             let all = table.slices(nl, usize::MAX).next();
             return all.map_or(0.0, |s| pass(&inp, s, Some(scatter)));
         }
-        let slices: Vec<PairSlice> = table.slices(nl, PAIR_CHUNK).collect();
+        let pair_task = task_size(nl.len(), threads, PAIR_CHUNK);
+        let slices: Vec<PairSlice> = table.slices(nl, pair_task).collect();
         let max_overlap = slices
             .into_par_iter()
             .map(|s| pass(&inp, s, None))
@@ -307,11 +310,12 @@ impl Soil {
             table,
             radius: &g.radius,
         };
+        let grain_task = task_size(g.len(), threads, GRAIN_CHUNK);
         g.force
-            .par_chunks_mut(GRAIN_CHUNK)
-            .zip(g.torque.par_chunks_mut(GRAIN_CHUNK))
+            .par_chunks_mut(grain_task)
+            .zip(g.torque.par_chunks_mut(grain_task))
             .enumerate()
-            .for_each(|(c, (f, t))| grain_pass(&ginp, c * GRAIN_CHUNK, f, t));
+            .for_each(|(c, (f, t))| grain_pass(&ginp, c * grain_task, f, t));
         max_overlap
     }
 

@@ -426,7 +426,11 @@ impl<'p> Scheduler<'p> {
             if !stopping {
                 self.start_ready(pool, shared, threads, &tx, obs);
             }
+            // Workers without a run of their own help the running runs' force loops (bitwise
+            // the same results, see engine::contacts).
+            crate::engine::contacts::set_idle_workers(threads.saturating_sub(self.active));
             if self.active == 0 {
+                crate::engine::contacts::set_idle_workers(0);
                 break;
             }
             match rx.recv_timeout(Duration::from_millis(200)) {

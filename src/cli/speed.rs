@@ -1,0 +1,102 @@
+//! The speed of this machine for cost estimates: the last `rootdem bench` result stored in a
+//! small cache file, or a stated default.
+//!
+//! `rootdem bench` stores its dense-deck figure (one thread, soil only) with the host name;
+//! `rootdem check` and the cost guard read it back for the same host and scale it by the cost
+//! of a root (a growth step costs [`ROOT_STEP_COST`] soil steps, BENCHMARKS.md "Cost of a
+//! root"). The file is `$ROOTDEM_SPEED_FILE`, else `$XDG_CACHE_HOME/rootdem/speed.json`, else
+//! `~/.cache/rootdem/speed.json`.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Particle-steps per second of one thread assumed when this machine has no stored benchmark:
+/// the growth-run rate of the project's VM before the issue-11 kernel (3.7e7 soil only / 1.2).
+pub const DEFAULT_RATE: f64 = 3.0e7;
+
+/// Cost of a growth step (soil + root, energy accounting) in soil-only steps (`rootdem bench
+/// --root`: 55.4 / 42.8 µs).
+pub const ROOT_STEP_COST: f64 = 1.29;
+
+/// What `rootdem bench` stores.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Stored {
+    /// Soil-only particle-steps/s of one thread on the dense 1500-grain deck.
+    dense_particle_steps_per_s: f64,
+    host: String,
+    measured_unix_s: u64,
+    version: String,
+}
+
+/// The rate cost estimates use and where it comes from.
+#[derive(Clone, Debug)]
+pub struct Speed {
+    /// Growth-run particle-steps per second of one core.
+    pub rate: f64,
+    /// "measured by `rootdem bench` …" or "default …", for messages.
+    pub source: String,
+}
+
+fn path() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("ROOTDEM_SPEED_FILE") {
+        return Some(PathBuf::from(p));
+    }
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    Some(cache.join("rootdem").join("speed.json"))
+}
+
+fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_default()
+}
+
+fn now_unix_s() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
+}
+
+/// This machine's speed: the stored benchmark of this host, else [`DEFAULT_RATE`].
+pub fn machine_speed() -> Speed {
+    let stored = path()
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| serde_json::from_str::<Stored>(&t).ok())
+        .filter(|s| s.host == host() && s.dense_particle_steps_per_s > 0.0);
+    match stored {
+        Some(s) => Speed {
+            rate: s.dense_particle_steps_per_s / ROOT_STEP_COST,
+            source: format!(
+                "measured: `rootdem bench` {:.2e} soil-only / {ROOT_STEP_COST} for a root, {:.1} days ago",
+                s.dense_particle_steps_per_s,
+                now_unix_s().saturating_sub(s.measured_unix_s) as f64 / 86400.0
+            ),
+        },
+        None => Speed {
+            rate: DEFAULT_RATE,
+            source: "default: no `rootdem bench` result stored for this machine".into(),
+        },
+    }
+}
+
+/// Stores a dense-deck figure for this host; returns the file written.
+pub fn store(dense_particle_steps_per_s: f64) -> Result<PathBuf> {
+    let p = path().ok_or_else(|| Error::Other("no HOME for the speed cache".into()))?;
+    if let Some(dir) = p.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let s = Stored {
+        dense_particle_steps_per_s,
+        host: host(),
+        measured_unix_s: now_unix_s(),
+        version: env!("CARGO_PKG_VERSION").into(),
+    };
+    let text = serde_json::to_string_pretty(&s).map_err(|e| Error::Other(e.to_string()))?;
+    let tmp = p.with_extension("json.tmp");
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, &p)?;
+    Ok(p)
+}
