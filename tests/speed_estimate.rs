@@ -1,0 +1,59 @@
+//! `rootdem check` prices a job at the speed `rootdem bench` stored for this host, or says it
+//! uses the default.
+
+mod common;
+use common::tmpdir;
+
+fn estimate_line(speed_file: &std::path::Path, dir: &std::path::Path) -> String {
+    let out = std::process::Command::new(common::BIN)
+        .args(["check", "job.toml"])
+        .env("ROOTDEM_SPEED_FILE", speed_file)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    text.lines()
+        .find(|l| l.starts_with("estimated cost"))
+        .unwrap()
+        .to_string()
+}
+
+/// Particle-steps/s per core the estimate line prices at.
+fn rate(line: &str) -> f64 {
+    let at = line.find(" particle-steps/s per core").unwrap();
+    line[..at].rsplit(' ').next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn check_uses_the_stored_speed_of_this_host() {
+    let dir = tmpdir("speed");
+    std::fs::write(
+        dir.join("job.toml"),
+        "[ensemble]\nseeds = [1]\nprotocols = ['dense']\n[deposit]\ngrains = 300\n",
+    )
+    .unwrap();
+    let file = dir.join("speed.json");
+    let default = estimate_line(&file, &dir);
+    assert!(default.contains("default"), "{default}");
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    // Twice the default's soil-only figure (3e7 × 1.29 for a root): twice the rate.
+    let stored = format!(
+        "{{\"dense_particle_steps_per_s\": {}, \"host\": \"{}\", \"measured_unix_s\": 0, \"version\": \"t\"}}",
+        2.0 * 3.0e7 * 1.29,
+        host.trim()
+    );
+    std::fs::write(&file, stored).unwrap();
+    let measured = estimate_line(&file, &dir);
+    assert!(measured.contains("measured"), "{measured}");
+    let ratio = rate(&measured) / rate(&default);
+    assert!((ratio - 2.0).abs() < 0.02, "{default}\n{measured}");
+    // Another host's figure is not this machine's.
+    std::fs::write(&file, stored_for_other_host()).unwrap();
+    assert!(estimate_line(&file, &dir).contains("default"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn stored_for_other_host() -> String {
+    "{\"dense_particle_steps_per_s\": 1e9, \"host\": \"elsewhere-0\", \"measured_unix_s\": 0, \"version\": \"t\"}".into()
+}
