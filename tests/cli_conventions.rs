@@ -220,7 +220,7 @@ fn status_shows_progress_and_cost_left_of_an_interrupted_run() {
 }
 
 /// `check` states durations as a person would ("0.8 s", "3 min 20 s", "27 h"), never
-/// "0.00 h"; the paper's job is about 54 h of core time.
+/// "0.00 h"; the paper's job takes tens of core-hours.
 #[test]
 fn check_prints_human_durations() {
     let dir = tmpdir("check");

@@ -4,8 +4,9 @@ use super::progress::Progress;
 use crate::engine::{ContactLaw, MassModel};
 use crate::error::{Error, Result};
 use crate::scenes::deposit::{Deposit, DepositConfig, Sides, deposit_provenance};
+use crate::scenes::driver::{Scene, chunk_steps};
 use crate::scenes::results::packing_results;
-use crate::scenes::scene_file::{SceneFile, parse_toml, run_scene, write_state};
+use crate::scenes::scene_file::{SceneFile, SceneRun, parse_toml, run_scene, write_state};
 use crate::storage::outputs::check_output_file;
 use crate::storage::packing_file::write_packing;
 use crate::storage::{Attrs, Value};
@@ -127,8 +128,13 @@ pub fn simulate(scene_path: &Path, out: &Path, force: bool) -> Result<()> {
     let mut inputs = vec![scene_path];
     inputs.extend(packing.as_deref());
     check_output_file("--out", out, &inputs, force)?;
-    let mut soil = scene.build(base)?;
-    let series = run_scene(&scene, &mut soil)?;
+    let soil = scene.build(base)?;
+    let mut bar = Progress::single("simulate");
+    let chunk = chunk_steps(soil.grains.len(), 20_000);
+    let (soil, series) = run_scene(&scene, soil, chunk, |r: &SceneRun| {
+        bar.update(r.progress(), &r.status())
+    })?;
+    bar.finish("");
     write_state(
         out,
         &soil,

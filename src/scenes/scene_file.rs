@@ -15,6 +15,8 @@
 //! series_interval_s = 0.001          # optional time series
 //! ```
 
+use super::driver::{OnProgress, Scene, drive};
+use crate::engine::monitor::Bounds;
 use crate::engine::timestep::Stepping;
 use crate::engine::{ContactLaw, Grains, Material, Soil, Vec2, Walls};
 use crate::error::{Error, Result, require_in, require_non_negative, require_positive};
@@ -222,7 +224,7 @@ impl SceneFile {
 }
 
 /// Frames of a time series, kept in memory until the run ends.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct Series {
     pub time: Vec<f64>,
     pub position: Vec<f64>,
@@ -245,31 +247,96 @@ impl Series {
     }
 }
 
-/// Runs a scene to its duration; returns the final soil and the series (if asked for).
-pub fn run_scene(scene: &SceneFile, soil: &mut Soil) -> Result<Option<Series>> {
-    let steps = (scene.duration_s / soil.dt).round().max(1.0) as u64;
-    let every = scene
-        .output
-        .series_interval_s
-        .map(|s| ((s / soil.dt).round() as u64).max(1));
-    let mut series = every.map(|_| Series::default());
-    if let Some(s) = series.as_mut() {
-        s.record(soil);
-    }
-    let check = scene.stepping.monitor.check_interval_steps;
-    for k in 1..=steps {
-        soil.step();
-        if k.is_multiple_of(check) || k == steps {
-            soil.check(&scene.stepping.monitor)?;
+/// A scene file's run as a [`Scene`] for the one driver: `duration_s / dt` steps counted from
+/// the run's start, the monitor's bounds checked every `check_interval_steps` and at the last
+/// step, and (with `output.series_interval_s`) a checked frame every so many steps.
+#[derive(Clone)]
+pub struct SceneRun {
+    pub soil: Soil,
+    pub series: Option<Series>,
+    bounds: Bounds,
+    steps: u64,
+    taken: u64,
+    check_every: u64,
+    frame_every: Option<u64>,
+}
+
+impl SceneRun {
+    /// The run of `scene` on its built `soil` (frame 0 recorded if a series is asked for).
+    pub fn new(scene: &SceneFile, soil: Soil) -> SceneRun {
+        let frame_every = scene
+            .output
+            .series_interval_s
+            .map(|s| ((s / soil.dt).round() as u64).max(1));
+        let mut series = frame_every.map(|_| Series::default());
+        if let Some(s) = series.as_mut() {
+            s.record(&soil);
         }
-        if let (Some(s), Some(e)) = (series.as_mut(), every)
-            && k % e == 0
+        SceneRun {
+            steps: (scene.duration_s / soil.dt).round().max(1.0) as u64,
+            taken: 0,
+            check_every: scene.stepping.monitor.check_interval_steps.max(1),
+            bounds: scene.stepping.monitor,
+            frame_every,
+            series,
+            soil,
+        }
+    }
+}
+
+impl Scene for SceneRun {
+    fn step(&mut self) {
+        self.soil.step();
+        self.taken += 1;
+    }
+    /// Every step: the monitor's and the series' own intervals are tested in [`Scene::check`].
+    fn check_interval(&self) -> u64 {
+        1
+    }
+    fn check(&mut self) -> Result<()> {
+        let k = self.taken;
+        if k.is_multiple_of(self.check_every) || k == self.steps {
+            self.soil.check(&self.bounds)?;
+        }
+        if let (Some(s), Some(e)) = (self.series.as_mut(), self.frame_every)
+            && k.is_multiple_of(e)
         {
-            soil.check(&scene.stepping.monitor)?;
-            s.record(soil);
+            self.soil.check(&self.bounds)?;
+            s.record(&self.soil);
         }
+        Ok(())
     }
-    Ok(series)
+    fn done(&self) -> bool {
+        self.taken >= self.steps
+    }
+    fn steps(&self) -> u64 {
+        self.taken
+    }
+    fn progress(&self) -> f64 {
+        self.taken as f64 / self.steps as f64
+    }
+    fn status(&self) -> String {
+        format!(
+            "t = {:.4e} s, step {} of {}",
+            self.soil.time, self.taken, self.steps
+        )
+    }
+    fn persist(&self, file: &hdf5::File) -> Result<()> {
+        write_soil(file, &self.soil)
+    }
+}
+
+/// Runs a scene to its duration on the one driver, in chunks of `chunk` steps, calling
+/// `progress` between them; returns the final soil and the series (if asked for).
+pub fn run_scene(
+    scene: &SceneFile,
+    soil: Soil,
+    chunk: u64,
+    progress: impl FnMut(&SceneRun),
+) -> Result<(Soil, Option<Series>)> {
+    let mut run = SceneRun::new(scene, soil);
+    drive(&mut run, chunk, &mut OnProgress(progress))?;
+    Ok((run.soil, run.series))
 }
 
 /// Writes the final state and the optional series.
