@@ -17,6 +17,7 @@ use super::study::t_half_width;
 use super::{Collected, GrowthRun, LEVEL, collect};
 use crate::analysis::stats::{mean_std_err, sign_flip_p_value};
 use crate::error::{Error, Result};
+use crate::scenes::study::CELL_SEEDS;
 use crate::storage::h5util::read_flat;
 use std::path::Path;
 
@@ -63,6 +64,22 @@ impl Paired {
     /// The interval of the mean difference contains 0 (false when it is undefined).
     pub fn agree(&self) -> bool {
         self.diff_mean.abs() <= self.diff_half_width
+    }
+
+    /// Half the standard error of a [`CELL_SEEDS`]-seed cell's mean of A (sd of A over the pairs
+    /// / √10 / 2): the bound the issue sets on a discretisation error.
+    pub fn half_cell_stderr(&self) -> f64 {
+        0.5 * self.a_stderr * (self.pairs as f64).sqrt() / (CELL_SEEDS as f64).sqrt()
+    }
+
+    /// The estimated bias |B − A| is at most [`Self::half_cell_stderr`].
+    pub fn bias_passes(&self) -> bool {
+        self.diff_mean.abs() <= self.half_cell_stderr()
+    }
+
+    /// The whole 95 % interval of the bias lies within ± [`Self::half_cell_stderr`].
+    pub fn bias_resolved(&self) -> bool {
+        self.diff_mean.abs() + self.diff_half_width <= self.half_cell_stderr()
     }
 }
 
@@ -294,7 +311,7 @@ fn rows<'a>(c: &'a Comparison) -> Vec<Row<'a>> {
 }
 
 /// Columns of [`csv_text`].
-pub const CSV_COLUMNS: [&str; 18] = [
+pub const CSV_COLUMNS: [&str; 21] = [
     "quantity",
     "unit",
     "beta",
@@ -309,6 +326,9 @@ pub const CSV_COLUMNS: [&str; 18] = [
     "sign_flip_p",
     "agree",
     "a_cell_stderr",
+    "half_cell10_stderr",
+    "bias_passes",
+    "bias_resolved",
     "ke_root_share_a",
     "ke_root_share_b",
     "wall_a_s",
@@ -339,6 +359,9 @@ pub fn csv_text(c: &Comparison) -> Result<String> {
             num(r.p.p_value),
             r.p.agree().to_string(),
             num(r.p.a_stderr),
+            num(r.p.half_cell_stderr()),
+            r.p.bias_passes().to_string(),
+            r.p.bias_resolved().to_string(),
             num(r.ke[0]),
             num(r.ke[1]),
             num(r.wall[0]),
@@ -384,13 +407,17 @@ pub fn table_text(c: &Comparison) -> String {
             r.p.diff_half_width,
             if r.p.agree() { "agree" } else { "DIFFER" },
             r.p.p_value,
-            r.p.a_stderr,
+            r.p.half_cell_stderr(),
             r.ke[0],
             r.ke[1],
             r.wall[0],
             r.wall[1],
         ));
     }
+    s.push_str(
+        "½SE(10): half the standard error of a 10-seed cell of A; the CSV says whether |B − A| and \
+         its whole 95 % interval are within it (bias_passes, bias_resolved)\n",
+    );
     if c.unpaired > 0 {
         s.push_str(&format!(
             "{} growth runs done in only one folder were left out\n",
