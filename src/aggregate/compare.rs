@@ -388,7 +388,7 @@ pub fn table_text(c: &Comparison) -> String {
         "B − A (95 % CI)",
         "",
         "p",
-        "SE(A)",
+        "½SE(10)",
         "KE root A/B",
         "wall A/B (s)"
     );
