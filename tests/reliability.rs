@@ -918,3 +918,33 @@ fn a_child_process_keeps_no_hdf5_file_locked() {
     assert_eq!(x, vec![1.0, 2.0, 3.0]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Case 7, `status`: a run left `running` by a killed shard runner was shown running while any
+/// other shard runner was alive. A run whose lock no runner holds is stale; one whose lock is
+/// held is running.
+#[test]
+fn status_tells_a_killed_runners_run_from_a_live_one() {
+    use rootdem::ensemble::RunStatus;
+    use rootdem::ensemble::exec::folder_status;
+    use rootdem::ensemble::lock::{RunClaim, claim_run, lock_folder};
+    use rootdem::ensemble::manifest::{Manifest, Status};
+    let job = Job::parse(ONE_PACKING).unwrap();
+    let id = Plan::new(&job).unwrap().tasks[0].id.clone();
+    let out = tmpdir("stale-run");
+    run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    // As a runner killed mid-run leaves it: marked running in its manifest.
+    let path = out.join("manifest.json");
+    let mut m = Manifest::read(&path).unwrap();
+    m.entries.get_mut(&id).unwrap().status = Status::Running;
+    m.write(&path).unwrap();
+    // Another shard runner is alive: the folder is busy.
+    let _alive = lock_folder(&out, Some("0/3".parse().unwrap())).unwrap();
+    let s = folder_status(&out, None).unwrap()[0].clone();
+    assert_eq!(s.status, RunStatus::Stale, "{s:?}");
+    let RunClaim::Mine(_held) = claim_run(&out.join("runs").join(&id)).unwrap() else {
+        panic!("the run lock is free");
+    };
+    let s = folder_status(&out, None).unwrap()[0].clone();
+    assert_eq!(s.status, RunStatus::Running, "{s:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
