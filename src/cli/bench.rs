@@ -1,8 +1,11 @@
 //! `rootdem bench`: particle-steps per second on one thread for the dense packing of the LAMMPS
 //! peer benchmark (same parameters as params2d.in: k_n = 1e5 N/m, k_t = 2/7 k_n, μ = 0.4, e = 0.5,
 //! sphere masses of density 2600 kg/m³, dt = t_c/20 with t_c = π sqrt(m(d_min)/k_n), skin 0.1⟨d⟩),
-//! and how the time per particle-step changes with the number of grains (the packing tiled side
-//! by side). Figures are medians over repeats.
+//! and how the time per particle-step changes with the number of grains: `--packing FILE`
+//! measures a deposited packing (or `--copies K` of a periodic one side by side), in repeats
+//! alternating with the dense deck's; `--scaling` tiles the LAMMPS deck (seams included).
+//! Figures are medians over repeats. The dense deck's figure is stored for `rootdem check`
+//! (see `speed`).
 
 use crate::engine::{ContactLaw, MassModel, PeriodicX, Soil};
 use crate::error::{Error, Result};
@@ -122,13 +125,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         root_cost(&data, a.steps, a.repeats)?;
     }
     if let Some(path) = &a.packing {
-        packing_cost(
-            path,
-            a.copies,
-            a.threads,
-            a.steps as f64 * 1500.0,
-            a.repeats,
-        )?;
+        let budget = a.steps as f64 * data.pos.len() as f64;
+        packing_cost(&mut soil, path, a.copies, a.threads, budget, a.repeats)?;
     }
     if a.scaling {
         let budget = a.steps as f64 * data.pos.len() as f64;
@@ -213,10 +211,13 @@ fn bench_dt(soil: &Soil) -> f64 {
     std::f64::consts::PI * (soil.grains.min_mass() / soil.law.kn_n_per_m).sqrt() / 20.0
 }
 
-/// Measures a packing file (optionally `copies` side by side) on `threads` force-loop threads:
-/// median ns per particle-step over `repeats` runs of about `budget` particle-steps each, after
-/// 200 steps of warm-up, with memory per grain and progress lines on stderr.
+/// Measures a packing file (optionally `copies` side by side) on `threads` force-loop threads,
+/// after 200 steps of warm-up: repeats of about `budget` particle-steps alternate with repeats
+/// of the dense deck `dense` (one thread), so that each ratio compares two figures taken within
+/// seconds of each other on a noisy machine. Prints the medians of the time per particle-step and
+/// of the ratio, memory per grain, and progress lines on stderr.
 fn packing_cost(
+    dense: &mut Soil,
     path: &Path,
     copies: usize,
     threads: usize,
@@ -245,44 +246,48 @@ fn packing_cost(
         .build()
         .map_err(|e| Error::Other(format!("thread pool: {e}")))?;
     let steps = ((budget / n as f64) as u64).max(20);
-    let (rate, z, builds) = pool.install(|| {
-        soil.step();
-        let builds = soil.neighbors.builds;
-        for k in 0..200 {
-            soil.step();
-            if k % 50 == 49 {
-                eprintln!("bench: warm-up step {} of 200", k + 1);
-            }
+    let dense_steps = ((budget / dense.grains.len() as f64) as u64).max(20);
+    // ns per particle-step of `steps` steps of `s`.
+    let ns = |s: &mut Soil, steps: u64| {
+        let t = Instant::now();
+        for _ in 0..steps {
+            s.step();
         }
-        let mut rates: Vec<f64> = (0..repeats)
-            .map(|r| {
-                let t = Instant::now();
-                for _ in 0..steps {
-                    soil.step();
-                }
-                let secs = t.elapsed().as_secs_f64();
-                eprintln!(
-                    "bench: repeat {} of {repeats}: {steps} steps in {secs:.1} s",
-                    r + 1
-                );
-                n as f64 * steps as f64 / secs
-            })
-            .collect();
-        rates.sort_by(f64::total_cmp);
-        let z = 2.0 * soil.contact_count() as f64 / n as f64;
-        (rates[rates.len() / 2], z, soil.neighbors.builds - builds)
-    });
+        1e9 * t.elapsed().as_secs_f64() / (s.grains.len() as f64 * steps as f64)
+    };
+    pool.install(|| ns(&mut soil, 1));
+    let builds = soil.neighbors.builds;
+    for k in 0..4 {
+        pool.install(|| ns(&mut soil, 50));
+        eprintln!("bench: warm-up step {} of 200", 50 * (k + 1));
+    }
+    let mut rows: Vec<(f64, f64)> = Vec::new();
+    for r in 0..repeats {
+        let d = ns(dense, dense_steps);
+        let p = pool.install(|| ns(&mut soil, steps));
+        eprintln!(
+            "bench: repeat {} of {repeats}: {p:.2} ns per particle-step ({steps} steps), dense deck {d:.2}",
+            r + 1
+        );
+        rows.push((p, p / d));
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let p = median(rows.iter().map(|r| r.0).collect());
+    let ratio = median(rows.iter().map(|r| r.1).collect());
+    let z = 2.0 * soil.contact_count() as f64 / n as f64;
     println!(
-        "packing {} ({} cop{}, {} grains, {}): {:.2} ns per particle-step ({:.3e} particle-steps/s, median of {repeats} x {steps} steps, {threads} thread{}, dt = {:.4e} s, z = {z:.2}, {builds} list builds while timed)",
+        "packing {} ({} cop{}, {} grains, {}): {p:.2} ns per particle-step, {ratio:.3} × the dense deck's (medians of {repeats} alternating repeats of {steps} and {dense_steps} steps, {threads} thread{}, dt = {:.4e} s, z = {z:.2}, {} list builds while timed)",
         path.display(),
         copies,
         if copies == 1 { "y" } else { "ies" },
         n,
         crate::storage::soil_file::sides_name(&soil),
-        1e9 / rate,
-        rate,
         if threads == 1 { "" } else { "s" },
         soil.dt,
+        soil.neighbors.builds - builds,
     );
     println!(
         "memory: {:.0} bytes per grain in the soil's arrays, peak resident {:.0} MiB ({:.0} bytes per grain)",

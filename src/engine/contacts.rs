@@ -10,7 +10,9 @@
 //!
 //! Every grain therefore adds the same terms in the same order as one loop that scatters each
 //! pair's force to its two grains, and each pass may be split over threads in any partition
-//! without changing a bit: the parallel force loop is bitwise the single-threaded one.
+//! without changing a bit: the parallel force loop is bitwise the single-threaded one. On one
+//! thread pass 2 is folded into pass 1: each block's forces go to its two grains right after the
+//! block is computed ([`Scatter`], the same order), while the block is still in cache.
 //!
 //! [`PairTable`] holds what the passes need beyond the list: per-pair radii and sqrt(m_eff)
 //! (constants between two list builds), the force buffers, and the grain → pair index.
