@@ -255,7 +255,7 @@ pub struct SceneRun {
     pub soil: Soil,
     pub series: Option<Series>,
     bounds: Bounds,
-    steps: u64,
+    total_steps: u64,
     taken: u64,
     check_every: u64,
     frame_every: Option<u64>,
@@ -273,7 +273,7 @@ impl SceneRun {
             s.record(&soil);
         }
         SceneRun {
-            steps: (scene.duration_s / soil.dt).round().max(1.0) as u64,
+            total_steps: (scene.duration_s / soil.dt).round().max(1.0) as u64,
             taken: 0,
             check_every: scene.stepping.monitor.check_interval_steps.max(1),
             bounds: scene.stepping.monitor,
@@ -295,7 +295,7 @@ impl Scene for SceneRun {
     }
     fn check(&mut self) -> Result<()> {
         let k = self.taken;
-        if k.is_multiple_of(self.check_every) || k == self.steps {
+        if k.is_multiple_of(self.check_every) || k == self.total_steps {
             self.soil.check(&self.bounds)?;
         }
         if let (Some(s), Some(e)) = (self.series.as_mut(), self.frame_every)
@@ -307,18 +307,18 @@ impl Scene for SceneRun {
         Ok(())
     }
     fn done(&self) -> bool {
-        self.taken >= self.steps
+        self.taken >= self.total_steps
     }
     fn steps(&self) -> u64 {
         self.taken
     }
     fn progress(&self) -> f64 {
-        self.taken as f64 / self.steps as f64
+        self.taken as f64 / self.total_steps as f64
     }
     fn status(&self) -> String {
         format!(
             "t = {:.4e} s, step {} of {}",
-            self.soil.time, self.taken, self.steps
+            self.soil.time, self.taken, self.total_steps
         )
     }
     fn persist(&self, file: &hdf5::File) -> Result<()> {
