@@ -255,8 +255,9 @@ fn check_prints_human_durations() {
         .lines()
         .find(|l| l.starts_with("estimated cost"))
         .unwrap();
+    // Tens of core-hours: stated in hours or days, with the core-hours beside them.
     assert!(
-        line.contains(" h (") && line.contains("core-hours)"),
+        (line.contains(" h (") || line.contains(" days (")) && line.contains("core-hours)"),
         "{line}"
     );
     let _ = std::fs::remove_dir_all(&dir);
