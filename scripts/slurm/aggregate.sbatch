@@ -11,7 +11,7 @@ if [ -n "${MODULES:-}" ]; then
   # shellcheck disable=SC2086
   module load $MODULES || { echo "aggregate.sbatch: module load $MODULES failed" >&2; exit 2; }
 fi
-SUMMARY=$("$ROOTDEM" status "$OUT" | tail -1)
+SUMMARY=$("$ROOTDEM" status "$OUT" | grep -E "^[0-9]+ runs: " | tail -1)
 echo "aggregate.sbatch: $SUMMARY"
 LEFT=$("$ROOTDEM" status "$OUT" --pending-shards "${SHARDS:?}")
 if [ -n "$LEFT" ] || ! grep -q " 0 failed, 0 blocked," <<< "$SUMMARY"; then
