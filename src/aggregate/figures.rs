@@ -131,13 +131,7 @@ where
     let Some(protocol) = first_protocol(c, beta) else {
         return Ok(());
     };
-    let seed = c
-        .growth
-        .iter()
-        .filter(|g| g.beta == beta && &g.protocol == protocol)
-        .map(|g| g.seed)
-        .min()
-        .unwrap_or(0);
+    let seed = lowest_seed(c, beta, protocol);
     let runs = runs_of(c, beta, protocol, seed);
     let lines: Vec<Vec<(f64, f64)>> = runs.iter().map(|g| normalized(g)).collect();
     let (x0, x1) = lin_range(lines.iter().flatten().map(|p| p.0)).unwrap_or((-1.0, 1.0));
@@ -183,6 +177,16 @@ fn first_protocol(c: &Collected, beta: f64) -> Option<&String> {
         .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p))
 }
 
+/// The lowest seed with growth runs at (β, protocol): the one seed both Fig. 2 variants draw.
+fn lowest_seed(c: &Collected, beta: f64, protocol: &str) -> u64 {
+    c.growth
+        .iter()
+        .filter(|g| g.beta == beta && g.protocol == protocol)
+        .map(|g| g.seed)
+        .min()
+        .unwrap_or(0)
+}
+
 /// The runs of (β, protocol, seed), by increasing K_b.
 fn runs_of<'a>(c: &'a Collected, beta: f64, protocol: &str, seed: u64) -> Vec<&'a GrowthRun> {
     let mut runs: Vec<&GrowthRun> = c
@@ -222,14 +226,7 @@ where
     let Some(protocol) = first_protocol(c, beta) else {
         return Ok(());
     };
-    let seed = c
-        .seeds
-        .iter()
-        .copied()
-        .find(|&s| !runs_of(c, beta, protocol, s).is_empty());
-    let Some(seed) = seed else {
-        return Ok(());
-    };
+    let seed = lowest_seed(c, beta, protocol);
     let runs = runs_of(c, beta, protocol, seed);
     let mut shifted = Vec::new();
     let mut offset = 0.0;

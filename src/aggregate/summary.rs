@@ -2,7 +2,7 @@
 //! for a spreadsheet (the full results are in aggregate.h5 and the run files).
 
 use crate::ensemble::exec::{self, folder_status};
-use crate::ensemble::plan::{Plan, TaskKind};
+use crate::ensemble::plan::Plan;
 use crate::ensemble::{Job, RunStatus};
 use crate::error::{Error, Result};
 use std::path::Path;
@@ -72,20 +72,7 @@ pub fn summary_csv(dir: &Path) -> Result<String> {
     let io = |e: csv::Error| Error::Other(format!("summary.csv: {e}"));
     w.write_record(SUMMARY_COLUMNS).map_err(io)?;
     for (t, r) in plan.tasks.iter().zip(&rows) {
-        let (seed, protocol, beta, kb) = match &t.kind {
-            TaskKind::Packing { seed, protocol } => (*seed, protocol, None, None),
-            TaskKind::Penetration {
-                seed,
-                protocol,
-                beta,
-            } => (*seed, protocol, Some(*beta), None),
-            TaskKind::Growth {
-                seed,
-                protocol,
-                beta,
-                kb_n_m,
-            } => (*seed, protocol, Some(*beta), Some(*kb_n_m)),
-        };
+        let (seed, protocol, beta, kb) = t.kind.key();
         let out = entries
             .get(&t.id)
             .and_then(|e| e.outputs.first())

@@ -35,6 +35,26 @@ pub enum TaskKind {
     },
 }
 
+impl TaskKind {
+    /// (seed, protocol, β, K_b) of the run; β and K_b where they apply.
+    pub fn key(&self) -> (u64, &String, Option<f64>, Option<f64>) {
+        match self {
+            TaskKind::Packing { seed, protocol } => (*seed, protocol, None, None),
+            TaskKind::Penetration {
+                seed,
+                protocol,
+                beta,
+            } => (*seed, protocol, Some(*beta), None),
+            TaskKind::Growth {
+                seed,
+                protocol,
+                beta,
+                kb_n_m,
+            } => (*seed, protocol, Some(*beta), Some(*kb_n_m)),
+        }
+    }
+}
+
 /// One run of the plan.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Task {
@@ -63,20 +83,7 @@ impl Task {
     /// `kb_n_m` where they apply.
     pub fn provenance(&self) -> crate::storage::Attrs {
         use crate::storage::Value;
-        let (seed, protocol, beta, kb) = match &self.kind {
-            TaskKind::Packing { seed, protocol } => (*seed, protocol, None, None),
-            TaskKind::Penetration {
-                seed,
-                protocol,
-                beta,
-            } => (*seed, protocol, Some(*beta), None),
-            TaskKind::Growth {
-                seed,
-                protocol,
-                beta,
-                kb_n_m,
-            } => (*seed, protocol, Some(*beta), Some(*kb_n_m)),
-        };
+        let (seed, protocol, beta, kb) = self.kind.key();
         let mut a = vec![
             ("run_id".into(), Value::Str(self.id.clone())),
             ("packing_id".into(), Value::Str(self.packing_id.clone())),
