@@ -18,6 +18,7 @@
 
 pub mod compare;
 pub mod figures;
+pub mod headline;
 pub mod movie;
 pub mod report;
 pub mod study;
@@ -31,7 +32,7 @@ use crate::analysis::shape::{mean, shape_parameter, tortuosity};
 use crate::analysis::stats::{bootstrap_ci, density, histogram, mean_std_err};
 use crate::analysis::windows::{
     Bulk, MIN_RUNS_FOR_INTERVAL, PHASES, WindowCounts, phase_averaged_s, phased_bulk_windows,
-    pooled_phase_s_ci,
+    pooled_phase_s, pooled_phase_s_ci,
 };
 use crate::ensemble::job::fnv1a;
 use crate::ensemble::manifest::{Entry, Status, merged};
@@ -233,6 +234,8 @@ pub struct Summary {
     pub hist_edges_rad: Vec<f64>,
     /// The discretisation error from DIR/study.h5, when there is one.
     pub discretisation: study::Discretisation,
+    /// The paper's headline numbers with seed-bootstrap intervals.
+    pub headline: headline::Headline,
 }
 
 /// The grown centre line of a growth file's final root (element bases 1..n and the tip), m.
@@ -578,8 +581,17 @@ fn fit_curve(
     }
 }
 
-/// Cell statistics, curve fits and collapse measures.
+/// Cell statistics, curve fits and collapse measures, with the seed-bootstrap intervals of
+/// each cell ([`RESAMPLES`]) and of the headline numbers ([`headline::headline`]).
 pub fn summarize(c: &Collected) -> Summary {
+    let mut s = summarize_with(c, RESAMPLES);
+    s.headline = headline::headline(c, &s);
+    s
+}
+
+/// [`summarize`] with `resamples` bootstrap draws per cell; 0 gives point estimates only (the
+/// cells' intervals NaN, no headline), as each draw of the headline bootstrap needs.
+pub fn summarize_with(c: &Collected, resamples: usize) -> Summary {
     let (edges, _) = histogram(&[], -std::f64::consts::PI, std::f64::consts::PI, THETA_BINS);
     let mut sum = Summary {
         hist_edges_rad: edges.clone(),
@@ -606,8 +618,10 @@ pub fn summarize(c: &Collected) -> Summary {
                     .collect();
                 let (s, lo, hi) = if runs.is_empty() {
                     (f64::NAN, f64::NAN, f64::NAN)
+                } else if resamples == 0 {
+                    (pooled_phase_s(&phased), f64::NAN, f64::NAN)
                 } else {
-                    pooled_phase_s_ci(&phased, LEVEL, RESAMPLES, fnv1a(key.as_bytes()))
+                    pooled_phase_s_ci(&phased, LEVEL, resamples, fnv1a(key.as_bytes()))
                 };
                 let mut windows = WindowCounts::default();
                 for &i in &runs {

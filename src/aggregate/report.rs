@@ -1,6 +1,7 @@
 //! DIR/report.md: plan, what ran, fitted γ and K_b* next to the paper's values, run times,
 //! figures.
 
+use super::headline::{Estimate, Headline, S_STRAIGHT_RAD};
 use super::study::{Discretisation, HOW_TO_GET, STUDY_FILE, dominant, h_groups, t_half_width};
 use super::*;
 use std::fmt::Write as _;
@@ -104,6 +105,78 @@ fn paper_gamma(beta: f64, protocol: &str) -> &'static str {
     } else {
         "—"
     }
+}
+
+fn est(e: &Estimate) -> String {
+    let undefined = if e.undefined > 0 {
+        format!(" ({} draws undefined)", e.undefined)
+    } else {
+        String::new()
+    };
+    format!("{} [{}, {}]{undefined}", g(e.value), g(e.lo), g(e.hi))
+}
+
+/// The headline numbers with their seed-bootstrap intervals ([`crate::aggregate::headline`]).
+fn headline_section(r: &mut String, h: &Headline) {
+    if h.resamples == 0 {
+        r.push_str("## Headline numbers\n\nFewer than two seeds: no seed-bootstrap intervals.\n\n");
+        return;
+    }
+    let _ = writeln!(
+        r,
+        "## Headline numbers (95 % percentile intervals of a bootstrap over whole seeds)\n\n\
+         Each of {} draws resamples the {} seeds with replacement (all runs of a drawn seed \
+         together, since its cells share a packing), refits everything (break, fit range, γ) and \
+         reads the numbers again; draws where a number is undefined are counted and left out. \
+         This interval carries the seed sampling and the choice of the fit range; the fit \
+         table's Student-t interval carries the scatter of the cells about the power law. \
+         Straight: S below {} rad for good (log-log interpolation between cells).\n",
+        h.resamples, h.seeds, S_STRAIGHT_RAD
+    );
+    r.push_str(
+        "| β | curve | γ | K_b*/(H⟨d⟩) | straight above K_b (N m) | straight above K_b/(H⟨d⟩) |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for k in &h.curves {
+        let _ = writeln!(
+            r,
+            "| {} | {} | {} | {} | {} | {} |",
+            k.beta,
+            k.curve,
+            est(&k.gamma),
+            est(&k.kb_star_over_h_d),
+            if k.curve == COLLAPSED {
+                "—".into()
+            } else {
+                est(&k.straight_x)
+            },
+            est(&k.straight_over_h_d)
+        );
+    }
+    if let Some(t) = h.phi_trend.first() {
+        let _ = writeln!(
+            r,
+            "\nS of the densest minus the loosest packing ({}, Φ = {:.4}; {}, Φ = {:.4}) at fixed \
+             K_b (the paper: S is larger at the higher Φ):\n\n| β | K_b (N m) | ΔS (rad) |\n|---|---|---|",
+            t.dense, t.phi_dense, t.loose, t.phi_loose
+        );
+        for t in &h.phi_trend {
+            let kb = if t.kb_n_m.is_finite() {
+                g(t.kb_n_m)
+            } else {
+                "mean over K_b".into()
+            };
+            let _ = writeln!(r, "| {} | {} | {} |", t.beta, kb, est(&t.delta_s_rad));
+        }
+    }
+    r.push_str(
+        "\nCollapse: the collapse measure against K_b/(H⟨d⟩) over that against K_b (below 1: \
+         normalising by H⟨d⟩ brings the protocols' curves together):\n\n| β | ratio |\n|---|---|\n",
+    );
+    for k in &h.collapses {
+        let _ = writeln!(r, "| {} | {} |", k.beta, est(&k.ratio));
+    }
+    r.push('\n');
 }
 
 fn g(x: f64) -> String {
@@ -251,6 +324,7 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
         );
     }
     r.push('\n');
+    headline_section(&mut r, &s.headline);
     discretisation_section(&mut r, c, s);
     let disc_s = s.discretisation.s_error_rad();
     let disc_h = s.discretisation.h_relative_error();

@@ -1,6 +1,7 @@
 //! The column tables of the aggregate's records (aggregate.h5's groups, data_schema.md
 //! "Aggregate file"): each record type lists its columns once, with unit and description.
 
+use super::headline::{CollapseHeadline, CurveHeadline, Estimate, PhiTrend};
 use super::study::{HGroup, t_half_width};
 use super::*;
 use crate::analysis::fit::TwoRegimeFit;
@@ -610,5 +611,122 @@ impl Table for HGroup {
                 |h: &Self| t_half_width(h.h_seed_stderr_n, h.n, LEVEL),
             ),
         ]
+    }
+}
+
+/// Four columns of an [`Estimate`]: `<name>`, `<name>_lo`, `<name>_hi` (95 % seed-bootstrap
+/// percentile interval) and `<name>_undefined_draws`.
+fn estimate_columns<T: 'static>(
+    name: &str,
+    unit: &'static str,
+    description: &str,
+    get: fn(&T) -> Estimate,
+) -> Vec<Column<T>> {
+    vec![
+        Column::f64(name, unit, description, move |x: &T| get(x).value),
+        Column::f64(
+            format!("{name}_lo"),
+            unit,
+            "lower end of the 95 % percentile interval of the seed bootstrap",
+            move |x: &T| get(x).lo,
+        ),
+        Column::f64(
+            format!("{name}_hi"),
+            unit,
+            "upper end of the 95 % percentile interval of the seed bootstrap",
+            move |x: &T| get(x).hi,
+        ),
+        Column::u64(
+            format!("{name}_undefined_draws"),
+            "bootstrap draws in which the number was undefined (left out of the interval)",
+            move |x: &T| get(x).undefined as u64,
+        ),
+    ]
+}
+
+impl Table for CurveHeadline {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = vec![
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::str(
+                "curve",
+                "protocol, or 'collapsed' (x = K_b/(H⟨d⟩))",
+                |x: &Self| x.curve.clone(),
+            ),
+        ];
+        c.extend(estimate_columns(
+            "gamma",
+            "1",
+            "γ of S ∝ x^-γ below the break (aggregate::headline)",
+            |x: &Self| x.gamma,
+        ));
+        c.extend(estimate_columns(
+            "kb_star_over_h_d",
+            "1",
+            "break of the two-regime fit over the curve's H⟨d⟩",
+            |x: &Self| x.kb_star_over_h_d,
+        ));
+        c.extend(estimate_columns(
+            "straight_kb_n_m",
+            "N m",
+            "K_b where S falls below s_straight_rad for good (NaN on collapsed rows)",
+            |x: &Self| {
+                if x.curve == COLLAPSED {
+                    Estimate::default()
+                } else {
+                    x.straight_x
+                }
+            },
+        ));
+        c.extend(estimate_columns(
+            "straight_over_h_d",
+            "1",
+            "the same in K_b/(H⟨d⟩)",
+            |x: &Self| x.straight_over_h_d,
+        ));
+        c
+    }
+}
+
+impl Table for PhiTrend {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = vec![
+            Column::f64("beta", "1", "β", |x: &Self| x.beta),
+            Column::f64("kb_n_m", "N m", "K_b (NaN: mean over K_b)", |x: &Self| {
+                x.kb_n_m
+            }),
+            Column::str("dense", "protocol with the highest mean Φ", |x: &Self| {
+                x.dense.clone()
+            }),
+            Column::str("loose", "protocol with the lowest mean Φ", |x: &Self| {
+                x.loose.clone()
+            }),
+            Column::f64("phi_dense", "1", "mean Φ of `dense`", |x: &Self| {
+                x.phi_dense
+            }),
+            Column::f64("phi_loose", "1", "mean Φ of `loose`", |x: &Self| {
+                x.phi_loose
+            }),
+        ];
+        c.extend(estimate_columns(
+            "delta_s_rad",
+            "rad",
+            "S(dense) − S(loose) (phase-averaged S of the cells)",
+            |x: &Self| x.delta_s_rad,
+        ));
+        c
+    }
+}
+
+impl Table for CollapseHeadline {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = vec![Column::f64("beta", "1", "β", |x: &Self| x.beta)];
+        c.extend(estimate_columns(
+            "ratio",
+            "1",
+            "collapse measure against K_b/(H⟨d⟩) over that against K_b (< 1: the normalisation collapses)",
+            |x: &Self| x.ratio,
+        ));
+        c
     }
 }

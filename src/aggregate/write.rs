@@ -22,8 +22,28 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
         table(f, "p_theta", &PThetaRow::all(s))?;
         table(f, "curves", &s.curves)?;
         table(f, "collapse", &s.collapses)?;
+        write_headline(f, &s.headline)?;
         write_discretisation(&f.create_group("discretisation")?, c, s)
     })
+}
+
+/// `/headline_curves`, `/headline_phi_trend`, `/headline_collapse`: the seed-bootstrap
+/// numbers, each group with the draws, seeds and straight bound as attributes.
+fn write_headline(f: &File, h: &super::headline::Headline) -> Result<()> {
+    let attrs = |g: &Group| -> Result<()> {
+        attr_u64(g, "resamples", h.resamples as u64)?;
+        attr_u64(g, "seeds", h.seeds as u64)?;
+        attr_f64(g, "s_straight_rad", super::headline::S_STRAIGHT_RAD)
+    };
+    let g = f.create_group("headline_curves")?;
+    attrs(&g)?;
+    write_table(&g, &h.curves)?;
+    let g = f.create_group("headline_phi_trend")?;
+    attrs(&g)?;
+    write_table(&g, &h.phi_trend)?;
+    let g = f.create_group("headline_collapse")?;
+    attrs(&g)?;
+    write_table(&g, &h.collapses)
 }
 
 /// A new group `name` holding `rows`' table.

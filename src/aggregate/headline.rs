@@ -1,0 +1,467 @@
+//! The paper's headline numbers with intervals over seeds: γ, K_b*/(H⟨d⟩), the straight-root
+//! threshold, the trend of S with Φ at fixed K_b and the quality of the H⟨d⟩ collapse.
+//!
+//! Why a second bootstrap: the fit intervals of [`super::Curve`] treat the cell means as
+//! independent points scattered about a line, but the cells of one seed share a packing, and
+//! the fit range (points below the break) is itself chosen from the data. Here each draw
+//! resamples whole seeds (every run of a drawn seed, all K_b, β and protocols together, so the
+//! packing's correlation across cells is kept), re-runs the whole summary on the draw (break,
+//! fit range and fit anew) and reads the numbers off it; the interval is the percentile
+//! interval of the draws. A draw in which a number is undefined (no break found, S never
+//! crosses the straight bound) is counted and left out of that number's interval.
+
+use super::{Collected, GrowthRun, LEVEL, Summary, summarize_with};
+use crate::analysis::stats::{quantile_sorted, rng_from_seed, uniform_index};
+use crate::ensemble::job::fnv1a;
+
+/// S below which a root counts as straight, rad: 0.05 rad ≈ 2.9° of re-direction per ⟨d⟩ of
+/// growth (rms). A definition, chosen before any ensemble was run, not a fitted value: the
+/// stiff roots of the settings studies (K_b ≈ 10 H⟨d⟩) sit near 0.03 rad, soft ones at 0.5.
+pub const S_STRAIGHT_RAD: f64 = 0.05;
+/// Seed-bootstrap draws of the headline numbers.
+pub const HEADLINE_RESAMPLES: usize = 1000;
+
+/// A number with its percentile interval over the seed-bootstrap draws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// The estimate from all seeds.
+    pub value: f64,
+    pub lo: f64,
+    pub hi: f64,
+    /// Draws in which the number was undefined (left out of the interval).
+    pub undefined: usize,
+}
+
+impl Default for Estimate {
+    fn default() -> Self {
+        Estimate {
+            value: f64::NAN,
+            lo: f64::NAN,
+            hi: f64::NAN,
+            undefined: 0,
+        }
+    }
+}
+
+/// Headline numbers of one S curve: (β, protocol) against K_b (N m), or (β, collapsed)
+/// against K_b/(H⟨d⟩).
+#[derive(Clone, Debug, Default)]
+pub struct CurveHeadline {
+    pub beta: f64,
+    pub curve: String,
+    /// γ of S ∝ x^−γ below the break (1).
+    pub gamma: Estimate,
+    /// K_b*/(H⟨d⟩) (1): the break of the two-regime fit over the curve's H⟨d⟩.
+    pub kb_star_over_h_d: Estimate,
+    /// x where S first falls below [`S_STRAIGHT_RAD`] for good (log-log interpolation), in
+    /// units of x.
+    pub straight_x: Estimate,
+    /// The same over the curve's H⟨d⟩ (1; = `straight_x` on the collapsed curve).
+    pub straight_over_h_d: Estimate,
+}
+
+/// S of the densest minus the loosest protocol at one (β, K_b) (rad); `kb_n_m` NaN = the mean
+/// over the K_b values.
+#[derive(Clone, Debug, Default)]
+pub struct PhiTrend {
+    pub beta: f64,
+    pub kb_n_m: f64,
+    pub dense: String,
+    pub loose: String,
+    pub phi_dense: f64,
+    pub phi_loose: f64,
+    pub delta_s_rad: Estimate,
+}
+
+/// Collapse measure with K_b/(H⟨d⟩) over that with raw K_b (1): below 1, normalising by
+/// H⟨d⟩ brings the protocols' curves together.
+#[derive(Clone, Debug, Default)]
+pub struct CollapseHeadline {
+    pub beta: f64,
+    pub ratio: Estimate,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Headline {
+    /// Draws made (0: fewer than two seeds, nothing resampled).
+    pub resamples: usize,
+    pub seeds: usize,
+    pub curves: Vec<CurveHeadline>,
+    pub phi_trend: Vec<PhiTrend>,
+    pub collapses: Vec<CollapseHeadline>,
+}
+
+/// The numbers read off summary `s`, row by row of the full-sample summary `base` (a draw's
+/// curve is matched by β and name, so a curve missing from a draw gives NaN, not a shift).
+fn numbers(s: &Summary, base: &Summary, order: &[String]) -> Vec<f64> {
+    let mut v = Vec::new();
+    for b in &base.curves {
+        let k = s
+            .curves
+            .iter()
+            .find(|k| k.beta == b.beta && k.protocol == b.protocol);
+        v.push(k.and_then(|k| k.gamma_fit).map_or(f64::NAN, |f| f.gamma));
+        v.push(k.map_or(f64::NAN, |k| {
+            k.two_regime.map_or(f64::NAN, |t| t.x_break / k.h_d)
+        }));
+        v.push(k.map_or(f64::NAN, |k| straight_crossing(&k.x, &k.s)));
+        v.push(k.map_or(f64::NAN, |k| straight_crossing(&k.x, &k.s) / k.h_d));
+    }
+    for (beta, kb) in phi_rows(base, order) {
+        v.push(phi_delta(s, order, beta, kb));
+    }
+    for b in &base.collapses {
+        let k = s.collapses.iter().find(|k| k.beta == b.beta);
+        v.push(k.map_or(f64::NAN, |k| k.normalized / k.raw));
+    }
+    v
+}
+
+/// x where the curve (sorted by x) falls below [`S_STRAIGHT_RAD`] after its last point at or
+/// above it, interpolated in log-log; NaN if it never gets there or starts below.
+pub fn straight_crossing(x: &[f64], s: &[f64]) -> f64 {
+    let above = (0..s.len()).rev().find(|&i| s[i] >= S_STRAIGHT_RAD);
+    match above {
+        Some(i) if i + 1 < s.len() && s[i + 1] > 0.0 => {
+            let (u0, u1) = (x[i].ln(), x[i + 1].ln());
+            let (v0, v1) = (s[i].ln(), s[i + 1].ln());
+            (u0 + (S_STRAIGHT_RAD.ln() - v0) * (u1 - u0) / (v1 - v0)).exp()
+        }
+        _ => f64::NAN,
+    }
+}
+
+/// Protocols ordered from the highest to the lowest mean packing fraction.
+fn protocols_by_phi(c: &Collected) -> Vec<(String, f64)> {
+    let mut v: Vec<(String, f64)> = c
+        .protocols
+        .iter()
+        .map(|p| {
+            let phis: Vec<f64> = c
+                .packings
+                .iter()
+                .filter(|k| &k.protocol == p)
+                .map(|k| k.packing_fraction)
+                .collect();
+            (p.clone(), crate::analysis::shape::mean(&phis))
+        })
+        .filter(|(_, phi)| phi.is_finite())
+        .collect();
+    v.sort_by(|a, b| b.1.total_cmp(&a.1));
+    v
+}
+
+/// (β, K_b) rows of the Φ trend (K_b NaN = the mean over K_b), when there are two protocols.
+fn phi_rows(s: &Summary, order: &[String]) -> Vec<(f64, f64)> {
+    if order.len() < 2 {
+        return Vec::new();
+    }
+    let mut rows = Vec::new();
+    let betas: Vec<f64> = s.collapses.iter().map(|k| k.beta).collect();
+    for &beta in &betas {
+        let mut kbs: Vec<f64> = s
+            .cells
+            .iter()
+            .filter(|k| k.beta == beta && k.protocol == order[0])
+            .map(|k| k.kb_n_m)
+            .collect();
+        kbs.sort_by(f64::total_cmp);
+        rows.extend(kbs.iter().map(|&kb| (beta, kb)));
+        rows.push((beta, f64::NAN));
+    }
+    rows
+}
+
+fn cell_s(s: &Summary, beta: f64, protocol: &str, kb: f64) -> f64 {
+    s.cells
+        .iter()
+        .find(|k| k.beta == beta && k.protocol == protocol && k.kb_n_m == kb)
+        .map_or(f64::NAN, |k| k.s_rad)
+}
+
+/// S(densest) − S(loosest) at (β, K_b), or its mean over K_b when `kb` is NaN.
+fn phi_delta(s: &Summary, order: &[String], beta: f64, kb: f64) -> f64 {
+    let (dense, loose) = (&order[0], &order[order.len() - 1]);
+    if kb.is_finite() {
+        return cell_s(s, beta, dense, kb) - cell_s(s, beta, loose, kb);
+    }
+    let d: Vec<f64> = phi_rows(s, order)
+        .into_iter()
+        .filter(|&(b, k)| b == beta && k.is_finite())
+        .map(|(_, k)| phi_delta(s, order, beta, k))
+        .collect();
+    crate::analysis::shape::mean(&d)
+}
+
+/// The runs of each seed, stripped of what the summary does not read (the centre line).
+fn runs_by_seed(c: &Collected) -> Vec<Vec<GrowthRun>> {
+    let mut seeds: Vec<u64> = c.growth.iter().map(|g| g.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    seeds
+        .iter()
+        .map(|&seed| {
+            c.growth
+                .iter()
+                .filter(|g| g.seed == seed)
+                .map(|g| GrowthRun {
+                    line: Vec::new(),
+                    ..g.clone()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The headline numbers of `s` (the summary of all of `c`) with seed-bootstrap intervals.
+pub fn headline(c: &Collected, s: &Summary) -> Headline {
+    headline_with(c, s, HEADLINE_RESAMPLES)
+}
+
+/// [`headline`] with `resamples` draws.
+pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
+    let order: Vec<String> = protocols_by_phi(c).into_iter().map(|p| p.0).collect();
+    let by_seed = runs_by_seed(c);
+    let resamples = if by_seed.len() < 2 { 0 } else { resamples };
+    let base = numbers(s, s, &order);
+    let mut draws: Vec<Vec<f64>> = vec![Vec::with_capacity(resamples); base.len()];
+    let mut rng = rng_from_seed(fnv1a(b"headline seed bootstrap"));
+    for _ in 0..resamples {
+        let mut cb = Collected {
+            packings: c.packings.clone(),
+            protocols: c.protocols.clone(),
+            betas: c.betas.clone(),
+            kbs: c.kbs.clone(),
+            seeds: c.seeds.clone(),
+            ..Default::default()
+        };
+        for _ in 0..by_seed.len() {
+            cb.growth.extend(
+                by_seed[uniform_index(&mut rng, by_seed.len())]
+                    .iter()
+                    .cloned(),
+            );
+        }
+        let v = numbers(&summarize_with(&cb, 0), s, &order);
+        for (d, x) in draws.iter_mut().zip(v) {
+            d.push(x);
+        }
+    }
+    let mut est = base.iter().zip(draws).map(|(&value, d)| estimate(value, d));
+    let mut h = Headline {
+        resamples,
+        seeds: by_seed.len(),
+        ..Default::default()
+    };
+    for k in &s.curves {
+        h.curves.push(CurveHeadline {
+            beta: k.beta,
+            curve: k.protocol.clone(),
+            gamma: est.next().unwrap_or_default(),
+            kb_star_over_h_d: est.next().unwrap_or_default(),
+            straight_x: est.next().unwrap_or_default(),
+            straight_over_h_d: est.next().unwrap_or_default(),
+        });
+    }
+    let phi: Vec<(String, f64)> = protocols_by_phi(c);
+    for (beta, kb) in phi_rows(s, &order) {
+        h.phi_trend.push(PhiTrend {
+            beta,
+            kb_n_m: kb,
+            dense: phi[0].0.clone(),
+            loose: phi[phi.len() - 1].0.clone(),
+            phi_dense: phi[0].1,
+            phi_loose: phi[phi.len() - 1].1,
+            delta_s_rad: est.next().unwrap_or_default(),
+        });
+    }
+    for k in &s.collapses {
+        h.collapses.push(CollapseHeadline {
+            beta: k.beta,
+            ratio: est.next().unwrap_or_default(),
+        });
+    }
+    h
+}
+
+/// The percentile interval at [`LEVEL`] of the finite draws.
+fn estimate(value: f64, mut draws: Vec<f64>) -> Estimate {
+    let total = draws.len();
+    draws.retain(|x| x.is_finite());
+    draws.sort_by(f64::total_cmp);
+    let alpha = 0.5 * (1.0 - LEVEL);
+    Estimate {
+        value,
+        lo: quantile_sorted(&draws, alpha),
+        hi: quantile_sorted(&draws, 1.0 - alpha),
+        undefined: total - draws.len(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aggregate::{PackingRun, summarize};
+    use crate::analysis::stats::standard_normal;
+    use crate::analysis::windows::{PHASES, WindowCounts};
+    use crate::scenes::grow::StopReason;
+
+    /// A run whose bulk θ are ±a (so its S is exactly a, at every window phase).
+    fn run(seed: u64, protocol: &str, kb: f64, a: f64, h_n: f64) -> GrowthRun {
+        let theta = vec![a, -a, a, -a];
+        GrowthRun {
+            id: format!("g{seed}{protocol}{kb}"),
+            seed,
+            protocol: protocol.into(),
+            beta: 1.54,
+            kb_n_m: kb,
+            stop_reason: StopReason::TargetDepth,
+            emerged: false,
+            self_crossings: 0,
+            lid: false,
+            line: Vec::new(),
+            surface_y_m: 0.0,
+            mean_diameter_m: 1e-3,
+            phase_theta_rad: vec![theta.clone(); PHASES],
+            theta_rad: theta,
+            windows: WindowCounts::default(),
+            theta_mean_rad: 0.0,
+            shape_parameter_rad: a,
+            shape_parameter_literal_rad: a,
+            shape_parameter_file_rad: a,
+            tortuosity: 1.0,
+            tip_axial_mean_n: 0.0,
+            tip_axial_max_n: 0.0,
+            tip_lateral_rms_n: 0.0,
+            h_n,
+            h_definition: "cap_band".into(),
+            h_window_n: h_n,
+            band_depth_m: [0.0, 1.0],
+            wall_time_s: 0.0,
+        }
+    }
+
+    const KBS: [f64; 6] = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1];
+
+    /// Seeds × {dense, loose} × [`KBS`]: S = f(seed) · 0.5 (K_b/1e-6)^-γ, H set per protocol.
+    fn ensemble(gamma: f64, seed_factor: impl Fn(u64) -> f64, seeds: u64) -> Collected {
+        let mut c = Collected {
+            protocols: vec!["dense".into(), "loose".into()],
+            betas: vec![1.54],
+            kbs: KBS.to_vec(),
+            seeds: (1..=seeds).collect(),
+            ..Default::default()
+        };
+        for seed in 1..=seeds {
+            for (protocol, phi, scale, h) in [("dense", 0.84, 1.2, 0.2), ("loose", 0.80, 1.0, 0.1)]
+            {
+                c.packings.push(PackingRun {
+                    id: format!("p{seed}{protocol}"),
+                    seed,
+                    protocol: protocol.into(),
+                    packing_fraction: phi,
+                    mean_diameter_m: 1e-3,
+                    wall_time_s: 0.0,
+                });
+                for kb in KBS {
+                    let a = scale * seed_factor(seed) * 0.5 * (kb / 1e-6f64).powf(-gamma);
+                    c.growth.push(run(seed, protocol, kb, a, h));
+                }
+            }
+        }
+        c.planned = c.growth.len();
+        c
+    }
+
+    #[test]
+    fn identical_seeds_give_the_exact_gamma_and_a_degenerate_interval() {
+        // A pure power law (no break: the two-regime fit may still place one; γ is the same on
+        // either side), every seed alike: every draw equals the full sample.
+        let c = ensemble(0.2, |_| 1.0, 6);
+        let s = summarize(&c);
+        let h = &s.headline;
+        assert_eq!((h.resamples, h.seeds), (HEADLINE_RESAMPLES, 6));
+        let dense = h.curves.iter().find(|k| k.curve == "dense").unwrap();
+        assert!((dense.gamma.value - 0.2).abs() < 1e-9, "{:?}", dense.gamma);
+        assert!((dense.gamma.hi - dense.gamma.lo).abs() < 1e-9);
+        // Dense S is 1.2 × loose S at every K_b: ΔS = 0.2 S_loose, S_loose = 0.5 (kb/1e-6)^-0.2.
+        for t in h.phi_trend.iter().filter(|t| t.kb_n_m.is_finite()) {
+            let want = 0.2 * 0.5 * (t.kb_n_m / 1e-6f64).powf(-0.2);
+            assert!((t.delta_s_rad.value - want).abs() < 1e-9, "{t:?}");
+        }
+        assert_eq!(
+            (h.phi_trend[0].dense.as_str(), h.phi_trend[0].loose.as_str()),
+            ("dense", "loose")
+        );
+        // S_dense = 1.2 S_loose and H_dense = 2 H_loose: in K_b/(H⟨d⟩) the curves are shifted by
+        // a factor 2 in x, so the collapse measure changes; the ratio is finite and defined.
+        assert!(h.collapses[0].ratio.value.is_finite());
+    }
+
+    #[test]
+    fn straight_threshold_of_a_power_law() {
+        // S = 0.5 (K_b/1e-6)^-0.2 reaches 0.05 at K_b = 1e-6 · 10^(1/0.2) = 0.1: at the last
+        // point, so use γ = 0.25: 1e-6 · 10^4 = 1e-2, inside the range (loose curve, scale 1).
+        let c = ensemble(0.25, |_| 1.0, 3);
+        let h = headline(&c, &summarize_with(&c, 0));
+        let loose = h.curves.iter().find(|k| k.curve == "loose").unwrap();
+        assert!(
+            (loose.straight_x.value / 1e-2 - 1.0).abs() < 1e-9,
+            "{:?}",
+            loose.straight_x
+        );
+    }
+
+    #[test]
+    fn seed_bootstrap_interval_of_gamma_covers_the_truth() {
+        // 20 synthetic ensembles of 10 seeds: each (seed, K_b) cell's S scattered by a
+        // log-normal factor (σ = 0.2), true γ = 0.3. A 95 % interval should cover 0.3 in about
+        // 19 of 20 (the percentile bootstrap under-covers a little at 10 seeds); ≤ 14 would
+        // be a broken resampling (e.g. draws that ignore the seeds, giving zero width).
+        let mut rng = rng_from_seed(42);
+        let mut covered = 0;
+        for _ in 0..20 {
+            let noise: Vec<f64> = (0..10 * 2 * KBS.len())
+                .map(|_| (0.2 * standard_normal(&mut rng)).exp())
+                .collect();
+            let mut c = ensemble(0.3, |_| 1.0, 10);
+            for (g, f) in c.growth.iter_mut().zip(&noise) {
+                for t in g.phase_theta_rad.iter_mut().flatten() {
+                    *t *= f;
+                }
+            }
+            let h = headline_with(&c, &summarize_with(&c, 0), 200);
+            let g = h.curves.iter().find(|k| k.curve == "dense").unwrap().gamma;
+            assert!(g.hi > g.lo, "{g:?}");
+            covered += usize::from(g.lo <= 0.3 && g.hi >= 0.3);
+        }
+        assert!(covered >= 15, "covered {covered} of 20");
+    }
+
+    #[test]
+    fn straight_crossing_interpolates_in_log_log() {
+        // S = 0.5 (x/1e-5)^-1: S = 0.05 at x = 1e-4 exactly; points at 1e-5, 3e-5, 3e-4.
+        let x = [1e-5, 3e-5, 3e-4];
+        let s: Vec<f64> = x.iter().map(|&x| 0.5 * 1e-5 / x).collect();
+        let xs = straight_crossing(&x, &s);
+        assert!((xs / 1e-4 - 1.0).abs() < 1e-12, "{xs}");
+    }
+
+    #[test]
+    fn straight_crossing_takes_the_last_fall_and_needs_one() {
+        // Falls below, rises above again, falls for good between the 3rd and 4th points.
+        let x = [1.0, 10.0, 100.0, 1000.0];
+        let s = [0.2, 0.04, 0.1, 0.01];
+        let xs = straight_crossing(&x, &s);
+        assert!(xs > 100.0 && xs < 1000.0, "{xs}");
+        assert!(straight_crossing(&x, &[0.2, 0.1, 0.09, 0.06]).is_nan());
+        assert!(straight_crossing(&x, &[0.04, 0.03, 0.02, 0.01]).is_nan());
+    }
+
+    #[test]
+    fn estimate_drops_undefined_draws_and_brackets() {
+        let e = estimate(2.0, vec![1.0, f64::NAN, 3.0, 2.0, 2.5]);
+        assert_eq!(e.undefined, 1);
+        assert!(e.lo <= 2.0 && e.hi >= 2.0 && e.lo >= 1.0 && e.hi <= 3.0);
+    }
+}
