@@ -12,7 +12,9 @@
 //! - [`aggregate`]: an ensemble folder's statistics over seeds and fits (`mod`), the records'
 //!   column tables (`tables`), aggregate.h5 (`write`), summary.csv (`summary`), figures
 //!   (`figures`), report.md (`report`), movies and thumbnails (`movie`), XDMF sidecars
-//!   (`xdmf`), the study's files and figure (`study`), paired folder comparison (`compare`).
+//!   (`xdmf`), paired folder comparison (`compare`), and the work-precision study (`study`: its
+//!   runs `run`, over seeds `over_seeds`, files `files`, figure `figure`, its errors beside the
+//!   statistical ones `discretisation`).
 //! - [`ensemble`]: job files (`job`), the plan of runs (`plan`), the scheduler (`exec`), its
 //!   observer and cost-weighted progress (`observer`), folder locks (`lock`), run states for
 //!   `status` (`status`), manifests (`manifest`), result-file checks (`verify`), and `runners`
@@ -22,8 +24,7 @@
 //!   `grow` (each with its result file, `penetrate::file`, `grow::file`), scene files
 //!   (`scene_file`), LAMMPS-imported soils (`imported`), a packing loaded for a root scene
 //!   (`soil_setup`), grain sizes (`size_distribution`), Φ in a window (`packing_fraction`),
-//!   result attributes (`results`), typed warnings (`warning`), the work-precision study
-//!   (`study`).
+//!   result attributes (`results`), typed warnings (`warning`).
 //! - [`storage`]: HDF5 helpers (`h5util`), column tables (`table`), soil state and file header
 //!   (`soil_file`), packing files (`packing_file`), root-chain state (`root_file`), the one
 //!   crash-safe writer (`atomic`), checksums (`checksum`), output paths (`outputs`), LAMMPS

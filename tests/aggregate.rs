@@ -590,7 +590,7 @@ use rootdem::ensemble::Task;
 /// A study file with known numbers: S_ref = 0.2, |ΔS| = 0.3 rad at the defaults; H_ref = 0.02 ±
 /// 0.004 N, |ΔH| = 0.002 N.
 fn write_synthetic_study(path: &Path) {
-    use rootdem::scenes::study::{HRun, Study, StudyConfig, StudyRun};
+    use rootdem::aggregate::study::{HRun, Study, StudyConfig, StudyRun};
     let h = |h_n: f64, d: f64| HRun {
         h_n,
         h_stderr_n: 0.004,
@@ -627,7 +627,7 @@ fn write_synthetic_study(path: &Path) {
 /// test applies, and the figure is written beside the HDF5 file.
 #[test]
 fn tiny_study_has_finite_h_errors() {
-    use rootdem::scenes::study::{StudyConfig, run_study};
+    use rootdem::aggregate::study::{StudyConfig, run_study};
     let cfg: StudyConfig = toml::from_str(
         r#"
 grow_length_m = 0.003

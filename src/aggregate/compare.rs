@@ -13,11 +13,11 @@
 //! energy, Σ_t KE_root / Σ_t (KE_root + KE_grains) over the growth file's `/energy` samples
 //! (a ratio of time sums, so quiet instants do not dominate), and the mean wall time per run.
 
+use super::study::CELL_SEEDS;
 use super::study::t_half_width;
 use super::{Collected, GrowthRun, LEVEL, collect};
 use crate::analysis::stats::{mean_std_err, sign_flip_p_value};
 use crate::error::{Error, Result};
-use crate::scenes::study::CELL_SEEDS;
 use crate::storage::h5util::read_flat;
 use std::path::Path;
 

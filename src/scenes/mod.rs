@@ -10,7 +10,6 @@
 //!   packing loaded for a root scene.
 //! - [`size_distribution`], [`packing_fraction`]: grain sizes and Φ in a window.
 //! - [`results`]: the `/results` and `/run` attributes of result files.
-//! - [`study`]: the work-precision study.
 //! - [`warning`]: warnings a finished scene's results carry.
 
 pub mod deposit;
@@ -24,7 +23,6 @@ pub mod results;
 pub mod scene_file;
 pub mod size_distribution;
 pub mod soil_setup;
-pub mod study;
 pub mod warning;
 
 #[cfg(test)]
@@ -33,7 +31,6 @@ mod tests {
     use super::grow::GrowConfig;
     use super::penetrate::PenetrateConfig;
     use super::scene_file::SceneFile;
-    use super::study::StudyConfig;
 
     const STEPPING: &str = "dt_s = 2e-7\ndt_safety = 0.2\n[monitor]\ncheck_interval_steps = 7\n";
 
@@ -77,10 +74,6 @@ mod tests {
         assert_eq!(
             toml::from_str::<PenetrateConfig>("").unwrap(),
             PenetrateConfig::default()
-        );
-        assert_eq!(
-            toml::from_str::<StudyConfig>("").unwrap(),
-            StudyConfig::default()
         );
     }
 }
