@@ -537,6 +537,75 @@ fn limits_are_checked_before_anything_is_allocated() {
     assert!(m.contains("entry 123"), "{m}");
 }
 
+/// Case 6: seeds × protocols × β × K_b multiplied past any plan (3.33e7 runs here, gigabytes
+/// of plan) was accepted and allocated. The run count is refused from the list lengths alone.
+#[test]
+fn a_job_of_too_many_runs_is_refused_before_planning() {
+    let text = "[ensemble]\nseeds = { start = 1, count = 100000 }\nprotocols = ['dense', 'medium', 'loose']\nbeta = { from = 1.0, to = 2.0, count = 10 }\nkb_n_m = { log_from = 1e-6, log_to = 1e-2, count = 10 }\n";
+    match Job::parse(text) {
+        Err(e @ rootdem::Error::Input { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("ensemble") && m.contains("3.330e7 runs"), "{m}");
+            assert!(
+                m.contains(&rootdem::ensemble::job::MAX_RUNS.to_string()),
+                "{m}"
+            );
+        }
+        other => panic!("accepted or wrong error: {other:?}"),
+    }
+    // 3000 seeds × 3 × (1 + 10 (1 + 10)) = 999 000 runs fit.
+    let fits = text.replace("count = 100000", "count = 3000");
+    assert!(Job::parse(&fits).is_ok());
+}
+
+/// Waits for `child` and returns its exit code and its own peak resident memory, KiB
+/// (wait4's rusage: the child's alone, whatever else this test process runs meanwhile).
+fn wait_with_peak_memory(child: std::process::Child) -> (i32, i64) {
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: rusage is plain data; wait4 fills it and the status for our own child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let got = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(got, pid);
+    assert!(libc::WIFEXITED(status), "status {status}");
+    (libc::WEXITSTATUS(status), usage.ru_maxrss)
+}
+
+/// Issue 12 leftover of case 6: `check` of a 1e7-grain job built a whole soil (1.9 GB, 8-11 s
+/// of silence) to estimate the cost. The estimate comes from the counts now: the check's peak
+/// memory stays far below what a single position array of 1e7 grains takes (160 MB), and it
+/// still prints the cost of every run.
+#[test]
+fn check_estimates_a_huge_job_without_building_it() {
+    let dir = tmpdir("huge-check");
+    let text = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense', 'loose']\nbeta = [1.54]\nkb_n_m = [1e-5]\n[deposit]\ngrains = 10000000\n";
+    std::fs::write(dir.join("job.toml"), text).unwrap();
+    let child = common::command(common::BIN)
+        .args(["check", "job.toml"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // 4 packings × 3 runs of a few lines: far below a pipe's buffer, so waiting first is safe.
+    let mut child = child;
+    let stdout = child.stdout.take().unwrap();
+    let (code, peak_kib) = wait_with_peak_memory(child);
+    let text = std::io::read_to_string(stdout).unwrap();
+    assert_eq!(code, 0, "{text}");
+    assert!(peak_kib < 100 * 1024, "check peaked at {peak_kib} KiB");
+    let costs: Vec<f64> = text
+        .lines()
+        .filter(|l| l.contains(" particle-steps") && l.starts_with("  "))
+        .map(|l| l.split_whitespace().nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(costs.len(), 12, "{text}");
+    // T >= 0.25 s (the model's constant) at dt < 2/ω = 2 √(m_eff/k_n) ≈ 1.5e-5 s of the default
+    // grains: more than 1.6e4 steps of 1e7 grains.
+    assert!(costs.iter().all(|&c| c > 1e11), "{costs:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Case 6: `--checkpoint-interval-s 1e300` panicked (exit 101) and `--threads 100000` spawned
 /// thousands of threads. Both are refused with the limit before the output folder is made.
 #[test]

@@ -153,39 +153,12 @@ impl Soil {
         if self.grains.is_empty() {
             return Vec::new();
         }
-        let m_min = self.grains.min_mass();
-        let m_eff = if self.grains.len() > 1 {
-            0.5 * m_min
-        } else {
-            m_min
-        };
-        let xi = self.law.xi();
-        let f = self.material.inertia_factor();
-        let kt_eff = self.law.kt_n_per_m * (1.0 + 1.0 / f);
-        let mut modes = vec![
-            Mode::new(
-                format!(
-                    "grain normal contact k_n = {:.3e} N/m on m_eff = {:.3e} kg",
-                    self.law.kn_n_per_m, m_eff
-                ),
-                self.law.kn_n_per_m,
-                m_eff,
-                xi,
-            )
-            .set_by("contact.kn_n_per_m", self.law.kn_n_per_m),
-        ];
-        if kt_eff > 0.0 {
-            modes.push(Mode::new(
-                format!(
-                    "grain tangential contact k_t (1 + m r²/I) = {kt_eff:.3e} N/m on m_eff = {m_eff:.3e} kg"
-                ),
-                kt_eff,
-                m_eff,
-                xi * self.law.tangential_damping_ratio,
-            )
-            .set_by("contact.kt_n_per_m", self.law.kt_n_per_m));
-        }
-        modes
+        grain_modes(
+            &self.law,
+            &self.material,
+            self.grains.min_mass(),
+            self.grains.len(),
+        )
     }
 
     /// Phase 1 of a step: half kick with the current forces, then drift.
@@ -509,4 +482,38 @@ impl Soil {
             })
             .count()
     }
+}
+
+/// The stiffest modes (normal and rolling-tangential) of `count` grains whose lightest weighs
+/// `m_min` kg, under `law`: what the time step must resolve. Needs no grain, so a cost can be
+/// estimated from counts before a soil is built.
+pub fn grain_modes(law: &ContactLaw, material: &Material, m_min: f64, count: usize) -> Vec<Mode> {
+    let m_eff = if count > 1 { 0.5 * m_min } else { m_min };
+    let xi = law.xi();
+    let f = material.inertia_factor();
+    let kt_eff = law.kt_n_per_m * (1.0 + 1.0 / f);
+    let mut modes = vec![
+        Mode::new(
+            format!(
+                "grain normal contact k_n = {:.3e} N/m on m_eff = {:.3e} kg",
+                law.kn_n_per_m, m_eff
+            ),
+            law.kn_n_per_m,
+            m_eff,
+            xi,
+        )
+        .set_by("contact.kn_n_per_m", law.kn_n_per_m),
+    ];
+    if kt_eff > 0.0 {
+        modes.push(Mode::new(
+        format!(
+            "grain tangential contact k_t (1 + m r²/I) = {kt_eff:.3e} N/m on m_eff = {m_eff:.3e} kg"
+        ),
+        kt_eff,
+        m_eff,
+        xi * law.tangential_damping_ratio,
+        )
+        .set_by("contact.kt_n_per_m", law.kt_n_per_m));
+    }
+    modes
 }

@@ -56,6 +56,25 @@ fn empty_values() -> Values {
     Values::List(Vec::new())
 }
 
+impl EnsembleSpec {
+    /// Refuses more than [`MAX_RUNS`] runs: seeds × protocols × (1 + β (1 + K_b)) (a packing
+    /// per seed and protocol, a penetration per β, a growth per β and K_b), counted without
+    /// expanding anything.
+    fn check_run_count(&self) -> Result<()> {
+        let (s, p) = (self.seeds.count(), self.protocols.len() as u64);
+        let (b, k) = (self.beta.count(), self.kb_n_m.count());
+        let runs = s as f64 * p as f64 * (1.0 + b as f64 * (1.0 + k as f64));
+        if runs <= MAX_RUNS as f64 {
+            return Ok(());
+        }
+        Err(Error::input(
+            "ensemble",
+            format!("{runs:.3e} runs ({s} seeds × {p} protocols × (1 + {b} β × (1 + {k} K_b)))"),
+            format!("must plan at most {MAX_RUNS} runs"),
+        ))
+    }
+}
+
 /// Seeds: a list, or `{ start, count }`.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(untagged)]
@@ -150,7 +169,19 @@ impl Default for RunSettings {
 /// the plan stays small.
 pub const MAX_SEEDS: u64 = 100_000;
 
+/// Most runs a job may plan: about 1700 times the paper's job (≈ 600 runs), low enough that
+/// the plan (a few hundred bytes a run) stays small.
+pub const MAX_RUNS: u64 = 1_000_000;
+
 impl Seeds {
+    /// How many seeds (without expanding a range).
+    pub fn count(&self) -> u64 {
+        match *self {
+            Seeds::List(ref v) => v.len() as u64,
+            Seeds::Range { count, .. } => count,
+        }
+    }
+
     /// The seeds; call [`Seeds::validate`] first (a range is expanded as given).
     pub fn expand(&self) -> Vec<u64> {
         match self {
@@ -226,6 +257,14 @@ fn first_repeat<K: Ord>(keys: &[K]) -> Option<(usize, usize)> {
 }
 
 impl Values {
+    /// How many values (without expanding a range).
+    pub fn count(&self) -> u64 {
+        match *self {
+            Values::List(ref v) => v.len() as u64,
+            Values::Log { count, .. } | Values::Linear { count, .. } => count as u64,
+        }
+    }
+
     /// The values, in the given order (ranges ascend from `from` to `to`).
     pub fn expand(&self) -> Vec<f64> {
         match *self {
@@ -402,6 +441,7 @@ impl Job {
                 "must hold at least one value when kb_n_m is given (growth runs need β)",
             ));
         }
+        e.check_run_count()?;
         self.deposit
             .validate()
             .and_then(|()| self.deposit.check_measurable())

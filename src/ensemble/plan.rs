@@ -13,7 +13,7 @@
 
 use super::job::{Job, fnv1a, format_value};
 use crate::error::{Error, Result};
-use crate::scenes::deposit::{Deposit, expected_time_s};
+use crate::scenes::deposit::DepositEstimate;
 
 /// What a run does.
 #[derive(Clone, Debug, PartialEq)]
@@ -174,12 +174,12 @@ pub struct Plan {
 
 /// Cost model of a packing, particle-steps: N × T / dt with the simulated time
 /// T ≈ t_fall + 2 min_phase_time + 0.25 s (the fall, then the two settling phases; 0.25 s is
-/// what 300-1500-grain deposits took beyond t_fall) and dt the deposit's time step.
-pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
-    let d = Deposit::new(job.deposit_config(seed, protocol))
+/// what 300-1500-grain deposits took beyond t_fall) and dt the deposit's time step, both from
+/// the settings and counts alone ([`DepositEstimate`]: no grain is made). Returns the cost and T.
+pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<(f64, f64)> {
+    let e = DepositEstimate::new(&job.deposit_config(seed, protocol))
         .map_err(|e| crate::error::prefix_field(e, "deposit."))?;
-    let t = expected_time_s(d.fall_time_s, &d.config.settle);
-    Ok(d.soil.grains.len() as f64 * t / d.soil.dt)
+    Ok((job.deposit.grains as f64 * e.time_s / e.dt_s, e.time_s))
 }
 
 /// Depth a rod or root travels in a packing of the job, m: the settled height
@@ -245,12 +245,6 @@ pub fn growth_cost(
     Ok(cost)
 }
 
-/// Simulated time of a packing in the cost model, s.
-fn packing_time(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
-    let d = Deposit::new(job.deposit_config(seed, protocol))?;
-    Ok(expected_time_s(d.fall_time_s, &d.config.settle))
-}
-
 impl Plan {
     /// Enumerates the job's runs in the documented order.
     pub fn new(job: &Job) -> Result<Plan> {
@@ -258,19 +252,14 @@ impl Plan {
         let betas = e.beta.expand();
         let kbs = e.kb_n_m.expand();
         let mut tasks = Vec::new();
-        let mut cost_cache: Option<f64> = None;
-        let mut t_pack = 1.0;
+        let mut cost_cache: Option<(f64, f64)> = None;
         for seed in e.seeds.expand() {
             for protocol in &e.protocols {
-                // Cost depends on the seed only weakly: compute it once for the first packing.
-                let cost = match cost_cache {
+                // The cost model does not depend on the seed or (through dt and T) on the
+                // protocol's friction: compute it once, for the first packing.
+                let (cost, t_pack) = match cost_cache {
                     Some(c) => c,
-                    None => {
-                        let c = packing_cost(job, seed, protocol)?;
-                        t_pack = packing_time(job, seed, protocol)?;
-                        cost_cache = Some(c);
-                        c
-                    }
+                    None => *cost_cache.insert(packing_cost(job, seed, protocol)?),
                 };
                 let pid = packing_id(seed, protocol);
                 let p = tasks.len();

@@ -391,6 +391,104 @@ pub struct PackingStats {
     pub surface_y_m: f64,
 }
 
+/// Where a deposit starts: a square lattice of pitch 1.1 d_max across the box, `columns` wide,
+/// filled row by row from the floor.
+struct Lattice {
+    width_m: f64,
+    pitch_m: f64,
+    columns: usize,
+}
+
+impl Lattice {
+    fn of(config: &DepositConfig) -> Result<Lattice> {
+        let width_m = config.width();
+        let pitch_m = 1.1 * config.d_max_m;
+        if width_m < pitch_m {
+            return Err(Error::input(
+                "box_width_m",
+                width_m,
+                format!("must be >= 1.1 d_max = {pitch_m} m"),
+            ));
+        }
+        let columns = ((width_m / pitch_m).floor() as usize).max(1);
+        Ok(Lattice {
+            width_m,
+            pitch_m,
+            columns,
+        })
+    }
+
+    /// Height of the top row's lattice points, m (a grain sits within 0.04 d_max of its point).
+    fn top_row_y_m(&self, grains: usize) -> f64 {
+        ((grains.max(1) - 1) / self.columns) as f64 * self.pitch_m + 0.5 * self.pitch_m
+    }
+}
+
+/// The contact law of the fall: the working law with the protocol's deposit friction.
+fn deposit_law(config: &DepositConfig, protocol: &Protocol) -> ContactLaw {
+    let mut law = config.contact;
+    law.friction = protocol.deposit_friction;
+    law
+}
+
+/// The time step of a deposit whose lightest grain weighs `m_min` kg, for the deposit law and
+/// the working law both, refused (naming the field) when the expected time would take more
+/// than the step limit.
+fn deposit_dt(
+    config: &DepositConfig,
+    law: &ContactLaw,
+    m_min: f64,
+    fall_time_s: f64,
+) -> Result<f64> {
+    use crate::engine::world::grain_modes;
+    let mut modes = grain_modes(law, &config.material, m_min, config.grains);
+    modes.extend(grain_modes(
+        &config.contact,
+        &config.material,
+        m_min,
+        config.grains,
+    ));
+    let dt = config.stepping.dt(&modes)?;
+    config.stepping.check_steps(
+        &modes,
+        dt,
+        expected_time_s(fall_time_s, &config.settle),
+        "the expected deposit time t_fall + 2 settle.min_phase_time_s + 0.25 s",
+    )?;
+    Ok(dt)
+}
+
+/// What the cost model needs of a deposit, from its settings alone: no grain is made, so a plan
+/// of 1e7-grain packings costs no memory per grain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DepositEstimate {
+    /// Time step for grains as light as a d_min grain, s: at most the step the deposit picks
+    /// for its sampled grains (none lighter), and equal to it as their least diameter nears d_min.
+    pub dt_s: f64,
+    /// Free-fall time from the top row of the initial lattice, s (within the 0.04 d_max jitter
+    /// of the highest grain's own).
+    pub fall_time_s: f64,
+    /// Expected simulated time, s ([`expected_time_s`]).
+    pub time_s: f64,
+}
+
+impl DepositEstimate {
+    /// Validates the settings and estimates the deposit's time step and duration.
+    pub fn new(config: &DepositConfig) -> Result<DepositEstimate> {
+        config.validate()?;
+        let protocol = config.protocol()?;
+        let top = Lattice::of(config)?.top_row_y_m(config.grains);
+        let fall_time_s = (2.0 * top / config.gravity_m_s2).sqrt();
+        let m_min = config.material.mass(0.5 * config.d_min_m);
+        let dt_s = deposit_dt(config, &deposit_law(config, &protocol), m_min, fall_time_s)?;
+        Ok(DepositEstimate {
+            dt_s,
+            fall_time_s,
+            time_s: expected_time_s(fall_time_s, &config.settle),
+        })
+    }
+}
+
 impl Deposit {
     /// Creates the grains above the box and the soil, after validating the configuration.
     pub fn new(config: DepositConfig) -> Result<Self> {
@@ -398,16 +496,8 @@ impl Deposit {
         let protocol = config.protocol()?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
         let diameters = config.sizes().sample(config.grains, &mut rng);
-        let width = config.width();
-        let pitch = 1.1 * config.d_max_m;
-        let columns = ((width / pitch).floor() as usize).max(1);
-        if width < pitch {
-            return Err(Error::input(
-                "box_width_m",
-                width,
-                format!("must be >= 1.1 d_max = {pitch} m"),
-            ));
-        }
+        let lattice = Lattice::of(&config)?;
+        let (width, pitch, columns) = (lattice.width_m, lattice.pitch_m, lattice.columns);
         let x_offset = 0.5 * (width - columns as f64 * pitch);
         let jitter = 0.04 * config.d_max_m;
         let mut pos = Vec::with_capacity(config.grains);
@@ -431,8 +521,10 @@ impl Deposit {
             remove_horizontal_drift(&mut grains);
         }
         let top = grains.pos.iter().map(|p| p[1]).fold(0.0, f64::max);
-        let mut law = config.contact;
-        law.friction = protocol.deposit_friction;
+        let fall_time_s = (2.0 * top / config.gravity_m_s2).sqrt();
+        let law = deposit_law(&config, &protocol);
+        // The time step must hold for the working law as well as the deposit law.
+        let dt = deposit_dt(&config, &law, grains.min_mass(), fall_time_s)?;
         let skin = config.skin_fraction * config.sizes().mean_diameter();
         let walls = match config.sides {
             Sides::Walls => Walls::open_box(width),
@@ -451,19 +543,7 @@ impl Deposit {
             skin,
         );
         soil.set_period(config.period());
-        // The time step must hold for the working law as well as the deposit law.
-        let mut modes = soil.modes();
-        soil.set_law(config.contact);
-        modes.extend(soil.modes());
-        soil.set_law(law);
-        soil.dt = config.stepping.dt(&modes)?;
-        let fall_time_s = (2.0 * top / config.gravity_m_s2).sqrt();
-        config.stepping.check_steps(
-            &modes,
-            soil.dt,
-            expected_time_s(fall_time_s, &config.settle),
-            "the expected deposit time t_fall + 2 settle.min_phase_time_s + 0.25 s",
-        )?;
+        soil.dt = dt;
         soil.drag_per_s = protocol.deposit_drag_per_s;
         soil.prime();
         Ok(Deposit {
@@ -700,4 +780,67 @@ pub fn deposit_provenance(cfg: &DepositConfig) -> Result<Attrs> {
             Value::F64(s.min_phase_time_s),
         ),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The count-based estimate against the deposit it stands for, for both protocols' laws and
+    /// both sides: dt scales as √m (ω = √(k/m)), so dt_est / dt = √(m(d_min) / m_min) with m_min
+    /// the lightest sampled grain; t_fall = √(2 y/g) moves by at most 0.04 d_max / (g t_fall)
+    /// for the 0.04 d_max jitter of the highest grain.
+    #[test]
+    fn estimate_matches_the_built_deposit() {
+        for (grains, protocol, sides) in [
+            (40, "dense", Sides::Periodic),
+            (300, "loose", Sides::Walls),
+            (1000, "medium", Sides::Periodic),
+        ] {
+            let config = DepositConfig {
+                grains,
+                protocol: protocol.into(),
+                sides,
+                seed: 7,
+                ..Default::default()
+            };
+            let e = DepositEstimate::new(&config).unwrap();
+            let d = Deposit::new(config.clone()).unwrap();
+            let m_d_min = config.material.mass(0.5 * config.d_min_m);
+            let ratio = (m_d_min / d.soil.grains.min_mass()).sqrt();
+            assert!(ratio <= 1.0);
+            assert!(
+                (e.dt_s / d.soil.dt - ratio).abs() < 1e-12,
+                "{grains}: {} {} {ratio}",
+                e.dt_s,
+                d.soil.dt
+            );
+            let bound = 0.04 * config.d_max_m / (config.gravity_m_s2 * d.fall_time_s);
+            assert!(
+                (e.fall_time_s - d.fall_time_s).abs() <= 1.01 * bound,
+                "{grains}: {} {} {bound}",
+                e.fall_time_s,
+                d.fall_time_s
+            );
+            assert_eq!(e.time_s, expected_time_s(e.fall_time_s, &config.settle));
+        }
+    }
+
+    /// A deposit the step limit refuses is refused by the estimate too, naming the same field.
+    #[test]
+    fn estimate_refuses_what_the_deposit_refuses() {
+        let mut config = DepositConfig {
+            grains: 300,
+            ..Default::default()
+        };
+        config.stepping.dt_s = Some(1e-300);
+        let a = DepositEstimate::new(&config).unwrap_err().to_string();
+        let b = Deposit::new(config).err().unwrap().to_string();
+        for m in [&a, &b] {
+            assert!(
+                m.contains("dt_s = 1e-300") && m.contains("steps per run"),
+                "{m}"
+            );
+        }
+    }
 }
