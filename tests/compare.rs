@@ -13,7 +13,7 @@ use std::path::Path;
 
 const JOB: &str = "[ensemble]\nseeds = [1, 2, 3]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-6]\n[deposit]\ngrains = 200\n[growth]\nmax_length_m = 0.02\n[penetration]\nspeed_m_s = SPEED\n[root]\ngrowth_rate_m_s = RATE\n";
 
-fn ensemble(name: &str, rate: f64, speed: f64) -> std::path::PathBuf {
+fn ensemble(name: &str, rate: f64, speed: f64) -> common::TestDir {
     let text = JOB
         .replace("RATE", &rate.to_string())
         .replace("SPEED", &speed.to_string());

@@ -40,7 +40,8 @@ fn killed_root_runs_resume_bitwise_and_threads_do_not_matter() {
     run(&job, JOB, &Runners::builtin(), &opts(&one, 1)).unwrap();
     assert_eq!(folder(&one), reference);
 
-    let job_path = tmpdir("job").join("job.toml");
+    let job_dir = tmpdir("job");
+    let job_path = job_dir.join("job.toml");
     std::fs::write(&job_path, JOB).unwrap();
     let out = tmpdir("killed");
     let mut x: u64 = 0x2545f4914f6cdd1d;

@@ -21,10 +21,12 @@ protocols = ["dense", "loose"]
 grains = 100
 "#;
 
-fn job_file(name: &str) -> PathBuf {
-    let p = tmpdir(&format!("job-{name}")).join("job.toml");
+/// The job file in its own folder (kept while the folder lives).
+fn job_file(name: &str) -> (common::TestDir, PathBuf) {
+    let dir = tmpdir(&format!("job-{name}"));
+    let p = dir.join("job.toml");
     std::fs::write(&p, JOB).unwrap();
-    p
+    (dir, p)
 }
 
 /// The uninterrupted reference (2 threads, default checkpoint interval: no checkpoint).
@@ -67,7 +69,7 @@ fn one_thread_and_two_threads_give_bitwise_identical_packings() {
 
 #[test]
 fn sigint_checkpoints_then_resume_is_bitwise_identical_even_with_a_corrupt_checkpoint() {
-    let job = job_file("sigint");
+    let (_job_dir, job) = job_file("sigint");
     let out = tmpdir("sigint");
     let mut child = spawn_run(
         &job,
@@ -113,7 +115,7 @@ fn sigint_checkpoints_then_resume_is_bitwise_identical_even_with_a_corrupt_check
 
 #[test]
 fn kill_9_at_random_moments_then_resume_is_bitwise_identical() {
-    let job = job_file("kill9");
+    let (_job_dir, job) = job_file("kill9");
     let out = tmpdir("kill9");
     // Fixed pseudo-random kill times (ms), with a checkpoint after every 5000 steps so that many
     // kills land during checkpoint writes.

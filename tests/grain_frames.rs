@@ -4,15 +4,9 @@
 
 mod common;
 
-use rootdem::engine::{ContactLaw, Soil, Walls};
-use rootdem::root::RootConfig;
+use rootdem::engine::{ContactLaw, Walls};
+use rootdem::scenes::grow::Growth;
 use rootdem::scenes::grow::file::{read_growth, write_growth};
-use rootdem::scenes::grow::{GrowConfig, Growth};
-use rootdem::scenes::soil_setup::PreparedSoil;
-
-fn soil(pos: Vec<[f64; 2]>, r: f64, walls: Option<Walls>) -> Soil {
-    common::resting_soil(pos, r, walls)
-}
 
 /// Two grains overlapping by δ along an arbitrary direction, a third alone, a fourth pressed
 /// into the floor by δ_w: no tangential history, so |f| = k_n δ on both grains of the pair,
@@ -32,7 +26,7 @@ fn contact_force_sums_are_the_spring_forces() {
             bottom_y_m: Some(0.0),
             top_y_m: None,
         };
-        let soil = soil(
+        let soil = common::resting_soil(
             vec![
                 a,
                 [a[0] + d * c, a[1] + d * s],
@@ -63,44 +57,16 @@ fn contact_force_sums_are_the_spring_forces() {
 
 /// A root grows into a loose column of grains it pushes (so they move).
 fn scene(every: u64) -> Growth {
-    let r = 1.5e-3;
     let pos: Vec<[f64; 2]> = (0..4)
         .map(|k| [0.2e-3, -4.0e-3 - 3.2e-3 * k as f64])
         .collect();
-    let s = soil(pos, r, None);
-    let prep = PreparedSoil {
-        soil: s,
-        surface_y_m: 0.0,
-        floor_y_m: -1.0,
-        d_max_m: 2.0 * r,
-        mean_diameter_m: 2.0 * r,
-    };
-    let cfg = GrowConfig {
-        root: RootConfig {
-            kb_n_m: 1e-3,
-            growth_rate_m_s: 0.01,
-            beta: 1.0,
-            ..Default::default()
-        },
-        target_depth_m: Some(10.0),
-        max_length_m: Some(6e-3),
-        record_every_m: Some(1e-3),
-        start_x_m: Some(0.0),
-        start_y_m: Some(-1.0e-3),
-        grain_frame_every: every,
-        ..Default::default()
-    };
-    Growth::from_prepared(prep, cfg).unwrap()
-}
-
-fn finish(g: &mut Growth) {
-    while !g.advance(50_000).unwrap() {}
+    common::root_into_grains(pos, 1.5e-3, 6e-3, every)
 }
 
 #[test]
 fn grain_frames_follow_the_root_frames_and_the_setting() {
     let mut all = scene(1);
-    finish(&mut all);
+    common::finish(&mut all);
     let n = all.soil.grains.len();
     let gf = &all.grain_frames;
     let frames = all.frames.len();
@@ -118,13 +84,13 @@ fn grain_frames_follow_the_root_frames_and_the_setting() {
     assert_ne!(&gf.position[..n], &all.soil.grains.pos[..]);
 
     let mut thin = scene(3);
-    finish(&mut thin);
+    common::finish(&mut thin);
     let want: Vec<u64> = (0..frames as u64)
         .filter(|k| k % 3 == 0 || *k == frames as u64 - 1)
         .collect();
     assert_eq!(thin.grain_frames.root_frame, want);
     let mut none = scene(0);
-    finish(&mut none);
+    common::finish(&mut none);
     assert!(none.grain_frames.root_frame.is_empty() && none.grain_frames.position.is_empty());
     // Recording is output only: the trajectory is the same whatever the setting.
     assert_eq!(none.soil.grains.pos, all.soil.grains.pos);
@@ -133,9 +99,8 @@ fn grain_frames_follow_the_root_frames_and_the_setting() {
 #[test]
 fn grain_frames_survive_a_file_round_trip_and_a_resume() {
     let mut whole = scene(1);
-    finish(&mut whole);
-    let dir = std::env::temp_dir().join(format!("rootdem-gframes-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    common::finish(&mut whole);
+    let dir = common::tmpdir("round-trip");
     let path = dir.join("part.h5");
     let mut part = scene(1);
     part.advance(40_000).unwrap();
@@ -143,7 +108,6 @@ fn grain_frames_survive_a_file_round_trip_and_a_resume() {
     write_growth(&path, &part, &Vec::new(), &Vec::new()).unwrap();
     let mut resumed = read_growth(&path).unwrap();
     assert_eq!(resumed.grain_frames, part.grain_frames);
-    finish(&mut resumed);
+    common::finish(&mut resumed);
     assert_eq!(resumed.grain_frames, whole.grain_frames);
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -3,11 +3,10 @@
 
 mod common;
 
-use rootdem::root::RootConfig;
+use rootdem::scenes::grow::Growth;
 use rootdem::scenes::grow::file::write_growth;
-use rootdem::scenes::grow::{GrowConfig, Growth};
-use rootdem::scenes::soil_setup::PreparedSoil;
 
+/// A root growing through two columns of three grains.
 fn growth() -> Growth {
     let r = 1.5e-3;
     let pos: Vec<[f64; 2]> = (0..6)
@@ -18,29 +17,8 @@ fn growth() -> Growth {
             ]
         })
         .collect();
-    let prep = PreparedSoil {
-        soil: common::resting_soil(pos, r, None),
-        surface_y_m: 0.0,
-        floor_y_m: -1.0,
-        d_max_m: 2.0 * r,
-        mean_diameter_m: 2.0 * r,
-    };
-    let cfg = GrowConfig {
-        root: RootConfig {
-            kb_n_m: 1e-3,
-            growth_rate_m_s: 0.01,
-            beta: 1.0,
-            ..Default::default()
-        },
-        target_depth_m: Some(10.0),
-        max_length_m: Some(8e-3),
-        record_every_m: Some(1e-3),
-        start_x_m: Some(0.0),
-        start_y_m: Some(-1.0e-3),
-        ..Default::default()
-    };
-    let mut g = Growth::from_prepared(prep, cfg).unwrap();
-    while !g.advance(50_000).unwrap() {}
+    let mut g = common::root_into_grains(pos, r, 8e-3, 1);
+    common::finish(&mut g);
     g
 }
 
@@ -60,8 +38,7 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
     let g = growth();
     let frames = g.grain_frames.root_frame.len();
     assert!(frames >= 5);
-    let dir = std::env::temp_dir().join(format!("rootdem-movie-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::tmpdir("movie");
     let h5 = dir.join("g.h5");
     write_growth(&h5, &g, &Vec::new(), &Vec::new()).unwrap();
     let out = common::command(env!("CARGO_BIN_EXE_rootdem"))
@@ -93,5 +70,4 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
         .output()
         .unwrap();
     assert_eq!(again.status.code(), Some(2));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

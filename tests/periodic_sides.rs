@@ -4,6 +4,8 @@
 //! seam cuts, an analytic tangential history carried across the seam, a root growing across it,
 //! the bulk Φ of a walled box twice as wide, exact reload, and refused narrow boxes.
 
+mod common;
+
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
 use rootdem::Error;
@@ -517,8 +519,7 @@ fn narrow_periodic_boxes_are_refused() {
 /// The CLI refuses the narrow periodic deposit with one line naming the field, exit code 2.
 #[test]
 fn cli_refuses_a_narrow_periodic_deposit() {
-    let dir = std::env::temp_dir().join(format!("rootdem-periodic-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::tmpdir("cli");
     let cfg = dir.join("d.toml");
     std::fs::write(
         &cfg,
@@ -539,5 +540,4 @@ fn cli_refuses_a_narrow_periodic_deposit() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("box_width_m"), "{err}");
     assert!(!dir.join("p.h5").exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }

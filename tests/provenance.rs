@@ -1,5 +1,7 @@
 //! Provenance (issue 13, item 5): `--version` and every file name the git commit of the build.
 
+mod common;
+
 /// The hash `git` itself reports for this checkout (None outside a checkout or without git).
 fn git_head() -> Option<String> {
     let out = rootdem::storage::child::without_open_files(&mut std::process::Command::new("git"))
@@ -28,8 +30,7 @@ fn version_and_files_carry_the_git_hash() {
         Some(h) => assert!(v.contains(&format!("(git {h}")), "{v} vs HEAD {h}"),
         None => assert!(v.contains("(git unknown)"), "{v}"),
     }
-    let dir = std::env::temp_dir().join(format!("rootdem-prov-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::tmpdir("prov");
     let path = dir.join("p.h5");
     let f = hdf5::File::create(&path).unwrap();
     rootdem::storage::soil_file::write_header(&f, "packing").unwrap();
@@ -38,5 +39,4 @@ fn version_and_files_carry_the_git_hash() {
     let h: hdf5::types::VarLenUnicode = f.attr("git_hash").unwrap().read_scalar().unwrap();
     assert_eq!(h.as_str(), rootdem::GIT_HASH);
     assert!(v.contains(h.as_str()));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

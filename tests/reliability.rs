@@ -250,7 +250,7 @@ fn flip_bit(path: &Path, dataset: &str) {
 
 /// A one-packing run that is left interrupted with a checkpoint and its previous copy: every
 /// chunk is checkpointed, then writing the result fails (as on a full disk).
-fn interrupted_packing(name: &str) -> (Job, PathBuf, PathBuf) {
+fn interrupted_packing(name: &str) -> (Job, common::TestDir, PathBuf) {
     let job = Job::parse(ONE_PACKING).unwrap();
     let id = Plan::new(&job).unwrap().tasks[0].id.clone();
     let out = tmpdir(name);

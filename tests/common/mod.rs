@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests (`mod common;` in each test file): fresh temporary
-//! folders, bitwise fingerprints of result files and folders, quiet run options, the binary.
+//! folders that remove themselves, bitwise fingerprints of result files and folders, quiet run
+//! options, the binary, and the small fixed scenes several tests grow roots in.
 
 #![allow(dead_code)]
 
@@ -16,8 +17,9 @@ pub type FilePrint = Vec<(String, Vec<u64>)>;
 pub type FolderPrint = Vec<(String, FilePrint)>;
 
 /// A fresh, empty folder under the system temporary directory, unique per test binary, `name`
-/// and process.
-pub fn tmpdir(name: &str) -> PathBuf {
+/// and process; removed when dropped, except while its test is failing (panicking), so a
+/// failure's files stay for inspection (the path is printed).
+pub fn tmpdir(name: &str) -> TestDir {
     let d = std::env::temp_dir().join(format!(
         "rootdem-{}-{name}-{}",
         env!("CARGO_CRATE_NAME"),
@@ -25,7 +27,40 @@ pub fn tmpdir(name: &str) -> PathBuf {
     ));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    TestDir(d)
+}
+
+/// A test's temporary folder ([`tmpdir`]); reads as the `Path` it holds.
+#[derive(Debug)]
+pub struct TestDir(PathBuf);
+
+impl std::ops::Deref for TestDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TestDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TestDir {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for TestDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("test failed: its folder {} is kept", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// Everything a run computes in one file, as bits: every dataset outside the wall-clock groups
@@ -139,4 +174,47 @@ pub fn resting_soil(
     let mut s = Soil::new(g, m, ContactLaw::default(), walls, None, 0.2 * r_m);
     s.prime();
     s
+}
+
+/// A root growing down from (0, −1 mm) at 0.01 m/s (K_b = 1e-3 N m, β = 1) into the resting
+/// disks of radius `r_m` at `pos` (surface at y = 0, no floor within reach), sampled every mm,
+/// up to `max_length_m`, grains recorded every `grain_frame_every`-th root frame: the small
+/// scene of the grain-frame and movie tests.
+pub fn root_into_grains(
+    pos: Vec<[f64; 2]>,
+    r_m: f64,
+    max_length_m: f64,
+    grain_frame_every: u64,
+) -> rootdem::scenes::grow::Growth {
+    use rootdem::root::RootConfig;
+    use rootdem::scenes::grow::{GrowConfig, Growth};
+    use rootdem::scenes::soil_setup::PreparedSoil;
+    let prep = PreparedSoil {
+        soil: resting_soil(pos, r_m, None),
+        surface_y_m: 0.0,
+        floor_y_m: -1.0,
+        d_max_m: 2.0 * r_m,
+        mean_diameter_m: 2.0 * r_m,
+    };
+    let cfg = GrowConfig {
+        root: RootConfig {
+            kb_n_m: 1e-3,
+            growth_rate_m_s: 0.01,
+            beta: 1.0,
+            ..Default::default()
+        },
+        target_depth_m: Some(10.0),
+        max_length_m: Some(max_length_m),
+        record_every_m: Some(1e-3),
+        start_x_m: Some(0.0),
+        start_y_m: Some(-1.0e-3),
+        grain_frame_every,
+        ..Default::default()
+    };
+    Growth::from_prepared(prep, cfg).unwrap()
+}
+
+/// Advances a growth to its end.
+pub fn finish(g: &mut rootdem::scenes::grow::Growth) {
+    while !g.advance(50_000).unwrap() {}
 }
