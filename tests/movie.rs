@@ -87,6 +87,9 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
     }
     assert_eq!(reds.len(), frames);
     assert!(reds[0] > 0 && reds[frames - 1] > 2 * reds[0], "{reds:?}");
+    if have_tool("ffmpeg") && have_tool("ffprobe") {
+        check_mp4(&dir.join("g.mp4"), frames, (120, d.height()));
+    }
     // A second run does not overwrite unasked (exit 2); --force does.
     let again = common::command(env!("CARGO_BIN_EXE_rootdem"))
         .args(["movie", h5.to_str().unwrap()])
@@ -94,4 +97,53 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
         .unwrap();
     assert_eq!(again.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Whether `tool` runs here. Where it does not, the test says it skips what needs it; under CI
+/// (`ROOTDEM_CI` set: .ci/run installs ffmpeg) a missing tool is a failure, not a skip.
+fn have_tool(tool: &str) -> bool {
+    let ok = common::command(tool)
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("ROOTDEM_CI").is_none(),
+            "{tool} is not on PATH and ROOTDEM_CI is set: CI must test the MP4 movie"
+        );
+        eprintln!("movie test: SKIPPED the MP4 checks: {tool} is not on PATH");
+    }
+    ok
+}
+
+/// The MP4 beside the GIF, as ffprobe (not the program) reads it: an H.264 stream of the GIF's
+/// size rounded down to even pixels (yuv420p), holding every frame of the GIF.
+fn check_mp4(mp4: &std::path::Path, frames: usize, gif_size: (u16, u16)) {
+    let out = common::command("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+        ])
+        .args(["-of", "default=noprint_wrappers=1"])
+        .arg(mp4)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let field = |k: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix(&format!("{k}=")))
+            .unwrap_or_else(|| panic!("no {k} in {text}"))
+            .to_string()
+    };
+    let even = |n: u16| (n - n % 2).to_string();
+    assert_eq!(field("codec_name"), "h264", "{text}");
+    assert_eq!(field("width"), even(gif_size.0), "{text}");
+    assert_eq!(field("height"), even(gif_size.1), "{text}");
+    assert_eq!(field("nb_read_frames"), frames.to_string(), "{text}");
 }

@@ -6,7 +6,7 @@ mod common;
 
 use common::{opts, rootdem, tmpdir};
 use rootdem::ensemble::exec::run;
-use rootdem::ensemble::{Job, Plan, Runners};
+use rootdem::ensemble::{Job, Plan, Runners, Shard};
 use rootdem::storage::atomic::{TEMP_PREFIX, failing_writes, is_temporary};
 use std::path::{Path, PathBuf};
 
@@ -723,6 +723,129 @@ fn run_refuses_a_job_above_the_cost_guard() {
     assert!(
         cost.contains("core-hours") && cost.contains("--allow-cost"),
         "{cost}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Prices this host at `rate` growth particle-steps/s per core in a speed file (what `rootdem
+/// bench` stores: the soil-only figure, `ROOT_STEP_COST` = 1.29 times the growth rate).
+fn speed_file(dir: &Path, rate: f64) -> PathBuf {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let file = dir.join("speed.json");
+    let stored = format!(
+        "{{\"dense_particle_steps_per_s\": {:e}, \"host\": \"{}\", \"measured_unix_s\": 0, \"version\": \"t\"}}",
+        rate * 1.29,
+        host.trim()
+    );
+    std::fs::write(&file, stored).unwrap();
+    file
+}
+
+/// Three 100-grain packings, priced so that the whole job is 2000 core-hours (twice the
+/// guard) and each packing a third of it: returns the folder, the speed file and the job.
+fn job_at_twice_the_guard(name: &str) -> (PathBuf, PathBuf, Job) {
+    let dir = tmpdir(name);
+    let text = "[ensemble]\nseeds = [1, 2, 3]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
+    std::fs::write(dir.join("job.toml"), text).unwrap();
+    let job = Job::parse(text).unwrap();
+    let total: f64 = Plan::new(&job).unwrap().tasks.iter().map(|t| t.cost).sum();
+    let file = speed_file(&dir, total / (2000.0 * 3600.0));
+    (dir, file, job)
+}
+
+/// The core-hours a refusal of the cost guard names.
+fn refused_hours(message: &str) -> f64 {
+    let at = message.find(" core-hours").unwrap();
+    message[..at].rsplit(' ').next().unwrap().parse().unwrap()
+}
+
+/// Issue 12 leftover of case 6: `rootdem run --shard I/N` applies the cost guard to the runs of
+/// its shard. With the job at twice the guard and three equal packings, a shard of two or three
+/// packings (4/3 and 2 × the guard) is refused naming its own cost, one of at most one packing
+/// (1/3) runs, and the refused costs are the shares of the whole (they add up over shards).
+#[test]
+fn the_cost_guard_of_a_shard_is_its_own_cost() {
+    let (dir, speed, job) = job_at_twice_the_guard("shard-guard");
+    let run_with = |args: &[&str]| {
+        let out = common::command(common::BIN)
+            .args(args)
+            .env("ROOTDEM_SPEED_FILE", &speed)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out.status.code(), err)
+    };
+    let base = ["run", "job.toml", "--out", "o", "--threads", "1"];
+    let (code, err) = run_with(&base);
+    assert_eq!(code, Some(2), "{err}");
+    assert!((refused_hours(&err) / 2000.0 - 1.0).abs() < 1e-3, "{err}");
+    let plan = Plan::new(&job).unwrap();
+    let mut refused_sum = 0.0;
+    for index in 0..2 {
+        let shard = Shard { index, count: 2 };
+        let runs = plan.select(Some(shard)).len();
+        let arg = format!("{index}/2");
+        let (code, err) = run_with(&[&base[..], &["--shard", &arg]].concat());
+        if runs >= 2 {
+            assert_eq!(code, Some(2), "shard {arg} of {runs} runs: {err}");
+            assert!(err.contains("--allow-cost"), "{err}");
+            let share = refused_hours(&err) / 2000.0;
+            assert!((share - runs as f64 / 3.0).abs() < 1e-3, "{err}");
+            refused_sum += share;
+        } else {
+            assert_eq!(code, Some(0), "shard {arg} of {runs} runs: {err}");
+            refused_sum += runs as f64 / 3.0;
+        }
+    }
+    assert!((refused_sum - 1.0).abs() < 2e-3, "{refused_sum}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 12 leftover of case 6: `submit.sh` had no way past the guard, and a job split into
+/// shards below the guard each escaped it. submit.sh refuses the whole job above the guard
+/// (exit 2, naming --allow-cost, nothing submitted), and with --allow-cost submits tasks that
+/// run `rootdem run --allow-cost` (shown by --dry-run; no Slurm needed).
+#[test]
+fn submit_guards_the_whole_job_and_passes_allow_cost_on() {
+    let (dir, speed, _) = job_at_twice_the_guard("submit-guard");
+    let submit = |extra: &[&str]| {
+        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm/submit.sh");
+        let out = common::command("bash")
+            .arg(script)
+            .args([
+                "--dry-run",
+                "--max-array-size",
+                "100",
+                "--rootdem",
+                common::BIN,
+            ])
+            .args(extra)
+            .args(["job.toml", "o", "3"])
+            .env("ROOTDEM_SPEED_FILE", &speed)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out.status.code(), err)
+    };
+    // Each of 3 shards holds at most 2 of 3 packings, but the job is refused as a whole.
+    let (code, err) = submit(&[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--allow-cost") && err.contains("core-hour"),
+        "{err}"
+    );
+    assert!(!err.contains("sbatch "), "nothing submitted: {err}");
+    let (code, err) = submit(&["--allow-cost"]);
+    assert_eq!(code, Some(0), "{err}");
+    let arrays: Vec<&str> = err.lines().filter(|l| l.contains("array.sbatch")).collect();
+    assert!(!arrays.is_empty(), "{err}");
+    assert!(
+        arrays
+            .iter()
+            .all(|l| l.trim_end().ends_with("--allow-cost")),
+        "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

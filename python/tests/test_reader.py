@@ -130,14 +130,39 @@ def check(out):
     for k in range(cells.rows):
         in_hist = p["count"][p["cell"] == k].sum()
         assert in_hist + cells["hist_outside"][k] == cells["theta_count"][k]
-    try:
-        import pandas  # noqa: F401
-    except ImportError:
-        print("test_reader: pandas not installed, to_pandas() not exercised")
-    else:
-        for name in agg.tables():
-            assert len(agg.table(name).to_pandas()) == agg.table(name).rows
+    check_pandas(out, agg)
     print(f"test_reader: OK ({st.rows} runs, {theta.rows} θ values, tables {agg.tables()})")
+
+
+def check_pandas(out, agg):
+    """The pandas path: data_schema.md's promise that `pandas.DataFrame({k: g[k][:] for k in g})`
+    works for every aggregate group (plain h5py), and the reader's `.to_pandas()` (README,
+    python/README.md) giving the same table with strings as str. Skipped, saying so, where
+    pandas is absent, except in CI (ROOTDEM_CI set), where that is a failure."""
+    try:
+        import pandas as pd
+    except ImportError:
+        if os.environ.get("ROOTDEM_CI"):
+            raise AssertionError("test_reader: pandas is not installed, and ROOTDEM_CI is set: "
+                                 "CI must test the pandas path (.ci/run installs python3-pandas)")
+        print("test_reader: SKIPPED the pandas path: pandas is not installed "
+              "(CI installs it, and fails without it)")
+        return
+    with h5py.File(os.path.join(out, "aggregate.h5"), "r") as f:
+        for name in agg.tables():
+            g = f[name]
+            df = pd.DataFrame({k: g[k][:] for k in g})  # data_schema.md's example, verbatim
+            mine = agg.table(name).to_pandas()
+            assert len(df) == len(mine) == agg.table(name).rows, name
+            assert sorted(df.columns) == sorted(mine.columns), (name, df.columns, mine.columns)
+            for col in df.columns:
+                raw = df[col]
+                if raw.dtype == object:  # bytes from plain h5py, str from the reader
+                    assert [v.decode() for v in raw] == list(mine[col]), (name, col)
+                else:
+                    assert np.array_equal(raw.to_numpy(), mine[col].to_numpy(), equal_nan=True), \
+                        (name, col)
+    print(f"test_reader: pandas path OK ({len(agg.tables())} groups as DataFrames)")
 
 
 def test_reader_on_a_fresh_run():

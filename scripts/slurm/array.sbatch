@@ -1,7 +1,8 @@
 #!/bin/bash
 # One shard of a rootdem ensemble per array task. Submit through submit.sh (which sets the
 # resources, the throttle and the shard offset), or by hand:
-#   sbatch --array=0-7 --time=04:00:00 --cpus-per-task=2 scripts/slurm/array.sbatch JOB.toml OUT_DIR
+#   sbatch --array=0-7 --time=04:00:00 --cpus-per-task=2 scripts/slurm/array.sbatch JOB.toml OUT_DIR [RUN_FLAGS...]
+# RUN_FLAGS are passed on to `rootdem run` (submit.sh --allow-cost passes --allow-cost).
 # SIGUSR1 arrives 120 s before the time limit (B: to this batch shell, which forwards it):
 # rootdem checkpoints every active run and exits with code 130, and the task requeues itself
 # (`scontrol requeue`, up to MAX_REQUEUES times): the requeued task resumes exactly from the
@@ -34,7 +35,7 @@ fi
 EXTRA=()
 [ -n "${CHECKPOINT_INTERVAL_S:-}" ] && EXTRA+=(--checkpoint-interval-s "$CHECKPOINT_INTERVAL_S")
 echo "array.sbatch: job ${SLURM_JOB_ID:-?} (${SLURM_ARRAY_JOB_ID:-?}_${SLURM_ARRAY_TASK_ID}) on $(hostname): shard $I/$N, restart ${SLURM_RESTART_COUNT:-0}, $(date -u +%FT%TZ)"
-"$ROOTDEM" run "$JOB" --out "$OUT" --threads "${SLURM_CPUS_PER_TASK:-0}" --shard "$I/$N" "${EXTRA[@]}" &
+"$ROOTDEM" run "$JOB" --out "$OUT" --threads "${SLURM_CPUS_PER_TASK:-0}" --shard "$I/$N" "${EXTRA[@]}" "${@:3}" &
 PID=$!
 # Forward the warning signal (and Slurm's SIGTERM) to rootdem as SIGUSR1: rootdem checkpoints on
 # the first signal and exits at once on a second SIGINT/SIGTERM, so a forwarded SIGTERM would

@@ -22,6 +22,11 @@
 #   --max-requeues R       [MAX_REQUEUES]   self-requeues per task (default 10)
 #   --checkpoint-interval-s S               passed on (CHECKPOINT_INTERVAL_S)
 #   --rootdem PATH         [ROOTDEM]    the binary, a path valid on the compute nodes
+#   --allow-cost           submit a job estimated above rootdem's cost guard (1000 core-hours,
+#                          `rootdem check` prints the estimate): without it submit.sh refuses
+#                          such a job as a whole (each task's `rootdem run --shard` guards only
+#                          its own shard, which a fine split keeps below the guard), and with it
+#                          every task runs `rootdem run --allow-cost`
 #   --wait                 block until the aggregation job has ended (tests, scripts)
 #   --dry-run              print the sbatch commands instead of running them
 # Only the shards with work left are submitted (`rootdem status DIR --pending-shards N`), so
@@ -35,7 +40,7 @@ die() { echo "submit.sh: $*" >&2; exit 2; }
 
 PROFILE=${ROOTDEM_SLURM_PROFILE:-}
 declare -A FLAG=()
-MODS=() WAIT=0 DRY=0 POS=()
+MODS=() WAIT=0 DRY=0 ALLOW_COST=0 POS=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --profile) PROFILE=${2:?--profile needs a file}; shift 2 ;;
@@ -45,8 +50,9 @@ while [ $# -gt 0 ]; do
       k=${1#--}; k=${k//-/_}; FLAG[${k^^}]=$2; shift 2 ;;
     --module) MODS+=("${2:?--module needs a name}"); shift 2 ;;
     --wait) WAIT=1; shift ;;
+    --allow-cost) ALLOW_COST=1; shift ;;
     --dry-run) DRY=1; shift ;;
-    -h | --help) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,36p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --*) die "unknown option $1 (see --help)" ;;
     *) POS+=("$1"); shift ;;
   esac
@@ -83,7 +89,14 @@ if [ -z "$MAX_ARRAY_SIZE" ]; then
 fi
 [[ "$MAX_ARRAY_SIZE" =~ ^[1-9][0-9]*$ ]] || die "max-array-size must be a positive integer, not '$MAX_ARRAY_SIZE'"
 
-"$ROOTDEM" check "$JOB" > /dev/null
+CHECK=$("$ROOTDEM" check "$JOB") || exit
+# The whole job against the cost guard: `rootdem check` names the guard when above it.
+COST=$(grep '^estimated cost' <<< "$CHECK" || true)
+if [ "$ALLOW_COST" = 0 ] && grep -q 'core-hour guard' <<< "$COST"; then
+  die "$JOB, the whole job (all $N shards): ${COST#estimated cost: }; submit.sh --allow-cost submits it"
+fi
+RUN_FLAGS=()
+[ "$ALLOW_COST" = 1 ] && RUN_FLAGS+=(--allow-cost)
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 if [ -f "$OUT/job.toml" ]; then
@@ -132,7 +145,7 @@ if [ -n "$SHARD_LIST" ]; then
   for b in $(printf '%s\n' "${!BLOCK[@]}" | sort -n); do
     spec=$(ranges "${BLOCK[$b]}")${THROTTLE:+%$THROTTLE}
     id=$(SHARD_OFFSET=$((b * MAX_ARRAY_SIZE)) run_sbatch "${COMMON[@]}" --array="$spec" \
-      --output="$OUT/slurm-%A_%a.out" "$HERE/array.sbatch" "$JOB" "$OUT")
+      --output="$OUT/slurm-%A_%a.out" "$HERE/array.sbatch" "$JOB" "$OUT" "${RUN_FLAGS[@]}")
     echo "submitted array job $id: shards $spec (offset $((b * MAX_ARRAY_SIZE)))"
     IDS+=("$id")
   done
