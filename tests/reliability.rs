@@ -743,7 +743,7 @@ fn speed_file(dir: &Path, rate: f64) -> PathBuf {
 
 /// Three 100-grain packings, priced so that the whole job is 2000 core-hours (twice the
 /// guard) and each packing a third of it: returns the folder, the speed file and the job.
-fn job_at_twice_the_guard(name: &str) -> (PathBuf, PathBuf, Job) {
+fn job_at_twice_the_guard(name: &str) -> (common::TestDir, PathBuf, Job) {
     let dir = tmpdir(name);
     let text = "[ensemble]\nseeds = [1, 2, 3]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
     std::fs::write(dir.join("job.toml"), text).unwrap();
