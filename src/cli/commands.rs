@@ -164,13 +164,16 @@ pub fn import_lammps(data: &Path, out: &Path, gap_m: f64, force: bool) -> Result
             format!("must be in [0, d_min = {}) m", 2.0 * r_min),
         ));
     }
-    let soil = crate::scenes::imported::soil_from_lammps(
+    let mut soil = crate::scenes::imported::soil_from_lammps(
         &d,
         ContactLaw::default(),
         MassModel::Sphere,
         gap_m,
         0.1 * mean_d,
     )?;
+    // A packing file carries a valid time step (growth and penetration refuse dt = 0): the
+    // default stepping's choice for this soil.
+    soil.dt = crate::engine::timestep::Stepping::default().dt(&soil.modes())?;
     let provenance: Attrs = vec![
         ("grain_count".into(), Value::U64(soil.grains.len() as u64)),
         ("gap_m".into(), Value::F64(gap_m)),

@@ -68,12 +68,14 @@ pub struct PairTable {
     pub(crate) ft: Vec<f64>,
     /// Energy dissipated by each pair in the last evaluation, J (only with accounting).
     pub(crate) de: Vec<f64>,
+    /// 1 for a pair of two sleeping grains (see [`super::sleep`]), else 0; set by the soil.
+    pub(crate) frozen: Vec<u8>,
     /// Pairs whose first grain is i: `first_start[i]..first_start[i + 1]`.
-    first_start: Vec<u32>,
+    pub(crate) first_start: Vec<u32>,
     /// Pairs whose second grain is i: `second_pairs[second_start[i]..second_start[i + 1]]`,
     /// increasing.
-    second_start: Vec<u32>,
-    second_pairs: Vec<u32>,
+    pub(crate) second_start: Vec<u32>,
+    pub(crate) second_pairs: Vec<u32>,
 }
 
 impl PairTable {
@@ -103,6 +105,8 @@ impl PairTable {
             buf.clear();
             buf.resize(m, 0.0);
         }
+        self.frozen.clear();
+        self.frozen.resize(m, 0);
         // Counting sorts: pairs by first grain (already sorted) and by second grain.
         self.first_start.clear();
         self.first_start.resize(n + 1, 0);
@@ -140,7 +144,8 @@ impl PairTable {
             .zip(nl.second.chunks(c))
             .zip(self.r1.chunks(c))
             .zip(self.r2.chunks(c))
-            .zip(self.sqrt_meff.chunks(c));
+            .zip(self.sqrt_meff.chunks(c))
+            .zip(self.frozen.chunks(c));
         let outs = nl
             .shear
             .chunks_mut(c)
@@ -149,12 +154,16 @@ impl PairTable {
             .zip(self.ft.chunks_mut(c))
             .zip(self.de.chunks_mut(c));
         consts.zip(outs).map(
-            |(((((first, second), r1), r2), sqrt_meff), ((((shear, fx), fy), ft), de))| PairSlice {
+            |(
+                (((((first, second), r1), r2), sqrt_meff), frozen),
+                ((((shear, fx), fy), ft), de),
+            )| PairSlice {
                 first,
                 second,
                 r1,
                 r2,
                 sqrt_meff,
+                frozen,
                 shear,
                 fx,
                 fy,
@@ -167,6 +176,17 @@ impl PairTable {
     /// Number of pairs.
     pub fn len(&self) -> usize {
         self.r1.len()
+    }
+
+    /// The pairs of grain `i` in increasing pair order (the order of [`grain_pass`]), each as
+    /// (pair index, whether `i` is the pair's first grain).
+    pub(crate) fn pairs_of(&self, i: usize) -> impl Iterator<Item = (usize, bool)> + '_ {
+        let seconds = self.second_start[i] as usize..self.second_start[i + 1] as usize;
+        let firsts = self.first_start[i] as usize..self.first_start[i + 1] as usize;
+        (self.second_pairs[seconds]
+            .iter()
+            .map(|&k| (k as usize, false)))
+        .chain(firsts.map(|k| (k, true)))
     }
 
     /// True when there is no pair.
@@ -183,6 +203,7 @@ impl PairTable {
             + self.fy.capacity()
             + self.ft.capacity()
             + self.de.capacity())
+            + self.frozen.capacity()
             + 4 * (self.first_start.capacity()
                 + self.second_start.capacity()
                 + self.second_pairs.capacity())
@@ -200,6 +221,9 @@ pub struct PairInputs<'a> {
     pub width: f64,
     /// Step by which histories advance, s (0: evaluate without advancing).
     pub dt: f64,
+    /// With sleeping: also recompute the frozen pairs' rest forces (they are still not added
+    /// to the grains, and their histories stay).
+    pub recompute_frozen: bool,
 }
 
 /// One slice of the per-pair arrays (consecutive pairs of the list).
@@ -209,6 +233,7 @@ pub struct PairSlice<'a> {
     pub r1: &'a [f64],
     pub r2: &'a [f64],
     pub sqrt_meff: &'a [f64],
+    pub frozen: &'a [u8],
     pub shear: &'a mut [f64],
     pub fx: &'a mut [f64],
     pub fy: &'a mut [f64],
@@ -228,7 +253,7 @@ const BLOCK: usize = 128;
 /// grain) and then computed in a loop over contiguous arrays with selects only, which the
 /// compiler vectorizes; with AVX2 present at run time that loop uses 4 lanes. The lanes do the
 /// scalar operations (no fused multiply-add), so the result is the same bit for bit.
-pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool>(
+pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
     scatter: Option<Scatter>,
@@ -236,14 +261,14 @@ pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool>(
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx512f") {
         // SAFETY: the CPU supports AVX-512F (checked just above).
-        return unsafe { pair_pass_avx512::<ACCOUNT, PERIODIC>(inp, s, scatter) };
+        return unsafe { pair_pass_avx512::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter) };
     }
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked just above).
-        return unsafe { pair_pass_avx2::<ACCOUNT, PERIODIC>(inp, s, scatter) };
+        return unsafe { pair_pass_avx2::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter) };
     }
-    pair_pass_blocks::<ACCOUNT, PERIODIC>(inp, s, scatter)
+    pair_pass_blocks::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter)
 }
 
 /// Where a one-thread pass 1 adds each block's forces right away (in pair order, so exactly as
@@ -254,10 +279,14 @@ pub struct Scatter<'a> {
 }
 
 impl Scatter<'_> {
-    /// Adds the forces of pairs `lo..hi` of `s` to both grains of each pair.
+    /// Adds the forces of pairs `lo..hi` of `s` to both grains of each pair (if `SLEEP`, of
+    /// the pairs not frozen).
     #[inline(always)]
-    fn add(&mut self, s: &PairSlice, lo: usize, hi: usize) {
+    fn add<const SLEEP: bool>(&mut self, s: &PairSlice, lo: usize, hi: usize) {
         for k in lo..hi {
+            if SLEEP && s.frozen[k] != 0 {
+                continue;
+            }
             let (i, j) = (s.first[k] as usize, s.second[k] as usize);
             let (fx, fy, ft) = (s.fx[k], s.fy[k], s.ft[k]);
             self.force[j][0] += fx;
@@ -273,23 +302,23 @@ impl Scatter<'_> {
 /// [`pair_pass_blocks`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn pair_pass_avx2<const ACCOUNT: bool, const PERIODIC: bool>(
+fn pair_pass_avx2<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
     scatter: Option<Scatter>,
 ) -> f64 {
-    pair_pass_blocks::<ACCOUNT, PERIODIC>(inp, s, scatter)
+    pair_pass_blocks::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter)
 }
 
 /// [`pair_pass_blocks`] compiled for AVX-512.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn pair_pass_avx512<const ACCOUNT: bool, const PERIODIC: bool>(
+fn pair_pass_avx512<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
     scatter: Option<Scatter>,
 ) -> f64 {
-    pair_pass_blocks::<ACCOUNT, PERIODIC>(inp, s, scatter)
+    pair_pass_blocks::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter)
 }
 
 /// Relative state of a block of pairs, gathered from the grains.
@@ -304,7 +333,7 @@ struct Gathered {
 }
 
 #[inline(always)]
-fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool>(
+fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
     mut scatter: Option<Scatter>,
@@ -322,6 +351,11 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool>(
     let mut lo = 0;
     while lo < n {
         let hi = (lo + BLOCK).min(n);
+        if SLEEP && !inp.recompute_frozen && s.frozen[lo..hi].iter().all(|&f| f != 0) {
+            // A block of frozen pairs: nothing to compute, nothing to add.
+            lo = hi;
+            continue;
+        }
         gather::<PERIODIC>(inp, &s, lo, hi, &mut g);
         let block = PairSlice {
             first: &s.first[lo..hi],
@@ -329,16 +363,17 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool>(
             r1: &s.r1[lo..hi],
             r2: &s.r2[lo..hi],
             sqrt_meff: &s.sqrt_meff[lo..hi],
+            frozen: &s.frozen[lo..hi],
             shear: &mut s.shear[lo..hi],
             fx: &mut s.fx[lo..hi],
             fy: &mut s.fy[lo..hi],
             ft: &mut s.ft[lo..hi],
             de: &mut s.de[lo..hi],
         };
-        compute::<ACCOUNT>(inp, block, &mut g);
+        compute::<ACCOUNT, SLEEP>(inp, block, &mut g);
         max_overlap = max_of(max_overlap, &g.overlap[..hi - lo]);
         if let Some(out) = scatter.as_mut() {
-            out.add(&s, lo, hi);
+            out.add::<SLEEP>(&s, lo, hi);
         }
         lo = hi;
     }
@@ -371,11 +406,17 @@ fn gather<const PERIODIC: bool>(
     }
 }
 
-/// The contact law over one gathered block: contiguous arrays, selects only.
+/// The contact law over one gathered block: contiguous arrays, selects only. With `SLEEP`, a
+/// frozen pair keeps its history and (unless `recompute_frozen`) its forces, dissipates
+/// nothing, and is left out of the largest overlap (it was counted when it froze).
 #[inline(always)]
-fn compute<const ACCOUNT: bool>(inp: &PairInputs, s: PairSlice, g: &mut Gathered) {
+fn compute<const ACCOUNT: bool, const SLEEP: bool>(
+    inp: &PairInputs,
+    s: PairSlice,
+    g: &mut Gathered,
+) {
     // Copied: loop-invariant values the vectorizer can keep in registers.
-    let (law, dt) = (*inp.law, inp.dt);
+    let (law, dt, recompute) = (*inp.law, inp.dt, inp.recompute_frozen);
     let n = s.r1.len();
     let (dx, dy, dvx, dvy, spin) = (
         &g.dx[..n],
@@ -385,6 +426,7 @@ fn compute<const ACCOUNT: bool>(inp: &PairInputs, s: PairSlice, g: &mut Gathered
         &g.spin[..n],
     );
     let (r1, r2, sqrt_meff) = (&s.r1[..n], &s.r2[..n], &s.sqrt_meff[..n]);
+    let frozen = &s.frozen[..n];
     let (shear, fx, fy, ft, de) = (
         &mut s.shear[..n],
         &mut s.fx[..n],
@@ -402,24 +444,29 @@ fn compute<const ACCOUNT: bool>(inp: &PairInputs, s: PairSlice, g: &mut Gathered
         let (nx, ny) = (dx[k] * inv_d, dy[k] * inv_d);
         // Negative for a pair not touching, so it never raises the maximum.
         let overlap = rsum - d;
-        overlap_out[k] = overlap;
+        let frozen = SLEEP && frozen[k] != 0;
+        let keep = frozen && !recompute;
+        overlap_out[k] = if frozen { 0.0 } else { overlap };
         let vn = dvx[k] * nx + dvy[k] * ny;
         let vt = -dvx[k] * ny + dvy[k] * nx - spin[k];
         let s_old = shear[k];
         let mut s_new = s_old;
         let (fn_, f_t, d_e) = law.force_if(touching, overlap, vn, vt, sqrt_meff[k], &mut s_new, dt);
-        shear[k] = if touching { s_new } else { 0.0 };
+        let s_new = if touching { s_new } else { 0.0 };
+        shear[k] = if frozen { s_old } else { s_new };
         let f_t = if touching { f_t } else { 0.0 };
         let fn_ = if touching { fn_ } else { 0.0 };
-        fx[k] = fn_ * nx - f_t * ny;
-        fy[k] = fn_ * ny + f_t * nx;
-        ft[k] = f_t;
+        let (fx_new, fy_new) = (fn_ * nx - f_t * ny, fn_ * ny + f_t * nx);
+        fx[k] = if keep { fx[k] } else { fx_new };
+        fy[k] = if keep { fy[k] } else { fy_new };
+        ft[k] = if keep { ft[k] } else { f_t };
         if ACCOUNT {
-            de[k] = if touching {
+            let d_e = if touching {
                 d_e
             } else {
                 0.5 * law.kt * s_old * s_old
             };
+            de[k] = if frozen { 0.0 } else { d_e };
         }
     }
 }
@@ -443,6 +490,8 @@ fn max_of(m: f64, x: &[f64]) -> f64 {
 pub struct GrainInputs<'a> {
     pub table: &'a PairTable,
     pub radius: &'a [f64],
+    /// Leave out frozen pairs (sleeping on).
+    pub sleep: bool,
 }
 
 /// Pass 2 over grains `offset..offset + force.len()`: adds each grain's pair forces and
@@ -456,11 +505,17 @@ pub fn grain_pass(inp: &GrainInputs, offset: usize, force: &mut [Vec2], torque: 
         let seconds = t.second_start[i] as usize..t.second_start[i + 1] as usize;
         for &k in &t.second_pairs[seconds] {
             let k = k as usize;
+            if inp.sleep && t.frozen[k] != 0 {
+                continue;
+            }
             fx += t.fx[k];
             fy += t.fy[k];
             tz -= r * t.ft[k];
         }
         for k in t.first_start[i] as usize..t.first_start[i + 1] as usize {
+            if inp.sleep && t.frozen[k] != 0 {
+                continue;
+            }
             fx -= t.fx[k];
             fy -= t.fy[k];
             tz -= r * t.ft[k];

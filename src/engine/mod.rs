@@ -15,6 +15,7 @@ pub mod material;
 pub mod monitor;
 pub mod neighbors;
 pub mod periodic;
+pub mod sleep;
 pub mod timestep;
 pub mod walls;
 pub mod world;

@@ -20,6 +20,7 @@ use super::contacts::{
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
 use super::periodic::{PeriodicX, displacement};
+use super::sleep::{SleepConfig, SleepState};
 use super::timestep::Mode;
 use super::{ContactLaw, Grains, Material, Vec2, Walls};
 use crate::error::{Error, Result};
@@ -63,6 +64,8 @@ pub struct Soil {
     pairs: PairTable,
     /// Per wall, the grains that can reach it before the next list build.
     wall_near: WallNear,
+    /// Sleeping grains, if on (see [`super::sleep`]); None: every grain is integrated.
+    pub sleep: Option<SleepState>,
 }
 
 /// The grains that can touch each wall before the next neighbour-list build: those within their
@@ -111,6 +114,7 @@ impl Soil {
             force_threads: 1,
             pairs: PairTable::default(),
             wall_near: WallNear::default(),
+            sleep: None,
         }
     }
 
@@ -188,8 +192,34 @@ impl Soil {
         modes
     }
 
+    /// Turns sleeping on (all grains awake) or off (`enabled` false: all awake, the exact
+    /// model from here on).
+    pub fn set_sleep(&mut self, config: SleepConfig) {
+        self.sleep = config
+            .enabled
+            .then(|| SleepState::new(config, self.grains.len()));
+    }
+
+    /// Sets the grains the scene keeps awake (a pinned sleeper wakes at the end of this step).
+    pub fn set_pinned(&mut self, pinned: Vec<bool>) {
+        if let Some(s) = self.sleep.as_mut() {
+            s.pinned = pinned;
+        }
+    }
+
+    /// Whether the step now being taken ends with grains falling asleep (a scene sets its pins
+    /// before then).
+    pub fn sleep_due(&self) -> bool {
+        self.sleep
+            .as_ref()
+            .is_some_and(|s| s.falls_due(self.step + 1))
+    }
+
     /// Phase 1 of a step: half kick with the current forces, then drift.
     pub fn kick_drift(&mut self) {
+        if self.sleep.is_some() {
+            return self.kick_drift_awake();
+        }
         let dt = self.dt;
         let h = 0.5 * dt;
         let g = &mut self.grains;
@@ -216,19 +246,60 @@ impl Soil {
         }
     }
 
-    /// Phase 3 of a step: second half kick.
+    /// [`Soil::kick_drift`] of the awake grains only (the same operations per grain).
+    fn kick_drift_awake(&mut self) {
+        let (dt, h) = (self.dt, 0.5 * self.dt);
+        let g = &mut self.grains;
+        let asleep = &self.sleep.as_ref().expect("sleeping on").asleep;
+        let period = self.neighbors.period;
+        let linear = (g.pos.iter_mut().zip(g.vel.iter_mut()))
+            .zip(g.vel_pred.iter_mut())
+            .zip(g.force.iter().zip(&g.inv_mass));
+        for ((((x, v), vp), (f, &im)), _) in linear.zip(asleep).filter(|(_, a)| !**a) {
+            for a in 0..2 {
+                v[a] += h * f[a] * im;
+                x[a] += dt * v[a];
+                vp[a] = v[a] + h * f[a] * im;
+            }
+            if let Some(p) = period {
+                x[0] = p.wrap(x[0]);
+            }
+        }
+        let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
+            .zip(g.torque.iter().zip(&g.inv_inertia));
+        for (((w, wp), (t, &ii)), _) in angular.zip(asleep).filter(|(_, a)| !**a) {
+            *w += h * t * ii;
+            *wp = *w + h * t * ii;
+        }
+    }
+
+    /// Phase 3 of a step: second half kick (then, with sleeping, the wakes and sleeps of
+    /// [`SleepState`]; the kinetic energy of grains falling asleep joins `last_dissipated_j`).
     pub fn kick(&mut self) {
         let h = 0.5 * self.dt;
         let g = &mut self.grains;
-        for ((v, f), &im) in g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass) {
+        let asleep = self.sleep.as_ref().map(|s| &s.asleep[..]);
+        for (i, ((v, f), &im)) in g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass).enumerate() {
+            if asleep.is_some_and(|a| a[i]) {
+                continue;
+            }
             v[0] += h * f[0] * im;
             v[1] += h * f[1] * im;
         }
-        for ((w, t), &ii) in g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia) {
+        let spins = g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia);
+        for (i, ((w, t), &ii)) in spins.enumerate() {
+            if asleep.is_some_and(|a| a[i]) {
+                continue;
+            }
             *w += h * t * ii;
         }
         self.time += self.dt;
         self.step += 1;
+        if let Some(s) = self.sleep.as_mut() {
+            let g_m_s2 = self.gravity.map_or(0.0, |[gx, gy]| gx.hypot(gy));
+            let taken = s.after_kick(g, &self.neighbors, &mut self.pairs, g_m_s2, self.step);
+            self.last_dissipated_j += taken;
+        }
     }
 
     /// Phase 2 of a step: gravity, grain-grain and grain-wall forces. Contact histories advance
@@ -255,7 +326,13 @@ impl Soil {
         g.torque.iter_mut().for_each(|t| *t = 0.0);
         self.neighbors.update(&g.pos, &g.radius);
         self.pairs.sync(&self.neighbors, &g.radius, &g.mass);
+        if let Some(s) = self.sleep.as_mut() {
+            s.sync_mask(&self.neighbors, &mut self.pairs);
+        }
         let max_overlap = self.grain_contacts(dt);
+        if let Some(s) = self.sleep.as_mut() {
+            s.after_forces(&self.pairs, &self.grains.radius);
+        }
         self.last_max_overlap = max_overlap;
         let mut dissipated = if self.account_energy {
             self.pairs.de.iter().fold(0.0, |acc, de| acc + de)
@@ -281,12 +358,18 @@ impl Soil {
             law: &self.coeffs,
             width: nl.period.map_or(0.0, |p| p.width_m),
             dt,
+            recompute_frozen: self.sleep.as_ref().is_some_and(|s| s.recompute),
         };
-        let pass = match (self.account_energy, nl.period.is_some()) {
-            (true, false) => pair_pass::<true, false>,
-            (false, false) => pair_pass::<false, false>,
-            (true, true) => pair_pass::<true, true>,
-            (false, true) => pair_pass::<false, true>,
+        let sleep = self.sleep.is_some();
+        let pass = match (self.account_energy, nl.period.is_some(), sleep) {
+            (true, false, false) => pair_pass::<true, false, false>,
+            (false, false, false) => pair_pass::<false, false, false>,
+            (true, true, false) => pair_pass::<true, true, false>,
+            (false, true, false) => pair_pass::<false, true, false>,
+            (true, false, true) => pair_pass::<true, false, true>,
+            (false, false, true) => pair_pass::<false, false, true>,
+            (true, true, true) => pair_pass::<true, true, true>,
+            (false, true, true) => pair_pass::<false, true, true>,
         };
         let helpers = self.force_threads > 1 || idle_workers() > 0;
         let threads = rayon::current_num_threads();
@@ -309,6 +392,7 @@ impl Soil {
         let ginp = GrainInputs {
             table,
             radius: &g.radius,
+            sleep,
         };
         let grain_task = task_size(g.len(), threads, GRAIN_CHUNK);
         g.force

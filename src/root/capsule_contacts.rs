@@ -315,6 +315,38 @@ pub fn closest_point(seg: &Segment, p: Vec2) -> (Vec2, f64) {
     )
 }
 
+/// Per grain, whether its outer surface is within `margin_m` of a capsule's surface (capsules
+/// of radius `radius_m`), found on a cell grid of the grains as the candidate search does.
+pub fn grains_near(
+    segs: &[Segment],
+    radius_m: f64,
+    grains: &Grains,
+    margin_m: f64,
+    period: Option<PeriodicX>,
+) -> Vec<bool> {
+    let mut near = vec![false; grains.len()];
+    if grains.is_empty() || segs.is_empty() {
+        return near;
+    }
+    let reach = radius_m + grains.max_radius() + margin_m;
+    let mut grid = CellGrid::default();
+    grid.build(&grains.pos, reach, period);
+    for seg in segs {
+        let e = seg.end();
+        let lo = [seg.base[0].min(e[0]) - reach, seg.base[1].min(e[1]) - reach];
+        let hi = [seg.base[0].max(e[0]) + reach, seg.base[1].max(e[1]) + reach];
+        grid.for_each_in_box(lo, hi, |g| {
+            let g = g as usize;
+            let p = seg.image_of(grains.pos[g], period);
+            let range = radius_m + grains.radius[g] + margin_m;
+            if dist2(p, closest_point(seg, p).0) < range * range {
+                near[g] = true;
+            }
+        });
+    }
+    near
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -14,6 +14,7 @@ use super::soil_setup::{PreparedSoil, grains_overlapping, load_packing, remove_g
 use super::warning::Warning;
 use crate::analysis::windows::Bulk;
 use crate::engine::Soil;
+use crate::engine::sleep::SleepConfig;
 use crate::engine::timestep::{Mode, Stepping, stiffest};
 use crate::error::Result;
 use crate::root::{Root, RootConfig};
@@ -55,6 +56,10 @@ pub struct GrowConfig {
     /// stops with `emerged` (its in-soil part counts); with the lid it would crawl along under
     /// it instead. Grains do not see the lid.
     pub surface_lid: bool,
+    /// Sleeping of quiescent grains far from the root (an approximation; off by default, see
+    /// [`crate::engine::sleep`]).
+    #[serde(skip_serializing_if = "SleepConfig::is_off")]
+    pub sleep: SleepConfig,
     /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
     #[serde(flatten)]
     pub stepping: Stepping,
@@ -76,6 +81,7 @@ impl GrowConfig {
                 crate::error::require_in(name, v, 1e-9, 1e3)?;
             }
         }
+        self.sleep.validate()?;
         self.stepping.validate()
     }
 }
@@ -93,6 +99,7 @@ impl Default for GrowConfig {
             start_depth_m: None,
             start_y_m: None,
             surface_lid: false,
+            sleep: SleepConfig::default(),
             stepping: Stepping::default(),
         }
     }
@@ -480,6 +487,8 @@ impl Growth {
         let walls = g.root_walls();
         g.root
             .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0);
+        g.soil.set_sleep(g.config.sleep);
+        g.pin_near_root();
         g.push_frame(false);
         g.energy_account.initial_j = g.total_energy();
         g.energy_account.growth_power_w = g.root.last_growth_power_w;
@@ -660,6 +669,23 @@ impl Growth {
         }
     }
 
+    /// With sleeping on, keeps awake the grains within `sleep.root_margin_d` ⟨d⟩ of the
+    /// root's surface.
+    fn pin_near_root(&mut self) {
+        if self.soil.sleep.is_none() {
+            return;
+        }
+        let margin = self.config.sleep.root_margin_d * self.mean_diameter_m;
+        let pins = crate::root::capsule_contacts::grains_near(
+            &self.root.segments(),
+            self.config.root.radius_m,
+            &self.soil.grains,
+            margin,
+            self.soil.period(),
+        );
+        self.soil.set_pinned(pins);
+    }
+
     /// One step of soil and root, and the step's tip-force and frame records.
     pub fn step(&mut self) {
         let dt = self.soil.dt;
@@ -669,6 +695,9 @@ impl Growth {
         let walls = self.root_walls();
         self.root
             .compute_forces(&mut self.soil.grains, walls.as_ref(), dt);
+        if self.soil.sleep_due() {
+            self.pin_near_root();
+        }
         self.soil.kick();
         self.root.kick(dt);
         // Energy balance: trapezoidal growth work, dissipation and growth events of the step.
@@ -787,8 +816,12 @@ impl Scene for Growth {
         Growth::progress(self)
     }
     fn status(&self) -> String {
+        let sleeping = match &self.soil.sleep {
+            Some(s) => format!(", {} of {} grains asleep", s.sleeping, s.asleep.len()),
+            None => String::new(),
+        };
         format!(
-            "length {:.1} mm, depth {:.1} mm",
+            "length {:.1} mm, depth {:.1} mm{sleeping}",
             1e3 * self.root.grown_length(),
             1e3 * self.tip_depth()
         )

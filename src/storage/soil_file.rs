@@ -444,3 +444,58 @@ fn all_finite(path: &Path, what: &str, v: &[f64]) -> Result<()> {
         )),
     }
 }
+
+/// Writes the sleep state (restart state of sleeping, see [`crate::engine::sleep`]) as
+/// `/sleep/{asleep, quiet_steps, pinned}`, if the soil sleeps.
+pub fn write_sleep(file: &File, soil: &Soil) -> Result<()> {
+    let Some(s) = &soil.sleep else {
+        return Ok(());
+    };
+    let g = file.create_group("sleep")?;
+    let n = s.asleep.len();
+    let flag = |v: &[bool]| v.iter().map(|&b| b as u8).collect::<Vec<u8>>();
+    dataset(
+        &g,
+        "asleep",
+        &[n],
+        &flag(&s.asleep),
+        "1",
+        "1: the grain sleeps (frozen)",
+    )?;
+    dataset(
+        &g,
+        "quiet_steps",
+        &[n],
+        &s.quiet,
+        "1",
+        "consecutive quiet steps of each awake grain",
+    )?;
+    dataset(
+        &g,
+        "pinned",
+        &[n],
+        &flag(&s.pinned),
+        "1",
+        "1: kept awake by the scene (near the root)",
+    )?;
+    attr_u64(&g, "wakes", s.wakes)?;
+    Ok(())
+}
+
+/// Restores the sleep state written by [`write_sleep`] into a soil whose sleeping is on.
+pub fn read_sleep(file: &File, soil: &mut Soil) -> Result<()> {
+    let n = soil.grains.len();
+    let Some(s) = soil.sleep.as_mut() else {
+        return Ok(());
+    };
+    let g = file
+        .group("sleep")
+        .map_err(|_| Error::Other("sleeping is on but the file has no /sleep group".to_string()))?;
+    let flag = |v: Vec<u8>| v.into_iter().map(|b| b != 0).collect::<Vec<bool>>();
+    let asleep = flag(read_flat(&g, "asleep", &[n])?);
+    let quiet: Vec<u32> = read_flat(&g, "quiet_steps", &[n])?;
+    let pinned = flag(read_flat(&g, "pinned", &[n])?);
+    s.restore(asleep, quiet, pinned);
+    s.wakes = read_attr_u64(&g, "wakes")?;
+    Ok(())
+}

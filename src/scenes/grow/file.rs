@@ -32,6 +32,7 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
             &toml::to_string(&g.config).map_err(|e| Error::Other(e.to_string()))?,
         )?;
         write_soil(f, &g.soil)?;
+        crate::storage::soil_file::write_sleep(f, &g.soil)?;
         let root = f.create_group("root")?;
         write_attrs(&root, &root_attrs(&g.config.root, &g.root))?;
         let el = root.create_group("elements")?;
@@ -373,6 +374,9 @@ pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
             toml::from_str(&cfg_text).map_err(|e| Error::Other(e.to_string()))?;
         let mut soil = read_soil(f, path)?;
         soil.account_energy = true;
+        config.sleep.validate()?;
+        soil.set_sleep(config.sleep);
+        crate::storage::soil_file::read_sleep(f, &mut soil)?;
         let root_g = f.group("root")?;
         let lambda = read_attr_f64(&root_g, "inertia_scale")?;
         let root = read_root_state(
