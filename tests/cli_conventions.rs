@@ -263,19 +263,19 @@ fn check_prints_human_durations() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Every command that writes takes its output as `--out`: required where the output is a
-/// file named by nothing else (so no default name lands in the current folder), defaulted where
-/// it is a folder or named after the input; renamed flags keep their old spelling (`grow --kb`,
-/// `compare --csv`) as hidden aliases; `-q`/`-v` are global.
+/// Every command that writes takes its output as `--out`, optional everywhere (defaults under
+/// out/ or beside the input, an existing file refused without --force: see reliability.rs);
+/// renamed flags keep their old spelling (`grow --kb`, `compare --csv`) as hidden aliases;
+/// `-q`/`-v` are global.
 #[test]
 fn out_is_spelled_the_same_everywhere_and_old_spellings_still_parse() {
     let dir = tmpdir("flags");
     for (cmd, required) in [
-        ("deposit", true),
-        ("simulate", true),
-        ("import-lammps", true),
-        ("grow", true),
-        ("penetrate", true),
+        ("deposit", false),
+        ("simulate", false),
+        ("import-lammps", false),
+        ("grow", false),
+        ("penetrate", false),
         ("movie", false),
         ("run", false),
         ("study", false),
@@ -311,5 +311,11 @@ fn out_is_spelled_the_same_everywhere_and_old_spellings_still_parse() {
     assert_eq!(code, 0, "{err}");
     assert!(err.is_empty(), "{err}");
     assert!(dir.join("p.h5").exists());
+    // Without --out: out/deposit.h5 (out/ created), printed; not again without --force.
+    let (code, stdout, err) = rootdem(&["deposit", "--grains", "100", "-q"], &dir);
+    assert_eq!(code, 0, "{err}");
+    assert!(dir.join("out/deposit.h5").exists() && stdout.contains("out/deposit.h5"));
+    let (code, _, err) = rootdem(&["deposit", "--grains", "100", "-q"], &dir);
+    assert_eq!(code, 2, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -183,10 +183,14 @@ fn no_command_writes_onto_an_input_or_an_existing_file_unasked() {
             "{args:?} changed the packing"
         );
     }
-    // No default output name that could replace a file in the current folder.
+    // Without --out the output is out/COMMAND-STEM.h5, refused like any other when it exists.
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    std::fs::write(dir.join("out/grow-pk.h5"), "mine").unwrap();
     let (code, err) = rootdem(&[&["grow", "pk.h5"][..], &root].concat(), &dir);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--out"), "{err}");
+    assert!(err.contains("--out") && err.contains("out/grow-pk.h5") && err.contains("--force"));
+    assert_eq!(std::fs::read(dir.join("out/grow-pk.h5")).unwrap(), b"mine");
+    assert_eq!(std::fs::read(&pk).unwrap(), before);
     // With --force an existing output (not an input) is replaced.
     let (code, err) = rootdem(
         &[

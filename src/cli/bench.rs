@@ -16,11 +16,19 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The peer benchmark's dense packing in the build's tree (known only at build time, so `--help`
+/// names it in words rather than by this machine's path).
+const DEFAULT_DATA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/bench/lammps-2d/settled.data"
+);
+
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// LAMMPS data file of the dense packing.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/bench/lammps-2d/settled.data"))]
-    pub data: PathBuf,
+    /// LAMMPS data file of the dense packing [default: shared/bench/lammps-2d/settled.data beside
+    /// the source tree the binary was built from].
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Timed steps per repeat on the 1500-grain packing.
     #[arg(long, default_value_t = 20_000)]
     pub steps: u64,
@@ -101,7 +109,7 @@ fn measure(soil: &mut Soil, steps: u64, repeats: usize, warmup: u64) -> (f64, f6
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
-    let data = read_lammps_data(&a.data)?;
+    let data = read_lammps_data(a.data.as_deref().unwrap_or(Path::new(DEFAULT_DATA)))?;
     let mut soil = soil_for(&data)?;
     let (rate, z) = measure(&mut soil, a.steps, a.repeats, a.steps.min(2000));
     println!(

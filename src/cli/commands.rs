@@ -7,7 +7,7 @@ use crate::scenes::deposit::{Deposit, DepositConfig, Sides, deposit_provenance};
 use crate::scenes::driver::{Scene, chunk_steps};
 use crate::scenes::results::packing_results;
 use crate::scenes::scene_file::{SceneFile, SceneRun, parse_toml, run_scene, write_state};
-use crate::storage::outputs::check_output_file;
+use crate::storage::outputs::output_file;
 use crate::storage::packing_file::write_packing;
 use crate::storage::{Attrs, Value};
 use clap::Args;
@@ -36,9 +36,10 @@ pub struct DepositArgs {
     /// Side boundaries: periodic (the default) or walls.
     #[arg(long)]
     pub sides: Option<String>,
-    /// Output HDF5 file.
+    /// Output HDF5 file [default: out/deposit-CONFIG.h5 for --config CONFIG.toml, else
+    /// out/deposit.h5].
     #[arg(long)]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
     /// Replace an existing output file.
     #[arg(long)]
     pub force: bool,
@@ -66,7 +67,13 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
         };
     }
     let inputs: Vec<&Path> = a.config.iter().map(|p| p.as_path()).collect();
-    check_output_file("--out", &a.out, &inputs, a.force)?;
+    let out = output_file(
+        a.out.as_deref(),
+        "deposit",
+        a.config.as_deref(),
+        &inputs,
+        a.force,
+    )?;
     cfg.validate()?;
     cfg.check_measurable()?;
     let start = Instant::now();
@@ -97,7 +104,7 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     bar.finish(&format!("Φ = {:.4}", stats.packing_fraction));
     write_packing(
-        &a.out,
+        &out,
         &dep.soil,
         &deposit_provenance(&dep.config)?,
         &packing_results(&stats, dep.soil.time, wall),
@@ -105,7 +112,7 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     )?;
     println!(
         "packing {}: {} grains, protocol {}, Φ = {:.4} (window {:.1}-{:.1} mm × {:.1}-{:.1} mm), z = {:.2}, settled at t = {:.3} s, {} steps, {:.1} s wall",
-        a.out.display(),
+        out.display(),
         dep.soil.grains.len(),
         dep.config.protocol,
         stats.packing_fraction,
@@ -121,13 +128,14 @@ pub fn deposit(a: DepositArgs) -> Result<()> {
     Ok(())
 }
 
-pub fn simulate(scene_path: &Path, out: &Path, force: bool) -> Result<()> {
+/// `rootdem simulate SCENE [--out FILE]` (default out/simulate-SCENE.h5).
+pub fn simulate(scene_path: &Path, out: Option<&Path>, force: bool) -> Result<()> {
     let scene: SceneFile = parse_toml(scene_path)?;
     let base = scene_path.parent().unwrap_or(Path::new("."));
     let packing = scene.packing.as_ref().map(|p| base.join(p));
     let mut inputs = vec![scene_path];
     inputs.extend(packing.as_deref());
-    check_output_file("--out", out, &inputs, force)?;
+    let out = &output_file(out, "simulate", Some(scene_path), &inputs, force)?;
     let soil = scene.build(base)?;
     let mut bar = Progress::single("simulate");
     let chunk = chunk_steps(soil.grains.len(), 20_000);
@@ -152,8 +160,9 @@ pub fn simulate(scene_path: &Path, out: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-pub fn import_lammps(data: &Path, out: &Path, gap_m: f64, force: bool) -> Result<()> {
-    check_output_file("--out", out, &[data], force)?;
+/// `rootdem import-lammps DATA [--out FILE]` (default out/import-lammps-DATA.h5).
+pub fn import_lammps(data: &Path, out: Option<&Path>, gap_m: f64, force: bool) -> Result<()> {
+    let out = &output_file(out, "import-lammps", Some(data), &[data], force)?;
     let d = crate::storage::lammps::read_lammps_data(data)?;
     let mean_d = 2.0 * d.radius.iter().sum::<f64>() / d.radius.len().max(1) as f64;
     let r_min = d.radius.iter().cloned().fold(f64::INFINITY, f64::min);

@@ -151,7 +151,7 @@ fn default_out(job: Option<&Path>) -> PathBuf {
         .and_then(|p| p.file_stem())
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| "demo".into());
-    Path::new("out").join(name)
+    Path::new(crate::storage::outputs::DEFAULT_DIR).join(name)
 }
 
 /// Runs the job; returns the exit code (0, or `EXIT_INTERRUPTED` after a signal).

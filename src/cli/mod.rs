@@ -37,9 +37,9 @@ pub enum Command {
     Simulate {
         /// Scene file (TOML).
         scene: PathBuf,
-        /// Output HDF5 file.
+        /// Output HDF5 file [default: out/simulate-SCENE.h5].
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Replace an existing output file.
         #[arg(long)]
         force: bool,
@@ -48,9 +48,9 @@ pub enum Command {
     ImportLammps {
         /// LAMMPS data file.
         data: PathBuf,
-        /// Output HDF5 file.
+        /// Output HDF5 file [default: out/import-lammps-DATA.h5].
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Gap d_g between inner radii, m.
         #[arg(long, default_value_t = 0.0006)]
         gap_m: f64,
@@ -113,14 +113,14 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Deposit(a) => commands::deposit(a).map(|()| 0),
         Command::Simulate { scene, out, force } => {
-            commands::simulate(&scene, &out, force).map(|()| 0)
+            commands::simulate(&scene, out.as_deref(), force).map(|()| 0)
         }
         Command::ImportLammps {
             data,
             out,
             gap_m,
             force,
-        } => commands::import_lammps(&data, &out, gap_m, force).map(|()| 0),
+        } => commands::import_lammps(&data, out.as_deref(), gap_m, force).map(|()| 0),
         Command::Bench(a) => bench::run(a).map(|()| 0),
         Command::Grow(a) => root_cmds::grow(a).map(|()| 0),
         Command::Penetrate(a) => root_cmds::penetrate(a).map(|()| 0),

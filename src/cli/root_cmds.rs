@@ -10,7 +10,7 @@ use crate::scenes::penetrate::{PenetrateConfig, Penetration};
 use crate::scenes::results::run_attrs;
 use crate::scenes::results::{growth_results, resistance_results};
 use crate::scenes::scene_file::parse_toml;
-use crate::storage::outputs::check_output_file;
+use crate::storage::outputs::{check_output_file, output_file};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -28,9 +28,9 @@ pub struct GrowArgs {
     /// Settings (TOML: the fields of GrowConfig, root parameters under [root]).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output file (growth file).
+    /// Output file (growth file) [default: out/grow-PACKING.h5].
     #[arg(long)]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
     /// Replace an existing output file.
     #[arg(long)]
     pub force: bool,
@@ -46,9 +46,10 @@ pub struct PenetrateArgs {
     /// Settings (TOML: the fields of PenetrateConfig).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output file (penetration file, with H in its /results).
+    /// Output file (penetration file, with H in its /results) [default:
+    /// out/penetrate-PACKING.h5].
     #[arg(long)]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
     /// Replace an existing output file.
     #[arg(long)]
     pub force: bool,
@@ -67,7 +68,7 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     }
     let mut inputs = vec![a.packing.as_path()];
     inputs.extend(a.config.as_deref());
-    check_output_file("--out", &a.out, &inputs, a.force)?;
+    let out = output_file(a.out.as_deref(), "grow", Some(&a.packing), &inputs, a.force)?;
     let start = Instant::now();
     let mut g = Growth::new(&a.packing, cfg)?;
     let mut bar = Progress::single("grow");
@@ -86,12 +87,12 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     let results = growth_results(&g);
     bar.finish("");
     write_growth(
-        &a.out,
+        &out,
         &g,
         &run_attrs(g.soil.dt, g.soil.step, g.soil.time, wall),
         &results,
     )?;
-    let xmf = crate::aggregate::xdmf::write_sidecar(&a.out)?;
+    let xmf = crate::aggregate::xdmf::write_sidecar(&out)?;
     let s = results
         .iter()
         .find(|(k, _)| k == "shape_parameter_rad")
@@ -99,7 +100,7 @@ pub fn grow(a: GrowArgs) -> Result<()> {
     println!("ParaView sidecar {}", xmf.display());
     println!(
         "growth {}: K_b = {:.3e} N m, β = {}, length {:.1} mm, tip depth {:.1} mm, S = {:?}, λ = {:.3e}, dt = {:.3e} s ({}), {} steps, {:.1} s wall",
-        a.out.display(),
+        out.display(),
         g.config.root.kb_n_m,
         g.config.root.beta,
         1e3 * g.root.grown_length(),
@@ -134,7 +135,13 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     }
     let mut inputs = vec![a.packing.as_path()];
     inputs.extend(a.config.as_deref());
-    check_output_file("--out", &a.out, &inputs, a.force)?;
+    let out = output_file(
+        a.out.as_deref(),
+        "penetrate",
+        Some(&a.packing),
+        &inputs,
+        a.force,
+    )?;
     let start = Instant::now();
     let mut p = Penetration::new(&a.packing, cfg)?;
     let mut bar = Progress::single("penetrate");
@@ -149,14 +156,14 @@ pub fn penetrate(a: PenetrateArgs) -> Result<()> {
     bar.finish("");
     let results = resistance_results(&r, p.mean_diameter_m);
     write_penetration(
-        &a.out,
+        &out,
         &p,
         &run_attrs(p.soil.dt, p.soil.step, p.soil.time, wall),
         &results,
     )?;
     println!(
         "penetration {}: H = {:.4e} ± {:.1e} N over depths {:.1}-{:.1} mm ({} samples), H<d> = {:.3e} N m, {} steps, {:.1} s wall",
-        a.out.display(),
+        out.display(),
         r.h_n,
         r.h_stderr_n,
         1e3 * r.window_top_depth_m,

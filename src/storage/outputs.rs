@@ -1,10 +1,52 @@
 //! Output-path guards, checked before any work starts: an output is a file in an existing folder,
 //! never one of the command's inputs (same inode, whatever the path spelling, link or alias), and
 //! never replaces an existing file unless the user said `--force`. An ensemble output folder is
-//! new, empty, or a rootdem output folder.
+//! new, empty, or a rootdem output folder. Without `--out`, outputs go under [`DEFAULT_DIR`].
 
 use crate::error::{Error, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The folder of default outputs, relative to the current one: `rootdem run` writes out/NAME,
+/// the single-scene commands out/COMMAND-STEM.h5.
+pub const DEFAULT_DIR: &str = "out";
+
+/// The default output file of `command` ([`DEFAULT_DIR`]/COMMAND-STEM.h5, STEM the file stem of
+/// `input`; [`DEFAULT_DIR`]/COMMAND.h5 without an input).
+pub fn default_output_file(command: &str, input: Option<&Path>) -> PathBuf {
+    let name = match input.and_then(|p| p.file_stem()) {
+        Some(stem) => format!("{command}-{}.h5", stem.to_string_lossy()),
+        None => format!("{command}.h5"),
+    };
+    Path::new(DEFAULT_DIR).join(name)
+}
+
+/// The output file of `command`: `given` (`--out`), else its default name
+/// ([`default_output_file`], its folder created); checked either way with
+/// [`check_output_file`], so an existing file is refused unless `force`.
+pub fn output_file(
+    given: Option<&Path>,
+    command: &str,
+    input: Option<&Path>,
+    inputs: &[&Path],
+    force: bool,
+) -> Result<PathBuf> {
+    let out = match given {
+        Some(p) => p.to_path_buf(),
+        None => {
+            let out = default_output_file(command, input);
+            std::fs::create_dir_all(DEFAULT_DIR).map_err(|e| {
+                Error::input(
+                    "--out",
+                    DEFAULT_DIR,
+                    format!("(the default folder) cannot be created: {e}"),
+                )
+            })?;
+            out
+        }
+    };
+    check_output_file("--out", &out, inputs, force)?;
+    Ok(out)
+}
 
 /// True if `a` and `b` name the same existing file (same device and inode).
 pub fn same_file(a: &Path, b: &Path) -> bool {
@@ -151,5 +193,19 @@ mod tests {
         check_output_file("--out", &other, &[&input], true).unwrap();
         assert!(check_output_file("--out", &d.join("no/x.h5"), &[], true).is_err());
         std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn default_outputs_are_named_after_the_command_and_the_input() {
+        let d = Path::new(DEFAULT_DIR);
+        assert_eq!(
+            default_output_file("grow", Some(Path::new("a/pk.h5"))),
+            d.join("grow-pk.h5")
+        );
+        assert_eq!(
+            default_output_file("import-lammps", Some(Path::new("settled.data"))),
+            d.join("import-lammps-settled.h5")
+        );
+        assert_eq!(default_output_file("deposit", None), d.join("deposit.h5"));
     }
 }
