@@ -1016,6 +1016,102 @@ fn a_packing_with_a_non_finite_value_is_refused_naming_it() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Scales the radius of grain `k` of a packing by `factor`, as a hand edit would, and drops the
+/// checksum (a hand-made file carries none).
+fn inflate_grain(path: &Path, k: usize, factor: f64) {
+    let f = hdf5::File::open_rw(path).unwrap();
+    f.delete_attr(rootdem::storage::checksum::ATTR).unwrap();
+    let ds = f.dataset("grains/radius").unwrap();
+    let mut r: Vec<f64> = ds.read_raw().unwrap();
+    r[k] *= factor;
+    ds.write_raw(&r).unwrap();
+}
+
+/// The pair (i < j) of largest overlap relative to its smaller radius, by brute force over all
+/// pairs and their images across the period (read here with plain HDF5), with the overlap, m,
+/// and that fraction.
+fn worst_pair_brute_force(path: &Path) -> (usize, usize, f64, f64) {
+    let f = hdf5::File::open(path).unwrap();
+    let p: Vec<f64> = f.dataset("grains/position").unwrap().read_raw().unwrap();
+    let r: Vec<f64> = f.dataset("grains/radius").unwrap().read_raw().unwrap();
+    let w: f64 = f
+        .group("box")
+        .unwrap()
+        .attr("periodic_width_m")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    let mut worst = (0, 0, 0.0, f64::NEG_INFINITY);
+    for i in 0..r.len() {
+        for j in i + 1..r.len() {
+            let dy = p[2 * j + 1] - p[2 * i + 1];
+            let d = [-w, 0.0, w]
+                .iter()
+                .map(|s| (p[2 * j] + s - p[2 * i]).hypot(dy))
+                .fold(f64::INFINITY, f64::min);
+            let o = r[i] + r[j] - d;
+            if o / r[i].min(r[j]) > worst.3 {
+                worst = (i, j, o, o / r[i].min(r[j]));
+            }
+        }
+    }
+    worst
+}
+
+/// Issue 12 leftover of case 9: a saved packing was not checked for overlaps, so a damaged or
+/// hand-made one failed at the first step with a time-step message. `grow`, `penetrate` and
+/// `simulate` with the packing refuse a pair overlapping by more than monitor.max_overlap_fraction
+/// (0.2) of the smaller radius, in one line naming both grains, the overlap and the bound. The
+/// bound is exact: just above the worst pair's fraction the packing loads, just below it not.
+#[test]
+fn a_saved_packing_with_overlapping_grains_is_refused_naming_them() {
+    use rootdem::scenes::soil_setup::load_packing;
+    let dir = tmpdir("overlap-packing");
+    let (code, err) = rootdem(&["deposit", "--grains", "100", "--out", "pk.h5"], &dir);
+    assert_eq!(code, 0, "{err}");
+    // As deposited, every pair is far within the bound (settled: ~1e-3 of a radius).
+    let settled = worst_pair_brute_force(&dir.join("pk.h5"));
+    assert!(settled.3 < 0.02, "{settled:?}");
+    assert!(load_packing(&dir.join("pk.h5"), 0.0, 0.2).is_ok());
+    // Grain 12 made 1.6 times larger overlaps its neighbours by ~0.6 of its radius.
+    std::fs::copy(dir.join("pk.h5"), dir.join("bad.h5")).unwrap();
+    inflate_grain(&dir.join("bad.h5"), 12, 1.6);
+    let (i, j, overlap, fraction) = worst_pair_brute_force(&dir.join("bad.h5"));
+    assert!((i == 12 || j == 12) && fraction > 0.2, "{i} {j} {fraction}");
+    std::fs::write(
+        dir.join("scene.toml"),
+        "duration_s = 1e-4\npacking = \"bad.h5\"\n",
+    )
+    .unwrap();
+    for args in [
+        vec!["penetrate", "bad.h5", "--beta", "1.54", "--out", "o.h5"],
+        vec![
+            "grow", "bad.h5", "--kb", "1e-5", "--beta", "1.54", "--out", "o.h5",
+        ],
+        vec!["simulate", "scene.toml", "--out", "o.h5"],
+    ] {
+        let m = refused_naming(&args, &dir, "bad.h5");
+        assert!(m.contains(&format!("grains {i} and {j}")), "{m}");
+        assert!(
+            m.contains(&format!("{overlap:.3e} m = {fraction:.3}")),
+            "{m}"
+        );
+        assert!(m.contains("max_overlap_fraction = 0.2"), "{m}");
+        assert!(!m.contains("dt"), "{m}");
+        assert!(!dir.join("o.h5").exists());
+    }
+    let bad = dir.join("bad.h5");
+    assert!(load_packing(&bad, 0.0, fraction * (1.0 + 1e-9)).is_ok());
+    let e = load_packing(&bad, 0.0, fraction * (1.0 - 1e-9))
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string().contains(&format!("grains {i} and {j}")),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A LAMMPS data file of atom_style sphere with the given box and Atoms lines.
 fn lammps_file(dir: &Path, x: &str, atoms: &[&str]) -> &'static str {
     let text = format!(

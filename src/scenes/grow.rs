@@ -350,7 +350,8 @@ impl Growth {
     pub fn new(packing: &Path, config: GrowConfig) -> Result<Self> {
         // Load with no gap; `from_prepared` validates β against this packing's smallest grain
         // (naming root.beta) and then sets the inner radii from the root's gap.
-        let prep = load_packing(packing, 0.0)?;
+        let fraction = config.stepping.monitor.max_overlap_fraction;
+        let prep = load_packing(packing, 0.0, fraction)?;
         Self::from_prepared(prep, config)
     }
 

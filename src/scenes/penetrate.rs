@@ -158,7 +158,8 @@ impl Penetration {
     pub fn new(packing: &Path, config: PenetrateConfig) -> Result<Self> {
         require_in("penetration.radius_m", config.radius_m, 1e-6, 1.0)?;
         require_in("penetration.beta", config.beta, 1e-3, 1e3)?;
-        let mut prep = load_packing(packing, 0.0)?;
+        let fraction = config.stepping.monitor.max_overlap_fraction;
+        let mut prep = load_packing(packing, 0.0, fraction)?;
         let half_gap = config.radius_m / config.beta;
         let r_min = prep.soil.grains.min_radius();
         if half_gap >= r_min {

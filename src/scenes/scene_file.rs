@@ -130,7 +130,10 @@ impl SceneFile {
             }
             let path = base_dir.join(p);
             let file = open_checked(&path, &["packing", "state"])?;
-            read_soil(&file, &path)?
+            let soil = read_soil(&file, &path)?;
+            let fraction = self.stepping.monitor.max_overlap_fraction;
+            super::overlaps::check_saved_soil(&soil, &path, fraction)?;
+            soil
         } else {
             self.contact.validate("contact")?;
             self.material.validate()?;

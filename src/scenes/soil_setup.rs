@@ -1,6 +1,7 @@
 //! What the root scenes share: a packing loaded from file, its inner radii set from the root's
 //! gap, the surface height, and where the root (or rod) starts.
 
+use super::overlaps::check_saved_soil;
 use crate::engine::{Grains, Soil, Vec2};
 use crate::error::{Error, Result};
 use crate::storage::soil_file::{open_checked, read_result_finite, read_soil, results_finite};
@@ -19,14 +20,16 @@ pub struct PreparedSoil {
     pub mean_diameter_m: f64,
 }
 
-/// Loads a packing and sets R' = R − d_g/2 on every grain.
-pub fn load_packing(path: &Path, gap_m: f64) -> Result<PreparedSoil> {
+/// Loads a packing, refuses grains overlapping by more than `max_overlap_fraction` of a radius
+/// ([`check_saved_soil`]), and sets R' = R − d_g/2 on every grain.
+pub fn load_packing(path: &Path, gap_m: f64, max_overlap_fraction: f64) -> Result<PreparedSoil> {
     let file = open_checked(path, &["packing", "state"])?;
     let mut soil = read_soil(&file, path)?;
     results_finite(&file, path)?;
     if soil.grains.is_empty() {
         return Err(Error::bad_file(path.display(), "the packing has no grains"));
     }
+    check_saved_soil(&soil, path, max_overlap_fraction)?;
     let r_min = soil.grains.min_radius();
     if !(gap_m >= 0.0 && 0.5 * gap_m < r_min) {
         return Err(Error::input(
