@@ -311,10 +311,62 @@ fn a_corrupt_checkpoint_is_refused_and_the_run_falls_back() {
     let _ = std::fs::remove_dir_all(&reference);
 }
 
+/// Case 2 as the issue found it: one flipped bit in `/root/elements/angle` of a growth
+/// checkpoint was resumed silently (tip depth 4.533 → 4.938 mm). The growth checkpoint is
+/// refused (logged), the run resumes from `.prev`, and the result equals the uninterrupted run's.
+#[test]
+fn a_corrupt_growth_checkpoint_is_refused_and_the_run_falls_back() {
+    // A 4 mm root (several checkpoints) after a fast penetration test.
+    let text =
+        format!("{GROWTH_JOB}[growth]\nmax_length_m = 0.004\n[penetration]\nspeed_m_s = 0.1\n");
+    let job = Job::parse(&text).unwrap();
+    let plan = Plan::new(&job).unwrap();
+    let id = plan
+        .tasks
+        .iter()
+        .find(|t| t.kind_name() == "growth")
+        .unwrap()
+        .id
+        .clone();
+    let reference = tmpdir("corrupt-growth-reference");
+    run(&job, &text, &Runners::builtin(), &opts(&reference, 1)).unwrap();
+    let expected = common::fingerprint(&reference.join("runs").join(&id).join("growth.h5"));
+    let out = tmpdir("corrupt-growth");
+    let run_dir = out.join("runs").join(&id);
+    let result = run_dir.join("growth.h5");
+    let mut o = opts(&out, 1);
+    o.checkpoint_interval_s = Some(0.0);
+    let err = failing_writes(&[result.to_str().unwrap()], || {
+        run(&job, &text, &Runners::builtin(), &o)
+    });
+    assert!(
+        matches!(err, Err(rootdem::Error::Storage { .. })),
+        "{err:?}"
+    );
+    assert!(run_dir.join("checkpoint.h5.prev").exists());
+    flip_bit(&run_dir.join("checkpoint.h5"), "root/elements/angle");
+    let r = run(&job, &text, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    assert_eq!(r.done, 1);
+    let whole = std::fs::read_to_string(run_dir.join("log.txt")).unwrap();
+    let log = &whole[whole.rfind("(attempt").unwrap()..];
+    assert!(
+        log.contains("checkpoint.h5 refused") && log.contains("corrupt"),
+        "{log}"
+    );
+    assert!(
+        log.contains("resumed from") && log.contains("checkpoint.h5.prev"),
+        "{log}"
+    );
+    assert_eq!(common::fingerprint(&result), expected);
+    for d in [out, reference] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 /// Case 3: after `rm runs/…/growth.h5` status said done, run and --retry skipped it, aggregate
 /// failed outright for a lost packing. A done run whose file is lost or corrupt is pending in
-/// `status` (corruption found by `--verify`), aggregate lists it as missing, and `run` does it
-/// again with the same result.
+/// `status` (corruption found by `--verify`), aggregate lists it as missing, and `run` (also
+/// with `--retry ID`) does it again with the same result.
 #[test]
 fn a_lost_or_corrupt_result_is_detected_and_done_again() {
     use rootdem::ensemble::exec::{folder_status, folder_status_checked};
@@ -334,6 +386,13 @@ fn a_lost_or_corrupt_result_is_detected_and_done_again() {
     let (code, err) = rootdem(&["aggregate", out.to_str().unwrap()], &out);
     assert_eq!(code, 0, "{err}");
     let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    assert_eq!((r.done, r.redone.len()), (1, 1), "{r:?}");
+    assert_eq!(common::fingerprint(&file), expected);
+    // `--retry ID` of a done run whose file is lost does it again too.
+    std::fs::remove_file(&file).unwrap();
+    let mut retry = opts(&out, 1);
+    retry.retry = vec![id.clone()];
+    let r = run(&job, ONE_PACKING, &Runners::builtin(), &retry).unwrap();
     assert_eq!((r.done, r.redone.len()), (1, 1), "{r:?}");
     assert_eq!(common::fingerprint(&file), expected);
 

@@ -8,6 +8,7 @@ use crate::ensemble::{RunStatus, Runners};
 use crate::error::{Error, Result};
 use crate::pipeline::{aggregate_folder, load_job, run_job};
 use clap::Args;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Estimated core-hours above which `run` refuses to start without `--allow-cost`: about 20
@@ -73,10 +74,14 @@ pub fn check(job: &Path) -> Result<()> {
         job.physics().hash()
     );
     let mut total = 0.0;
+    // One write per block, not per line (stdout is line-buffered): a million runs list in
+    // about a second.
+    let mut listing = std::io::BufWriter::new(std::io::stdout().lock());
     for t in &plan.tasks {
         total += t.cost;
         let deps: Vec<&str> = t.deps.iter().map(|&d| plan.tasks[d].id.as_str()).collect();
-        println!(
+        writeln!(
+            listing,
             "  {:50} {:12} {:10.2e} particle-steps{}",
             t.id,
             t.kind_name(),
@@ -86,8 +91,9 @@ pub fn check(job: &Path) -> Result<()> {
             } else {
                 format!("  needs {}", deps.join(", "))
             }
-        );
+        )?;
     }
+    drop(listing);
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);

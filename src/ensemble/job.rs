@@ -697,6 +697,41 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 mod tests {
     use super::*;
 
+    /// Issue 12 case 6: a 20 000-value K_b list took 47 s to check (a quadratic duplicate test).
+    /// The repeat search counts its comparisons: at most 2 n log2 n for n = 20 000 (a quadratic
+    /// one needs n²/2 = 2e8), and it finds the repeat a brute-force scan finds.
+    #[test]
+    fn the_repeat_search_is_n_log_n_and_finds_the_first_repeat() {
+        use std::cell::Cell;
+        thread_local!(static COMPARISONS: Cell<u64> = const { Cell::new(0) });
+        #[derive(PartialEq, Eq)]
+        struct Counted(u64);
+        impl PartialOrd for Counted {
+            fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+        impl Ord for Counted {
+            fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+                COMPARISONS.with(|c| c.set(c.get() + 1));
+                self.0.cmp(&other.0)
+            }
+        }
+        let n = 20_000u64;
+        // Distinct pseudo-random keys, then entry 17 repeated at the end.
+        let mut keys: Vec<u64> = (0..n).map(|k| k.wrapping_mul(0x9e3779b97f4a7c15)).collect();
+        keys.push(keys[17]);
+        let counted: Vec<Counted> = keys.iter().map(|&k| Counted(k)).collect();
+        let got = first_repeat(&counted);
+        let comparisons = COMPARISONS.with(Cell::get);
+        let bound = 2.0 * n as f64 * (n as f64).log2();
+        assert!((comparisons as f64) < bound, "{comparisons} comparisons");
+        let brute =
+            (0..keys.len()).find_map(|j| (0..j).find(|&i| keys[i] == keys[j]).map(|i| (j, i)));
+        assert_eq!(got, brute);
+        assert_eq!(got, Some((n as usize, 17)));
+    }
+
     #[test]
     fn log_range_hits_both_ends() {
         let v = Values::Log {

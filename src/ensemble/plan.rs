@@ -245,22 +245,52 @@ pub fn growth_cost(
     Ok(cost)
 }
 
+/// The cost of each kind of run, particle-steps. The model depends on neither the seed nor the
+/// protocol (dt and T do not involve the deposit friction), so it is priced once per β and K_b
+/// (a plan of 1e6 runs evaluates it 1 + n_β (1 + n_K) times, not 1e6 times).
+struct Costs {
+    packing: f64,
+    /// Per β.
+    penetration: Vec<f64>,
+    /// Per β, per K_b.
+    growth: Vec<Vec<f64>>,
+}
+
+impl Costs {
+    fn new(job: &Job, betas: &[f64], kbs: &[f64]) -> Result<Costs> {
+        let e = &job.ensemble;
+        let seed = e.seeds.expand().first().copied().unwrap_or(0);
+        let protocol = e.protocols.first().map_or("dense", String::as_str);
+        let (packing, t) = packing_cost(job, seed, protocol)?;
+        let penetration = betas
+            .iter()
+            .map(|&b| penetration_cost(job, b, packing, t))
+            .collect::<Result<_>>()?;
+        let growth = betas
+            .iter()
+            .map(|&b| {
+                kbs.iter()
+                    .map(|&k| growth_cost(job, b, k, packing, t))
+                    .collect()
+            })
+            .collect::<Result<_>>()?;
+        Ok(Costs {
+            packing,
+            penetration,
+            growth,
+        })
+    }
+}
+
 impl Plan {
     /// Enumerates the job's runs in the documented order.
     pub fn new(job: &Job) -> Result<Plan> {
         let e = &job.ensemble;
-        let betas = e.beta.expand();
-        let kbs = e.kb_n_m.expand();
+        let (betas, kbs) = (e.beta.expand(), e.kb_n_m.expand());
+        let costs = Costs::new(job, &betas, &kbs)?;
         let mut tasks = Vec::new();
-        let mut cost_cache: Option<(f64, f64)> = None;
         for seed in e.seeds.expand() {
             for protocol in &e.protocols {
-                // The cost model does not depend on the seed or (through dt and T) on the
-                // protocol's friction: compute it once, for the first packing.
-                let (cost, t_pack) = match cost_cache {
-                    Some(c) => c,
-                    None => *cost_cache.insert(packing_cost(job, seed, protocol)?),
-                };
                 let pid = packing_id(seed, protocol);
                 let p = tasks.len();
                 tasks.push(Task {
@@ -271,9 +301,9 @@ impl Plan {
                     },
                     deps: vec![],
                     packing_id: pid.clone(),
-                    cost,
+                    cost: costs.packing,
                 });
-                for &beta in &betas {
+                for (b, &beta) in betas.iter().enumerate() {
                     let q = tasks.len();
                     tasks.push(Task {
                         id: penetration_id(seed, protocol, beta),
@@ -284,9 +314,9 @@ impl Plan {
                         },
                         deps: vec![p],
                         packing_id: pid.clone(),
-                        cost: penetration_cost(job, beta, cost, t_pack)?,
+                        cost: costs.penetration[b],
                     });
-                    for &kb in &kbs {
+                    for (k, &kb) in kbs.iter().enumerate() {
                         tasks.push(Task {
                             id: growth_id(seed, protocol, beta, kb),
                             kind: TaskKind::Growth {
@@ -297,7 +327,7 @@ impl Plan {
                             },
                             deps: vec![p, q],
                             packing_id: pid.clone(),
-                            cost: growth_cost(job, beta, kb, cost, t_pack)?,
+                            cost: costs.growth[b][k],
                         });
                     }
                 }
