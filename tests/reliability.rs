@@ -250,7 +250,7 @@ fn flip_bit(path: &Path, dataset: &str) {
 
 /// A one-packing run that is left interrupted with a checkpoint and its previous copy: every
 /// chunk is checkpointed, then writing the result fails (as on a full disk).
-fn interrupted_packing(name: &str) -> (Job, PathBuf, PathBuf) {
+fn interrupted_packing(name: &str) -> (Job, common::TestDir, PathBuf) {
     let job = Job::parse(ONE_PACKING).unwrap();
     let id = Plan::new(&job).unwrap().tasks[0].id.clone();
     let out = tmpdir(name);
@@ -802,7 +802,7 @@ fn speed_file(dir: &Path, rate: f64) -> PathBuf {
 
 /// Three 100-grain packings, priced so that the whole job is 2000 core-hours (twice the
 /// guard) and each packing a third of it: returns the folder, the speed file and the job.
-fn job_at_twice_the_guard(name: &str) -> (PathBuf, PathBuf, Job) {
+fn job_at_twice_the_guard(name: &str) -> (common::TestDir, PathBuf, Job) {
     let dir = tmpdir(name);
     let text = "[ensemble]\nseeds = [1, 2, 3]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
     std::fs::write(dir.join("job.toml"), text).unwrap();
