@@ -3,11 +3,10 @@
 
 mod common;
 
-use rootdem::root::RootConfig;
+use rootdem::scenes::grow::Growth;
 use rootdem::scenes::grow::file::write_growth;
-use rootdem::scenes::grow::{GrowConfig, Growth};
-use rootdem::scenes::soil_setup::PreparedSoil;
 
+/// A root growing through two columns of three grains.
 fn growth() -> Growth {
     let r = 1.5e-3;
     let pos: Vec<[f64; 2]> = (0..6)
@@ -18,29 +17,8 @@ fn growth() -> Growth {
             ]
         })
         .collect();
-    let prep = PreparedSoil {
-        soil: common::resting_soil(pos, r, None),
-        surface_y_m: 0.0,
-        floor_y_m: -1.0,
-        d_max_m: 2.0 * r,
-        mean_diameter_m: 2.0 * r,
-    };
-    let cfg = GrowConfig {
-        root: RootConfig {
-            kb_n_m: 1e-3,
-            growth_rate_m_s: 0.01,
-            beta: 1.0,
-            ..Default::default()
-        },
-        target_depth_m: Some(10.0),
-        max_length_m: Some(8e-3),
-        record_every_m: Some(1e-3),
-        start_x_m: Some(0.0),
-        start_y_m: Some(-1.0e-3),
-        ..Default::default()
-    };
-    let mut g = Growth::from_prepared(prep, cfg).unwrap();
-    while !g.advance(50_000).unwrap() {}
+    let mut g = common::root_into_grains(pos, r, 8e-3, 1);
+    common::finish(&mut g);
     g
 }
 
@@ -60,8 +38,7 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
     let g = growth();
     let frames = g.grain_frames.root_frame.len();
     assert!(frames >= 5);
-    let dir = std::env::temp_dir().join(format!("rootdem-movie-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::tmpdir("movie");
     let h5 = dir.join("g.h5");
     write_growth(&h5, &g, &Vec::new(), &Vec::new()).unwrap();
     let out = common::command(env!("CARGO_BIN_EXE_rootdem"))
@@ -87,11 +64,62 @@ fn movie_has_one_frame_per_grain_frame_and_shows_the_root_growing() {
     }
     assert_eq!(reds.len(), frames);
     assert!(reds[0] > 0 && reds[frames - 1] > 2 * reds[0], "{reds:?}");
+    if have_tool("ffmpeg") && have_tool("ffprobe") {
+        check_mp4(&dir.join("g.mp4"), frames, (120, d.height()));
+    }
     // A second run does not overwrite unasked (exit 2); --force does.
     let again = common::command(env!("CARGO_BIN_EXE_rootdem"))
         .args(["movie", h5.to_str().unwrap()])
         .output()
         .unwrap();
     assert_eq!(again.status.code(), Some(2));
-    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Whether `tool` runs here. Where it does not, the test says it skips what needs it; under CI
+/// (`ROOTDEM_CI` set: .ci/run installs ffmpeg) a missing tool is a failure, not a skip.
+fn have_tool(tool: &str) -> bool {
+    let ok = common::command(tool)
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("ROOTDEM_CI").is_none(),
+            "{tool} is not on PATH and ROOTDEM_CI is set: CI must test the MP4 movie"
+        );
+        eprintln!("movie test: SKIPPED the MP4 checks: {tool} is not on PATH");
+    }
+    ok
+}
+
+/// The MP4 beside the GIF, as ffprobe (not the program) reads it: an H.264 stream of the GIF's
+/// size rounded down to even pixels (yuv420p), holding every frame of the GIF.
+fn check_mp4(mp4: &std::path::Path, frames: usize, gif_size: (u16, u16)) {
+    let out = common::command("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+        ])
+        .args(["-of", "default=noprint_wrappers=1"])
+        .arg(mp4)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let field = |k: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix(&format!("{k}=")))
+            .unwrap_or_else(|| panic!("no {k} in {text}"))
+            .to_string()
+    };
+    let even = |n: u16| (n - n % 2).to_string();
+    assert_eq!(field("codec_name"), "h264", "{text}");
+    assert_eq!(field("width"), even(gif_size.0), "{text}");
+    assert_eq!(field("height"), even(gif_size.1), "{text}");
+    assert_eq!(field("nb_read_frames"), frames.to_string(), "{text}");
 }

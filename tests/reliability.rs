@@ -6,7 +6,7 @@ mod common;
 
 use common::{opts, rootdem, tmpdir};
 use rootdem::ensemble::exec::run;
-use rootdem::ensemble::{Job, Plan, Runners};
+use rootdem::ensemble::{Job, Plan, Runners, Shard};
 use rootdem::storage::atomic::{TEMP_PREFIX, failing_writes, is_temporary};
 use std::path::{Path, PathBuf};
 
@@ -183,10 +183,14 @@ fn no_command_writes_onto_an_input_or_an_existing_file_unasked() {
             "{args:?} changed the packing"
         );
     }
-    // No default output name that could replace a file in the current folder.
+    // Without --out the output is out/COMMAND-STEM.h5, refused like any other when it exists.
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    std::fs::write(dir.join("out/grow-pk.h5"), "mine").unwrap();
     let (code, err) = rootdem(&[&["grow", "pk.h5"][..], &root].concat(), &dir);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--out"), "{err}");
+    assert!(err.contains("--out") && err.contains("out/grow-pk.h5") && err.contains("--force"));
+    assert_eq!(std::fs::read(dir.join("out/grow-pk.h5")).unwrap(), b"mine");
+    assert_eq!(std::fs::read(&pk).unwrap(), before);
     // With --force an existing output (not an input) is replaced.
     let (code, err) = rootdem(
         &[
@@ -250,7 +254,7 @@ fn flip_bit(path: &Path, dataset: &str) {
 
 /// A one-packing run that is left interrupted with a checkpoint and its previous copy: every
 /// chunk is checkpointed, then writing the result fails (as on a full disk).
-fn interrupted_packing(name: &str) -> (Job, PathBuf, PathBuf) {
+fn interrupted_packing(name: &str) -> (Job, common::TestDir, PathBuf) {
     let job = Job::parse(ONE_PACKING).unwrap();
     let id = Plan::new(&job).unwrap().tasks[0].id.clone();
     let out = tmpdir(name);
@@ -311,10 +315,62 @@ fn a_corrupt_checkpoint_is_refused_and_the_run_falls_back() {
     let _ = std::fs::remove_dir_all(&reference);
 }
 
+/// Case 2 as the issue found it: one flipped bit in `/root/elements/angle` of a growth
+/// checkpoint was resumed silently (tip depth 4.533 → 4.938 mm). The growth checkpoint is
+/// refused (logged), the run resumes from `.prev`, and the result equals the uninterrupted run's.
+#[test]
+fn a_corrupt_growth_checkpoint_is_refused_and_the_run_falls_back() {
+    // A 4 mm root (several checkpoints) after a fast penetration test.
+    let text =
+        format!("{GROWTH_JOB}[growth]\nmax_length_m = 0.004\n[penetration]\nspeed_m_s = 0.1\n");
+    let job = Job::parse(&text).unwrap();
+    let plan = Plan::new(&job).unwrap();
+    let id = plan
+        .tasks
+        .iter()
+        .find(|t| t.kind_name() == "growth")
+        .unwrap()
+        .id
+        .clone();
+    let reference = tmpdir("corrupt-growth-reference");
+    run(&job, &text, &Runners::builtin(), &opts(&reference, 1)).unwrap();
+    let expected = common::fingerprint(&reference.join("runs").join(&id).join("growth.h5"));
+    let out = tmpdir("corrupt-growth");
+    let run_dir = out.join("runs").join(&id);
+    let result = run_dir.join("growth.h5");
+    let mut o = opts(&out, 1);
+    o.checkpoint_interval_s = Some(0.0);
+    let err = failing_writes(&[result.to_str().unwrap()], || {
+        run(&job, &text, &Runners::builtin(), &o)
+    });
+    assert!(
+        matches!(err, Err(rootdem::Error::Storage { .. })),
+        "{err:?}"
+    );
+    assert!(run_dir.join("checkpoint.h5.prev").exists());
+    flip_bit(&run_dir.join("checkpoint.h5"), "root/elements/angle");
+    let r = run(&job, &text, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    assert_eq!(r.done, 1);
+    let whole = std::fs::read_to_string(run_dir.join("log.txt")).unwrap();
+    let log = &whole[whole.rfind("(attempt").unwrap()..];
+    assert!(
+        log.contains("checkpoint.h5 refused") && log.contains("corrupt"),
+        "{log}"
+    );
+    assert!(
+        log.contains("resumed from") && log.contains("checkpoint.h5.prev"),
+        "{log}"
+    );
+    assert_eq!(common::fingerprint(&result), expected);
+    for d in [out, reference] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 /// Case 3: after `rm runs/…/growth.h5` status said done, run and --retry skipped it, aggregate
 /// failed outright for a lost packing. A done run whose file is lost or corrupt is pending in
-/// `status` (corruption found by `--verify`), aggregate lists it as missing, and `run` does it
-/// again with the same result.
+/// `status` (corruption found by `--verify`), aggregate lists it as missing, and `run` (also
+/// with `--retry ID`) does it again with the same result.
 #[test]
 fn a_lost_or_corrupt_result_is_detected_and_done_again() {
     use rootdem::ensemble::exec::{folder_status, folder_status_checked};
@@ -334,6 +390,13 @@ fn a_lost_or_corrupt_result_is_detected_and_done_again() {
     let (code, err) = rootdem(&["aggregate", out.to_str().unwrap()], &out);
     assert_eq!(code, 0, "{err}");
     let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+    assert_eq!((r.done, r.redone.len()), (1, 1), "{r:?}");
+    assert_eq!(common::fingerprint(&file), expected);
+    // `--retry ID` of a done run whose file is lost does it again too.
+    std::fs::remove_file(&file).unwrap();
+    let mut retry = opts(&out, 1);
+    retry.retry = vec![id.clone()];
+    let r = run(&job, ONE_PACKING, &Runners::builtin(), &retry).unwrap();
     assert_eq!((r.done, r.redone.len()), (1, 1), "{r:?}");
     assert_eq!(common::fingerprint(&file), expected);
 
@@ -537,6 +600,75 @@ fn limits_are_checked_before_anything_is_allocated() {
     assert!(m.contains("entry 123"), "{m}");
 }
 
+/// Case 6: seeds × protocols × β × K_b multiplied past any plan (3.33e7 runs here, gigabytes
+/// of plan) was accepted and allocated. The run count is refused from the list lengths alone.
+#[test]
+fn a_job_of_too_many_runs_is_refused_before_planning() {
+    let text = "[ensemble]\nseeds = { start = 1, count = 100000 }\nprotocols = ['dense', 'medium', 'loose']\nbeta = { from = 1.0, to = 2.0, count = 10 }\nkb_n_m = { log_from = 1e-6, log_to = 1e-2, count = 10 }\n";
+    match Job::parse(text) {
+        Err(e @ rootdem::Error::Input { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("ensemble") && m.contains("3.330e7 runs"), "{m}");
+            assert!(
+                m.contains(&rootdem::ensemble::job::MAX_RUNS.to_string()),
+                "{m}"
+            );
+        }
+        other => panic!("accepted or wrong error: {other:?}"),
+    }
+    // 3000 seeds × 3 × (1 + 10 (1 + 10)) = 999 000 runs fit.
+    let fits = text.replace("count = 100000", "count = 3000");
+    assert!(Job::parse(&fits).is_ok());
+}
+
+/// Waits for `child` and returns its exit code and its own peak resident memory, KiB
+/// (wait4's rusage: the child's alone, whatever else this test process runs meanwhile).
+fn wait_with_peak_memory(child: std::process::Child) -> (i32, i64) {
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: rusage is plain data; wait4 fills it and the status for our own child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let got = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(got, pid);
+    assert!(libc::WIFEXITED(status), "status {status}");
+    (libc::WEXITSTATUS(status), usage.ru_maxrss)
+}
+
+/// Issue 12 leftover of case 6: `check` of a 1e7-grain job built a whole soil (1.9 GB, 8-11 s
+/// of silence) to estimate the cost. The estimate comes from the counts now: the check's peak
+/// memory stays far below what a single position array of 1e7 grains takes (160 MB), and it
+/// still prints the cost of every run.
+#[test]
+fn check_estimates_a_huge_job_without_building_it() {
+    let dir = tmpdir("huge-check");
+    let text = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense', 'loose']\nbeta = [1.54]\nkb_n_m = [1e-5]\n[deposit]\ngrains = 10000000\n";
+    std::fs::write(dir.join("job.toml"), text).unwrap();
+    let child = common::command(common::BIN)
+        .args(["check", "job.toml"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // 4 packings × 3 runs of a few lines: far below a pipe's buffer, so waiting first is safe.
+    let mut child = child;
+    let stdout = child.stdout.take().unwrap();
+    let (code, peak_kib) = wait_with_peak_memory(child);
+    let text = std::io::read_to_string(stdout).unwrap();
+    assert_eq!(code, 0, "{text}");
+    assert!(peak_kib < 100 * 1024, "check peaked at {peak_kib} KiB");
+    let costs: Vec<f64> = text
+        .lines()
+        .filter(|l| l.contains(" particle-steps") && l.starts_with("  "))
+        .map(|l| l.split_whitespace().nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(costs.len(), 12, "{text}");
+    // T >= 0.25 s (the model's constant) at dt < 2/ω = 2 √(m_eff/k_n) ≈ 1.5e-5 s of the default
+    // grains: more than 1.6e4 steps of 1e7 grains.
+    assert!(costs.iter().all(|&c| c > 1e11), "{costs:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Case 6: `--checkpoint-interval-s 1e300` panicked (exit 101) and `--threads 100000` spawned
 /// thousands of threads. Both are refused with the limit before the output folder is made.
 #[test]
@@ -654,6 +786,129 @@ fn run_refuses_a_job_above_the_cost_guard() {
     assert!(
         cost.contains("core-hours") && cost.contains("--allow-cost"),
         "{cost}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Prices this host at `rate` growth particle-steps/s per core in a speed file (what `rootdem
+/// bench` stores: the soil-only figure, `ROOT_STEP_COST` = 1.29 times the growth rate).
+fn speed_file(dir: &Path, rate: f64) -> PathBuf {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let file = dir.join("speed.json");
+    let stored = format!(
+        "{{\"dense_particle_steps_per_s\": {:e}, \"host\": \"{}\", \"measured_unix_s\": 0, \"version\": \"t\"}}",
+        rate * 1.29,
+        host.trim()
+    );
+    std::fs::write(&file, stored).unwrap();
+    file
+}
+
+/// Three 100-grain packings, priced so that the whole job is 2000 core-hours (twice the
+/// guard) and each packing a third of it: returns the folder, the speed file and the job.
+fn job_at_twice_the_guard(name: &str) -> (common::TestDir, PathBuf, Job) {
+    let dir = tmpdir(name);
+    let text = "[ensemble]\nseeds = [1, 2, 3]\nprotocols = ['dense']\n[deposit]\ngrains = 100\n";
+    std::fs::write(dir.join("job.toml"), text).unwrap();
+    let job = Job::parse(text).unwrap();
+    let total: f64 = Plan::new(&job).unwrap().tasks.iter().map(|t| t.cost).sum();
+    let file = speed_file(&dir, total / (2000.0 * 3600.0));
+    (dir, file, job)
+}
+
+/// The core-hours a refusal of the cost guard names.
+fn refused_hours(message: &str) -> f64 {
+    let at = message.find(" core-hours").unwrap();
+    message[..at].rsplit(' ').next().unwrap().parse().unwrap()
+}
+
+/// Issue 12 leftover of case 6: `rootdem run --shard I/N` applies the cost guard to the runs of
+/// its shard. With the job at twice the guard and three equal packings, a shard of two or three
+/// packings (4/3 and 2 × the guard) is refused naming its own cost, one of at most one packing
+/// (1/3) runs, and the refused costs are the shares of the whole (they add up over shards).
+#[test]
+fn the_cost_guard_of_a_shard_is_its_own_cost() {
+    let (dir, speed, job) = job_at_twice_the_guard("shard-guard");
+    let run_with = |args: &[&str]| {
+        let out = common::command(common::BIN)
+            .args(args)
+            .env("ROOTDEM_SPEED_FILE", &speed)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out.status.code(), err)
+    };
+    let base = ["run", "job.toml", "--out", "o", "--threads", "1"];
+    let (code, err) = run_with(&base);
+    assert_eq!(code, Some(2), "{err}");
+    assert!((refused_hours(&err) / 2000.0 - 1.0).abs() < 1e-3, "{err}");
+    let plan = Plan::new(&job).unwrap();
+    let mut refused_sum = 0.0;
+    for index in 0..2 {
+        let shard = Shard { index, count: 2 };
+        let runs = plan.select(Some(shard)).len();
+        let arg = format!("{index}/2");
+        let (code, err) = run_with(&[&base[..], &["--shard", &arg]].concat());
+        if runs >= 2 {
+            assert_eq!(code, Some(2), "shard {arg} of {runs} runs: {err}");
+            assert!(err.contains("--allow-cost"), "{err}");
+            let share = refused_hours(&err) / 2000.0;
+            assert!((share - runs as f64 / 3.0).abs() < 1e-3, "{err}");
+            refused_sum += share;
+        } else {
+            assert_eq!(code, Some(0), "shard {arg} of {runs} runs: {err}");
+            refused_sum += runs as f64 / 3.0;
+        }
+    }
+    assert!((refused_sum - 1.0).abs() < 2e-3, "{refused_sum}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 12 leftover of case 6: `submit.sh` had no way past the guard, and a job split into
+/// shards below the guard each escaped it. submit.sh refuses the whole job above the guard
+/// (exit 2, naming --allow-cost, nothing submitted), and with --allow-cost submits tasks that
+/// run `rootdem run --allow-cost` (shown by --dry-run; no Slurm needed).
+#[test]
+fn submit_guards_the_whole_job_and_passes_allow_cost_on() {
+    let (dir, speed, _) = job_at_twice_the_guard("submit-guard");
+    let submit = |extra: &[&str]| {
+        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm/submit.sh");
+        let out = common::command("bash")
+            .arg(script)
+            .args([
+                "--dry-run",
+                "--max-array-size",
+                "100",
+                "--rootdem",
+                common::BIN,
+            ])
+            .args(extra)
+            .args(["job.toml", "o", "3"])
+            .env("ROOTDEM_SPEED_FILE", &speed)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out.status.code(), err)
+    };
+    // Each of 3 shards holds at most 2 of 3 packings, but the job is refused as a whole.
+    let (code, err) = submit(&[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--allow-cost") && err.contains("core-hour"),
+        "{err}"
+    );
+    assert!(!err.contains("sbatch "), "nothing submitted: {err}");
+    let (code, err) = submit(&["--allow-cost"]);
+    assert_eq!(code, Some(0), "{err}");
+    let arrays: Vec<&str> = err.lines().filter(|l| l.contains("array.sbatch")).collect();
+    assert!(!arrays.is_empty(), "{err}");
+    assert!(
+        arrays
+            .iter()
+            .all(|l| l.trim_end().ends_with("--allow-cost")),
+        "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -821,6 +1076,102 @@ fn a_packing_with_a_non_finite_value_is_refused_naming_it() {
         }
         assert!(!dir.join("o.h5").exists());
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Scales the radius of grain `k` of a packing by `factor`, as a hand edit would, and drops the
+/// checksum (a hand-made file carries none).
+fn inflate_grain(path: &Path, k: usize, factor: f64) {
+    let f = hdf5::File::open_rw(path).unwrap();
+    f.delete_attr(rootdem::storage::checksum::ATTR).unwrap();
+    let ds = f.dataset("grains/radius").unwrap();
+    let mut r: Vec<f64> = ds.read_raw().unwrap();
+    r[k] *= factor;
+    ds.write_raw(&r).unwrap();
+}
+
+/// The pair (i < j) of largest overlap relative to its smaller radius, by brute force over all
+/// pairs and their images across the period (read here with plain HDF5), with the overlap, m,
+/// and that fraction.
+fn worst_pair_brute_force(path: &Path) -> (usize, usize, f64, f64) {
+    let f = hdf5::File::open(path).unwrap();
+    let p: Vec<f64> = f.dataset("grains/position").unwrap().read_raw().unwrap();
+    let r: Vec<f64> = f.dataset("grains/radius").unwrap().read_raw().unwrap();
+    let w: f64 = f
+        .group("box")
+        .unwrap()
+        .attr("periodic_width_m")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    let mut worst = (0, 0, 0.0, f64::NEG_INFINITY);
+    for i in 0..r.len() {
+        for j in i + 1..r.len() {
+            let dy = p[2 * j + 1] - p[2 * i + 1];
+            let d = [-w, 0.0, w]
+                .iter()
+                .map(|s| (p[2 * j] + s - p[2 * i]).hypot(dy))
+                .fold(f64::INFINITY, f64::min);
+            let o = r[i] + r[j] - d;
+            if o / r[i].min(r[j]) > worst.3 {
+                worst = (i, j, o, o / r[i].min(r[j]));
+            }
+        }
+    }
+    worst
+}
+
+/// Issue 12 leftover of case 9: a saved packing was not checked for overlaps, so a damaged or
+/// hand-made one failed at the first step with a time-step message. `grow`, `penetrate` and
+/// `simulate` with the packing refuse a pair overlapping by more than monitor.max_overlap_fraction
+/// (0.2) of the smaller radius, in one line naming both grains, the overlap and the bound. The
+/// bound is exact: just above the worst pair's fraction the packing loads, just below it not.
+#[test]
+fn a_saved_packing_with_overlapping_grains_is_refused_naming_them() {
+    use rootdem::scenes::soil_setup::load_packing;
+    let dir = tmpdir("overlap-packing");
+    let (code, err) = rootdem(&["deposit", "--grains", "100", "--out", "pk.h5"], &dir);
+    assert_eq!(code, 0, "{err}");
+    // As deposited, every pair is far within the bound (settled: ~1e-3 of a radius).
+    let settled = worst_pair_brute_force(&dir.join("pk.h5"));
+    assert!(settled.3 < 0.02, "{settled:?}");
+    assert!(load_packing(&dir.join("pk.h5"), 0.0, 0.2).is_ok());
+    // Grain 12 made 1.6 times larger overlaps its neighbours by ~0.6 of its radius.
+    std::fs::copy(dir.join("pk.h5"), dir.join("bad.h5")).unwrap();
+    inflate_grain(&dir.join("bad.h5"), 12, 1.6);
+    let (i, j, overlap, fraction) = worst_pair_brute_force(&dir.join("bad.h5"));
+    assert!((i == 12 || j == 12) && fraction > 0.2, "{i} {j} {fraction}");
+    std::fs::write(
+        dir.join("scene.toml"),
+        "duration_s = 1e-4\npacking = \"bad.h5\"\n",
+    )
+    .unwrap();
+    for args in [
+        vec!["penetrate", "bad.h5", "--beta", "1.54", "--out", "o.h5"],
+        vec![
+            "grow", "bad.h5", "--kb", "1e-5", "--beta", "1.54", "--out", "o.h5",
+        ],
+        vec!["simulate", "scene.toml", "--out", "o.h5"],
+    ] {
+        let m = refused_naming(&args, &dir, "bad.h5");
+        assert!(m.contains(&format!("grains {i} and {j}")), "{m}");
+        assert!(
+            m.contains(&format!("{overlap:.3e} m = {fraction:.3}")),
+            "{m}"
+        );
+        assert!(m.contains("max_overlap_fraction = 0.2"), "{m}");
+        assert!(!m.contains("dt"), "{m}");
+        assert!(!dir.join("o.h5").exists());
+    }
+    let bad = dir.join("bad.h5");
+    assert!(load_packing(&bad, 0.0, fraction * (1.0 + 1e-9)).is_ok());
+    let e = load_packing(&bad, 0.0, fraction * (1.0 - 1e-9))
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string().contains(&format!("grains {i} and {j}")),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

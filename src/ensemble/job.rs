@@ -56,6 +56,25 @@ fn empty_values() -> Values {
     Values::List(Vec::new())
 }
 
+impl EnsembleSpec {
+    /// Refuses more than [`MAX_RUNS`] runs: seeds × protocols × (1 + β (1 + K_b)) (a packing
+    /// per seed and protocol, a penetration per β, a growth per β and K_b), counted without
+    /// expanding anything.
+    fn check_run_count(&self) -> Result<()> {
+        let (s, p) = (self.seeds.count(), self.protocols.len() as u64);
+        let (b, k) = (self.beta.count(), self.kb_n_m.count());
+        let runs = s as f64 * p as f64 * (1.0 + b as f64 * (1.0 + k as f64));
+        if runs <= MAX_RUNS as f64 {
+            return Ok(());
+        }
+        Err(Error::input(
+            "ensemble",
+            format!("{runs:.3e} runs ({s} seeds × {p} protocols × (1 + {b} β × (1 + {k} K_b)))"),
+            format!("must plan at most {MAX_RUNS} runs"),
+        ))
+    }
+}
+
 /// Seeds: a list, or `{ start, count }`.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(untagged)]
@@ -150,7 +169,19 @@ impl Default for RunSettings {
 /// the plan stays small.
 pub const MAX_SEEDS: u64 = 100_000;
 
+/// Most runs a job may plan: about 1700 times the paper's job (≈ 600 runs), low enough that
+/// the plan (a few hundred bytes a run) stays small.
+pub const MAX_RUNS: u64 = 1_000_000;
+
 impl Seeds {
+    /// How many seeds (without expanding a range).
+    pub fn count(&self) -> u64 {
+        match *self {
+            Seeds::List(ref v) => v.len() as u64,
+            Seeds::Range { count, .. } => count,
+        }
+    }
+
     /// The seeds; call [`Seeds::validate`] first (a range is expanded as given).
     pub fn expand(&self) -> Vec<u64> {
         match self {
@@ -226,6 +257,14 @@ fn first_repeat<K: Ord>(keys: &[K]) -> Option<(usize, usize)> {
 }
 
 impl Values {
+    /// How many values (without expanding a range).
+    pub fn count(&self) -> u64 {
+        match *self {
+            Values::List(ref v) => v.len() as u64,
+            Values::Log { count, .. } | Values::Linear { count, .. } => count as u64,
+        }
+    }
+
     /// The values, in the given order (ranges ascend from `from` to `to`).
     pub fn expand(&self) -> Vec<f64> {
         match *self {
@@ -402,6 +441,7 @@ impl Job {
                 "must hold at least one value when kb_n_m is given (growth runs need β)",
             ));
         }
+        e.check_run_count()?;
         self.deposit
             .validate()
             .and_then(|()| self.deposit.check_measurable())
@@ -656,6 +696,41 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 12 case 6: a 20 000-value K_b list took 47 s to check (a quadratic duplicate test).
+    /// The repeat search counts its comparisons: at most 2 n log2 n for n = 20 000 (a quadratic
+    /// one needs n²/2 = 2e8), and it finds the repeat a brute-force scan finds.
+    #[test]
+    fn the_repeat_search_is_n_log_n_and_finds_the_first_repeat() {
+        use std::cell::Cell;
+        thread_local!(static COMPARISONS: Cell<u64> = const { Cell::new(0) });
+        #[derive(PartialEq, Eq)]
+        struct Counted(u64);
+        impl PartialOrd for Counted {
+            fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+        impl Ord for Counted {
+            fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+                COMPARISONS.with(|c| c.set(c.get() + 1));
+                self.0.cmp(&other.0)
+            }
+        }
+        let n = 20_000u64;
+        // Distinct pseudo-random keys, then entry 17 repeated at the end.
+        let mut keys: Vec<u64> = (0..n).map(|k| k.wrapping_mul(0x9e3779b97f4a7c15)).collect();
+        keys.push(keys[17]);
+        let counted: Vec<Counted> = keys.iter().map(|&k| Counted(k)).collect();
+        let got = first_repeat(&counted);
+        let comparisons = COMPARISONS.with(Cell::get);
+        let bound = 2.0 * n as f64 * (n as f64).log2();
+        assert!((comparisons as f64) < bound, "{comparisons} comparisons");
+        let brute =
+            (0..keys.len()).find_map(|j| (0..j).find(|&i| keys[i] == keys[j]).map(|i| (j, i)));
+        assert_eq!(got, brute);
+        assert_eq!(got, Some((n as usize, 17)));
+    }
 
     #[test]
     fn log_range_hits_both_ends() {

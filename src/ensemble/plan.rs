@@ -13,7 +13,7 @@
 
 use super::job::{Job, fnv1a, format_value};
 use crate::error::{Error, Result};
-use crate::scenes::deposit::{Deposit, expected_time_s};
+use crate::scenes::deposit::DepositEstimate;
 
 /// What a run does.
 #[derive(Clone, Debug, PartialEq)]
@@ -174,12 +174,12 @@ pub struct Plan {
 
 /// Cost model of a packing, particle-steps: N × T / dt with the simulated time
 /// T ≈ t_fall + 2 min_phase_time + 0.25 s (the fall, then the two settling phases; 0.25 s is
-/// what 300-1500-grain deposits took beyond t_fall) and dt the deposit's time step.
-pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
-    let d = Deposit::new(job.deposit_config(seed, protocol))
+/// what 300-1500-grain deposits took beyond t_fall) and dt the deposit's time step, both from
+/// the settings and counts alone ([`DepositEstimate`]: no grain is made). Returns the cost and T.
+pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<(f64, f64)> {
+    let e = DepositEstimate::new(&job.deposit_config(seed, protocol))
         .map_err(|e| crate::error::prefix_field(e, "deposit."))?;
-    let t = expected_time_s(d.fall_time_s, &d.config.settle);
-    Ok(d.soil.grains.len() as f64 * t / d.soil.dt)
+    Ok((job.deposit.grains as f64 * e.time_s / e.dt_s, e.time_s))
 }
 
 /// Depth a rod or root travels in a packing of the job, m: the settled height
@@ -245,33 +245,52 @@ pub fn growth_cost(
     Ok(cost)
 }
 
-/// Simulated time of a packing in the cost model, s.
-fn packing_time(job: &Job, seed: u64, protocol: &str) -> Result<f64> {
-    let d = Deposit::new(job.deposit_config(seed, protocol))?;
-    Ok(expected_time_s(d.fall_time_s, &d.config.settle))
+/// The cost of each kind of run, particle-steps. The model depends on neither the seed nor the
+/// protocol (dt and T do not involve the deposit friction), so it is priced once per β and K_b
+/// (a plan of 1e6 runs evaluates it 1 + n_β (1 + n_K) times, not 1e6 times).
+struct Costs {
+    packing: f64,
+    /// Per β.
+    penetration: Vec<f64>,
+    /// Per β, per K_b.
+    growth: Vec<Vec<f64>>,
+}
+
+impl Costs {
+    fn new(job: &Job, betas: &[f64], kbs: &[f64]) -> Result<Costs> {
+        let e = &job.ensemble;
+        let seed = e.seeds.expand().first().copied().unwrap_or(0);
+        let protocol = e.protocols.first().map_or("dense", String::as_str);
+        let (packing, t) = packing_cost(job, seed, protocol)?;
+        let penetration = betas
+            .iter()
+            .map(|&b| penetration_cost(job, b, packing, t))
+            .collect::<Result<_>>()?;
+        let growth = betas
+            .iter()
+            .map(|&b| {
+                kbs.iter()
+                    .map(|&k| growth_cost(job, b, k, packing, t))
+                    .collect()
+            })
+            .collect::<Result<_>>()?;
+        Ok(Costs {
+            packing,
+            penetration,
+            growth,
+        })
+    }
 }
 
 impl Plan {
     /// Enumerates the job's runs in the documented order.
     pub fn new(job: &Job) -> Result<Plan> {
         let e = &job.ensemble;
-        let betas = e.beta.expand();
-        let kbs = e.kb_n_m.expand();
+        let (betas, kbs) = (e.beta.expand(), e.kb_n_m.expand());
+        let costs = Costs::new(job, &betas, &kbs)?;
         let mut tasks = Vec::new();
-        let mut cost_cache: Option<f64> = None;
-        let mut t_pack = 1.0;
         for seed in e.seeds.expand() {
             for protocol in &e.protocols {
-                // Cost depends on the seed only weakly: compute it once for the first packing.
-                let cost = match cost_cache {
-                    Some(c) => c,
-                    None => {
-                        let c = packing_cost(job, seed, protocol)?;
-                        t_pack = packing_time(job, seed, protocol)?;
-                        cost_cache = Some(c);
-                        c
-                    }
-                };
                 let pid = packing_id(seed, protocol);
                 let p = tasks.len();
                 tasks.push(Task {
@@ -282,9 +301,9 @@ impl Plan {
                     },
                     deps: vec![],
                     packing_id: pid.clone(),
-                    cost,
+                    cost: costs.packing,
                 });
-                for &beta in &betas {
+                for (b, &beta) in betas.iter().enumerate() {
                     let q = tasks.len();
                     tasks.push(Task {
                         id: penetration_id(seed, protocol, beta),
@@ -295,9 +314,9 @@ impl Plan {
                         },
                         deps: vec![p],
                         packing_id: pid.clone(),
-                        cost: penetration_cost(job, beta, cost, t_pack)?,
+                        cost: costs.penetration[b],
                     });
-                    for &kb in &kbs {
+                    for (k, &kb) in kbs.iter().enumerate() {
                         tasks.push(Task {
                             id: growth_id(seed, protocol, beta, kb),
                             kind: TaskKind::Growth {
@@ -308,7 +327,7 @@ impl Plan {
                             },
                             deps: vec![p, q],
                             packing_id: pid.clone(),
-                            cost: growth_cost(job, beta, kb, cost, t_pack)?,
+                            cost: costs.growth[b][k],
                         });
                     }
                 }
