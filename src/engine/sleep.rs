@@ -95,6 +95,11 @@ pub struct SleepState {
     pub(crate) recompute: bool,
     /// Pair-list generation the per-pair frozen mask was made for.
     pub(crate) mask_for: Option<u64>,
+    /// Sleepers with a listed awake partner (a superset of those a fast grain can touch),
+    /// increasing; may hold grains woken since.
+    frontier: Vec<u32>,
+    /// Scratch: awake grains faster than v_q in the current step.
+    fast: Vec<bool>,
     /// Grains woken (statistics) and grains asleep after the last step.
     pub wakes: u64,
     pub sleeping: usize,
@@ -112,6 +117,8 @@ impl SleepState {
             frozen_torque: vec![0.0; n],
             recompute: true,
             mask_for: None,
+            frontier: Vec::new(),
+            fast: vec![false; n],
             wakes: 0,
             sleeping: 0,
         }
@@ -125,6 +132,7 @@ impl SleepState {
         self.pinned = pinned;
         self.recompute = true;
         self.mask_for = None;
+        self.fast = vec![false; self.asleep.len()];
     }
 
     /// Whether the step that ends with step counter `step` lets grains fall asleep.
@@ -145,9 +153,17 @@ impl SleepState {
 
     fn write_mask(&mut self, nl: &NeighborList, table: &mut PairTable) {
         let a = &self.asleep;
+        self.frontier.clear();
         for (k, f) in table.frozen.iter_mut().enumerate() {
-            *f = (a[nl.first[k] as usize] && a[nl.second[k] as usize]) as u8;
+            let (i, j) = (nl.first[k], nl.second[k]);
+            let (ai, aj) = (a[i as usize], a[j as usize]);
+            *f = (ai && aj) as u8;
+            if ai != aj {
+                self.frontier.push(if ai { i } else { j });
+            }
         }
+        self.frontier.sort_unstable();
+        self.frontier.dedup();
         self.recompute = true;
     }
 
@@ -179,12 +195,10 @@ impl SleepState {
         g_m_s2: f64,
         step: u64,
     ) -> f64 {
-        let fast = self.count_quiet(g, g_m_s2);
-        let woken = if self.sleeping > 0 {
-            self.wakers(g, nl, table, &fast, g_m_s2)
-        } else {
-            Vec::new()
-        };
+        let (fast, mut woken) = self.survey(g, g_m_s2);
+        if self.sleeping > 0 {
+            self.touched_by_fast(g, nl, table, fast, &mut woken);
+        }
         if !woken.is_empty() {
             self.wake(&woken, g, nl, table);
         }
@@ -200,62 +214,68 @@ impl SleepState {
         taken
     }
 
-    /// Updates `quiet` of the awake grains; returns the awake grains moving faster than v_q.
-    fn count_quiet(&mut self, g: &Grains, g_m_s2: f64) -> Vec<u32> {
+    /// One pass over the grains: `quiet` of the awake ones, `fast` (awake and faster than v_q,
+    /// returned as a count), and the sleepers out of balance (their computed force plus their
+    /// frozen pairs; an awake grain's frozen sum is zero) or pinned, increasing.
+    fn survey(&mut self, g: &Grains, g_m_s2: f64) -> (usize, Vec<u32>) {
         let vq = self.config.quiet_speed_m_s;
         let rho = self.config.quiet_force_ratio * g_m_s2;
-        let mut fast = Vec::new();
+        let (mut fast, mut woken) = (0, Vec::new());
         for i in 0..g.len() {
-            if self.asleep[i] {
-                continue;
-            }
+            let a = self.asleep[i];
             let [vx, vy] = g.vel[i];
             let moving = vx * vx + vy * vy >= vq * vq || (g.omega[i] * g.radius[i]).abs() >= vq;
+            let fx = g.force[i][0] + self.frozen_force[i][0];
+            let fy = g.force[i][1] + self.frozen_force[i][1];
             let limit = rho * g.mass[i];
-            let [fx, fy] = g.force[i];
             let balanced = fx * fx + fy * fy < limit * limit;
-            self.quiet[i] = if moving || !balanced {
-                0
-            } else {
-                self.quiet[i].saturating_add(1)
+            let q = self.quiet[i];
+            self.quiet[i] = match (a, moving || !balanced) {
+                (true, _) => q,
+                (false, true) => 0,
+                (false, false) => q.saturating_add(1),
             };
-            if moving {
-                fast.push(i as u32);
+            self.fast[i] = moving;
+            fast += moving as usize;
+            if a && (self.pinned[i] || !balanced) {
+                woken.push(i as u32);
             }
         }
-        fast
+        (fast, woken)
     }
 
-    /// Sleepers to wake (increasing): out of balance, pinned, or touched by a fast grain.
-    fn wakers(
+    /// Adds to `woken` the sleepers an awake grain faster than v_q touches, then sorts it.
+    fn touched_by_fast(
         &self,
         g: &Grains,
         nl: &NeighborList,
         table: &PairTable,
-        fast: &[u32],
-        g_m_s2: f64,
-    ) -> Vec<u32> {
-        let rho = self.config.quiet_force_ratio * g_m_s2;
-        let mut woken = Vec::new();
-        for i in 0..g.len() {
-            if !self.asleep[i] {
-                continue;
+        fast: usize,
+        woken: &mut Vec<u32>,
+    ) {
+        // A sleeper touched by a fast grain: visited from the smaller side (same set).
+        let touch = |i: usize, o: usize| {
+            let [dx, dy] = displacement(nl.period, g.pos[i], g.pos[o]);
+            let r = g.radius[i] + g.radius[o];
+            dx * dx + dy * dy < r * r
+        };
+        let partner = |k: usize, i_first: bool| if i_first { nl.second[k] } else { nl.first[k] };
+        if self.frontier.len() <= fast {
+            for &i in &self.frontier {
+                let i = i as usize;
+                let hit = |(k, i_first)| {
+                    let o = partner(k, i_first) as usize;
+                    self.fast[o] && touch(i, o)
+                };
+                if self.asleep[i] && table.pairs_of(i).any(hit) {
+                    woken.push(i as u32);
+                }
             }
-            let fx = g.force[i][0] + self.frozen_force[i][0];
-            let fy = g.force[i][1] + self.frozen_force[i][1];
-            let limit = rho * g.mass[i];
-            if self.pinned[i] || fx * fx + fy * fy >= limit * limit {
-                woken.push(i as u32);
-            }
-        }
-        for &j in fast {
-            let j = j as usize;
-            for (k, j_first) in table.pairs_of(j) {
-                let o = if j_first { nl.second[k] } else { nl.first[k] } as usize;
-                if self.asleep[o] {
-                    let [dx, dy] = displacement(nl.period, g.pos[j], g.pos[o]);
-                    let r = g.radius[j] + g.radius[o];
-                    if dx * dx + dy * dy < r * r {
+        } else {
+            for j in (0..g.len()).filter(|&j| self.fast[j]) {
+                for (k, j_first) in table.pairs_of(j) {
+                    let o = partner(k, j_first) as usize;
+                    if self.asleep[o] && touch(j, o) {
                         woken.push(o as u32);
                     }
                 }
@@ -263,7 +283,6 @@ impl SleepState {
         }
         woken.sort_unstable();
         woken.dedup();
-        woken
     }
 
     /// Wakes `woken` (increasing): their frozen pairs' forces join their accumulators, their
@@ -296,6 +315,9 @@ impl SleepState {
             let o = o as usize;
             (self.frozen_force[o], self.frozen_torque[o]) = frozen_sum(table, o, g.radius[o]);
         }
+        self.frontier.extend_from_slice(&neighbours);
+        self.frontier.sort_unstable();
+        self.frontier.dedup();
         self.wakes += woken.len() as u64;
     }
 
