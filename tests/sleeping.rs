@@ -261,3 +261,50 @@ fn growth_with_sleeping_resumes_bitwise_and_ignores_threads() {
         "the run must exercise sleeping and waking: asleep {sleeping_seen:?} of {n}, {wakes} wakes"
     );
 }
+
+/// Renumbering the grains in space order (done for sleeping runs) changes no force: each grain's
+/// force and torque after it equal the same grain's before it (to round-off of the summation
+/// order), and every touching pair keeps its tangential history.
+#[test]
+fn spatial_renumbering_leaves_forces_and_histories_unchanged() {
+    let mut before = pile(12, 10, 3_000);
+    before.grains.vel[5] = [0.02, 0.0];
+    for _ in 0..200 {
+        before.step();
+    }
+    let mut after = before.clone();
+    let order = after.reorder_spatially(2.0 * R);
+    assert!(
+        order.iter().enumerate().any(|(k, &i)| k != i),
+        "a new order"
+    );
+    before.compute_forces_with(false);
+    after.compute_forces_with(false);
+    let weight = before.grains.mass[0] * 9.81;
+    let mut sheared = 0;
+    for (k, &i) in order.iter().enumerate() {
+        let (f, fb) = (after.grains.force[k], before.grains.force[i]);
+        assert!(
+            (f[0] - fb[0]).hypot(f[1] - fb[1]) < 1e-9 * weight,
+            "grain {i}"
+        );
+        assert!((after.grains.torque[k] - before.grains.torque[i]).abs() < 1e-9 * weight * R);
+    }
+    let new_of: std::collections::HashMap<usize, usize> =
+        order.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+    let nb = &before.neighbors;
+    for p in 0..nb.len() {
+        let (i, j) = (nb.first[p] as usize, nb.second[p] as usize);
+        if !touching(&before, i, j) {
+            continue;
+        }
+        let (a, b) = (new_of[&i].min(new_of[&j]), new_of[&i].max(new_of[&j]));
+        let na = &after.neighbors;
+        let q = (0..na.len())
+            .find(|&q| na.first[q] as usize == a && na.second[q] as usize == b)
+            .expect("touching pair listed after the renumbering");
+        assert_eq!(na.shear[q].to_bits(), nb.shear[p].to_bits());
+        sheared += (nb.shear[p] != 0.0) as usize;
+    }
+    assert!(sheared > 0, "some histories are not zero");
+}

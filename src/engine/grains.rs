@@ -116,6 +116,28 @@ impl Grains {
         })
     }
 
+    /// The grains in the order `order` (new grain k is old grain `order[k]`; a permutation).
+    pub fn permuted(&self, order: &[usize]) -> Grains {
+        fn pick<T: Copy>(v: &[T], order: &[usize]) -> Vec<T> {
+            order.iter().map(|&i| v[i]).collect()
+        }
+        Grains {
+            pos: pick(&self.pos, order),
+            vel: pick(&self.vel, order),
+            omega: pick(&self.omega, order),
+            radius: pick(&self.radius, order),
+            inner_radius: pick(&self.inner_radius, order),
+            mass: pick(&self.mass, order),
+            inv_mass: pick(&self.inv_mass, order),
+            inv_inertia: pick(&self.inv_inertia, order),
+            sqrt_mass: pick(&self.sqrt_mass, order),
+            vel_pred: pick(&self.vel_pred, order),
+            omega_pred: pick(&self.omega_pred, order),
+            force: pick(&self.force, order),
+            torque: pick(&self.torque, order),
+        }
+    }
+
     /// Bytes held by the arrays.
     pub fn bytes(&self) -> usize {
         let v2 = self.pos.capacity()

@@ -141,6 +141,48 @@ impl Soil {
         self.neighbors = nl;
     }
 
+    /// Renumbers the grains in Z (Morton) order of cells of side `cell_m`, so that grains near
+    /// each other in space are near each other in the arrays and in the pair list (a block of
+    /// the contact kernel then covers a compact patch, which sleeping can skip whole). Histories
+    /// move with their pairs; the physics is unchanged, the summation order (round-off) is not.
+    /// Returns the order (new grain k is old grain `order[k]`).
+    pub fn reorder_spatially(&mut self, cell_m: f64) -> Vec<usize> {
+        let g = &self.grains;
+        let lo = g
+            .pos
+            .iter()
+            .fold([f64::INFINITY; 2], |m, p| [m[0].min(p[0]), m[1].min(p[1])]);
+        let cell = |v: f64, o: f64| (((v - o) / cell_m).max(0.0) as u64).min(u32::MAX as u64);
+        let key = |p: &Vec2| morton(cell(p[0], lo[0]), cell(p[1], lo[1]));
+        let mut order: Vec<usize> = (0..g.len()).collect();
+        order.sort_by_key(|&i| (key(&g.pos[i]), i));
+        let mut new_of = vec![0u32; order.len()];
+        for (k, &i) in order.iter().enumerate() {
+            new_of[i] = k as u32;
+        }
+        let old = std::mem::take(&mut self.neighbors);
+        self.grains = self.grains.permuted(&order);
+        if !self.wall_shear.is_empty() {
+            self.wall_shear = order.iter().map(|&i| self.wall_shear[i]).collect();
+        }
+        let mut nl = NeighborList::new(old.skin_m);
+        nl.period = old.period;
+        if !old.is_empty() {
+            nl.build(&self.grains.pos, &self.grains.radius);
+            for k in 0..old.len() {
+                let (i, j) = (
+                    new_of[old.first[k] as usize],
+                    new_of[old.second[k] as usize],
+                );
+                nl.set_shear(i, j, old.shear[k]);
+            }
+        }
+        self.neighbors = nl;
+        self.wall_near = WallNear::default();
+        self.sleep = None;
+        order
+    }
+
     /// The period along x, if the sides are periodic.
     pub fn period(&self) -> Option<PeriodicX> {
         self.neighbors.period
@@ -600,4 +642,17 @@ pub fn grain_modes(law: &ContactLaw, material: &Material, m_min: f64, count: usi
         .set_by("contact.kt_n_per_m", law.kt_n_per_m));
     }
     modes
+}
+
+/// Interleaves the bits of two cell indices (x in the even bits): the Z-order key.
+fn morton(x: u64, y: u64) -> u64 {
+    let spread = |mut v: u64| {
+        v &= 0xffff_ffff;
+        v = (v | (v << 16)) & 0x0000_ffff_0000_ffff;
+        v = (v | (v << 8)) & 0x00ff_00ff_00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
+        (v | (v << 1)) & 0x5555_5555_5555_5555
+    };
+    spread(x) | (spread(y) << 1)
 }

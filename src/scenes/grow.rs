@@ -426,6 +426,10 @@ impl Growth {
         let fixed = [start, [start[0], start[1] + config.root.element_length_m]];
         let inside = grains_overlapping(&soil.grains, fixed, config.root.radius_m);
         remove_grains(&mut soil, &inside);
+        if config.sleep.enabled {
+            // Compact patches of grains per kernel block, so that sleeping ones are skipped.
+            soil.reorder_spatially(mean_diameter_m);
+        }
         let m_min = soil.grains.min_mass();
         let root = Root::new(
             config.root.clone(),
