@@ -5,8 +5,9 @@
 //! below it (`tests/layering.rs` checks it). Every module:
 //! - [`cli`]: the command line: parses arguments, calls the library, prints, maps errors to
 //!   exit codes. `commands` (deposit, simulate, import-lammps), `root_cmds` (grow, penetrate,
-//!   movie), `ensemble` (check, run, status, aggregate, compare), `study`, `bench`, `progress`
-//!   (the one progress display: the ensemble's observer; `-q`/`-v`).
+//!   movie), `ensemble` (check, run, status, aggregate, compare), `study`, `bench`, `speed`
+//!   (this machine's measured speed for cost estimates), `progress` (the one progress display:
+//!   the ensemble's observer; `-q`/`-v`).
 //! - [`pipeline`]: a whole job as `rootdem run` does it (runs, summary.csv, aggregation), the
 //!   demo job.
 //! - [`aggregate`]: an ensemble folder's statistics over seeds and fits (`mod`), the records'
@@ -22,19 +23,20 @@
 //!   `penetration` and `growth` runners).
 //! - [`scenes`]: the `Scene` trait and its one driver (`driver`), `deposit`, `penetrate` and
 //!   `grow` (each with its result file, `penetrate::file`, `grow::file`), scene files
-//!   (`scene_file`), LAMMPS-imported soils (`imported`), a packing loaded for a root scene
+//!   (`scene_file`), LAMMPS-imported soils (`imported`), checks of user-given grains
+//!   (`overlaps`), a packing loaded for a root scene
 //!   (`soil_setup`), grain sizes (`size_distribution`), Φ in a window (`packing_fraction`),
 //!   result attributes (`results`), typed warnings (`warning`).
 //! - [`storage`]: HDF5 helpers (`h5util`), column tables (`table`), soil state and file header
 //!   (`soil_file`), packing files (`packing_file`), root-chain state (`root_file`), the one
-//!   crash-safe writer (`atomic`), checksums (`checksum`), output paths (`outputs`), LAMMPS
-//!   import (`lammps`).
+//!   crash-safe writer (`atomic`), checksums (`checksum`), output paths and their defaults
+//!   (`outputs`), LAMMPS import (`lammps`), child processes that inherit no open file (`child`).
 //! - [`root`]: the root chain (`chain`), its parameters (`params`), capsule-grain contacts
 //!   (`capsule_contacts`), the penetrometer rod (`rod`).
-//! - [`engine`]: grains (`grains`), material (`material`), the contact law (`contact_law`),
-//!   walls (`walls`), periodic sides (`periodic`), cell grid (`cells`), neighbour list
-//!   (`neighbors`), integration phases (`world`), time step and `Stepping` (`timestep`),
-//!   stability monitor (`monitor`).
+//! - [`engine`]: grains (`grains`), material (`material`), the contact law (`contact_law`), walls
+//!   (`walls`), periodic sides (`periodic`), cell grid (`cells`), neighbour list (`neighbors`),
+//!   the grain-grain contact kernel (`contacts`), sleeping grains (`sleep`), integration phases
+//!   (`world`), time step and `Stepping` (`timestep`), stability monitor (`monitor`).
 //! - [`analysis`]: re-direction angles and shape parameter (`shape`), θ windows (`windows`),
 //!   statistics (`stats`), fits (`fit`); pure math.
 //! - [`error`]: the error type; user-input errors map to exit code 2.

@@ -36,6 +36,10 @@ pub struct Paired {
     pub p_value: f64,
     /// Standard error of the mean of A over its pairs (the cell's statistical error).
     pub a_stderr: f64,
+    /// The pairs are of one cell. False for the pool of all cells: the spread of A there mixes
+    /// cells of different mean S, so it sets no cell's statistical error and the half-cell
+    /// bound is undefined (NaN; the bias verdicts are blank).
+    pub one_cell: bool,
 }
 
 impl Paired {
@@ -58,6 +62,7 @@ impl Paired {
             diff_half_width: t_half_width(d_se, diffs.len(), LEVEL),
             p_value: sign_flip_p_value(&diffs),
             a_stderr,
+            one_cell: true,
         }
     }
 
@@ -67,19 +72,25 @@ impl Paired {
     }
 
     /// Half the standard error of a [`CELL_SEEDS`]-seed cell's mean of A (sd of A over the pairs
-    /// / √10 / 2): the bound the issue sets on a discretisation error.
+    /// / √10 / 2): the bound a discretisation error must stay under. NaN for the pool.
     pub fn half_cell_stderr(&self) -> f64 {
+        if !self.one_cell {
+            return f64::NAN;
+        }
         0.5 * self.a_stderr * (self.pairs as f64).sqrt() / (CELL_SEEDS as f64).sqrt()
     }
 
-    /// The estimated bias |B − A| is at most [`Self::half_cell_stderr`].
-    pub fn bias_passes(&self) -> bool {
-        self.diff_mean.abs() <= self.half_cell_stderr()
+    /// The estimated bias |B − A| is at most [`Self::half_cell_stderr`] (None for the pool).
+    pub fn bias_passes(&self) -> Option<bool> {
+        self.one_cell
+            .then(|| self.diff_mean.abs() <= self.half_cell_stderr())
     }
 
-    /// The whole 95 % interval of the bias lies within ± [`Self::half_cell_stderr`].
-    pub fn bias_resolved(&self) -> bool {
-        self.diff_mean.abs() + self.diff_half_width <= self.half_cell_stderr()
+    /// The whole 95 % interval of the bias lies within ± [`Self::half_cell_stderr`] (None for
+    /// the pool).
+    pub fn bias_resolved(&self) -> Option<bool> {
+        self.one_cell
+            .then(|| self.diff_mean.abs() + self.diff_half_width <= self.half_cell_stderr())
     }
 }
 
@@ -170,7 +181,11 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
             summarize(beta, protocol, kb, &in_cell)
         })
         .collect();
-    let pooled = (!pairs.is_empty()).then(|| summarize(f64::NAN, "all".into(), f64::NAN, &pairs));
+    let pooled = (!pairs.is_empty()).then(|| {
+        let mut all = summarize(f64::NAN, "all".into(), f64::NAN, &pairs);
+        all.s.one_cell = false;
+        all
+    });
     Ok(Comparison {
         cells,
         pooled,
@@ -335,6 +350,11 @@ pub const CSV_COLUMNS: [&str; 21] = [
     "wall_b_s",
 ];
 
+/// A bias verdict in the CSV: true, false, or blank where it is undefined (the pool).
+fn verdict(v: Option<bool>) -> String {
+    v.map(|b| b.to_string()).unwrap_or_default()
+}
+
 /// The comparison as CSV text: S rows per growth cell then the pool, H and H_cap rows per
 /// (β, protocol); `unit` says the unit of the value columns.
 pub fn csv_text(c: &Comparison) -> Result<String> {
@@ -360,8 +380,8 @@ pub fn csv_text(c: &Comparison) -> Result<String> {
             r.p.agree().to_string(),
             num(r.p.a_stderr),
             num(r.p.half_cell_stderr()),
-            r.p.bias_passes().to_string(),
-            r.p.bias_resolved().to_string(),
+            verdict(r.p.bias_passes()),
+            verdict(r.p.bias_resolved()),
             num(r.ke[0]),
             num(r.ke[1]),
             num(r.wall[0]),
@@ -371,6 +391,16 @@ pub fn csv_text(c: &Comparison) -> Result<String> {
     }
     let bytes = w.into_inner().map_err(|e| err(e.to_string()))?;
     String::from_utf8(bytes).map_err(|e| err(e.to_string()))
+}
+
+/// ½SE(10) for the terminal: 4 decimals, – where undefined (the pool).
+fn half_cell(p: &Paired) -> String {
+    let h = p.half_cell_stderr();
+    if h.is_nan() {
+        "–".into()
+    } else {
+        format!("{h:.4}")
+    }
 }
 
 /// The comparison as aligned text for the terminal.
@@ -394,7 +424,7 @@ pub fn table_text(c: &Comparison) -> String {
     );
     for r in rows(c) {
         s.push_str(&format!(
-            "{:<6} {:<6} {:<6.3} {:<8} {:<10.2e} {:>5} {:>10.4} {:>10.4} {:>+11.4} ± {:<8.4} {:>7} {:>7.3} {:>9.4} {:>6.2}/{:<6.2} {:>6.1}/{:<6.1}\n",
+            "{:<6} {:<6} {:<6.3} {:<8} {:<10.2e} {:>5} {:>10.4} {:>10.4} {:>+11.4} ± {:<8.4} {:>7} {:>7.3} {:>9} {:>6.2}/{:<6.2} {:>6.1}/{:<6.1}\n",
             r.quantity,
             r.unit,
             r.beta,
@@ -407,7 +437,7 @@ pub fn table_text(c: &Comparison) -> String {
             r.p.diff_half_width,
             if r.p.agree() { "agree" } else { "DIFFER" },
             r.p.p_value,
-            r.p.half_cell_stderr(),
+            half_cell(r.p),
             r.ke[0],
             r.ke[1],
             r.wall[0],
@@ -416,7 +446,8 @@ pub fn table_text(c: &Comparison) -> String {
     }
     s.push_str(
         "½SE(10): half the standard error of a 10-seed cell of A; the CSV says whether |B − A| and \
-         its whole 95 % interval are within it (bias_passes, bias_resolved)\n",
+         its whole 95 % interval are within it (bias_passes, bias_resolved); – for the pool of all \
+         cells, whose spread mixes cells\n",
     );
     if c.unpaired > 0 {
         s.push_str(&format!(
@@ -449,5 +480,18 @@ mod tests {
             !Paired::new(&[(1.0, 2.0)]).agree(),
             "one pair has no interval"
         );
+    }
+
+    /// A cell's bound is half its A spread scaled to 10 seeds; the pool of cells has none.
+    #[test]
+    fn the_pool_of_cells_has_no_half_cell_bound() {
+        // A = 1, 2, 3 (sd 1), B − A = 0.1: ½ · 1/√10 = 0.158 > 0.1, so the bias passes.
+        let mut p = Paired::new(&[(1.0, 1.1), (2.0, 2.1), (3.0, 3.1)]);
+        assert!((p.half_cell_stderr() - 0.5 / 10f64.sqrt()).abs() < 1e-12);
+        assert_eq!(p.bias_passes(), Some(true));
+        p.one_cell = false;
+        assert!(p.half_cell_stderr().is_nan());
+        assert_eq!((p.bias_passes(), p.bias_resolved()), (None, None));
+        assert_eq!(half_cell(&p), "–");
     }
 }

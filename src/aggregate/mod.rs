@@ -408,16 +408,14 @@ pub fn collect(dir: &Path) -> Result<Collected> {
     };
     for t in &plan.tasks {
         let e = entries.get(&t.id);
-        let (seed, protocol) = match &t.kind {
-            TaskKind::Packing { seed, protocol }
-            | TaskKind::Penetration { seed, protocol, .. }
-            | TaskKind::Growth { seed, protocol, .. } => (*seed, protocol.clone()),
-        };
+        let (seed, protocol, beta, kb) = t.kind.key();
+        let protocol = protocol.clone();
         push_unique(&mut c.seeds, &seed);
         push_unique(&mut c.protocols, &protocol);
-        if let TaskKind::Growth { beta, kb_n_m, .. } = &t.kind {
-            push_unique(&mut c.betas, beta);
-            push_unique(&mut c.kbs, kb_n_m);
+        // The cells' β and K_b: those of the growths (only a growth has a K_b).
+        if let (Some(beta), Some(kb)) = (beta, kb) {
+            push_unique(&mut c.betas, &beta);
+            push_unique(&mut c.kbs, &kb);
         }
         let missing = |status: &str, reason: String| MissingRun {
             id: t.id.clone(),

@@ -31,6 +31,43 @@ pub trait Scene: Clone + Send + 'static {
     fn persist(&self, file: &hdf5::File) -> Result<()>;
 }
 
+/// The [`Scene`] of a scene on a loaded packing (`grow`, `penetrate`), which differ only in
+/// their status line (`$status`): each steps with its own `step`, checks with `check_and_stop` every
+/// `config.stepping.monitor.check_interval_steps`, ends with its `done` flag, and persists as
+/// its result file, `$fill(file, scene, step attributes, no results)`.
+macro_rules! packing_scene {
+    ($scene:ty, $fill:path, $status:path) => {
+        impl $crate::scenes::driver::Scene for $scene {
+            fn step(&mut self) {
+                <$scene>::step(self)
+            }
+            fn check_interval(&self) -> u64 {
+                self.config.stepping.monitor.check_interval_steps
+            }
+            fn check(&mut self) -> $crate::error::Result<()> {
+                self.check_and_stop()
+            }
+            fn done(&self) -> bool {
+                self.done
+            }
+            fn steps(&self) -> u64 {
+                self.soil.step
+            }
+            fn progress(&self) -> f64 {
+                <$scene>::progress(self)
+            }
+            fn status(&self) -> String {
+                $status(self)
+            }
+            fn persist(&self, file: &hdf5::File) -> $crate::error::Result<()> {
+                let step = $crate::storage::soil_file::step_attrs(&self.soil);
+                $fill(file, self, &step, &Vec::new())
+            }
+        }
+    };
+}
+pub(crate) use packing_scene;
+
 /// What the caller of [`drive`] does between chunks: progress, and for the ensemble's runners
 /// checkpoints and stop requests. The defaults never checkpoint nor stop.
 pub trait Control<S: Scene> {

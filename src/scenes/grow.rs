@@ -9,7 +9,7 @@
 //! `max_length_m`. Records the root's elements every `record_every_m` of growth and the contact
 //! force on the tip element averaged over every `force_sample_m` of growth.
 
-use super::driver::{self, Scene};
+use super::driver;
 use super::soil_setup::{PreparedSoil, grains_overlapping, load_packing, remove_grains};
 use super::warning::Warning;
 use crate::analysis::windows::Bulk;
@@ -264,43 +264,43 @@ pub struct EnergyAccount {
     pub max_grain_overlap_m: f64,
 }
 
+/// One field of [`EnergyAccount`]: what it is, its unit, and the field.
+pub type AccountField = (
+    &'static str,
+    &'static str,
+    fn(&mut EnergyAccount) -> &mut f64,
+);
+
 impl EnergyAccount {
+    /// The fields in file order (`/energy/account`), with what they are and their unit: the one
+    /// list the account is written, read and described by.
+    #[rustfmt::skip]
+    pub const FIELDS: [AccountField; 7] = [
+        ("E(0)", "J", |a| &mut a.initial_j),
+        ("W_growth", "J", |a| &mut a.growth_work_j),
+        ("W_events", "J", |a| &mut a.event_work_j),
+        ("D", "J", |a| &mut a.dissipated_j),
+        ("growth power of the last step", "W", |a| &mut a.growth_power_w),
+        ("largest grain-root overlap", "m", |a| &mut a.max_root_overlap_m),
+        ("largest grain-grain/grain-wall overlap", "m", |a| &mut a.max_grain_overlap_m),
+    ];
+
     /// Number of fields (the length of `/energy/account`).
-    pub const LEN: usize = 7;
+    pub const LEN: usize = Self::FIELDS.len();
 
     /// The fields in file order.
     pub fn to_array(&self) -> [f64; Self::LEN] {
-        [
-            self.initial_j,
-            self.growth_work_j,
-            self.event_work_j,
-            self.dissipated_j,
-            self.growth_power_w,
-            self.max_root_overlap_m,
-            self.max_grain_overlap_m,
-        ]
+        let mut a = *self;
+        Self::FIELDS.map(|(_, _, field)| *field(&mut a))
     }
 
     /// From the fields in file order.
-    pub fn from_array(a: [f64; Self::LEN]) -> Self {
-        let [
-            initial_j,
-            growth_work_j,
-            event_work_j,
-            dissipated_j,
-            growth_power_w,
-            max_root_overlap_m,
-            max_grain_overlap_m,
-        ] = a;
-        EnergyAccount {
-            initial_j,
-            growth_work_j,
-            event_work_j,
-            dissipated_j,
-            growth_power_w,
-            max_root_overlap_m,
-            max_grain_overlap_m,
+    pub fn from_array(values: [f64; Self::LEN]) -> Self {
+        let mut a = EnergyAccount::default();
+        for ((_, _, field), v) in Self::FIELDS.iter().zip(values) {
+            *field(&mut a) = v;
         }
+        a
     }
 }
 
@@ -797,26 +797,9 @@ impl Growth {
     }
 }
 
-impl Scene for Growth {
-    fn step(&mut self) {
-        Growth::step(self)
-    }
-    fn check_interval(&self) -> u64 {
-        self.config.stepping.monitor.check_interval_steps
-    }
-    fn check(&mut self) -> Result<()> {
-        self.check_and_stop()
-    }
-    fn done(&self) -> bool {
-        self.done
-    }
-    fn steps(&self) -> u64 {
-        self.soil.step
-    }
-    fn progress(&self) -> f64 {
-        Growth::progress(self)
-    }
-    fn status(&self) -> String {
+impl Growth {
+    /// Length, tip depth and (with sleeping on) the sleeping grains, for progress lines.
+    fn status_line(&self) -> String {
         let sleeping = match &self.soil.sleep {
             Some(s) => format!(", {} of {} grains asleep", s.sleeping, s.asleep.len()),
             None => String::new(),
@@ -827,12 +810,6 @@ impl Scene for Growth {
             1e3 * self.tip_depth()
         )
     }
-    fn persist(&self, file: &hdf5::File) -> Result<()> {
-        file::fill_growth(
-            file,
-            self,
-            &crate::storage::soil_file::step_attrs(&self.soil),
-            &Vec::new(),
-        )
-    }
 }
+
+driver::packing_scene!(Growth, file::fill_growth, Growth::status_line);

@@ -16,7 +16,7 @@
 //! with it, and the aggregation uses the cap force over the depth band of each root's counted θ
 //! windows ([`band_mean`]) to normalise K_b.
 
-use super::driver::{self, Scene};
+use super::driver;
 use super::soil_setup::{PreparedSoil, load_packing};
 use crate::engine::Soil;
 use crate::engine::timestep::Stepping;
@@ -436,41 +436,22 @@ pub fn band_mean(depth_m: &[f64], force_n: &[f64], top: f64, bottom: f64) -> (f6
     (crate::analysis::shape::mean(&v), v.len())
 }
 
-impl Scene for Penetration {
-    fn step(&mut self) {
-        Penetration::step(self)
-    }
-    fn check_interval(&self) -> u64 {
-        self.config.stepping.monitor.check_interval_steps
-    }
-    fn check(&mut self) -> Result<()> {
-        self.check_and_stop()
-    }
-    fn done(&self) -> bool {
-        self.done
-    }
-    fn steps(&self) -> u64 {
-        self.soil.step
-    }
-    fn progress(&self) -> f64 {
-        Penetration::progress(self)
-    }
-    fn status(&self) -> String {
+impl Penetration {
+    /// Depth and rod force, for progress lines.
+    fn status_line(&self) -> String {
         format!(
             "depth {:.1} mm, F = {:.2e} N",
             1e3 * self.depth(),
             self.rod.axial_force()
         )
     }
-    fn persist(&self, file: &hdf5::File) -> Result<()> {
-        file::fill_penetration(
-            file,
-            self,
-            &crate::storage::soil_file::step_attrs(&self.soil),
-            &Vec::new(),
-        )
-    }
 }
+
+driver::packing_scene!(
+    Penetration,
+    file::fill_penetration,
+    Penetration::status_line
+);
 
 #[cfg(test)]
 mod tests {

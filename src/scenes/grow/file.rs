@@ -167,13 +167,13 @@ fn write_energy(g: &Group, e: &EnergyLog, acc: &EnergyAccount) -> Result<()> {
         };
         dataset_f64(g, name, col, unit, what)?;
     }
-    dataset_f64(
-        g,
-        "account",
-        &acc.to_array(),
-        "J, J, J, J, W, m, m",
-        "running sums (restart state): E(0), W_growth, W_events, D, growth power of the last step, largest grain-root overlap, largest grain-grain/grain-wall overlap seen at the monitor checks",
-    )?;
+    let fields = EnergyAccount::FIELDS;
+    let units = fields.map(|f| f.1).join(", ");
+    let what = format!(
+        "running sums (restart state): {} seen at the monitor checks",
+        fields.map(|f| f.0).join(", ")
+    );
+    dataset_f64(g, "account", &acc.to_array(), &units, &what)?;
     Ok(())
 }
 
