@@ -269,6 +269,22 @@ fn interrupted_packing(name: &str) -> (Job, common::TestDir, PathBuf) {
     (job, out, run_dir)
 }
 
+/// This session's part of a run's log, which must say its checkpoint.h5 was refused as corrupt.
+fn log_refusing_the_checkpoint(run_dir: &Path) -> String {
+    let whole = std::fs::read_to_string(run_dir.join("log.txt")).unwrap();
+    let log = whole[whole.rfind("(attempt").unwrap()..].to_string();
+    assert!(
+        log.contains("checkpoint.h5 refused") && log.contains("corrupt"),
+        "{log}"
+    );
+    log
+}
+
+/// Whether a run's log says it resumed from the previous checkpoint.
+fn resumed_from_prev(log: &str) -> bool {
+    log.contains("resumed from") && log.contains("checkpoint.h5.prev")
+}
+
 /// Case 2: one flipped bit in a checkpoint's /grains/position was resumed silently, giving a
 /// different result. A corrupt checkpoint is refused (logged), the run resumes from `.prev`, or
 /// starts over when both are corrupt; either way the result equals the uninterrupted run's.
@@ -288,21 +304,12 @@ fn a_corrupt_checkpoint_is_refused_and_the_run_falls_back() {
         }
         let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
         assert_eq!(r.done, 1);
-        // This session's part of the run log.
-        let whole = std::fs::read_to_string(run_dir.join("log.txt")).unwrap();
-        let log = &whole[whole.rfind("(attempt").unwrap()..];
-        assert!(
-            log.contains("checkpoint.h5 refused") && log.contains("corrupt"),
-            "{log}"
-        );
+        let log = log_refusing_the_checkpoint(&run_dir);
         if both {
             assert!(log.contains("checkpoint.h5.prev refused"), "{log}");
             assert!(log.contains("started from scratch"), "{log}");
         } else {
-            assert!(
-                log.contains("resumed from") && log.contains("checkpoint.h5.prev"),
-                "{log}"
-            );
+            assert!(resumed_from_prev(&log), "{log}");
             assert!(!log.contains("started from scratch"), "{log}");
         }
         assert_eq!(common::fingerprint(&run_dir.join("packing.h5")), expected);
@@ -347,16 +354,8 @@ fn a_corrupt_growth_checkpoint_is_refused_and_the_run_falls_back() {
     flip_bit(&run_dir.join("checkpoint.h5"), "root/elements/angle");
     let r = run(&job, &text, &Runners::builtin(), &opts(&out, 1)).unwrap();
     assert_eq!(r.done, 1);
-    let whole = std::fs::read_to_string(run_dir.join("log.txt")).unwrap();
-    let log = &whole[whole.rfind("(attempt").unwrap()..];
-    assert!(
-        log.contains("checkpoint.h5 refused") && log.contains("corrupt"),
-        "{log}"
-    );
-    assert!(
-        log.contains("resumed from") && log.contains("checkpoint.h5.prev"),
-        "{log}"
-    );
+    let log = log_refusing_the_checkpoint(&run_dir);
+    assert!(resumed_from_prev(&log), "{log}");
     assert_eq!(common::fingerprint(&result), expected);
     for d in [out, reference] {
         let _ = std::fs::remove_dir_all(d);
