@@ -12,6 +12,7 @@
 
 use super::{Collected, GrowthRun, LEVEL, Summary, summarize_with};
 use crate::analysis::stats::{quantile_sorted, rng_from_seed, uniform_index};
+use crate::analysis::windows::MIN_RUNS_FOR_INTERVAL;
 use crate::ensemble::job::fnv1a;
 
 /// S below which a root counts as straight, rad: 0.05 rad ≈ 2.9° of re-direction per ⟨d⟩ of
@@ -83,7 +84,7 @@ pub struct CollapseHeadline {
 
 #[derive(Clone, Debug, Default)]
 pub struct Headline {
-    /// Draws made (0: fewer than two seeds, nothing resampled).
+    /// Draws made (0: fewer than [`MIN_RUNS_FOR_INTERVAL`] seeds, nothing resampled).
     pub resamples: usize,
     pub seeds: usize,
     pub curves: Vec<CurveHeadline>,
@@ -222,7 +223,12 @@ pub fn headline(c: &Collected, s: &Summary) -> Headline {
 pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
     let order: Vec<String> = protocols_by_phi(c).into_iter().map(|p| p.0).collect();
     let by_seed = runs_by_seed(c);
-    let resamples = if by_seed.len() < 2 { 0 } else { resamples };
+    // As for a cell's S: with fewer seeds a percentile interval has too few distinct draws.
+    let resamples = if by_seed.len() < MIN_RUNS_FOR_INTERVAL {
+        0
+    } else {
+        resamples
+    };
     let base = numbers(s, s, &order);
     let mut draws: Vec<Vec<f64>> = vec![Vec::with_capacity(resamples); base.len()];
     let mut rng = rng_from_seed(fnv1a(b"headline seed bootstrap"));
@@ -404,6 +410,8 @@ mod tests {
         // point, so use γ = 0.25: 1e-6 · 10^4 = 1e-2, inside the range (loose curve, scale 1).
         let c = ensemble(0.25, |_| 1.0, 3);
         let h = headline(&c, &summarize_with(&c, 0));
+        // 3 seeds: the value, but no interval (too few distinct draws).
+        assert_eq!(h.resamples, 0);
         let loose = h.curves.iter().find(|k| k.curve == "loose").unwrap();
         assert!(
             (loose.straight_x.value / 1e-2 - 1.0).abs() < 1e-9,

@@ -119,9 +119,18 @@ fn est(e: &Estimate) -> String {
 /// The headline numbers with their seed-bootstrap intervals ([`crate::aggregate::headline`]).
 fn headline_section(r: &mut String, h: &Headline) {
     if h.resamples == 0 {
-        r.push_str("## Headline numbers\n\nFewer than two seeds: no seed-bootstrap intervals.\n\n");
-        return;
+        r.push_str(
+            "## Headline numbers\n\nFewer than 5 seeds: values without seed-bootstrap intervals \
+             (too few distinct draws).\n\n",
+        );
+    } else {
+        headline_method(r, h);
     }
+    headline_tables(r, h);
+}
+
+/// How the headline intervals are made.
+fn headline_method(r: &mut String, h: &Headline) {
     let _ = writeln!(
         r,
         "## Headline numbers (95 % percentile intervals of a bootstrap over whole seeds)\n\n\
@@ -133,6 +142,10 @@ fn headline_section(r: &mut String, h: &Headline) {
          Straight: S below {} rad for good (log-log interpolation between cells).\n",
         h.resamples, h.seeds, S_STRAIGHT_RAD
     );
+}
+
+/// The headline tables: per curve, the Φ trend, the collapse ratio.
+fn headline_tables(r: &mut String, h: &Headline) {
     r.push_str(
         "| β | curve | γ | K_b*/(H⟨d⟩) | straight above K_b (N m) | straight above K_b/(H⟨d⟩) |\n\
          |---|---|---|---|---|---|\n",
