@@ -105,8 +105,11 @@ fn numbers(s: &Summary, base: &Summary, order: &[String]) -> Vec<f64> {
         v.push(k.map_or(f64::NAN, |k| {
             k.two_regime.map_or(f64::NAN, |t| t.x_break / k.h_d)
         }));
-        v.push(k.map_or(f64::NAN, |k| straight_crossing(&k.x, &k.s)));
-        v.push(k.map_or(f64::NAN, |k| straight_crossing(&k.x, &k.s) / k.h_d));
+        let (straight, h_d) = k.map_or((f64::NAN, f64::NAN), |k| {
+            (straight_crossing(&k.x, &k.s), k.h_d)
+        });
+        v.push(straight);
+        v.push(straight / h_d);
     }
     for (beta, kb) in phi_rows(base, order) {
         v.push(phi_delta(s, order, beta, kb));
@@ -221,7 +224,8 @@ pub fn headline(c: &Collected, s: &Summary) -> Headline {
 
 /// [`headline`] with `resamples` draws.
 pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
-    let order: Vec<String> = protocols_by_phi(c).into_iter().map(|p| p.0).collect();
+    let phi = protocols_by_phi(c);
+    let order: Vec<String> = phi.iter().map(|p| p.0.clone()).collect();
     let by_seed = runs_by_seed(c);
     // As for a cell's S: with fewer seeds a percentile interval has too few distinct draws.
     let resamples = if by_seed.len() < MIN_RUNS_FOR_INTERVAL {
@@ -269,7 +273,6 @@ pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
             straight_over_h_d: est.next().unwrap_or_default(),
         });
     }
-    let phi: Vec<(String, f64)> = protocols_by_phi(c);
     for (beta, kb) in phi_rows(s, &order) {
         h.phi_trend.push(PhiTrend {
             beta,
@@ -399,9 +402,15 @@ mod tests {
             (h.phi_trend[0].dense.as_str(), h.phi_trend[0].loose.as_str()),
             ("dense", "loose")
         );
-        // S_dense = 1.2 S_loose and H_dense = 2 H_loose: in K_b/(H⟨d⟩) the curves are shifted by
-        // a factor 2 in x, so the collapse measure changes; the ratio is finite and defined.
-        assert!(h.collapses[0].ratio.value.is_finite());
+        // Raw K_b: ln S_dense − ln S_loose = ln 1.2 at every K_b. Against K_b/(H⟨d⟩), H_dense =
+        // 2 H_loose moves the dense curve by 1/2 in x; along S ∝ x^−0.2 that is a factor 2^−0.2
+        // in S, so the gap becomes ln 1.2 − 0.2 ln 2 and the ratio of the squared gaps follows.
+        let want = ((1.2f64.ln() - 0.2 * 2f64.ln()) / 1.2f64.ln()).powi(2);
+        let got = h.collapses[0].ratio.value;
+        assert!(
+            (got - want).abs() < 1e-9,
+            "collapse ratio {got}, want {want}"
+        );
     }
 
     #[test]

@@ -138,14 +138,17 @@ fn headline_method(r: &mut String, h: &Headline) {
          together, since its cells share a packing), refits everything (break, fit range, γ) and \
          reads the numbers again; draws where a number is undefined are counted and left out. \
          This interval carries the seed sampling and the choice of the fit range; the fit \
-         table's Student-t interval carries the scatter of the cells about the power law. \
-         Straight: S below {} rad for good (log-log interpolation between cells).\n",
-        h.resamples, h.seeds, S_STRAIGHT_RAD
+         table's Student-t interval carries the scatter of the cells about the power law.\n",
+        h.resamples, h.seeds
     );
 }
 
 /// The headline tables: per curve, the Φ trend, the collapse ratio.
 fn headline_tables(r: &mut String, h: &Headline) {
+    let _ = writeln!(
+        r,
+        "Straight: S below {S_STRAIGHT_RAD} rad for good (log-log interpolation between cells).\n"
+    );
     r.push_str(
         "| β | curve | γ | K_b*/(H⟨d⟩) | straight above K_b (N m) | straight above K_b/(H⟨d⟩) |\n\
          |---|---|---|---|---|---|\n",
