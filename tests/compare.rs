@@ -79,6 +79,21 @@ fn paired_differences_equal_an_independent_join_and_flip_sign_on_swap() {
     assert_eq!(aa.cells[0].s.p_value, 1.0);
     let share = aa.cells[0].ke_root_share_a;
     assert!(share > 0.0 && share < 1.0, "{share}");
+    // One cell: the standardized pool is that cell's mean difference over its sd of A, computed
+    // here from the join.
+    let a_paired: Vec<f64> = sa
+        .iter()
+        .filter(|(k, v)| (sb[*k] - *v).is_finite())
+        .map(|(_, v)| *v)
+        .collect();
+    let m = a_paired.iter().sum::<f64>() / a_paired.len() as f64;
+    let sd = (a_paired.iter().map(|v| (v - m).powi(2)).sum::<f64>()
+        / (a_paired.len() - 1) as f64)
+        .sqrt();
+    let z = ab.standardized.as_ref().expect("a cell with spread");
+    assert!((z.diff_mean - expected / sd).abs() < 1e-9, "{z:?}");
+    assert_eq!(z.pairs, diffs.len());
     let csv = rootdem::aggregate::compare::csv_text(&ab).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 + 2, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 3 + 2, "{csv}");
+    assert!(csv.lines().any(|l| l.starts_with("S_std,sd,")), "{csv}");
 }

@@ -36,10 +36,21 @@ pub struct Paired {
     pub p_value: f64,
     /// Standard error of the mean of A over its pairs (the cell's statistical error).
     pub a_stderr: f64,
-    /// The pairs are of one cell. False for the pool of all cells: the spread of A there mixes
-    /// cells of different mean S, so it sets no cell's statistical error and the half-cell
-    /// bound is undefined (NaN; the bias verdicts are blank).
-    pub one_cell: bool,
+    /// What the pairs are, which sets the bias bound.
+    pub scope: Scope,
+}
+
+/// What a [`Paired`] holds; it decides the bound a discretisation error is judged against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// One cell: the bound is half the standard error of a 10-seed cell of A.
+    Cell,
+    /// All pairs of all cells in their units: the spread of A mixes cells of different mean S,
+    /// so it sets no cell's error; no bound (NaN, blank verdicts).
+    Pool,
+    /// All pairs of all cells, each divided by its cell's sd of A: the mean difference is in
+    /// units of a cell's seed spread, so the bound is ½/√10 of one sd for every cell at once.
+    Standardized,
 }
 
 impl Paired {
@@ -62,7 +73,7 @@ impl Paired {
             diff_half_width: t_half_width(d_se, diffs.len(), LEVEL),
             p_value: sign_flip_p_value(&diffs),
             a_stderr,
-            one_cell: true,
+            scope: Scope::Cell,
         }
     }
 
@@ -74,22 +85,23 @@ impl Paired {
     /// Half the standard error of a [`CELL_SEEDS`]-seed cell's mean of A (sd of A over the pairs
     /// / √10 / 2): the bound a discretisation error must stay under. NaN for the pool.
     pub fn half_cell_stderr(&self) -> f64 {
-        if !self.one_cell {
-            return f64::NAN;
+        let cells = (CELL_SEEDS as f64).sqrt();
+        match self.scope {
+            Scope::Cell => 0.5 * self.a_stderr * (self.pairs as f64).sqrt() / cells,
+            Scope::Pool => f64::NAN,
+            Scope::Standardized => 0.5 / cells,
         }
-        0.5 * self.a_stderr * (self.pairs as f64).sqrt() / (CELL_SEEDS as f64).sqrt()
     }
 
     /// The estimated bias |B − A| is at most [`Self::half_cell_stderr`] (None for the pool).
     pub fn bias_passes(&self) -> Option<bool> {
-        self.one_cell
-            .then(|| self.diff_mean.abs() <= self.half_cell_stderr())
+        (self.scope != Scope::Pool).then(|| self.diff_mean.abs() <= self.half_cell_stderr())
     }
 
     /// The whole 95 % interval of the bias lies within ± [`Self::half_cell_stderr`] (None for
     /// the pool).
     pub fn bias_resolved(&self) -> Option<bool> {
-        self.one_cell
+        (self.scope != Scope::Pool)
             .then(|| self.diff_mean.abs() + self.diff_half_width <= self.half_cell_stderr())
     }
 }
@@ -130,6 +142,9 @@ pub struct Comparison {
     pub cells: Vec<CellComparison>,
     /// All pairs of all cells together.
     pub pooled: Option<CellComparison>,
+    /// All pairs of the cells with at least two pairs and a nonzero spread of A, each pair
+    /// divided by its cell's sd of A ([`Scope::Standardized`]); None when no cell qualifies.
+    pub standardized: Option<Paired>,
     /// Penetration tests per (β, protocol).
     pub h: Vec<HComparison>,
     /// Growth runs done in only one of the folders (not paired).
@@ -170,7 +185,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
         }
     }
     keys.sort_by(|p, q| p.partial_cmp(q).unwrap_or(std::cmp::Ordering::Equal));
-    let cells = keys
+    let cells: Vec<CellComparison> = keys
         .into_iter()
         .map(|(beta, protocol, kb)| {
             let in_cell: Vec<_> = pairs
@@ -183,14 +198,40 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
         .collect();
     let pooled = (!pairs.is_empty()).then(|| {
         let mut all = summarize(f64::NAN, "all".into(), f64::NAN, &pairs);
-        all.s.one_cell = false;
+        all.s.scope = Scope::Pool;
         all
     });
+    let standardized = standardize(&cells, &pairs);
     Ok(Comparison {
         cells,
         pooled,
+        standardized,
         h,
         unpaired,
+    })
+}
+
+/// The S pairs of every cell with ≥ 2 pairs and sd(S_A) > 0, divided by that sd: one
+/// [`Scope::Standardized`] sample in which each cell weighs by its pairs. A bias of δ sd in
+/// every cell shows as δ; biases of opposite sign in different cells cancel, so the per-cell
+/// rows stay the test of a bias that changes sign with K_b.
+fn standardize(cells: &[CellComparison], pairs: &[(&Run, &Run)]) -> Option<Paired> {
+    let mut scaled = Vec::new();
+    for c in cells {
+        let sd = c.s.a_stderr * (c.s.pairs as f64).sqrt();
+        if c.s.pairs < 2 || !(sd > 0.0) {
+            continue;
+        }
+        let of_cell = pairs.iter().filter(|(x, _)| {
+            x.g.beta == c.beta && x.g.protocol == c.protocol && x.g.kb_n_m == c.kb_n_m
+        });
+        scaled.extend(of_cell.map(|(x, y)| {
+            (x.g.shape_parameter_rad / sd, y.g.shape_parameter_rad / sd)
+        }));
+    }
+    (!scaled.is_empty()).then(|| Paired {
+        scope: Scope::Standardized,
+        ..Paired::new(&scaled)
     })
 }
 
@@ -308,6 +349,16 @@ fn rows<'a>(c: &'a Comparison) -> Vec<Row<'a>> {
         wall: [r.wall_a_s, r.wall_b_s],
     };
     let mut out: Vec<Row> = c.cells.iter().chain(c.pooled.iter()).map(cell).collect();
+    out.extend(c.standardized.iter().map(|p| Row {
+        quantity: "S_std",
+        unit: "sd",
+        beta: f64::NAN,
+        protocol: "all",
+        kb_n_m: f64::NAN,
+        p,
+        ke: [f64::NAN; 2],
+        wall: [f64::NAN; 2],
+    }));
     for h in &c.h {
         for (quantity, p) in [("H", &h.h), ("H_cap", &h.h_cap)] {
             out.push(Row {
@@ -447,7 +498,8 @@ pub fn table_text(c: &Comparison) -> String {
     s.push_str(
         "½SE(10): half the standard error of a 10-seed cell of A; the CSV says whether |B − A| and \
          its whole 95 % interval are within it (bias_passes, bias_resolved); – for the pool of all \
-         cells, whose spread mixes cells\n",
+         cells, whose spread mixes cells; S_std: every pair divided by its cell's sd of A, so its \
+         bound ½/√10 = 0.158 sd holds for all cells at once\n",
     );
     if c.unpaired > 0 {
         s.push_str(&format!(
@@ -489,9 +541,30 @@ mod tests {
         let mut p = Paired::new(&[(1.0, 1.1), (2.0, 2.1), (3.0, 3.1)]);
         assert!((p.half_cell_stderr() - 0.5 / 10f64.sqrt()).abs() < 1e-12);
         assert_eq!(p.bias_passes(), Some(true));
-        p.one_cell = false;
+        p.scope = Scope::Pool;
         assert!(p.half_cell_stderr().is_nan());
         assert_eq!((p.bias_passes(), p.bias_resolved()), (None, None));
         assert_eq!(half_cell(&p), "–");
+    }
+
+    /// Standardized pairs: B = A + δ·sd in every cell gives a mean difference of exactly δ in sd
+    /// units, whatever the cells' scales, judged against ½/√10.
+    #[test]
+    fn standardized_pool_measures_bias_in_seed_spreads() {
+        // Two cells of very different scale; A values 1,2,3 (sd 1) and 10,20,30 (sd 10).
+        let cell = |a: [f64; 3], sd: f64, delta: f64| -> Vec<(f64, f64)> {
+            a.iter().map(|&x| (x / sd, (x + delta * sd) / sd)).collect()
+        };
+        for (delta, resolved) in [(0.1, true), (0.2, false)] {
+            let mut all = cell([1.0, 2.0, 3.0], 1.0, delta);
+            all.extend(cell([10.0, 20.0, 30.0], 10.0, delta));
+            let p = Paired {
+                scope: Scope::Standardized,
+                ..Paired::new(&all)
+            };
+            assert!((p.diff_mean - delta).abs() < 1e-12, "{p:?}");
+            assert!((p.half_cell_stderr() - 0.5 / 10f64.sqrt()).abs() < 1e-15);
+            assert_eq!(p.bias_resolved(), Some(resolved), "δ = {delta}");
+        }
     }
 }
