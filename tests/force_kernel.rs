@@ -7,10 +7,15 @@
 //! increasing pair order); the kernel's neighbour list, per-pair tables, blocks, SIMD lanes,
 //! wall lists and thread partition must all reproduce it exactly.
 
+mod common;
+
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
 use rootdem::engine::timestep::choose_dt;
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
+use rootdem::ensemble::Job;
+use rootdem::ensemble::exec::run;
+use rootdem::ensemble::runners::Runners;
 use std::collections::HashMap;
 
 fn uni(rng: &mut Xoshiro256PlusPlus) -> f64 {
@@ -221,4 +226,30 @@ fn parallel_force_loop_is_bitwise_the_serial_one() {
         parallel.last_dissipated_j.to_bits()
     );
     assert!(serial.neighbors.builds > 1);
+}
+
+/// At the tail of an ensemble (fewer runs active than threads) the idle worker helps the active
+/// run's force loop, and every result file is bitwise the one-thread run's. Two 300-grain
+/// deposits (~660 pairs, enough to split): the dense one settles first (about 60 % of the
+/// loose one's steps), then the loose one runs alone with help.
+#[test]
+fn idle_workers_help_at_the_tail_with_bitwise_the_same_results() {
+    const JOB: &str =
+        "[ensemble]\nseeds = [1]\nprotocols = [\"dense\", \"loose\"]\n[deposit]\ngrains = 300\n";
+    let job = Job::parse(JOB).unwrap();
+    let (one, two) = (common::tmpdir("tail-one"), common::tmpdir("tail-two"));
+    let r1 = run(&job, JOB, &Runners::builtin(), &common::opts(&one, 1)).unwrap();
+    let r2 = run(&job, JOB, &Runners::builtin(), &common::opts(&two, 2)).unwrap();
+    assert_eq!((r1.done, r2.done), (2, 2));
+    assert_eq!(r1.helped_force_evaluations, 0);
+    // At least a few thousand steps of the loose deposit's tail were split.
+    assert!(
+        r2.helped_force_evaluations > 10_000,
+        "helped {} force evaluations",
+        r2.helped_force_evaluations
+    );
+    assert_eq!(
+        common::folder_fingerprint(&one),
+        common::folder_fingerprint(&two)
+    );
 }

@@ -21,22 +21,85 @@ use super::Vec2;
 use super::contact_law::LawCoefficients;
 use super::neighbors::NeighborList;
 use super::periodic::PeriodicX;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::RefCell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering::SeqCst};
 
-/// Workers of the running ensemble's pool that have no run of their own (0 outside one).
-static IDLE_WORKERS: AtomicUsize = AtomicUsize::new(0);
-
-/// Tells every soil how many pool workers are idle: while some are, soils split their contact
-/// passes over the current rayon pool so that those workers help. The passes give bitwise the
-/// same forces split or not, so this number (set by the ensemble executor as runs start and
-/// finish) never changes a result.
-pub fn set_idle_workers(n: usize) {
-    IDLE_WORKERS.store(n, Ordering::Relaxed);
+/// The help that the idle workers of one thread pool (an ensemble's) offer the runs on it:
+/// while some workers have no run of their own, every soil running on that pool splits its
+/// contact passes over the pool. The passes give bitwise the same forces split or not, so help
+/// never changes a result. A soil sees the helpers of the pool whose worker runs it (attached
+/// by [`Helpers::attach`] in the pool's start handler); outside such a pool it has none.
+///
+/// A worker waiting inside a split force loop may pick up any job queued on its pool, including
+/// a whole run: the run it waits in would stall for that run's duration. So before it queues a
+/// run, the executor withdraws the help and waits for every split loop to end
+/// ([`Helpers::withdraw`]), and offers it again only once the queued runs have started.
+#[derive(Debug, Default)]
+pub struct Helpers {
+    /// Workers without a run of their own (0: no help offered).
+    idle: AtomicUsize,
+    /// Force evaluations now inside a split loop.
+    inside: AtomicUsize,
+    /// Force evaluations split so far (statistics).
+    helped: AtomicU64,
 }
 
-/// See [`set_idle_workers`].
-pub fn idle_workers() -> usize {
-    IDLE_WORKERS.load(Ordering::Relaxed)
+thread_local! {
+    /// The helpers of the pool this thread works for, if any.
+    static POOL_HELPERS: RefCell<Option<Arc<Helpers>>> = const { RefCell::new(None) };
+}
+
+impl Helpers {
+    /// Makes `self` the helpers of the calling thread (call it in each worker's start handler).
+    pub fn attach(self: &Arc<Self>) {
+        POOL_HELPERS.with(|h| *h.borrow_mut() = Some(self.clone()));
+    }
+
+    /// Offers the help of `n` idle workers (0: none).
+    pub fn offer(&self, n: usize) {
+        self.idle.store(n, SeqCst);
+    }
+
+    /// Withdraws the help and returns once no force evaluation is inside a split loop: from
+    /// then on, until the next [`Helpers::offer`], no worker waits inside a run.
+    pub fn withdraw(&self) {
+        self.idle.store(0, SeqCst);
+        while self.inside.load(SeqCst) > 0 {
+            std::thread::yield_now();
+        }
+    }
+
+    /// Force evaluations split over idle workers so far.
+    pub fn helped(&self) -> u64 {
+        self.helped.load(SeqCst)
+    }
+}
+
+/// A force evaluation inside a split loop (left on drop).
+pub(crate) struct Helped(Arc<Helpers>);
+
+impl Drop for Helped {
+    fn drop(&mut self) {
+        self.0.inside.fetch_sub(1, SeqCst);
+    }
+}
+
+/// Enters a split loop if the calling thread's pool offers help now. Entering before looking
+/// (both sequentially consistent) means that [`Helpers::withdraw`] either sees this evaluation
+/// inside or this evaluation sees the help withdrawn.
+pub(crate) fn enter_helped() -> Option<Helped> {
+    POOL_HELPERS.with(|h| {
+        let h = h.borrow();
+        let h = h.as_ref().filter(|h| h.idle.load(SeqCst) > 0)?;
+        h.inside.fetch_add(1, SeqCst);
+        if h.idle.load(SeqCst) == 0 {
+            h.inside.fetch_sub(1, SeqCst);
+            return None;
+        }
+        h.helped.fetch_add(1, SeqCst);
+        Some(Helped(h.clone()))
+    })
 }
 
 /// Fewest pairs per parallel task: below this, scheduling costs more than the work.

@@ -14,8 +14,8 @@
 
 use super::contact_law::LawCoefficients;
 use super::contacts::{
-    GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PairInputs, PairSlice, PairTable, Scatter, grain_pass,
-    idle_workers, pair_pass, task_size,
+    GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PairInputs, PairSlice, PairTable, Scatter, enter_helped,
+    grain_pass, pair_pass, task_size,
 };
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
@@ -56,8 +56,8 @@ pub struct Soil {
     pub account_energy: bool,
     /// Viscous drag rate γ on every grain, 1/s (0: none). Only a preparation protocol uses it.
     pub drag_per_s: f64,
-    /// Threads the contact passes may split over (1: one loop, unless an ensemble has idle
-    /// workers, see [`super::contacts::set_idle_workers`]). The passes give bitwise the same
+    /// Threads the contact passes may split over (1: one loop, unless the ensemble pool the soil
+    /// runs on has idle workers, see [`super::contacts::Helpers`]). The passes give bitwise the same
     /// forces either way; split, they run on the current rayon pool.
     pub force_threads: usize,
     /// Per-pair constants and force buffers, in neighbour-list order.
@@ -386,10 +386,15 @@ impl Soil {
             (true, true, true) => pair_pass::<true, true, true>,
             (false, true, true) => pair_pass::<false, true, true>,
         };
-        let helpers = self.force_threads > 1 || idle_workers() > 0;
         let threads = rayon::current_num_threads();
-        let parallel = helpers && threads > 1 && nl.len() >= 2 * PAIR_CHUNK;
-        if !parallel {
+        let worth = threads > 1 && nl.len() >= 2 * PAIR_CHUNK;
+        // Held until the split loop ends (see Helpers::withdraw).
+        let helped = if worth && self.force_threads <= 1 {
+            enter_helped()
+        } else {
+            None
+        };
+        if !worth || (self.force_threads <= 1 && helped.is_none()) {
             // One loop: each block's forces are added to the grains as soon as computed.
             let scatter = Scatter {
                 force: &mut g.force,

@@ -4,7 +4,9 @@
 //! The coordinator (the calling thread) owns the manifest and the display; runs execute on a
 //! rayon pool of `threads` workers, at most `threads` at a time, started in plan order as their
 //! dependencies finish; HDF5 goes through the one I/O thread (see [`super::runner`]). Each run is
-//! single-threaded and deterministic, so results do not depend on the thread count.
+//! deterministic and its force loop gives the same bits on one thread or split; while fewer runs
+//! are active than threads, the idle workers help the active runs' force loops
+//! ([`crate::engine::contacts::Helpers`]). Results do not depend on the thread count.
 //!
 //! Signals (SIGINT, SIGTERM, SIGUSR1) set a stop flag: no new run starts, each active run saves a
 //! checkpoint and returns, the manifest records them as interrupted, and `run` returns with
@@ -19,11 +21,12 @@ use super::runners::Runners;
 use super::runners::context::{DepOutput, Event, Io, RunContext, TaskOutcome};
 use super::status::RunStatus;
 use super::verify::{self, Check};
+use crate::engine::contacts::Helpers;
 use crate::error::{Error, Result};
 use crate::scenes::warning::Warning;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
@@ -70,6 +73,9 @@ pub struct RunReport {
     pub rows: Vec<SummaryRow>,
     /// Done runs whose results were lost or damaged, done again: (id, what was wrong).
     pub redone: Vec<(String, String)>,
+    /// Force evaluations that idle workers helped with (split over the pool while fewer runs
+    /// were active than threads; bitwise the same results).
+    pub helped_force_evaluations: u64,
 }
 
 /// Binds `dir` to the job's physics, or refuses a job whose physics differ from the folder's.
@@ -153,9 +159,12 @@ pub fn run_observed(
     let todo: Vec<PlannedRun> = s.todo(&selected);
     // No idle workers: at most one per run to do.
     let threads = threads.min(todo.len().max(1));
+    let helpers = Arc::new(Helpers::default());
+    let attach = helpers.clone();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|k| format!("rootdem-run-{k}"))
+        .start_handler(move |_| attach.attach())
         .build()
         .map_err(|e| Error::Other(format!("thread pool: {e}")))?;
     obs.begin(&todo);
@@ -176,8 +185,11 @@ pub fn run_observed(
         io: io.clone(),
         interval,
         stop: stop.clone(),
+        helpers: helpers.clone(),
+        started: Arc::new(AtomicUsize::new(0)),
     };
     s.drive(&pool, &shared, threads, obs);
+    s.report.helped_force_evaluations = helpers.helped();
     drop(shared);
     drop(io);
     let _ = io_thread.join();
@@ -306,6 +318,10 @@ struct Shared<'a> {
     io: Io,
     interval: f64,
     stop: Arc<AtomicBool>,
+    /// The idle workers' help to the active runs' force loops.
+    helpers: Arc<Helpers>,
+    /// Runs that have begun executing on the pool (see [`Scheduler::spawned`]).
+    started: Arc<AtomicUsize>,
 }
 
 /// A selected run's state in this session.
@@ -337,6 +353,8 @@ struct Scheduler<'p> {
     run_locks: HashMap<usize, std::fs::File>,
     /// Runs to do that another runner holds: started here if it lets go of them undone.
     elsewhere: std::collections::BTreeSet<usize>,
+    /// Runs queued on the pool so far.
+    spawned: usize,
 }
 
 impl<'p> Scheduler<'p> {
@@ -363,6 +381,7 @@ impl<'p> Scheduler<'p> {
             first_error: None,
             run_locks: HashMap::new(),
             elsewhere: Default::default(),
+            spawned: 0,
         };
         for (i, t) in plan.tasks.iter().enumerate() {
             let entry = s.manifest.entries.get(&t.id).or_else(|| known.get(&t.id));
@@ -436,14 +455,17 @@ impl<'p> Scheduler<'p> {
                 self.start_ready(pool, shared, threads, &tx, obs);
             }
             // Workers without a run of their own help the running runs' force loops (bitwise
-            // the same results, see engine::contacts).
-            crate::engine::contacts::set_idle_workers(threads.saturating_sub(self.active));
+            // the same results), once every queued run has begun (see engine::contacts::Helpers).
+            let all_started = shared.started.load(Ordering::SeqCst) == self.spawned;
+            let idle = threads.saturating_sub(self.active);
+            shared.helpers.offer(if all_started { idle } else { 0 });
             // Runs another runner holds are waited for (polled every 200 ms below).
             if self.active == 0 && (stopping || self.elsewhere.is_empty()) {
-                crate::engine::contacts::set_idle_workers(0);
+                shared.helpers.offer(0);
                 break;
             }
-            match rx.recv_timeout(Duration::from_millis(200)) {
+            let wait = if all_started { 200 } else { 1 };
+            match rx.recv_timeout(Duration::from_millis(wait)) {
                 Ok(Event::Progress {
                     index,
                     fraction,
@@ -538,7 +560,12 @@ impl<'p> Scheduler<'p> {
             obs.line(&format!("start {}", t.id));
             let runner = shared.runners.for_task(t).clone();
             let (t, txc) = (t.clone(), tx.clone());
+            // No worker may be waiting inside another run's force loop when this run is queued.
+            shared.helpers.withdraw();
+            self.spawned += 1;
+            let started = shared.started.clone();
             pool.spawn(move || {
+                started.fetch_add(1, Ordering::SeqCst);
                 let t0 = Instant::now();
                 let (result, warnings) = match ctx {
                     Err(e) => (Err(e), Vec::new()),
