@@ -107,9 +107,9 @@ where
 {
     root.fill(&WHITE)?;
     match *fig {
-        Fig::Trajectories(c, beta) => trajectories(root, c, beta)?,
+        Fig::Trajectories(c, beta) => trajectories(root, c, beta, false)?,
         Fig::TrajectoriesSideBySide(c, beta) => trajectories_side_by_side(root, c, beta)?,
-        Fig::TrajectoriesBySeed(c, beta) => trajectories_by_seed(root, c, beta)?,
+        Fig::TrajectoriesBySeed(c, beta) => trajectories(root, c, beta, true)?,
         Fig::PTheta(_c, s, beta, protocol) => p_theta(root, s, beta, protocol)?,
         Fig::SvsKb(s) => s_vs_kb(root, s)?,
         Fig::SvsKbLinear(c, s, beta) => s_vs_kb_linear(root, c, s, beta)?,
@@ -119,11 +119,47 @@ where
     Ok(())
 }
 
-/// Root trajectories of the lowest seed of the first protocol with runs at β, one line per K_b.
+/// How a panel of root trajectories is framed: the single-seed figure is one large panel with
+/// axis titles and a legend, the per-seed figure a grid of small bare ones.
+struct PanelStyle {
+    caption_px: u32,
+    margin_px: u32,
+    x_label_px: u32,
+    y_label_px: u32,
+    tick_px: u32,
+    light_lines: usize,
+    /// Axis titles and a legend of the K_b values.
+    annotated: bool,
+}
+
+const SINGLE_PANEL: PanelStyle = PanelStyle {
+    caption_px: 22,
+    margin_px: 15,
+    x_label_px: 45,
+    y_label_px: 60,
+    tick_px: 14,
+    light_lines: 10,
+    annotated: true,
+};
+
+const SEED_PANEL: PanelStyle = PanelStyle {
+    caption_px: 13,
+    margin_px: 6,
+    x_label_px: 22,
+    y_label_px: 30,
+    tick_px: 10,
+    light_lines: 0,
+    annotated: false,
+};
+
+/// Root trajectories of the first protocol with runs at β, one line per K_b, on equal axes
+/// shared by all panels: the lowest seed alone (Fig. 2), or with `per_seed` one panel per seed
+/// (up to 12, lowest seeds first) in the colours of the single-seed figure.
 fn trajectories<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     c: &Collected,
     beta: f64,
+    per_seed: bool,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -131,41 +167,112 @@ where
     let Some(protocol) = first_protocol(c, beta) else {
         return Ok(());
     };
-    let seed = lowest_seed(c, beta, protocol);
-    let runs = runs_of(c, beta, protocol, seed);
-    let lines: Vec<Vec<(f64, f64)>> = runs.iter().map(|g| normalized(g)).collect();
-    let (x0, x1) = lin_range(lines.iter().flatten().map(|p| p.0)).unwrap_or((-1.0, 1.0));
-    let (y0, y1) = lin_range(lines.iter().flatten().map(|p| p.1)).unwrap_or((-1.0, 1.0));
+    let seeds: Vec<u64> = if per_seed {
+        c.seeds
+            .iter()
+            .copied()
+            .filter(|&s| !runs_of(c, beta, protocol, s).is_empty())
+            .take(12)
+            .collect()
+    } else {
+        vec![lowest_seed(c, beta, protocol)]
+    };
+    let runs: Vec<Vec<&GrowthRun>> = seeds
+        .iter()
+        .map(|&s| runs_of(c, beta, protocol, s))
+        .collect();
+    let lines: Vec<Vec<Vec<(f64, f64)>>> = runs
+        .iter()
+        .map(|r| r.iter().map(|g| normalized(g)).collect())
+        .collect();
+    let window = square_window(lines.iter().flatten().flatten());
+    if !per_seed {
+        let title = format!(
+            "Root trajectories, β = {beta}, {protocol}, seed {}",
+            seeds[0]
+        );
+        return trajectory_panel(root, &title, &SINGLE_PANEL, &runs[0], &lines[0], window);
+    }
+    let cols = (seeds.len() as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = seeds.len().div_ceil(cols).max(1);
+    let title = format!(
+        "Root trajectories, β = {beta}, {protocol}: one panel per seed, colours = K_b as in fig2_trajectories"
+    );
+    let (top, body) = root.split_vertically(30);
+    top.titled(&title, ("sans-serif", 16))?;
+    let panels = body.split_evenly((rows, cols));
+    for (panel, (seed, (r, l))) in panels.iter().zip(seeds.iter().zip(runs.iter().zip(&lines))) {
+        let title = format!("seed {seed}");
+        trajectory_panel(panel, &title, &SEED_PANEL, r, l, window.clone())?;
+    }
+    Ok(())
+}
+
+/// A square window (equal scales) around all points, top-aligned: x and y ranges in ⟨d⟩.
+fn square_window<'a>(
+    points: impl Iterator<Item = &'a (f64, f64)> + Clone,
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let (x0, x1) = lin_range(points.clone().map(|p| p.0)).unwrap_or((-1.0, 1.0));
+    let (y0, y1) = lin_range(points.map(|p| p.1)).unwrap_or((-1.0, 0.0));
     let half = (x1 - x0).max(y1 - y0) * 0.5;
     let xm = 0.5 * (x0 + x1);
-    let mut ch = ChartBuilder::on(root)
-        .caption(
-            format!("Root trajectories, β = {beta}, {protocol}, seed {seed}"),
-            ("sans-serif", 22),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(xm - half..xm + half, y1 - 2.0 * half..y1)?;
-    ch.configure_mesh()
-        .x_desc("x / <d> (from the root's start)")
-        .y_desc("(y − y_surface) / <d>")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    for (i, (g, l)) in runs.iter().zip(&lines).enumerate() {
-        let col = color(i);
-        ch.draw_series(LineSeries::new(l.clone(), col.stroke_width(2)))?
-            .label(format!(
-                "K_b = {} N m{}",
-                fmt_g(g.kb_n_m),
-                if g.emerged { " (emerged)" } else { "" }
-            ))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+    (xm - half..xm + half, y1 - 2.0 * half..y1)
+}
+
+/// One panel: the lines of one seed's runs (by increasing K_b) in the window.
+fn trajectory_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    style: &PanelStyle,
+    runs: &[&GrowthRun],
+    lines: &[Vec<(f64, f64)>],
+    (xs, ys): (std::ops::Range<f64>, std::ops::Range<f64>),
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let mut ch = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", style.caption_px))
+        .margin(style.margin_px)
+        .x_label_area_size(style.x_label_px)
+        .y_label_area_size(style.y_label_px)
+        .build_cartesian_2d(xs, ys)?;
+    let mut mesh = ch.configure_mesh();
+    if style.annotated {
+        mesh.x_desc("x / <d> (from the root's start)")
+            .y_desc("(y − y_surface) / <d>");
     }
+    mesh.label_style(("sans-serif", style.tick_px))
+        .max_light_lines(style.light_lines)
+        .draw()?;
+    for (i, (g, l)) in runs.iter().zip(lines).enumerate() {
+        let col = color(i);
+        let series = ch.draw_series(LineSeries::new(l.clone(), col.stroke_width(2)))?;
+        if style.annotated {
+            let emerged = if g.emerged { " (emerged)" } else { "" };
+            series
+                .label(format!("K_b = {} N m{emerged}", fmt_g(g.kb_n_m)))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+        }
+    }
+    if style.annotated {
+        legend(&mut ch, 14)?;
+    }
+    Ok(())
+}
+
+/// The legend box every figure draws (white, framed, upper right).
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    ch: &mut ChartContext<'a, DB, CT>,
+    font_px: u32,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
     ch.configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font(("sans-serif", font_px))
         .draw()?;
     Ok(())
 }
@@ -277,69 +384,6 @@ where
     Ok(())
 }
 
-/// Fig. 2 across seeds: one panel per seed (up to 12, lowest seeds first) of the first protocol
-/// at β, all K_b overlaid in the colours of the single-seed figure, on shared axes.
-fn trajectories_by_seed<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    c: &Collected,
-    beta: f64,
-) -> DrawResult
-where
-    DB::ErrorType: 'static,
-{
-    let Some(protocol) = first_protocol(c, beta) else {
-        return Ok(());
-    };
-    let seeds: Vec<u64> = c
-        .seeds
-        .iter()
-        .copied()
-        .filter(|&s| !runs_of(c, beta, protocol, s).is_empty())
-        .take(12)
-        .collect();
-    let lines: Vec<Vec<Vec<(f64, f64)>>> = seeds
-        .iter()
-        .map(|&s| {
-            runs_of(c, beta, protocol, s)
-                .iter()
-                .map(|g| normalized(g))
-                .collect()
-        })
-        .collect();
-    let all = || lines.iter().flatten().flatten();
-    let (x0, x1) = lin_range(all().map(|p| p.0)).unwrap_or((-1.0, 1.0));
-    let (y0, y1) = lin_range(all().map(|p| p.1)).unwrap_or((-1.0, 0.0));
-    let half = (x1 - x0).max(y1 - y0) * 0.5;
-    let xm = 0.5 * (x0 + x1);
-    let cols = (seeds.len() as f64).sqrt().ceil().max(1.0) as usize;
-    let rows = seeds.len().div_ceil(cols).max(1);
-    let title = format!(
-        "Root trajectories, β = {beta}, {protocol}: one panel per seed, colours = K_b as in fig2_trajectories"
-    );
-    let (top, body) = root.split_vertically(30);
-    top.titled(&title, ("sans-serif", 16))?;
-    for (panel, (seed, ls)) in body
-        .split_evenly((rows, cols))
-        .iter()
-        .zip(seeds.iter().zip(&lines))
-    {
-        let mut ch = ChartBuilder::on(panel)
-            .caption(format!("seed {seed}"), ("sans-serif", 13))
-            .margin(6)
-            .x_label_area_size(22)
-            .y_label_area_size(30)
-            .build_cartesian_2d(xm - half..xm + half, y1 - 2.0 * half..y1)?;
-        ch.configure_mesh()
-            .label_style(("sans-serif", 10))
-            .max_light_lines(0)
-            .draw()?;
-        for (i, l) in ls.iter().enumerate() {
-            ch.draw_series(LineSeries::new(l.clone(), color(i).stroke_width(2)))?;
-        }
-    }
-    Ok(())
-}
-
 /// P(θ) of each cell of (β, protocol), one line per K_b.
 fn p_theta<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -393,12 +437,7 @@ where
             ))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
     }
-    ch.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
-    Ok(())
+    legend(&mut ch, 14)
 }
 
 /// S against K_b, every (β, protocol) curve with its fits.
@@ -479,12 +518,7 @@ where
             ErrorBar::new_vertical(k.x[j], k.s_lo[j], k.s[j], k.s_hi[j], col.filled(), 8)
         }))?;
     }
-    ch.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
-    Ok(())
+    legend(&mut ch, 14)
 }
 
 /// The paper's Fig. 6b: S against K_b/(H⟨d⟩) at β, with the fit of all Φ.
@@ -615,12 +649,7 @@ where
             RGBColor(150, 150, 150).stroke_width(1),
         ))?;
     }
-    ch.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()?;
-    Ok(())
+    legend(&mut ch, 13)
 }
 
 /// Draws `fig` into DIR/STEM.png and DIR/STEM.svg (size w × h pixels), with the embedded font.

@@ -10,7 +10,7 @@
 //! interval of the draws. A draw in which a number is undefined (no break found, S never
 //! crosses the straight bound) is counted and left out of that number's interval.
 
-use super::{Collected, GrowthRun, LEVEL, Summary, summarize_with};
+use super::{Collected, GrowthRun, LEVEL, Summary, summarize_view};
 use crate::analysis::stats::{quantile_sorted, rng_from_seed, uniform_index};
 use crate::analysis::windows::MIN_RUNS_FOR_INTERVAL;
 use crate::ensemble::job::fnv1a;
@@ -197,23 +197,14 @@ fn phi_delta(s: &Summary, order: &[String], beta: f64, kb: f64) -> f64 {
     crate::analysis::shape::mean(&d)
 }
 
-/// The runs of each seed, stripped of what the summary does not read (the centre line).
-fn runs_by_seed(c: &Collected) -> Vec<Vec<GrowthRun>> {
+/// The runs of each seed, by increasing seed.
+fn runs_by_seed(c: &Collected) -> Vec<Vec<&GrowthRun>> {
     let mut seeds: Vec<u64> = c.growth.iter().map(|g| g.seed).collect();
     seeds.sort_unstable();
     seeds.dedup();
     seeds
         .iter()
-        .map(|&seed| {
-            c.growth
-                .iter()
-                .filter(|g| g.seed == seed)
-                .map(|g| GrowthRun {
-                    line: Vec::new(),
-                    ..g.clone()
-                })
-                .collect()
-        })
+        .map(|&seed| c.growth.iter().filter(|g| g.seed == seed).collect())
         .collect()
 }
 
@@ -236,23 +227,14 @@ pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
     let base = numbers(s, s, &order);
     let mut draws: Vec<Vec<f64>> = vec![Vec::with_capacity(resamples); base.len()];
     let mut rng = rng_from_seed(fnv1a(b"headline seed bootstrap"));
+    let mut draw = c.view();
     for _ in 0..resamples {
-        let mut cb = Collected {
-            packings: c.packings.clone(),
-            protocols: c.protocols.clone(),
-            betas: c.betas.clone(),
-            kbs: c.kbs.clone(),
-            seeds: c.seeds.clone(),
-            ..Default::default()
-        };
+        draw.growth.clear();
         for _ in 0..by_seed.len() {
-            cb.growth.extend(
-                by_seed[uniform_index(&mut rng, by_seed.len())]
-                    .iter()
-                    .cloned(),
-            );
+            draw.growth
+                .extend(&by_seed[uniform_index(&mut rng, by_seed.len())]);
         }
-        let v = numbers(&summarize_with(&cb, 0), s, &order);
+        let v = numbers(&summarize_view(&draw, 0), s, &order);
         for (d, x) in draws.iter_mut().zip(v) {
             d.push(x);
         }
@@ -310,7 +292,7 @@ fn estimate(value: f64, mut draws: Vec<f64>) -> Estimate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::aggregate::{PackingRun, summarize};
+    use crate::aggregate::{PackingRun, summarize, summarize_with};
     use crate::analysis::stats::standard_normal;
     use crate::analysis::windows::{PHASES, WindowCounts};
     use crate::scenes::grow::StopReason;

@@ -590,14 +590,46 @@ pub fn summarize(c: &Collected) -> Summary {
 /// [`summarize`] with `resamples` bootstrap draws per cell; 0 gives point estimates only (the
 /// cells' intervals NaN, no headline), as each draw of the headline bootstrap needs.
 pub fn summarize_with(c: &Collected, resamples: usize) -> Summary {
+    summarize_view(&c.view(), resamples)
+}
+
+/// What a summary reads of a [`Collected`], borrowed: a bootstrap draw lists its runs by
+/// reference instead of copying them.
+pub struct RunsView<'a> {
+    /// Seeds of the plan (a cell's `seeds_planned`).
+    pub seeds_planned: usize,
+    pub protocols: &'a [String],
+    pub betas: &'a [f64],
+    pub kbs: &'a [f64],
+    pub packings: &'a [PackingRun],
+    /// The growth runs; [`Cell::runs`] index this list.
+    pub growth: Vec<&'a GrowthRun>,
+}
+
+impl Collected {
+    /// All of the collection, as a summary reads it.
+    pub fn view(&self) -> RunsView<'_> {
+        RunsView {
+            seeds_planned: self.seeds.len(),
+            protocols: &self.protocols,
+            betas: &self.betas,
+            kbs: &self.kbs,
+            packings: &self.packings,
+            growth: self.growth.iter().collect(),
+        }
+    }
+}
+
+/// [`summarize_with`] of a view.
+pub fn summarize_view(c: &RunsView, resamples: usize) -> Summary {
     let (edges, _) = histogram(&[], -std::f64::consts::PI, std::f64::consts::PI, THETA_BINS);
     let mut sum = Summary {
         hist_edges_rad: edges.clone(),
         ..Default::default()
     };
-    for &beta in &c.betas {
-        for protocol in &c.protocols {
-            for &kb in &c.kbs {
+    for &beta in c.betas {
+        for protocol in c.protocols {
+            for &kb in c.kbs {
                 let runs: Vec<usize> = (0..c.growth.len())
                     .filter(|&i| {
                         let g = &c.growth[i];
@@ -649,7 +681,7 @@ pub fn summarize_with(c: &Collected, resamples: usize) -> Summary {
                     beta,
                     protocol: protocol.clone(),
                     kb_n_m: kb,
-                    seeds_planned: c.seeds.len(),
+                    seeds_planned: c.seeds_planned,
                     emerged: runs.iter().filter(|&&i| c.growth[i].emerged).count(),
                     theta_count: pooled.len(),
                     windows,
@@ -675,11 +707,11 @@ pub fn summarize_with(c: &Collected, resamples: usize) -> Summary {
             }
         }
     }
-    for &beta in &c.betas {
+    for &beta in c.betas {
         let mut norm_curves = Vec::new();
         let mut raw_curves = Vec::new();
         let mut pooled = Vec::new();
-        for protocol in &c.protocols {
+        for protocol in c.protocols {
             let cells: Vec<&Cell> = sum
                 .cells
                 .iter()

@@ -191,6 +191,56 @@ pub struct EnergyLog {
     pub balance_error_j: Vec<f64>,
 }
 
+/// One column of [`EnergyLog`]: dataset name under `/energy`, unit, description, and the field
+/// (read and written through the same entry, so the file and the struct cannot drift apart).
+pub struct EnergyColumn {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub description: &'static str,
+    pub get: fn(&EnergyLog) -> &Vec<f64>,
+    pub get_mut: fn(&mut EnergyLog) -> &mut Vec<f64>,
+}
+
+/// An [`EnergyColumn`] of the field `$field`.
+macro_rules! energy_column {
+    ($field:ident, $name:literal, $unit:literal, $description:literal) => {
+        EnergyColumn {
+            name: $name,
+            unit: $unit,
+            description: $description,
+            get: |e| &e.$field,
+            get_mut: |e| &mut e.$field,
+        }
+    };
+}
+
+impl EnergyLog {
+    /// The columns in file order: the one list the log is written, read and described by.
+    #[rustfmt::skip]
+    pub const COLUMNS: [EnergyColumn; 11] = [
+        energy_column!(time_s, "time", "s", "time of each sample (s)"),
+        energy_column!(grown_length_m, "grown_length", "m", "grown root length at each sample (m)"),
+        energy_column!(kinetic_grains_j, "kinetic_grains", "J",
+            "kinetic energy of the grains, translation + rotation"),
+        energy_column!(kinetic_root_j, "kinetic_root", "J",
+            "kinetic energy of the root elements (with the inertia scaling λ)"),
+        energy_column!(elastic_contacts_j, "elastic_contacts", "J",
+            "elastic energy of grain-grain, grain-wall, grain-root and root-wall contacts, ½ k_n δ² + ½ k_t s²"),
+        energy_column!(elastic_root_j, "elastic_root", "J",
+            "elastic energy of the root's joints, ½ k_j |gap|² + ½ K (α − α0)²"),
+        energy_column!(potential_j, "potential", "J",
+            "gravitational potential energy of the grains relative to y = 0"),
+        energy_column!(growth_work_j, "growth_work", "J",
+            "W_growth: work of the kinematic elongation on what the tip element touches, ∫ Σ F·(s/ℓ) v_g u dt (trapezoidal)"),
+        energy_column!(event_work_j, "event_work", "J",
+            "W_events: kinetic energy of new elements minus bending energy released when maturing joints reset α0"),
+        energy_column!(dissipated_j, "dissipated", "J",
+            "D: energy dissipated by contact dashpots, Coulomb slip and joint dashpots"),
+        energy_column!(balance_error_j, "balance_error", "J",
+            "E(t) − E(0) − W_growth − W_events + D(t), E = kinetic + elastic + potential"),
+    ];
+}
+
 /// Why a growth stopped; files store [`StopReason::name`] as `/run@stop_reason`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopReason {

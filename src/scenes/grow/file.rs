@@ -100,72 +100,9 @@ pub fn fill_growth(f: &File, g: &Growth, run: &Attrs, results: &Attrs) -> Result
     }
 }
 
-/// The energy columns: (dataset name, description).
-const ENERGY_COLUMNS: [(&str, &str); 11] = [
-    ("time", "time of each sample (s)"),
-    ("grown_length", "grown root length at each sample (m)"),
-    (
-        "kinetic_grains",
-        "kinetic energy of the grains, translation + rotation",
-    ),
-    (
-        "kinetic_root",
-        "kinetic energy of the root elements (with the inertia scaling λ)",
-    ),
-    (
-        "elastic_contacts",
-        "elastic energy of grain-grain, grain-wall, grain-root and root-wall contacts, ½ k_n δ² + ½ k_t s²",
-    ),
-    (
-        "elastic_root",
-        "elastic energy of the root's joints, ½ k_j |gap|² + ½ K (α − α0)²",
-    ),
-    (
-        "potential",
-        "gravitational potential energy of the grains relative to y = 0",
-    ),
-    (
-        "growth_work",
-        "W_growth: work of the kinematic elongation on what the tip element touches, ∫ Σ F·(s/ℓ) v_g u dt (trapezoidal)",
-    ),
-    (
-        "event_work",
-        "W_events: kinetic energy of new elements minus bending energy released when maturing joints reset α0",
-    ),
-    (
-        "dissipated",
-        "D: energy dissipated by contact dashpots, Coulomb slip and joint dashpots",
-    ),
-    (
-        "balance_error",
-        "E(t) − E(0) − W_growth − W_events + D(t), E = kinetic + elastic + potential",
-    ),
-];
-
-fn energy_columns(e: &EnergyLog) -> [&Vec<f64>; 11] {
-    [
-        &e.time_s,
-        &e.grown_length_m,
-        &e.kinetic_grains_j,
-        &e.kinetic_root_j,
-        &e.elastic_contacts_j,
-        &e.elastic_root_j,
-        &e.potential_j,
-        &e.growth_work_j,
-        &e.event_work_j,
-        &e.dissipated_j,
-        &e.balance_error_j,
-    ]
-}
-
 fn write_energy(g: &Group, e: &EnergyLog, acc: &EnergyAccount) -> Result<()> {
-    for (k, ((name, what), col)) in ENERGY_COLUMNS.iter().zip(energy_columns(e)).enumerate() {
-        let unit = match k {
-            0 => "s",
-            1 => "m",
-            _ => "J",
-        };
-        dataset_f64(g, name, col, unit, what)?;
+    for c in &EnergyLog::COLUMNS {
+        dataset_f64(g, c.name, (c.get)(e), c.unit, c.description)?;
     }
     let fields = EnergyAccount::FIELDS;
     let units = fields.map(|f| f.1).join(", ");
@@ -177,28 +114,15 @@ fn write_energy(g: &Group, e: &EnergyLog, acc: &EnergyAccount) -> Result<()> {
     Ok(())
 }
 
+/// Reads `/energy`: the first column sets the row count the others must have.
 fn read_energy(g: &Group) -> Result<(EnergyLog, EnergyAccount)> {
-    let time_s: Vec<f64> = read_flat(g, "time", &[usize::MAX])?;
-    let n = time_s.len();
-    let mut cols: Vec<Vec<f64>> = vec![time_s];
-    for (name, _) in &ENERGY_COLUMNS[1..] {
-        cols.push(read_f64(g, name, n)?);
+    let mut log = EnergyLog::default();
+    let [first, rest @ ..] = &EnergyLog::COLUMNS;
+    *(first.get_mut)(&mut log) = read_flat(g, first.name, &[usize::MAX])?;
+    let n = (first.get)(&log).len();
+    for c in rest {
+        *(c.get_mut)(&mut log) = read_f64(g, c.name, n)?;
     }
-    let mut it = cols.into_iter();
-    let mut next = || it.next().unwrap_or_default();
-    let log = EnergyLog {
-        time_s: next(),
-        grown_length_m: next(),
-        kinetic_grains_j: next(),
-        kinetic_root_j: next(),
-        elastic_contacts_j: next(),
-        elastic_root_j: next(),
-        potential_j: next(),
-        growth_work_j: next(),
-        event_work_j: next(),
-        dissipated_j: next(),
-        balance_error_j: next(),
-    };
     let a = read_f64(g, "account", EnergyAccount::LEN)?;
     let mut acc = [0.0; EnergyAccount::LEN];
     acc.copy_from_slice(&a);
