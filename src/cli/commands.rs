@@ -1,12 +1,12 @@
 //! The soil commands: deposit, simulate, import-lammps.
 
-use super::progress::Progress;
+use super::progress::{Progress, drive_with_progress};
 use crate::engine::{ContactLaw, MassModel};
 use crate::error::{Error, Result};
 use crate::scenes::deposit::{Deposit, DepositConfig, Sides, deposit_provenance};
-use crate::scenes::driver::{Scene, chunk_steps};
+use crate::scenes::driver::Scene;
 use crate::scenes::results::packing_results;
-use crate::scenes::scene_file::{SceneFile, SceneRun, parse_toml, run_scene, write_state};
+use crate::scenes::scene_file::{SceneFile, SceneRun, parse_toml, write_state};
 use crate::storage::outputs::output_file;
 use crate::storage::packing_file::write_packing;
 use crate::storage::{Attrs, Value};
@@ -137,12 +137,10 @@ pub fn simulate(scene_path: &Path, out: Option<&Path>, force: bool) -> Result<()
     inputs.extend(packing.as_deref());
     let out = &output_file(out, "simulate", Some(scene_path), &inputs, force)?;
     let soil = scene.build(base)?;
-    let mut bar = Progress::single("simulate");
-    let chunk = chunk_steps(soil.grains.len(), 20_000);
-    let (soil, series) = run_scene(&scene, soil, chunk, |r: &SceneRun| {
-        bar.update(r.progress(), &r.status())
-    })?;
-    bar.finish("");
+    let grains = soil.grains.len();
+    let mut run = SceneRun::new(&scene, soil);
+    drive_with_progress(&mut run, "simulate", grains, |r: &SceneRun| r.status())?;
+    let (soil, series) = (run.soil, run.series);
     write_state(
         out,
         &soil,

@@ -7,6 +7,8 @@
 
 use crate::ensemble::observer::{CostProgress, human_duration};
 use crate::ensemble::{Observer, PlannedRun};
+use crate::error::Result;
+use crate::scenes::driver::{OnProgress, Scene, chunk_steps, drive};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::io::IsTerminal;
@@ -219,4 +221,19 @@ impl Observer for Progress {
         }
         self.multi = None;
     }
+}
+
+/// Drives `scene` (of `grains` grains) to its end under the one-line progress display.
+pub fn drive_with_progress<S: Scene>(
+    scene: &mut S,
+    label: &str,
+    grains: usize,
+    status: impl Fn(&S) -> String,
+) -> Result<()> {
+    let mut bar = Progress::single(label);
+    let chunk = chunk_steps(grains, 20_000);
+    let mut on_progress = OnProgress(|s: &S| bar.update(s.progress(), &status(s)));
+    drive(scene, chunk, &mut on_progress)?;
+    bar.finish("");
+    Ok(())
 }

@@ -1,8 +1,8 @@
 //! `rootdem grow` and `rootdem penetrate`.
 
-use super::progress::Progress;
+use super::progress::drive_with_progress;
 use crate::error::Result;
-use crate::scenes::driver::{OnProgress, Scene, chunk_steps, drive};
+use crate::scenes::driver::Scene;
 use crate::scenes::grow::file::write_growth;
 use crate::scenes::grow::{GrowConfig, Growth};
 use crate::scenes::penetrate::file::write_penetration;
@@ -12,80 +12,81 @@ use crate::scenes::results::{growth_results, resistance_results};
 use crate::scenes::scene_file::parse_toml;
 use crate::storage::outputs::{check_output_file, output_file};
 use clap::Args;
+use serde::de::DeserializeOwned;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// What `grow` and `penetrate` share: the packing they run on, their settings, their output.
 #[derive(Args, Debug)]
-pub struct GrowArgs {
+pub struct PackingRunArgs {
     /// Packing file.
     pub packing: PathBuf,
-    /// Bending stiffness K_b of the growing joint, N m/rad (`--kb` is the old spelling).
-    #[arg(long = "kb-n-m", alias = "kb")]
-    pub kb: Option<f64>,
     /// β = 2 R_r / d_g.
     #[arg(long)]
     pub beta: Option<f64>,
-    /// Settings (TOML: the fields of GrowConfig, root parameters under [root]).
+    /// Settings (TOML: the fields of the command's config, GrowConfig with root parameters
+    /// under [root], or PenetrateConfig).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output file (growth file) [default: out/grow-PACKING.h5].
+    /// Output file (growth file, or penetration file with H in its /results) [default:
+    /// out/COMMAND-PACKING.h5].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Replace an existing output file.
     #[arg(long)]
     pub force: bool,
+}
+
+impl PackingRunArgs {
+    /// The `--config` file's settings, or the defaults.
+    fn settings<C: DeserializeOwned + Default>(&self) -> Result<C> {
+        match &self.config {
+            Some(p) => parse_toml(p),
+            None => Ok(C::default()),
+        }
+    }
+
+    /// The output file of `command`, refused before any work if it would overwrite unasked.
+    fn output(&self, command: &str) -> Result<PathBuf> {
+        let mut inputs = vec![self.packing.as_path()];
+        inputs.extend(self.config.as_deref());
+        let out = self.out.as_deref();
+        output_file(out, command, Some(&self.packing), &inputs, self.force)
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct GrowArgs {
+    #[command(flatten)]
+    pub run: PackingRunArgs,
+    /// Bending stiffness K_b of the growing joint, N m/rad (`--kb` is the old spelling).
+    #[arg(long = "kb-n-m", alias = "kb")]
+    pub kb: Option<f64>,
 }
 
 #[derive(Args, Debug)]
 pub struct PenetrateArgs {
-    /// Packing file.
-    pub packing: PathBuf,
-    /// β = 2 R_r / d_g.
-    #[arg(long)]
-    pub beta: Option<f64>,
-    /// Settings (TOML: the fields of PenetrateConfig).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output file (penetration file, with H in its /results) [default:
-    /// out/penetrate-PACKING.h5].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Replace an existing output file.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub run: PackingRunArgs,
 }
 
 pub fn grow(a: GrowArgs) -> Result<()> {
-    let mut cfg: GrowConfig = match &a.config {
-        Some(p) => parse_toml(p)?,
-        None => GrowConfig::default(),
-    };
+    let mut cfg: GrowConfig = a.run.settings()?;
     if let Some(kb) = a.kb {
         cfg.root.kb_n_m = kb;
     }
-    if let Some(b) = a.beta {
+    if let Some(b) = a.run.beta {
         cfg.root.beta = b;
     }
-    let mut inputs = vec![a.packing.as_path()];
-    inputs.extend(a.config.as_deref());
-    let out = output_file(a.out.as_deref(), "grow", Some(&a.packing), &inputs, a.force)?;
+    let out = a.run.output("grow")?;
     let start = Instant::now();
-    let mut g = Growth::new(&a.packing, cfg)?;
-    let mut bar = Progress::single("grow");
-    let chunk = chunk_steps(g.soil.grains.len(), 20_000);
-    drive(
-        &mut g,
-        chunk,
-        &mut OnProgress(|g: &Growth| {
-            bar.update(
-                g.progress(),
-                &format!("{}, {} elements", g.status(), g.root.len()),
-            )
-        }),
-    )?;
+    let mut g = Growth::new(&a.run.packing, cfg)?;
+    let grains = g.soil.grains.len();
+    drive_with_progress(&mut g, "grow", grains, |g: &Growth| {
+        format!("{}, {} elements", g.status(), g.root.len())
+    })?;
     let wall = start.elapsed().as_secs_f64();
     let results = growth_results(&g);
-    bar.finish("");
     write_growth(
         &out,
         &g,
@@ -126,34 +127,17 @@ pub fn grow(a: GrowArgs) -> Result<()> {
 }
 
 pub fn penetrate(a: PenetrateArgs) -> Result<()> {
-    let mut cfg: PenetrateConfig = match &a.config {
-        Some(p) => parse_toml(p)?,
-        None => PenetrateConfig::default(),
-    };
-    if let Some(b) = a.beta {
+    let mut cfg: PenetrateConfig = a.run.settings()?;
+    if let Some(b) = a.run.beta {
         cfg.beta = b;
     }
-    let mut inputs = vec![a.packing.as_path()];
-    inputs.extend(a.config.as_deref());
-    let out = output_file(
-        a.out.as_deref(),
-        "penetrate",
-        Some(&a.packing),
-        &inputs,
-        a.force,
-    )?;
+    let out = a.run.output("penetrate")?;
     let start = Instant::now();
-    let mut p = Penetration::new(&a.packing, cfg)?;
-    let mut bar = Progress::single("penetrate");
-    let chunk = chunk_steps(p.soil.grains.len(), 20_000);
-    drive(
-        &mut p,
-        chunk,
-        &mut OnProgress(|p: &Penetration| bar.update(p.progress(), &p.status())),
-    )?;
+    let mut p = Penetration::new(&a.run.packing, cfg)?;
+    let grains = p.soil.grains.len();
+    drive_with_progress(&mut p, "penetrate", grains, |p: &Penetration| p.status())?;
     let wall = start.elapsed().as_secs_f64();
     let r = p.resistance();
-    bar.finish("");
     let results = resistance_results(&r, p.mean_diameter_m);
     write_penetration(
         &out,

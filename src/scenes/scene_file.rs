@@ -15,7 +15,7 @@
 //! series_interval_s = 0.001          # optional time series
 //! ```
 
-use super::driver::{OnProgress, Scene, drive};
+use super::driver::Scene;
 use crate::engine::monitor::Bounds;
 use crate::engine::timestep::Stepping;
 use crate::engine::{ContactLaw, Grains, Material, Soil, Vec2, Walls};
@@ -327,19 +327,6 @@ impl Scene for SceneRun {
     fn persist(&self, file: &hdf5::File) -> Result<()> {
         write_soil(file, &self.soil)
     }
-}
-
-/// Runs a scene to its duration on the one driver, in chunks of `chunk` steps, calling
-/// `progress` between them; returns the final soil and the series (if asked for).
-pub fn run_scene(
-    scene: &SceneFile,
-    soil: Soil,
-    chunk: u64,
-    progress: impl FnMut(&SceneRun),
-) -> Result<(Soil, Option<Series>)> {
-    let mut run = SceneRun::new(scene, soil);
-    drive(&mut run, chunk, &mut OnProgress(progress))?;
-    Ok((run.soil, run.series))
 }
 
 /// Writes the final state and the optional series.

@@ -24,7 +24,7 @@ pub const HOW_TO_GET: &str = "run `rootdem study --out DIR/study.h5` (optionally
 enum Get {
     /// From the growth run.
     Run(fn(&StudyRun) -> f64),
-    /// From the row's penetration test (HDF5: NaN without one; CSV: the field of [`NO_H`]).
+    /// From the row's penetration test (NaN without one, in OUT.h5 and OUT.csv alike).
     H(fn(&HRun) -> f64),
 }
 
@@ -57,16 +57,6 @@ const fn col(
     }
 }
 
-/// The CSV's penetration fields of a row without a penetration test.
-const NO_H: HRun = HRun {
-    h_n: f64::NAN,
-    h_stderr_n: f64::NAN,
-    abs_delta_h_n: f64::NAN,
-    wall_time_s: f64::NAN,
-    steps: 0,
-    dt_s: f64::NAN,
-};
-
 /// The runs table, in CSV order (the setting name comes first in the CSV and is the `setting`
 /// attribute of `/runs` in OUT.h5).
 #[rustfmt::skip]
@@ -90,26 +80,28 @@ const RUN_COLUMNS: [RunColumn; 17] = [
     col("h_dt", "h_dt_s", "s", "time step of the penetration test", Get::H(|h| h.dt_s), true),
 ];
 
+impl Get {
+    /// The value of row `r`: NaN for a penetration column of a row without a penetration test.
+    fn value(self, r: &StudyRun) -> f64 {
+        match self {
+            Get::Run(f) => f(r),
+            Get::H(f) => r.h.as_ref().map(f).unwrap_or(f64::NAN),
+        }
+    }
+}
+
 impl RunColumn {
-    /// The HDF5 column (NaN where a row has no penetration test).
+    /// The HDF5 column.
     fn h5_column(&self) -> Column<StudyRun> {
         let get = self.get;
-        Column::f64(
-            self.h5,
-            self.unit,
-            self.what,
-            move |r: &StudyRun| match get {
-                Get::Run(f) => f(r),
-                Get::H(f) => r.h.as_ref().map(f).unwrap_or(f64::NAN),
-            },
-        )
+        Column::f64(self.h5, self.unit, self.what, move |r: &StudyRun| {
+            get.value(r)
+        })
     }
 
+    /// The CSV cell: the HDF5 value, written as text.
     fn csv_cell(&self, r: &StudyRun) -> String {
-        let v = match self.get {
-            Get::Run(f) => f(r),
-            Get::H(f) => f(&r.h.unwrap_or(NO_H)),
-        };
+        let v = self.get.value(r);
         if self.exp {
             format!("{v:e}")
         } else {
