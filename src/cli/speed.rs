@@ -95,8 +95,6 @@ pub fn store(dense_particle_steps_per_s: f64) -> Result<PathBuf> {
         version: env!("CARGO_PKG_VERSION").into(),
     };
     let text = serde_json::to_string_pretty(&s).map_err(|e| Error::Other(e.to_string()))?;
-    let tmp = p.with_extension("json.tmp");
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, &p)?;
+    crate::storage::atomic::write_text(&p, &text)?;
     Ok(p)
 }
