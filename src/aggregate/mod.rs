@@ -666,7 +666,7 @@ pub fn summarize_view(c: &RunsView, resamples: usize) -> Summary {
                 let (_, counts) = histogram(&pooled, edges[0], edges[THETA_BINS], THETA_BINS);
                 let inside: usize = counts.iter().sum();
                 let g =
-                    |f: &dyn Fn(&GrowthRun) -> f64| nan_mean(runs.iter().map(|&i| f(&c.growth[i])));
+                    |f: &dyn Fn(&GrowthRun) -> f64| nan_mean(runs.iter().map(|&i| f(c.growth[i])));
                 let h_d = g(&|r| r.h_n * r.mean_diameter_m);
                 let phi = nan_mean(
                     c.packings
