@@ -87,8 +87,7 @@ fn paired_differences_equal_an_independent_join_and_flip_sign_on_swap() {
         .map(|(_, v)| *v)
         .collect();
     let m = a_paired.iter().sum::<f64>() / a_paired.len() as f64;
-    let sd = (a_paired.iter().map(|v| (v - m).powi(2)).sum::<f64>()
-        / (a_paired.len() - 1) as f64)
+    let sd = (a_paired.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (a_paired.len() - 1) as f64)
         .sqrt();
     let z = ab.standardized.as_ref().expect("a cell with spread");
     assert!((z.diff_mean - expected / sd).abs() < 1e-9, "{z:?}");

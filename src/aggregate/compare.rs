@@ -225,9 +225,9 @@ fn standardize(cells: &[CellComparison], pairs: &[(&Run, &Run)]) -> Option<Paire
         let of_cell = pairs.iter().filter(|(x, _)| {
             x.g.beta == c.beta && x.g.protocol == c.protocol && x.g.kb_n_m == c.kb_n_m
         });
-        scaled.extend(of_cell.map(|(x, y)| {
-            (x.g.shape_parameter_rad / sd, y.g.shape_parameter_rad / sd)
-        }));
+        scaled.extend(
+            of_cell.map(|(x, y)| (x.g.shape_parameter_rad / sd, y.g.shape_parameter_rad / sd)),
+        );
     }
     (!scaled.is_empty()).then(|| Paired {
         scope: Scope::Standardized,
