@@ -219,7 +219,7 @@ fn standardize(cells: &[CellComparison], pairs: &[(&Run, &Run)]) -> Option<Paire
     let mut scaled = Vec::new();
     for c in cells {
         let sd = c.s.a_stderr * (c.s.pairs as f64).sqrt();
-        if c.s.pairs < 2 || !(sd > 0.0) {
+        if c.s.pairs < 2 || sd.is_nan() || sd <= 0.0 {
             continue;
         }
         let of_cell = pairs.iter().filter(|(x, _)| {
