@@ -444,6 +444,50 @@ pub fn csv_text(c: &Comparison) -> Result<String> {
     String::from_utf8(bytes).map_err(|e| err(e.to_string()))
 }
 
+/// The headline numbers of B against A over their common runs, with paired seed-bootstrap
+/// intervals ([`super::headline::paired_delta`]).
+pub fn headline_deltas(a: &Path, b: &Path) -> Result<Vec<super::headline::HeadlineDelta>> {
+    let (ca, cb) = (collect(a)?, collect(b)?);
+    Ok(super::headline::paired_delta(
+        &ca,
+        &cb,
+        super::headline::HEADLINE_RESAMPLES,
+    ))
+}
+
+/// [`headline_deltas`] as aligned text: A, B, B − A and its 95 % interval per number.
+pub fn headline_text(d: &[super::headline::HeadlineDelta]) -> String {
+    let mut s = format!(
+        "{:<62} {:>10} {:>10} {:>10} {:>24}\n",
+        "headline number (common runs)", "A", "B", "B − A", "95 % paired seed bootstrap"
+    );
+    // Numbers span N m (K_b thresholds, ~1e-4) to dimensionless ratios (~10).
+    let num = |x: f64| {
+        if x != 0.0 && x.abs() < 1e-2 {
+            format!("{x:+.3e}")
+        } else {
+            format!("{x:+.4}")
+        }
+    };
+    for x in d {
+        s.push_str(&format!(
+            "{:<62} {:>10} {:>10} {:>10} [{:>10}, {:>10}]{}\n",
+            x.label,
+            num(x.a),
+            num(x.b),
+            num(x.delta.value),
+            num(x.delta.lo),
+            num(x.delta.hi),
+            if x.delta.undefined > 0 {
+                format!(" ({} draws undefined)", x.delta.undefined)
+            } else {
+                String::new()
+            }
+        ));
+    }
+    s
+}
+
 /// ½SE(10) for the terminal: 4 decimals, – where undefined (the pool).
 fn half_cell(p: &Paired) -> String {
     let h = p.half_cell_stderr();

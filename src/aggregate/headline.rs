@@ -275,6 +275,112 @@ pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
     h
 }
 
+/// One headline number of two ensembles over their common runs.
+#[derive(Clone, Debug)]
+pub struct HeadlineDelta {
+    /// Which number: the quantity, then its curve, β or K_b.
+    pub label: String,
+    pub a: f64,
+    pub b: f64,
+    /// B − A, with the percentile interval of the paired seed bootstrap: each draw resamples
+    /// the common seeds once and takes the same seeds in A and in B, so the packing-to-packing
+    /// spread both share cancels and what is left is the setting's effect and path branching.
+    pub delta: Estimate,
+}
+
+/// The headline numbers of B against A over their common runs (same seed, protocol, β and
+/// K_b): the change a setting makes to γ, K_b*/(H⟨d⟩), the straight threshold, the Φ trend and
+/// the collapse, each with a paired seed-bootstrap interval (none below
+/// [`MIN_RUNS_FOR_INTERVAL`] common seeds). Numbers undefined in both are left out.
+pub fn paired_delta(a: &Collected, b: &Collected, resamples: usize) -> Vec<HeadlineDelta> {
+    let key = |g: &GrowthRun| {
+        (
+            g.seed,
+            g.protocol.clone(),
+            g.beta.to_bits(),
+            g.kb_n_m.to_bits(),
+        )
+    };
+    let in_b: std::collections::HashSet<_> = b.growth.iter().map(key).collect();
+    let in_a: std::collections::HashSet<_> = a.growth.iter().map(key).collect();
+    let (mut va, mut vb) = (a.view(), b.view());
+    va.growth.retain(|g| in_b.contains(&key(g)));
+    vb.growth.retain(|g| in_a.contains(&key(g)));
+    let order: Vec<String> = protocols_by_phi(a).into_iter().map(|p| p.0).collect();
+    let (sa, sb) = (summarize_view(&va, 0), summarize_view(&vb, 0));
+    let labels = labels(&sa, &order);
+    let (na, nb) = (numbers(&sa, &sa, &order), numbers(&sb, &sa, &order));
+    let (ga, gb) = (seed_groups(&va.growth), seed_groups(&vb.growth));
+    let resamples = if ga.len() < MIN_RUNS_FOR_INTERVAL {
+        0
+    } else {
+        resamples
+    };
+    let mut draws: Vec<Vec<f64>> = vec![Vec::with_capacity(resamples); na.len()];
+    let mut rng = rng_from_seed(fnv1a(b"headline paired seed bootstrap"));
+    let (mut da, mut db) = (a.view(), b.view());
+    for _ in 0..resamples {
+        da.growth.clear();
+        db.growth.clear();
+        for _ in 0..ga.len() {
+            let i = uniform_index(&mut rng, ga.len());
+            da.growth.extend(&ga[i]);
+            db.growth.extend(&gb[i]);
+        }
+        let x = numbers(&summarize_view(&da, 0), &sa, &order);
+        let y = numbers(&summarize_view(&db, 0), &sa, &order);
+        for (d, (x, y)) in draws.iter_mut().zip(x.into_iter().zip(y)) {
+            d.push(y - x);
+        }
+    }
+    labels
+        .into_iter()
+        .zip(na.into_iter().zip(nb))
+        .zip(draws)
+        .filter(|((_, (x, y)), _)| x.is_finite() || y.is_finite())
+        .map(|((label, (x, y)), d)| HeadlineDelta {
+            label,
+            a: x,
+            b: y,
+            delta: estimate(y - x, d),
+        })
+        .collect()
+}
+
+/// The runs of a view grouped by seed, by increasing seed.
+fn seed_groups<'a>(runs: &[&'a GrowthRun]) -> Vec<Vec<&'a GrowthRun>> {
+    let mut seeds: Vec<u64> = runs.iter().map(|g| g.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    seeds
+        .iter()
+        .map(|&s| runs.iter().filter(|g| g.seed == s).copied().collect())
+        .collect()
+}
+
+/// Names of the entries of [`numbers`] with `base` as the base, in its order.
+fn labels(base: &Summary, order: &[String]) -> Vec<String> {
+    let mut v = Vec::new();
+    for k in &base.curves {
+        let c = format!("β = {}, {}", k.beta, k.protocol);
+        v.push(format!("γ ({c})"));
+        v.push(format!("K_b*/(H⟨d⟩) ({c})"));
+        v.push(format!("straight above x ({c})"));
+        v.push(format!("straight above K_b/(H⟨d⟩) ({c})"));
+    }
+    for (beta, kb) in phi_rows(base, order) {
+        v.push(if kb.is_finite() {
+            format!("S(Φ max) − S(Φ min) (β = {beta}, K_b = {kb:.3e} N m)")
+        } else {
+            format!("S(Φ max) − S(Φ min), mean over K_b (β = {beta})")
+        });
+    }
+    for k in &base.collapses {
+        v.push(format!("collapse ratio (β = {})", k.beta));
+    }
+    v
+}
+
 /// The percentile interval at [`LEVEL`] of the finite draws.
 fn estimate(value: f64, mut draws: Vec<f64>) -> Estimate {
     let total = draws.len();
@@ -392,6 +498,45 @@ mod tests {
         assert!(
             (got - want).abs() < 1e-9,
             "collapse ratio {got}, want {want}"
+        );
+    }
+
+    #[test]
+    fn paired_delta_cancels_the_seed_spread_both_share() {
+        // B is A with every θ scaled by 1.5 (so every S by 1.5) on seed-scattered ensembles:
+        // γ (a log-log slope) and the breaks are unchanged in every draw, so Δγ is 0 with a
+        // zero-width interval only if each draw takes the same seeds in A and B; the Φ trend
+        // scales by 1.5, so its change is 0.5 × A's trend.
+        let scatter = |seed: u64| 1.0 + 0.3 * (seed as f64).sin();
+        let a = ensemble(0.2, scatter, 6);
+        let mut b = a.clone();
+        for g in &mut b.growth {
+            for t in g.phase_theta_rad.iter_mut().flatten() {
+                *t *= 1.5;
+            }
+        }
+        let d = paired_delta(&a, &b, 200);
+        let sa = summarize_with(&a, 0);
+        let order: Vec<String> = protocols_by_phi(&a).into_iter().map(|p| p.0).collect();
+        assert_eq!(labels(&sa, &order).len(), numbers(&sa, &sa, &order).len());
+        let find = |l: &str| {
+            d.iter()
+                .find(|x| x.label == l)
+                .unwrap_or_else(|| panic!("{l}: {d:?}"))
+        };
+        let g = find("γ (β = 1.54, dense)");
+        assert!(
+            g.delta.value.abs() < 1e-9 && g.delta.lo.abs() < 1e-9 && g.delta.hi.abs() < 1e-9,
+            "{g:?}"
+        );
+        let t = find("S(Φ max) − S(Φ min), mean over K_b (β = 1.54)");
+        assert!(
+            (t.delta.value - 0.5 * t.a).abs() < 1e-9 && t.a > 0.0,
+            "{t:?}"
+        );
+        assert!(
+            t.delta.hi > t.delta.lo,
+            "the trend's change varies with the seeds drawn: {t:?}"
         );
     }
 

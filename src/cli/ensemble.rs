@@ -295,10 +295,15 @@ pub fn aggregate(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// `rootdem compare A B [--csv OUT]`: prints the paired comparison, optionally writes it as CSV.
-pub fn compare(a: &Path, b: &Path, csv: Option<&Path>, force: bool) -> Result<()> {
-    let c = crate::aggregate::compare::compare(a, b)?;
-    print!("{}", crate::aggregate::compare::table_text(&c));
+/// `rootdem compare A B [--out CSV] [--headline]`: prints the paired comparison (and the
+/// headline numbers' changes), optionally writes the cell table as CSV.
+pub fn compare(a: &Path, b: &Path, csv: Option<&Path>, force: bool, headline: bool) -> Result<()> {
+    use crate::aggregate::compare as cmp;
+    let c = cmp::compare(a, b)?;
+    print!("{}", cmp::table_text(&c));
+    if headline {
+        print!("{}", cmp::headline_text(&cmp::headline_deltas(a, b)?));
+    }
     if let Some(out) = csv {
         crate::storage::outputs::check_output_file("--out", out, &[a, b], force)?;
         crate::storage::atomic::write_text(out, &crate::aggregate::compare::csv_text(&c)?)?;

@@ -98,6 +98,10 @@ pub enum Command {
         /// Replace an existing CSV.
         #[arg(long)]
         force: bool,
+        /// Also the headline numbers (γ, K_b*/(H⟨d⟩), straight threshold, Φ trend, collapse)
+        /// of both over their common runs, with paired seed-bootstrap intervals of B − A.
+        #[arg(long)]
+        headline: bool,
     },
 }
 
@@ -130,9 +134,13 @@ pub fn main() -> i32 {
         Command::Status(a) => ensemble::status(a).map(|()| 0),
         Command::Aggregate { dir } => ensemble::aggregate(&dir).map(|()| 0),
         Command::Study(a) => study::run(a).map(|()| 0),
-        Command::Compare { a, b, csv, force } => {
-            ensemble::compare(&a, &b, csv.as_deref(), force).map(|()| 0)
-        }
+        Command::Compare {
+            a,
+            b,
+            csv,
+            force,
+            headline,
+        } => ensemble::compare(&a, &b, csv.as_deref(), force, headline).map(|()| 0),
     };
     match result {
         Ok(code) => code,
