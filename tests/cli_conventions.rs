@@ -8,14 +8,14 @@ mod common;
 use common::{BIN, tmpdir};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 /// Two small packings of different seeds (a second or so).
 const TINY: &str = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense']\n[deposit]\ngrains = 40\n";
 
 /// Runs the binary in `cwd`: (exit code, stdout, stderr).
 fn rootdem(args: &[&str], cwd: &Path) -> (i32, String, String) {
-    let o = Command::new(BIN)
+    let o = common::command(BIN)
         .args(args)
         .current_dir(cwd)
         .output()
@@ -161,7 +161,7 @@ fn status_shows_progress_and_cost_left_of_an_interrupted_run() {
     // One packing big enough to be interrupted mid-run.
     let job = "[ensemble]\nseeds = [1]\nprotocols = ['dense']\n[deposit]\ngrains = 600\n";
     std::fs::write(dir.join("job.toml"), job).unwrap();
-    let mut child = Command::new(BIN)
+    let mut child = common::command(BIN)
         .args([
             "run",
             "job.toml",
@@ -182,7 +182,7 @@ fn status_shows_progress_and_cost_left_of_an_interrupted_run() {
         line.clear();
     }
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let st = Command::new("kill")
+    let st = common::command("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
@@ -317,5 +317,104 @@ fn out_is_spelled_the_same_everywhere_and_old_spellings_still_parse() {
     assert!(dir.join("out/deposit.h5").exists() && stdout.contains("out/deposit.h5"));
     let (code, _, err) = rootdem(&["deposit", "--grains", "100", "-q"], &dir);
     assert_eq!(code, 2, "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A packing stand-in that reports progress in quarters: in the first session seed 1 stops at
+/// half way on a storage error (as on a full disk: the run stays resumable and the session
+/// stops, as on SIGINT); in the second it goes on from there, and seed 2 runs whole.
+struct Halves {
+    first_session: bool,
+}
+
+impl rootdem::ensemble::TaskRunner for Halves {
+    fn run(
+        &self,
+        task: &rootdem::ensemble::Task,
+        ctx: &mut rootdem::ensemble::RunContext,
+    ) -> rootdem::Result<rootdem::ensemble::TaskOutcome> {
+        use rootdem::ensemble::{TaskKind, TaskOutcome};
+        let TaskKind::Packing { seed, .. } = task.kind else {
+            unreachable!("packings only")
+        };
+        let (from, to) = match (self.first_session, seed) {
+            (true, _) => (0, 2),
+            (false, 1) => (2, 4),
+            (false, _) => (0, 4),
+        };
+        for q in from..=to {
+            ctx.report_progress(q as f64 / 4.0, "quarter");
+        }
+        if to < 4 {
+            return Err(rootdem::Error::Storage {
+                path: "checkpoint.h5".into(),
+                reason: "no space left on device (test)".into(),
+            });
+        }
+        Ok(TaskOutcome::Done {
+            outputs: vec![],
+            summary: "done".into(),
+        })
+    }
+}
+
+/// Follows a run as the CLI's display does (its `CostProgress`), recording what the scheduler
+/// planned and the overall fraction after each finished run.
+#[derive(Default)]
+struct Recorder {
+    planned: Vec<(String, f64)>,
+    cost: rootdem::ensemble::observer::CostProgress,
+    after_each: Vec<f64>,
+}
+
+impl rootdem::ensemble::Observer for Recorder {
+    fn begin(&mut self, runs: &[rootdem::ensemble::PlannedRun]) {
+        self.planned = runs.iter().map(|r| (r.id.clone(), r.done)).collect();
+        self.cost = rootdem::ensemble::observer::CostProgress::new(runs);
+    }
+    fn progress(&mut self, index: usize, _id: &str, fraction: f64, _msg: &str) {
+        self.cost.progress(index, fraction);
+    }
+    fn finished(&mut self, index: usize, _id: &str, how: rootdem::ensemble::Ended) {
+        self.cost.finished(index, how);
+        self.after_each.push(self.cost.fraction());
+    }
+}
+
+/// Issue 13 leftover: a resumed session counted an interrupted run's earlier share as its own
+/// work. Of two equal-cost runs, one interrupted at half way, the resumed session's cost is
+/// 1.5 runs: finishing the half-done one is 1/3 of it (it said 1/2), the scheduler tells the
+/// display the run's recorded progress, and the fresh one ends the session at 100 %.
+#[test]
+fn a_resumed_session_counts_only_the_remaining_cost() {
+    use rootdem::ensemble::{Job, Plan, Runners, run_observed};
+    use std::sync::Arc;
+    let dir = tmpdir("resumed-cost");
+    let job = Job::parse(TINY).unwrap();
+    let plan = Plan::new(&job).unwrap();
+    assert_eq!(plan.tasks[0].cost, plan.tasks[1].cost, "equal runs");
+    let runners = |first_session| Runners {
+        packing: Arc::new(Halves { first_session }),
+        ..Runners::builtin()
+    };
+    let o = common::opts(&dir.join("o"), 1);
+    let mut first = Recorder::default();
+    // One worker: seed 1 runs first, and no other run starts once the session stops.
+    let r = run_observed(&job, TINY, &runners(true), &o, &mut first);
+    assert!(matches!(r, Err(rootdem::Error::Storage { .. })), "{r:?}");
+    let mut again = Recorder::default();
+    run_observed(&job, TINY, &runners(false), &o, &mut again).unwrap();
+    let ids: Vec<String> = plan.tasks.iter().map(|t| t.id.clone()).collect();
+    assert_eq!(
+        again.planned,
+        vec![(ids[0].clone(), 0.5), (ids[1].clone(), 0.0)]
+    );
+    assert_eq!(again.after_each.len(), 2);
+    assert!(
+        (again.after_each[0] - 1.0 / 3.0).abs() < 1e-12,
+        "{:?}",
+        again.after_each
+    );
+    assert_eq!(again.after_each[1], 1.0);
     let _ = std::fs::remove_dir_all(&dir);
 }

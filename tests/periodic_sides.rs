@@ -526,15 +526,13 @@ fn cli_refuses_a_narrow_periodic_deposit() {
         "grains = 10\nbox_width_m = 0.01\nsides = \"periodic\"\n",
     )
     .unwrap();
-    let out = rootdem::storage::child::without_open_files(&mut std::process::Command::new(env!(
-        "CARGO_BIN_EXE_rootdem"
-    )))
-    .args(["deposit", "--config"])
-    .arg(&cfg)
-    .arg("--out")
-    .arg(dir.join("p.h5"))
-    .output()
-    .unwrap();
+    let out = rootdem::storage::child::SafeCommand::new(env!("CARGO_BIN_EXE_rootdem"))
+        .args(["deposit", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.join("p.h5"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.trim().lines().count(), 1, "{err}");

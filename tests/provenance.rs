@@ -4,7 +4,7 @@ mod common;
 
 /// The hash `git` itself reports for this checkout (None outside a checkout or without git).
 fn git_head() -> Option<String> {
-    let out = rootdem::storage::child::without_open_files(&mut std::process::Command::new("git"))
+    let out = rootdem::storage::child::SafeCommand::new("git")
         .args(["rev-parse", "--short=12", "HEAD"])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
@@ -16,12 +16,10 @@ fn git_head() -> Option<String> {
 
 #[test]
 fn version_and_files_carry_the_git_hash() {
-    let out = rootdem::storage::child::without_open_files(&mut std::process::Command::new(env!(
-        "CARGO_BIN_EXE_rootdem"
-    )))
-    .arg("--version")
-    .output()
-    .unwrap();
+    let out = rootdem::storage::child::SafeCommand::new(env!("CARGO_BIN_EXE_rootdem"))
+        .arg("--version")
+        .output()
+        .unwrap();
     let v = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(v.contains(env!("CARGO_PKG_VERSION")), "{v}");
     match git_head() {

@@ -1269,6 +1269,52 @@ fn a_child_process_keeps_no_hdf5_file_locked() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The rest of that open item, why CI still turned HDF5's locks off: even a child that
+/// inherits nothing holds every descriptor between its fork and its exec, and under load
+/// (here a child that waits 300 ms after its fork) another thread closes and re-opens the
+/// file in that window. A `SafeCommand` forks and execs under HDF5's library lock, so the
+/// close waits for the exec and the file opens.
+#[test]
+fn a_child_between_fork_and_exec_keeps_no_hdf5_file_locked() {
+    use std::os::unix::process::CommandExt;
+    let dir = tmpdir("h5fork");
+    let tmp = dir.join("tmp.h5");
+    let file = hdf5::File::create(&tmp).unwrap();
+    file.new_dataset::<f64>()
+        .shape(1)
+        .create("x")
+        .unwrap()
+        .write_raw(&[4.0])
+        .unwrap();
+    let mut cmd = common::command("true");
+    let forked = dir.join("forked");
+    let marker = std::ffi::CString::new(forked.to_str().unwrap()).unwrap();
+    // SAFETY: only open(2), close(2) and nanosleep(2) run in the forked child before exec.
+    unsafe {
+        cmd.inner().pre_exec(move || {
+            libc::close(libc::open(
+                marker.as_ptr(),
+                libc::O_CREAT | libc::O_WRONLY,
+                0o644,
+            ));
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            Ok(())
+        })
+    };
+    let spawner = std::thread::spawn(move || cmd.status().unwrap());
+    // The child has forked (holding the file) and waits before its exec.
+    while !forked.exists() {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    file.close().unwrap();
+    std::fs::rename(&tmp, dir.join("final.h5")).unwrap();
+    let reopened = hdf5::File::open(dir.join("final.h5"));
+    assert!(spawner.join().unwrap().success());
+    let x: Vec<f64> = reopened.unwrap().dataset("x").unwrap().read_raw().unwrap();
+    assert_eq!(x, vec![4.0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Case 7, `status`: a run left `running` by a killed shard runner was shown running while any
 /// other shard runner was alive. A run whose lock no runner holds is stale; one whose lock is
 /// held is running.
@@ -1297,4 +1343,93 @@ fn status_tells_a_killed_runners_run_from_a_live_one() {
     let s = folder_status(&out, None).unwrap()[0].clone();
     assert_eq!(s.status, RunStatus::Running, "{s:?}");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Grains of radii 1 mm (far off) and 2 mm, the two big ones overlapping by `fraction` of their
+/// 2 mm, optionally a third big one `fraction` of its radius into a floor at y = 0; forces
+/// primed, no gravity.
+fn big_pair_beside_a_small_grain(pair: f64, floor: Option<f64>) -> rootdem::engine::Soil {
+    use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
+    let (small, big) = (0.001, 0.002);
+    let mut pos = vec![
+        [0.05, 0.05],
+        [0.01, 0.02],
+        [0.01 + 2.0 * big - pair * big, 0.02],
+    ];
+    let mut radius = vec![small, big, big];
+    if let Some(f) = floor {
+        pos.push([0.03, big - f * big]);
+        radius.push(big);
+    }
+    let n = pos.len();
+    let m = Material::default();
+    let g = Grains::new(pos, radius, vec![[0.0; 2]; n], vec![0.0; n], 0.0, &m).unwrap();
+    let walls = floor.map(|_| Walls {
+        left_x_m: None,
+        right_x_m: None,
+        bottom_y_m: Some(0.0),
+        top_y_m: None,
+    });
+    let mut s = Soil::new(g, m, ContactLaw::default(), walls, None, 0.2 * small);
+    s.prime();
+    s
+}
+
+/// Issue 12 leftover: the running monitor bounded overlaps by 0.2 of the packing's smallest
+/// radius while a loaded packing was checked against 0.2 of each pair's smaller radius, so a
+/// pair between the two (here 0.19 of 2 mm = 0.38 mm, above 0.2 of 1 mm) loaded and then
+/// stopped at the first check. Both now use the pair's smaller radius (the grain's own at a
+/// wall): at 0.19 the check passes, at 0.21 it stops naming the pair (or the grain and wall).
+#[test]
+fn the_monitor_bounds_each_pair_by_its_own_smaller_radius() {
+    let bounds = rootdem::engine::monitor::Bounds::default();
+    assert_eq!(bounds.max_overlap_fraction, 0.2);
+    let inside = big_pair_beside_a_small_grain(0.19, Some(0.19));
+    assert!(
+        inside.last_max_overlap > 0.2 * 0.001,
+        "the old bound is exceeded"
+    );
+    inside.check(&bounds).unwrap();
+    let e = big_pair_beside_a_small_grain(0.21, None)
+        .check(&bounds)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("grains 1 and 2") && e.contains("0.210 of the smaller radius 2.000e-3 m"),
+        "{e}"
+    );
+    let e = big_pair_beside_a_small_grain(0.19, Some(0.21))
+        .check(&bounds)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("grain 3 overlaps the bottom wall") && e.contains("0.210 of its radius"),
+        "{e}"
+    );
+}
+
+/// The same boundary end to end: a scene file whose two big grains overlap by 0.19 of their
+/// radius beside a small grain loads and runs with a check at every step; at 0.21 it is refused
+/// before any step, naming both grains.
+#[test]
+fn a_pair_inside_its_own_bound_loads_and_runs_past_the_monitor() {
+    let dir = tmpdir("pair-bound");
+    let scene = |fraction: f64| {
+        let (small, big) = (0.001, 0.002);
+        let x2 = 0.01 + 2.0 * big - fraction * big;
+        format!(
+            "duration_s = 2e-6\n[monitor]\ncheck_interval_steps = 1\n\
+             [[grain]]\nposition_m = [0.05, 0.05]\nradius_m = {small}\n\
+             [[grain]]\nposition_m = [0.01, 0.02]\nradius_m = {big}\n\
+             [[grain]]\nposition_m = [{x2}, 0.02]\nradius_m = {big}\n"
+        )
+    };
+    std::fs::write(dir.join("in.toml"), scene(0.19)).unwrap();
+    let (code, err) = rootdem(&["simulate", "in.toml", "--out", "in.h5"], &dir);
+    assert_eq!(code, 0, "{err}");
+    std::fs::write(dir.join("out.toml"), scene(0.21)).unwrap();
+    let (code, err) = rootdem(&["simulate", "out.toml", "--out", "out.h5"], &dir);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("grain[1] and grain[2]"), "{err}");
+    assert!(!dir.join("out.h5").exists());
 }

@@ -5,7 +5,7 @@ mod common;
 use common::tmpdir;
 
 fn estimate_line(speed_file: &std::path::Path, dir: &std::path::Path) -> String {
-    let out = std::process::Command::new(common::BIN)
+    let out = common::command(common::BIN)
         .args(["check", "job.toml"])
         .env("ROOTDEM_SPEED_FILE", speed_file)
         .current_dir(dir)

@@ -193,8 +193,8 @@ pub fn write_gif(h5: &Path, out: &Path, width: u32, delay_ms: u32) -> Result<usi
 
 /// Converts the GIF to MP4 beside it with ffmpeg, if ffmpeg is on PATH; returns the MP4's path.
 pub fn gif_to_mp4(gif: &Path) -> Result<Option<PathBuf>> {
-    use crate::storage::child::without_open_files;
-    let have = without_open_files(&mut std::process::Command::new("ffmpeg"))
+    use crate::storage::child::SafeCommand;
+    let have = SafeCommand::new("ffmpeg")
         .arg("-version")
         .output()
         .is_ok_and(|o| o.status.success());
@@ -203,7 +203,7 @@ pub fn gif_to_mp4(gif: &Path) -> Result<Option<PathBuf>> {
     }
     let mp4 = gif.with_extension("mp4");
     crate::storage::atomic::write_with(&mp4, None, |tmp| {
-        let s = without_open_files(&mut std::process::Command::new("ffmpeg"))
+        let s = SafeCommand::new("ffmpeg")
             .args(["-y", "-loglevel", "error", "-i"])
             .arg(gif)
             .args(["-movflags", "faststart", "-pix_fmt", "yuv420p"])

@@ -1,11 +1,12 @@
 //! The one progress display: indicatif bars on a terminal (an overall bar weighted by the runs'
-//! estimated costs, and one bar per active run), plain lines otherwise (logs, Slurm): one line
+//! estimated costs left for this session, [`CostProgress`], and one bar per active run), plain
+//! lines otherwise (logs, Slurm): one line
 //! per started and finished run, each finished one followed by the overall `[k/N runs, P% of
 //! the estimated cost, …, about T left]`. It is the ensemble's [`Observer`]; a single-scene
 //! command is an ensemble of one run ([`Progress::single`]). `-q` shows nothing, `-v` also
 //! lists the runs with their cost weights and shows each run's progress more often.
 
-use crate::ensemble::observer::{CostProgress, human_duration};
+use crate::ensemble::observer::{CostProgress, Ended, human_duration};
 use crate::ensemble::{Observer, PlannedRun};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::collections::HashMap;
@@ -198,8 +199,8 @@ impl Observer for Progress {
         }
     }
 
-    fn finished(&mut self, index: usize, _id: &str) {
-        self.cost.finished(index);
+    fn finished(&mut self, index: usize, _id: &str, how: Ended) {
+        self.cost.finished(index, how);
         if let Some(b) = self.bars.remove(&index) {
             b.finish_and_clear();
             if let Some(m) = &self.multi {

@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Bounds {
-    /// Largest allowed contact overlap as a fraction of the smallest grain radius.
+    /// Largest allowed contact overlap as a fraction of the pair's smaller radius (a grain's
+    /// own radius at a wall): the bound of the running check and of every loaded packing.
     pub max_overlap_fraction: f64,
     /// Largest allowed speed of any body, m/s.
     pub max_speed_m_s: f64,

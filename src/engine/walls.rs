@@ -121,4 +121,23 @@ impl Walls {
         }
         worst
     }
+
+    /// The grain overlapping a wall by the largest fraction of its own radius (a wall is a disk
+    /// of infinite radius, so the pair's smaller radius is the grain's): (fraction, grain,
+    /// wall name), or None if no grain touches a wall.
+    pub fn worst_relative_overlap(&self, grains: &Grains) -> Option<(f64, usize, &'static str)> {
+        const NAMES: [&str; 4] = ["left", "right", "bottom", "top"];
+        let mut worst: Option<(f64, usize, &'static str)> = None;
+        for (k, plane) in self.planes().iter().enumerate() {
+            let Some(plane) = *plane else { continue };
+            for i in 0..grains.len() {
+                let overlap = grains.radius[i] - Self::gap(k, plane, grains.pos[i]);
+                let f = overlap / grains.radius[i];
+                if overlap > 0.0 && worst.is_none_or(|w| f > w.0) {
+                    worst = Some((f, i, NAMES[k]));
+                }
+            }
+        }
+        worst
+    }
 }

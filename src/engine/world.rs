@@ -484,18 +484,63 @@ impl Soil {
                 )));
             }
         }
-        let r_min = g.min_radius();
-        let mut overlap = self.last_max_overlap;
-        if let Some(w) = &self.walls {
-            overlap = overlap.max(w.max_overlap(g));
-        }
-        if !g.is_empty() && overlap > bounds.max_overlap_fraction * r_min {
-            return Err(unstable(format!(
-                "contact overlap {overlap:.3e} m exceeds monitor.max_overlap_fraction = {} of the smallest radius {r_min:.3e} m (k_n = {:.3e} N/m too soft for the load, or dt = {:.3e} s too large)",
+        match self.overlap_beyond(bounds.max_overlap_fraction) {
+            Some(what) => Err(unstable(format!(
+                "{what}, above monitor.max_overlap_fraction = {} of it (k_n = {:.3e} N/m too soft for the load, or dt = {:.3e} s too large)",
                 bounds.max_overlap_fraction, self.law.kn_n_per_m, self.dt
-            )));
+            ))),
+            None => Ok(()),
         }
-        Ok(())
+    }
+
+    /// The worst contact overlapping by more than `max_fraction` of the pair's smaller radius
+    /// (a grain's own radius at a wall), described, or None: the rule saved packings are loaded
+    /// with (`scenes::overlaps`), so a packing that loads does not stop at the first check. The
+    /// force pass keeps only the largest overlap in metres; no pair can exceed its bound unless
+    /// that exceeds the fraction of the smallest radius, and only then are the pairs looked at.
+    fn overlap_beyond(&self, max_fraction: f64) -> Option<String> {
+        let g = &self.grains;
+        if g.is_empty() {
+            return None;
+        }
+        let smallest = max_fraction * g.min_radius();
+        if self.last_max_overlap > smallest
+            && let Some((f, i, j, overlap)) = self.worst_pair_overlap()
+            && f > max_fraction
+        {
+            let r = g.radius[i].min(g.radius[j]);
+            return Some(format!(
+                "grains {i} and {j} overlap by {overlap:.3e} m = {f:.3} of the smaller radius {r:.3e} m"
+            ));
+        }
+        let (f, i, wall) = self.walls?.worst_relative_overlap(g)?;
+        (f > max_fraction).then(|| {
+            format!(
+                "grain {i} overlaps the {wall} wall by {:.3e} m = {f:.3} of its radius {:.3e} m",
+                f * g.radius[i],
+                g.radius[i]
+            )
+        })
+    }
+
+    /// The neighbour pair of largest overlap relative to its smaller radius: (fraction, i, j,
+    /// overlap in m), at the positions of the last force evaluation.
+    fn worst_pair_overlap(&self) -> Option<(f64, usize, usize, f64)> {
+        let g = &self.grains;
+        let mut worst: Option<(f64, usize, usize, f64)> = None;
+        for k in 0..self.neighbors.len() {
+            let (i, j) = (
+                self.neighbors.first[k] as usize,
+                self.neighbors.second[k] as usize,
+            );
+            let [dx, dy] = displacement(self.period(), g.pos[i], g.pos[j]);
+            let overlap = g.radius[i] + g.radius[j] - (dx * dx + dy * dy).sqrt();
+            let f = overlap / g.radius[i].min(g.radius[j]);
+            if overlap > 0.0 && worst.is_none_or(|w| f > w.0) {
+                worst = Some((f, i, j, overlap));
+            }
+        }
+        worst
     }
 
     /// Mean and largest grain speed, m/s, and total kinetic energy, J.

@@ -13,7 +13,7 @@
 
 use super::job::{Job, Physics};
 use super::manifest::{Entry, Manifest, Status, manifest_name, merged, now_unix_s};
-use super::observer::{Lines, Observer, PlannedRun, Silent};
+use super::observer::{Ended, Lines, Observer, PlannedRun, Silent};
 use super::plan::{Plan, Shard, Task};
 use super::runners::Runners;
 use super::runners::context::{DepOutput, Event, Io, RunContext, TaskOutcome};
@@ -407,15 +407,25 @@ impl<'p> Scheduler<'p> {
         Ok(s)
     }
 
-    /// The runs to do, with their cost.
+    /// The runs to do, with their cost and the share an interrupted one has done already.
     fn todo(&self, selected: &[usize]) -> Vec<PlannedRun> {
         selected
             .iter()
             .filter(|&&i| self.state[i] == State::Todo)
-            .map(|&i| PlannedRun {
-                index: i,
-                id: self.plan.tasks[i].id.clone(),
-                cost: self.plan.tasks[i].cost,
+            .map(|&i| {
+                let id = self.plan.tasks[i].id.clone();
+                let done = self
+                    .manifest
+                    .entries
+                    .get(&id)
+                    .filter(|e| e.status == Status::Interrupted)
+                    .map_or(0.0, |e| e.progress.clamp(0.0, 1.0));
+                PlannedRun {
+                    index: i,
+                    id,
+                    cost: self.plan.tasks[i].cost,
+                    done,
+                }
             })
             .collect()
     }
@@ -576,7 +586,7 @@ impl<'p> Scheduler<'p> {
             && verify::problem(&self.out, &e, Check::Full).is_none()
         {
             obs.line(&format!("skip {id}: done by another runner"));
-            obs.finished(i, id);
+            obs.finished(i, id, Ended::Dropped);
             let files = e.outputs.iter().map(|p| self.out.join(p)).collect();
             self.outputs.insert(i, files);
             self.state[i] = State::Done;
@@ -693,7 +703,12 @@ impl<'p> Scheduler<'p> {
         // Only now may another runner take the run: it finds the outcome in the manifest.
         self.run_locks.remove(&index);
         obs.line(&format!("{status} {id} ({wall_s:.1} s): {note}"));
-        obs.finished(index, &id);
+        let how = if status == RunStatus::Done {
+            Ended::Completed
+        } else {
+            Ended::Dropped
+        };
+        obs.finished(index, &id, how);
         self.report.rows.push(SummaryRow {
             id,
             status,

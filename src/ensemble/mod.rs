@@ -28,7 +28,7 @@ pub mod verify;
 
 pub use exec::{RunOptions, RunReport, run, run_observed};
 pub use job::Job;
-pub use observer::{Observer, PlannedRun};
+pub use observer::{Ended, Observer, PlannedRun};
 pub use plan::{Plan, Shard, Task, TaskKind};
 pub use runners::{RunContext, Runners, TaskOutcome, TaskRunner};
 pub use status::RunStatus;

@@ -7,25 +7,23 @@ use crate::error::{Error, Result};
 use crate::storage::lammps::LammpsData;
 
 /// Refuses atoms that overlap each other or a wall by more than the stability monitor allows
-/// (`max_overlap_fraction` of the smallest radius): coincident or duplicated atoms, named by
-/// their LAMMPS ids, instead of a time-step message at the first check.
+/// (`max_overlap_fraction` of the pair's smaller radius): coincident or duplicated atoms, named
+/// by their LAMMPS ids, instead of a time-step message at the first check.
 fn check_overlaps(data: &LammpsData, walls: &Walls, bounds: &Bounds) -> Result<()> {
-    use super::overlaps::{outside_walls, worst_overlap};
-    let r_min = data.radius.iter().copied().fold(f64::INFINITY, f64::min);
-    let limit = bounds.max_overlap_fraction * r_min;
+    use super::overlaps::{outside_walls, worst_relative_overlap};
+    let fraction = bounds.max_overlap_fraction;
     let id = |k: usize| data.ids.get(k).copied().unwrap_or(k as u64 + 1);
     let allowed = format!(
-        "the {limit:.3e} m the contact model allows (monitor.max_overlap_fraction = {} of the smallest radius {r_min:.3e} m)",
-        bounds.max_overlap_fraction
+        "what the contact model allows (monitor.max_overlap_fraction = {fraction} of the smaller radius)"
     );
-    if let Some(o) = worst_overlap(&data.pos, &data.radius, limit) {
+    if let Some(o) = worst_relative_overlap(&data.pos, &data.radius, None, fraction) {
         return Err(Error::input(
             format!("atoms {} and {}", id(o.first), id(o.second)),
             format!("overlap {:.3e} m", o.overlap_m),
             format!("more than {allowed}: coincident or duplicated atoms"),
         ));
     }
-    if let Some((k, wall)) = outside_walls(&data.pos, &data.radius, walls, limit) {
+    if let Some((k, wall)) = outside_walls(&data.pos, &data.radius, walls, fraction) {
         return Err(Error::input(
             format!("atom {}", id(k)),
             format!("({:e}, {:e}) m", data.pos[k][0], data.pos[k][1]),

@@ -16,12 +16,6 @@ pub struct Overlap {
     pub overlap_m: f64,
 }
 
-/// The pair of grains whose overlap r_i + r_j − |x_i − x_j| exceeds `max_overlap_m` by the most
-/// (on a tie, the first in index order): O(N).
-pub fn worst_overlap(pos: &[Vec2], radius: &[f64], max_overlap_m: f64) -> Option<Overlap> {
-    worst_by(pos, radius, None, |_, _, o| o, max_overlap_m)
-}
-
 /// The pair of grains whose overlap is the largest fraction of the pair's smaller radius,
 /// (r_i + r_j − |x_i − x_j|) / min(r_i, r_j), above `max_fraction` (on a tie, the first in index
 /// order); with `period_m`, pairs meet through their nearest image along x: O(N).
@@ -117,17 +111,19 @@ fn for_each_overlap(
 }
 
 /// The first grain (index order) that lies outside the walls or overlaps one of them by more
-/// than `max_overlap_m`, with the wall's name.
+/// than `max_fraction` of its own radius, with the wall's name.
 pub fn outside_walls(
     pos: &[Vec2],
     radius: &[f64],
     walls: &Walls,
-    max_overlap_m: f64,
+    max_fraction: f64,
 ) -> Option<(usize, &'static str)> {
     (0..pos.len()).find_map(|i| {
         let (p, r) = (pos[i], radius[i]);
         let beyond = |limit: Option<f64>, reach: f64, name: &'static str| {
-            limit.filter(|&l| reach - l > max_overlap_m).map(|_| name)
+            limit
+                .filter(|&l| reach - l > max_fraction * r)
+                .map(|_| name)
         };
         beyond(walls.left_x_m.map(|l| -l), r - p[0], "left")
             .or_else(|| beyond(walls.right_x_m, p[0] + r, "right"))
@@ -139,7 +135,7 @@ pub fn outside_walls(
 
 /// Refuses a soil loaded from `path` (a saved packing or state) in which two grains overlap by
 /// more than `max_fraction` of the pair's smaller radius, or a grain crosses a wall by more than
-/// `max_fraction` of the smallest radius (the monitor's own rule). A settled packing overlaps by
+/// `max_fraction` of its own radius (the running monitor's rule, `Soil::check`). A settled packing overlaps by
 /// about 1e-3 of a radius: such a file was damaged or made by hand, and stepping it would stop
 /// at the first check with a time-step message that blames the wrong thing.
 pub fn check_saved_soil(soil: &Soil, path: &Path, max_fraction: f64) -> Result<()> {
@@ -158,15 +154,14 @@ pub fn check_saved_soil(soil: &Soil, path: &Path, max_fraction: f64) -> Result<(
             ),
         ));
     }
-    let limit = max_fraction * g.min_radius();
     if let Some(w) = &soil.walls
-        && let Some((k, wall)) = outside_walls(&g.pos, &g.radius, w, limit)
+        && let Some((k, wall)) = outside_walls(&g.pos, &g.radius, w, max_fraction)
     {
         return Err(Error::bad_file(
             path.display(),
             format!(
-                "grain {k} (row of /grains) at [{:e}, {:e}] m crosses the {wall} wall by more than monitor.max_overlap_fraction = {max_fraction} of the smallest radius ({limit:.3e} m)",
-                g.pos[k][0], g.pos[k][1]
+                "grain {k} (row of /grains) at [{:e}, {:e}] m crosses the {wall} wall by more than monitor.max_overlap_fraction = {max_fraction} of its radius {:.3e} m",
+                g.pos[k][0], g.pos[k][1], g.radius[k]
             ),
         ));
     }
@@ -193,22 +188,25 @@ mod tests {
                 .map(|_| [0.05 * next() - 0.02, 0.05 * next()])
                 .collect();
             let radius: Vec<f64> = (0..n).map(|_| 0.001 + 0.002 * next()).collect();
-            let mut brute: Option<Overlap> = None;
+            let mut brute: Option<(f64, Overlap)> = None;
             for i in 0..n {
                 for j in i + 1..n {
                     let d =
                         ((pos[j][0] - pos[i][0]).powi(2) + (pos[j][1] - pos[i][1]).powi(2)).sqrt();
                     let o = radius[i] + radius[j] - d;
-                    if o > 1e-4 && brute.is_none_or(|b| o > b.overlap_m) {
-                        brute = Some(Overlap {
+                    let f = o / radius[i].min(radius[j]);
+                    if f > 0.1 && brute.is_none_or(|(b, _)| f > b) {
+                        let pair = Overlap {
                             first: i,
                             second: j,
                             overlap_m: o,
-                        });
+                        };
+                        brute = Some((f, pair));
                     }
                 }
             }
-            assert_eq!(worst_overlap(&pos, &radius, 1e-4), brute);
+            let got = worst_relative_overlap(&pos, &radius, None, 0.1);
+            assert_eq!(got, brute.map(|(_, o)| o));
         }
     }
 
@@ -273,6 +271,9 @@ mod tests {
         assert_eq!(worst_relative_overlap(&pos, &radius, None, 0.2), None);
     }
 
+    /// A grain crossing a wall is out by more than the fraction of its own radius: a big grain
+    /// 0.3 mm into the floor (0.15 of its 2 mm) is in at 0.2, a small one 0.3 mm in (0.3 of
+    /// its 1 mm) is out, whatever the other grains' radii.
     #[test]
     fn grains_beyond_a_wall_are_found() {
         let w = Walls {
@@ -292,6 +293,14 @@ mod tests {
         );
         assert_eq!(
             outside_walls(&[[0.01, -0.5]], &r, &w, 1e-4),
+            Some((0, "bottom"))
+        );
+        let (small, big) = (0.001, 0.002);
+        let pos = [[0.01, 0.05], [0.05, big - 0.0003]];
+        assert_eq!(outside_walls(&pos, &[small, big], &w, 0.2), None);
+        let pos = [[0.05, small - 0.0003], [0.01, 0.05]];
+        assert_eq!(
+            outside_walls(&pos, &[small, big], &w, 0.2),
             Some((0, "bottom"))
         );
     }

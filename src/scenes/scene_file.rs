@@ -190,7 +190,7 @@ impl SceneFile {
     /// Refuses listed grains that overlap each other or a wall by more than the stability
     /// monitor allows (coincident or repeated entries), naming them, before any step.
     fn check_overlaps(&self, g: &Grains) -> Result<()> {
-        use super::overlaps::{outside_walls, worst_overlap};
+        use super::overlaps::{outside_walls, worst_relative_overlap};
         for (i, p) in g.pos.iter().enumerate() {
             if !(p[0].is_finite() && p[1].is_finite()) {
                 return Err(Error::input(
@@ -200,13 +200,11 @@ impl SceneFile {
                 ));
             }
         }
-        let bounds = &self.stepping.monitor;
-        let limit = bounds.max_overlap_fraction * g.min_radius();
+        let fraction = self.stepping.monitor.max_overlap_fraction;
         let allowed = format!(
-            "more than the {limit:.3e} m the contact model allows (monitor.max_overlap_fraction = {} of the smallest radius)",
-            bounds.max_overlap_fraction
+            "more than the contact model allows (monitor.max_overlap_fraction = {fraction} of the smaller radius)"
         );
-        if let Some(o) = worst_overlap(&g.pos, &g.radius, limit) {
+        if let Some(o) = worst_relative_overlap(&g.pos, &g.radius, None, fraction) {
             return Err(Error::input(
                 format!("grain[{}] and grain[{}]", o.first, o.second),
                 format!("overlap {:.3e} m", o.overlap_m),
@@ -214,7 +212,7 @@ impl SceneFile {
             ));
         }
         if let Some(w) = &self.walls
-            && let Some((k, wall)) = outside_walls(&g.pos, &g.radius, w, limit)
+            && let Some((k, wall)) = outside_walls(&g.pos, &g.radius, w, fraction)
         {
             return Err(Error::input(
                 format!("grain[{k}].position_m"),

@@ -145,10 +145,8 @@ pub fn opts(out: &Path, threads: usize) -> RunOptions {
 /// A command for `program` whose child inherits none of this process's open files: tests run
 /// in parallel threads, and a child holding a copy of another test's HDF5 descriptor would keep
 /// its file locked ([`rootdem::storage::child`]).
-pub fn command(program: impl AsRef<std::ffi::OsStr>) -> std::process::Command {
-    let mut c = std::process::Command::new(program);
-    rootdem::storage::child::without_open_files(&mut c);
-    c
+pub fn command(program: impl AsRef<std::ffi::OsStr>) -> rootdem::storage::child::SafeCommand {
+    rootdem::storage::child::SafeCommand::new(program)
 }
 
 /// Runs the binary with `args` in `cwd`; returns its exit code and stderr.
