@@ -1433,3 +1433,41 @@ fn a_pair_inside_its_own_bound_loads_and_runs_past_the_monitor() {
     assert!(err.contains("grain[1] and grain[2]"), "{err}");
     assert!(!dir.join("out.h5").exists());
 }
+
+/// Case 5 found again by hand in session 5: a growth job of 60 grains passed `check`, built its
+/// packing and penetration test, then failed at the growth ("start_depth_m must be in [0,
+/// 8.4e-3)": the root starts 4 <d> = 11 mm down, below the 8.4 mm where growth stops). The plan
+/// estimates the settled height (4.8 % high here) and refuses a start that could not fit even in
+/// a box 5 % deeper, naming deposit.grains, before anything is written; an explicit
+/// growth.start_depth_m below growth.target_depth_m is refused naming it; 300 grains pass.
+#[test]
+fn a_growth_that_cannot_start_above_its_stop_is_refused_before_any_work() {
+    let dir = tmpdir("shallow");
+    let job = |grains: u32, growth: &str| {
+        format!(
+            "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-4]\n[deposit]\ngrains = {grains}\n[growth]\n{growth}"
+        )
+    };
+    std::fs::write(dir.join("shallow.toml"), job(60, "")).unwrap();
+    let m = refused_naming(&["check", "shallow.toml"], &dir, "deposit.grains = 60");
+    assert!(m.contains("use more grains"), "{m}");
+    for extra in [None, Some("--allow-cost")] {
+        let mut args = vec!["run", "shallow.toml", "--out", "o"];
+        args.extend(extra);
+        let m = refused_naming(&args, &dir, "deposit.grains");
+        assert!(!dir.join("o").exists(), "{m}");
+    }
+    std::fs::write(
+        dir.join("deep.toml"),
+        job(300, "target_depth_m = 0.01\nstart_depth_m = 0.012\n"),
+    )
+    .unwrap();
+    refused_naming(
+        &["check", "deep.toml"],
+        &dir,
+        "growth.start_depth_m = 1.2e-2",
+    );
+    std::fs::write(dir.join("ok.toml"), job(300, "")).unwrap();
+    let (code, err) = rootdem(&["check", "ok.toml"], &dir);
+    assert_eq!(code, 0, "{err}");
+}

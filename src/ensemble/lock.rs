@@ -37,26 +37,55 @@ pub fn lock_folder(dir: &Path, shard: Option<Shard>) -> Result<FolderLock> {
         ))
     };
     let main = open(".lock")?;
+    let take = |f: &File, name: &str, shared: bool| match try_take(f, &dir.join(name), shared)? {
+        true => Ok(()),
+        false => Err(busy(name)),
+    };
     match shard {
         None => {
-            main.try_lock().map_err(|_| busy(".lock"))?;
+            take(&main, ".lock", false)?;
             Ok(FolderLock {
                 _files: vec![main],
                 exclusive: true,
             })
         }
         Some(s) => {
-            main.try_lock_shared()
-                .map_err(|_| busy(".lock (an unsharded run)"))?;
+            if !try_take(&main, &dir.join(".lock"), true)? {
+                return Err(busy(".lock (an unsharded run)"));
+            }
             let name = format!(".lock-{}", s.tag());
             let f = open(&name)?;
-            f.try_lock().map_err(|_| busy(&name))?;
+            take(&f, &name, false)?;
             Ok(FolderLock {
                 _files: vec![main, f],
                 exclusive: false,
             })
         }
     }
+}
+
+/// Takes the flock(2) of `f` (the file `path`), exclusive or shared, without waiting: false if
+/// another holder has it. A file system that cannot lock is an error naming the file, not a
+/// busy folder.
+fn try_take(f: &File, path: &Path, shared: bool) -> Result<bool> {
+    let r = if shared {
+        f.try_lock_shared()
+    } else {
+        f.try_lock()
+    };
+    match r {
+        Ok(()) => Ok(true),
+        Err(std::fs::TryLockError::WouldBlock) => Ok(false),
+        Err(std::fs::TryLockError::Error(e)) => Err(cannot_lock(path, e)),
+    }
+}
+
+/// The error of a file system that refuses flock(2).
+fn cannot_lock(path: &Path, e: std::io::Error) -> Error {
+    Error::Other(format!(
+        "cannot lock {}: {e}: rootdem locks its output folder and runs with flock(2), which this file system refuses (Lustre: mount with -o flock; NFS: needs lockd); put --out on a file system with locks",
+        path.display()
+    ))
 }
 
 /// True if some runner holds a lock on `dir`.
@@ -117,12 +146,9 @@ pub fn claim_run(run_dir: &Path) -> Result<RunClaim> {
                 path.display()
             ))
         })?;
-    match f.try_lock() {
-        Ok(()) => Ok(RunClaim::Mine(f)),
-        Err(std::fs::TryLockError::WouldBlock) => Ok(RunClaim::Elsewhere),
-        Err(std::fs::TryLockError::Error(e)) => {
-            Err(Error::Other(format!("cannot lock {}: {e}", path.display())))
-        }
+    match try_take(&f, &path, false)? {
+        true => Ok(RunClaim::Mine(f)),
+        false => Ok(RunClaim::Elsewhere),
     }
 }
 

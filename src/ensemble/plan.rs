@@ -182,13 +182,18 @@ pub fn packing_cost(job: &Job, seed: u64, protocol: &str) -> Result<(f64, f64)> 
     Ok((job.deposit.grains as f64 * e.time_s / e.dt_s, e.time_s))
 }
 
-/// Depth a rod or root travels in a packing of the job, m: the settled height
-/// h ≈ N π⟨d²⟩ / (4 Φ W) with Φ ≈ 0.82, less the 3 d_max bottom layer.
+/// Settled height of a packing of the job, m: h ≈ N π⟨d²⟩ / (4 Φ W) with Φ ≈ 0.82.
+fn settled_height(job: &Job) -> f64 {
+    let d = &job.deposit;
+    d.grains as f64 * std::f64::consts::PI * d.sizes().mean_square_diameter()
+        / (4.0 * 0.82 * d.width())
+}
+
+/// Depth a rod or root travels in a packing of the job, m: the settled height less the
+/// 3 d_max bottom layer.
 fn travel_depth(job: &Job) -> f64 {
     let d = &job.deposit;
-    let h = d.grains as f64 * std::f64::consts::PI * d.sizes().mean_square_diameter()
-        / (4.0 * 0.82 * d.width());
-    (h - 3.0 * d.d_max_m).max(d.d_max_m)
+    (settled_height(job) - 3.0 * d.d_max_m).max(d.d_max_m)
 }
 
 /// Cost model of a penetration test, particle-steps: N × (travel depth / speed) / dt, with the
@@ -240,9 +245,53 @@ pub fn growth_cost(
     packing_time_s: f64,
 ) -> Result<f64> {
     let g = job.grow_config(kb, beta)?;
+    check_start_depth(job, &g)?;
     let cost = packing_cost * (1.5 * travel_depth(job) / g.root.growth_rate_m_s) / packing_time_s;
     check_steps(job, cost, "root.growth_rate_m_s", g.root.growth_rate_m_s)?;
     Ok(cost)
+}
+
+/// Refuses, before any packing is made, a growth whose root cannot start above the depth where
+/// it stops (the run refuses it on the real packing, see `Growth::from_prepared`): the start
+/// depth (`growth.start_depth_m`, default 4 ⟨d⟩) must lie above `growth.target_depth_m`
+/// (default the travel depth h − 3 d_max) and R_r above the floor. The settled height h is the
+/// estimate of [`settled_height`] (4.8 % above a 60-grain dense deposit measured by hand); only
+/// a start that would not fit even in a box 5 % deeper (a loose packing's Φ is a few % below the
+/// assumed 0.82) is refused here, the rest by the run.
+fn check_start_depth(job: &Job, g: &crate::scenes::grow::GrowConfig) -> Result<()> {
+    use crate::scenes::grow::DEFAULT_START_DEPTH_D;
+    if g.start_y_m.is_some() {
+        return Ok(());
+    }
+    let d = &job.deposit;
+    let depth = g
+        .start_depth_m
+        .unwrap_or(DEFAULT_START_DEPTH_D * d.sizes().mean_diameter());
+    let h = 1.05 * settled_height(job);
+    let stop = g.target_depth_m.unwrap_or(h - 3.0 * d.d_max_m);
+    let deepest = stop.min(h - g.root.radius_m);
+    if depth < deepest {
+        return Ok(());
+    }
+    let field = if g.start_depth_m.is_some() {
+        "growth.start_depth_m"
+    } else {
+        "deposit.grains"
+    };
+    let value = if g.start_depth_m.is_some() {
+        format!("{depth:e}")
+    } else {
+        d.grains.to_string()
+    };
+    Err(Error::input(
+        field,
+        value,
+        format!(
+            "the root starts {depth:.3e} m below the surface (start_depth_m, default 4 <d>), not above the {deepest:.3e} m where it must stop (target_depth_m, default the settled height less 3 d_max; R_r above the floor) in a packing of {} grains about {:.3e} m high: use more grains or a shallower start",
+            d.grains,
+            h / 1.05
+        ),
+    ))
 }
 
 /// The cost of each kind of run, particle-steps. The model depends on neither the seed nor the
