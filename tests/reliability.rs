@@ -1470,4 +1470,10 @@ fn a_growth_that_cannot_start_above_its_stop_is_refused_before_any_work() {
     std::fs::write(dir.join("ok.toml"), job(300, "")).unwrap();
     let (code, err) = rootdem(&["check", "ok.toml"], &dir);
     assert_eq!(code, 0, "{err}");
+    // A folder whose job an older rootdem accepted still shows its status.
+    let old = dir.join("old");
+    std::fs::create_dir(&old).unwrap();
+    std::fs::copy(dir.join("shallow.toml"), old.join("job.toml")).unwrap();
+    let (code, err) = rootdem(&["status", "old"], &dir);
+    assert_eq!(code, 0, "{err}");
 }

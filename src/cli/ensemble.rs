@@ -66,6 +66,7 @@ pub struct StatusArgs {
 pub fn check(job: &Path) -> Result<()> {
     let (job, _) = load_job(Some(job))?;
     let plan = Plan::new(&job)?;
+    crate::ensemble::plan::check_geometry(&job)?;
     let all: Vec<usize> = (0..plan.tasks.len()).collect();
     let (p, q, g) = plan.counts(&all);
     println!(

@@ -140,9 +140,10 @@ pub fn run_observed(
 ) -> Result<RunReport> {
     let out = &opts.out;
     let (threads, interval) = run_settings(job, opts)?;
-    // The plan validates what the tables alone cannot (costs, step counts, the root's start):
-    // before the folder is touched.
+    // What the tables alone cannot validate (costs, step counts, the root's start), before the
+    // folder is touched.
     let plan = Plan::new(job)?;
+    super::plan::check_geometry(job)?;
     let _lock = prepare_folder(out, opts.shard, job, job_text)?;
     let selected = plan.select(opts.shard);
     check_retry(&plan, &selected, &opts.retry)?;

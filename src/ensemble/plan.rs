@@ -245,10 +245,24 @@ pub fn growth_cost(
     packing_time_s: f64,
 ) -> Result<f64> {
     let g = job.grow_config(kb, beta)?;
-    check_start_depth(job, &g)?;
     let cost = packing_cost * (1.5 * travel_depth(job) / g.root.growth_rate_m_s) / packing_time_s;
     check_steps(job, cost, "root.growth_rate_m_s", g.root.growth_rate_m_s)?;
     Ok(cost)
+}
+
+/// Checks of the whole job that need the cost model's estimated geometry: every growth's root
+/// can start above the depth where it stops ([`check_start_depth`]; it depends on β through the
+/// root's radius, not on K_b). `check` and `run` make them before any work; [`Plan::new`] does
+/// not, so `status` and `aggregate` still read a folder whose job an older rootdem accepted.
+pub fn check_geometry(job: &Job) -> Result<()> {
+    let e = &job.ensemble;
+    let Some(&kb) = e.kb_n_m.expand().first() else {
+        return Ok(());
+    };
+    for beta in e.beta.expand() {
+        check_start_depth(job, &job.grow_config(kb, beta)?)?;
+    }
+    Ok(())
 }
 
 /// Refuses, before any packing is made, a growth whose root cannot start above the depth where
