@@ -630,129 +630,143 @@ pub fn summarize_view(c: &RunsView, resamples: usize) -> Summary {
     for &beta in c.betas {
         for protocol in c.protocols {
             for &kb in c.kbs {
-                let runs: Vec<usize> = (0..c.growth.len())
-                    .filter(|&i| {
-                        let g = &c.growth[i];
-                        g.beta == beta && &g.protocol == protocol && g.kb_n_m == kb
-                    })
-                    .collect();
-                let thetas: Vec<&[f64]> = runs
-                    .iter()
-                    .map(|&i| c.growth[i].theta_rad.as_slice())
-                    .collect();
-                let pooled: Vec<f64> = thetas.iter().flat_map(|t| t.iter().copied()).collect();
-                let key = format!("cell beta={beta:.16e} protocol={protocol} kb={kb:.16e}");
-                let phased: Vec<&[Vec<f64>]> = runs
-                    .iter()
-                    .map(|&i| c.growth[i].phase_theta_rad.as_slice())
-                    .collect();
-                let (s, lo, hi) = if runs.is_empty() {
-                    (f64::NAN, f64::NAN, f64::NAN)
-                } else if resamples == 0 {
-                    (pooled_phase_s(&phased), f64::NAN, f64::NAN)
-                } else {
-                    pooled_phase_s_ci(&phased, LEVEL, resamples, fnv1a(key.as_bytes()))
-                };
-                let mut windows = WindowCounts::default();
-                for &i in &runs {
-                    windows.add(&c.growth[i].windows);
-                }
-                let per_run_s: Vec<f64> = runs
-                    .iter()
-                    .map(|&i| c.growth[i].shape_parameter_rad)
-                    .filter(|s| s.is_finite())
-                    .collect();
-                let (sm, se) = mean_std_err(&per_run_s);
-                let (_, counts) = histogram(&pooled, edges[0], edges[THETA_BINS], THETA_BINS);
-                let inside: usize = counts.iter().sum();
-                let g =
-                    |f: &dyn Fn(&GrowthRun) -> f64| nan_mean(runs.iter().map(|&i| f(c.growth[i])));
-                let h_d = g(&|r| r.h_n * r.mean_diameter_m);
-                let phi = nan_mean(
-                    c.packings
-                        .iter()
-                        .filter(|p| {
-                            &p.protocol == protocol
-                                && runs.iter().any(|&i| c.growth[i].seed == p.seed)
-                        })
-                        .map(|p| p.packing_fraction),
-                );
-                sum.cells.push(Cell {
-                    beta,
-                    protocol: protocol.clone(),
-                    kb_n_m: kb,
-                    seeds_planned: c.seeds_planned,
-                    emerged: runs.iter().filter(|&&i| c.growth[i].emerged).count(),
-                    theta_count: pooled.len(),
-                    windows,
-                    theta_mean_rad: mean(&pooled),
-                    s_rad: s,
-                    s_literal_rad: shape_parameter(&pooled),
-                    s_lo_rad: lo,
-                    s_hi_rad: hi,
-                    s_seed_mean_rad: sm,
-                    s_seed_stderr_rad: se,
-                    hist_density: density(&edges, &counts),
-                    hist_counts: counts.iter().map(|&k| k as u64).collect(),
-                    hist_outside: (pooled.len() - inside) as u64,
-                    h_mean_n: g(&|r| r.h_n),
-                    mean_diameter_m: g(&|r| r.mean_diameter_m),
-                    h_d_n_m: h_d,
-                    packing_fraction_mean: phi,
-                    kb_over_h_d: kb / h_d,
-                    tortuosity_mean: g(&|r| r.tortuosity),
-                    tip_axial_mean_n: g(&|r| r.tip_axial_mean_n),
-                    runs,
-                });
+                let cell = cell_stats(c, (beta, protocol, kb), &edges, resamples);
+                sum.cells.push(cell);
             }
         }
     }
     for &beta in c.betas {
-        let mut norm_curves = Vec::new();
-        let mut raw_curves = Vec::new();
-        let mut pooled = Vec::new();
-        for protocol in c.protocols {
-            let cells: Vec<&Cell> = sum
-                .cells
-                .iter()
-                .filter(|k| k.beta == beta && &k.protocol == protocol && !k.runs.is_empty())
-                .collect();
-            if cells.is_empty() {
-                continue;
-            }
-            let h_d = nan_mean(cells.iter().map(|k| k.h_d_n_m));
-            let pts: Vec<_> = cells
-                .iter()
-                .map(|k| (k.kb_n_m, k.s_rad, k.s_lo_rad, k.s_hi_rad))
-                .collect();
-            raw_curves.push((
-                cells.iter().map(|k| k.kb_n_m).collect::<Vec<_>>(),
-                cells.iter().map(|k| k.s_rad).collect::<Vec<_>>(),
-            ));
-            norm_curves.push((
-                cells.iter().map(|k| k.kb_n_m / h_d).collect::<Vec<_>>(),
-                cells.iter().map(|k| k.s_rad).collect::<Vec<_>>(),
-            ));
-            pooled.extend(
-                cells
-                    .iter()
-                    .map(|k| (k.kb_n_m / h_d, k.s_rad, k.s_lo_rad, k.s_hi_rad)),
-            );
-            sum.curves
-                .push(fit_curve(beta, protocol, pts, h_d, "H<d> of the curve"));
-        }
-        if !pooled.is_empty() {
-            sum.curves
-                .push(fit_curve(beta, COLLAPSED, pooled, 1.0, "1 (K_b = H<d>)"));
-        }
-        sum.collapses.push(Collapse {
-            beta,
-            curves: norm_curves.len(),
-            normalized: collapse_quality(&norm_curves),
-            raw: collapse_quality(&raw_curves),
-        });
+        curves_at(&mut sum, c, beta);
     }
     sum
+}
+
+/// The statistics of the (β, protocol, K_b) cell over the seeds of `c`; `edges` are the θ
+/// histogram's bin edges.
+fn cell_stats(
+    c: &RunsView,
+    (beta, protocol, kb): (f64, &String, f64),
+    edges: &[f64],
+    resamples: usize,
+) -> Cell {
+    let runs: Vec<usize> = (0..c.growth.len())
+        .filter(|&i| {
+            let g = &c.growth[i];
+            g.beta == beta && &g.protocol == protocol && g.kb_n_m == kb
+        })
+        .collect();
+    let thetas: Vec<&[f64]> = runs
+        .iter()
+        .map(|&i| c.growth[i].theta_rad.as_slice())
+        .collect();
+    let pooled: Vec<f64> = thetas.iter().flat_map(|t| t.iter().copied()).collect();
+    let key = format!("cell beta={beta:.16e} protocol={protocol} kb={kb:.16e}");
+    let phased: Vec<&[Vec<f64>]> = runs
+        .iter()
+        .map(|&i| c.growth[i].phase_theta_rad.as_slice())
+        .collect();
+    let (s, lo, hi) = if runs.is_empty() {
+        (f64::NAN, f64::NAN, f64::NAN)
+    } else if resamples == 0 {
+        (pooled_phase_s(&phased), f64::NAN, f64::NAN)
+    } else {
+        pooled_phase_s_ci(&phased, LEVEL, resamples, fnv1a(key.as_bytes()))
+    };
+    let mut windows = WindowCounts::default();
+    for &i in &runs {
+        windows.add(&c.growth[i].windows);
+    }
+    let per_run_s: Vec<f64> = runs
+        .iter()
+        .map(|&i| c.growth[i].shape_parameter_rad)
+        .filter(|s| s.is_finite())
+        .collect();
+    let (sm, se) = mean_std_err(&per_run_s);
+    let (_, counts) = histogram(&pooled, edges[0], edges[THETA_BINS], THETA_BINS);
+    let inside: usize = counts.iter().sum();
+    let g = |f: &dyn Fn(&GrowthRun) -> f64| nan_mean(runs.iter().map(|&i| f(c.growth[i])));
+    let h_d = g(&|r| r.h_n * r.mean_diameter_m);
+    let phi = nan_mean(
+        c.packings
+            .iter()
+            .filter(|p| &p.protocol == protocol && runs.iter().any(|&i| c.growth[i].seed == p.seed))
+            .map(|p| p.packing_fraction),
+    );
+    Cell {
+        beta,
+        protocol: protocol.clone(),
+        kb_n_m: kb,
+        seeds_planned: c.seeds_planned,
+        emerged: runs.iter().filter(|&&i| c.growth[i].emerged).count(),
+        theta_count: pooled.len(),
+        windows,
+        theta_mean_rad: mean(&pooled),
+        s_rad: s,
+        s_literal_rad: shape_parameter(&pooled),
+        s_lo_rad: lo,
+        s_hi_rad: hi,
+        s_seed_mean_rad: sm,
+        s_seed_stderr_rad: se,
+        hist_density: density(edges, &counts),
+        hist_counts: counts.iter().map(|&k| k as u64).collect(),
+        hist_outside: (pooled.len() - inside) as u64,
+        h_mean_n: g(&|r| r.h_n),
+        mean_diameter_m: g(&|r| r.mean_diameter_m),
+        h_d_n_m: h_d,
+        packing_fraction_mean: phi,
+        kb_over_h_d: kb / h_d,
+        tortuosity_mean: g(&|r| r.tortuosity),
+        tip_axial_mean_n: g(&|r| r.tip_axial_mean_n),
+        runs,
+    }
+}
+
+/// The S curves of every protocol at β (and the collapsed one pooling them), with the
+/// collapse measures, from the cells already in `sum`.
+fn curves_at(sum: &mut Summary, c: &RunsView, beta: f64) {
+    let mut norm_curves = Vec::new();
+    let mut raw_curves = Vec::new();
+    let mut pooled = Vec::new();
+    for protocol in c.protocols {
+        let cells: Vec<&Cell> = sum
+            .cells
+            .iter()
+            .filter(|k| k.beta == beta && &k.protocol == protocol && !k.runs.is_empty())
+            .collect();
+        if cells.is_empty() {
+            continue;
+        }
+        let h_d = nan_mean(cells.iter().map(|k| k.h_d_n_m));
+        let pts: Vec<_> = cells
+            .iter()
+            .map(|k| (k.kb_n_m, k.s_rad, k.s_lo_rad, k.s_hi_rad))
+            .collect();
+        raw_curves.push((
+            cells.iter().map(|k| k.kb_n_m).collect::<Vec<_>>(),
+            cells.iter().map(|k| k.s_rad).collect::<Vec<_>>(),
+        ));
+        norm_curves.push((
+            cells.iter().map(|k| k.kb_n_m / h_d).collect::<Vec<_>>(),
+            cells.iter().map(|k| k.s_rad).collect::<Vec<_>>(),
+        ));
+        pooled.extend(
+            cells
+                .iter()
+                .map(|k| (k.kb_n_m / h_d, k.s_rad, k.s_lo_rad, k.s_hi_rad)),
+        );
+        sum.curves
+            .push(fit_curve(beta, protocol, pts, h_d, "H<d> of the curve"));
+    }
+    if !pooled.is_empty() {
+        sum.curves
+            .push(fit_curve(beta, COLLAPSED, pooled, 1.0, "1 (K_b = H<d>)"));
+    }
+    sum.collapses.push(Collapse {
+        beta,
+        curves: norm_curves.len(),
+        normalized: collapse_quality(&norm_curves),
+        raw: collapse_quality(&raw_curves),
+    });
 }
 
 /// Reads the folder, writes aggregate.h5, figures, report.md and the XDMF sidecars (not

@@ -240,6 +240,19 @@ fn cells_intro(r: &mut String, c: &Collected, s: &Summary) {
 
 pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     let mut r = String::from("# rootdem ensemble report\n\n");
+    plan_section(&mut r, c);
+    fits_section(&mut r, s);
+    headline_section(&mut r, &s.headline);
+    discretisation_section(&mut r, c, s);
+    h_section(&mut r, c, s);
+    cells_section(&mut r, c, s);
+    run_times_section(&mut r, c);
+    figures_section(&mut r, figs);
+    r
+}
+
+/// The plan, what ran and what is missing, emerged and self-crossing roots.
+fn plan_section(r: &mut String, c: &Collected) {
     let _ = writeln!(
         r,
         "## Plan\n\n{} runs planned: seeds {:?}, protocols {:?}, β {:?}, K_b {:?} N m/rad \
@@ -281,6 +294,10 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
          /runs/self_crossings has the count per run).\n",
         c.growth.len()
     );
+}
+
+/// γ and K_b* of every curve, and the collapse measures.
+fn fits_section(r: &mut String, s: &Summary) {
     r.push_str("## Fits (confidence level 95 %)\n\n");
     r.push_str(
         "γ from a least-squares fit of ln S against ln K_b over the points below the break \
@@ -340,9 +357,10 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
         );
     }
     r.push('\n');
-    headline_section(&mut r, &s.headline);
-    discretisation_section(&mut r, c, s);
-    let disc_s = s.discretisation.s_error_rad();
+}
+
+/// H per β and protocol over seeds, beside its discretisation error.
+fn h_section(r: &mut String, c: &Collected, s: &Summary) {
     let disc_h = s.discretisation.h_relative_error();
     let band = c.growth.iter().filter(|g| g.h_definition == H_BAND).count();
     let _ = writeln!(
@@ -375,7 +393,12 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
             dominant(d, half)
         );
     }
-    cells_intro(&mut r, c, s);
+}
+
+/// S of every cell over its seeds, beside its discretisation error.
+fn cells_section(r: &mut String, c: &Collected, s: &Summary) {
+    let disc_s = s.discretisation.s_error_rad();
+    cells_intro(r, c, s);
     r.push_str("| β | protocol | K_b (N m/rad) | seeds | emerged | θ count | windows excluded (floor/surface/wall) | S (rad) [95 % bootstrap] | literal S (rad) | ± disc. (study, rad) | dominates | H⟨d⟩ (N m) | K_b/(H⟨d⟩) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for k in &s.cells {
         let half = 0.5 * (k.s_hi_rad - k.s_lo_rad);
@@ -416,6 +439,10 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
             g(k.kb_over_h_d)
         );
     }
+}
+
+/// Wall times of the runs, from the manifests.
+fn run_times_section(r: &mut String, c: &Collected) {
     let tot = |v: Vec<f64>| (v.len(), v.iter().filter(|x| x.is_finite()).sum::<f64>());
     let (np, tp) = tot(c.packings.iter().map(|p| p.wall_time_s).collect());
     let (nq, tq) = tot(c.penetrations.iter().map(|p| p.wall_time_s).collect());
@@ -429,12 +456,15 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
         np + nq + ng,
         tp + tq + tg
     );
+}
+
+/// The figures, PNG with an SVG link, and where the data is.
+fn figures_section(r: &mut String, figs: &[String]) {
     r.push_str("## Figures\n\n");
     for f in figs {
         let _ = writeln!(r, "![{f}](figures/{f}.png)  ([SVG](figures/{f}.svg))\n");
     }
     r.push_str("Data: aggregate.h5 (layout in the program's data_schema.md; the discretisation error is in its /discretisation group); each growth run has ParaView sidecars runs/<id>/growth.xmf (classic Xdmf reader) and growth.xdmf (Xdmf3 readers): grains and root at every frame.\n");
-    r
 }
 
 pub fn write_report(

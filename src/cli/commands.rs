@@ -16,7 +16,7 @@ use std::time::Instant;
 
 /// Grain count from which `deposit` announces its set-up before it starts.
 const LARGE_SOIL: usize = 100_000;
-/// Memory per grain of a deposit, bytes (1.9 GB for 1e7 grains, as issue 12 reports).
+/// Memory per grain of a deposit, bytes (1.9 GB measured for 1e7 grains).
 const BYTES_PER_GRAIN: f64 = 190.0;
 
 #[derive(Args, Debug)]

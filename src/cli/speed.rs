@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// Particle-steps per second of one thread assumed when this machine has no stored benchmark:
-/// the growth-run rate of the project's VM before the issue-11 kernel (3.7e7 soil only / 1.2).
+/// the growth-run rate measured on the project's VM with the earlier, slower force kernel (3.7e7
+/// soil-only particle-steps/s over 1.2): an underestimate on newer builds, so costs err high.
 pub const DEFAULT_RATE: f64 = 3.0e7;
 
 /// Cost of a growth step (soil + root, energy accounting) in soil-only steps (`rootdem bench

@@ -367,6 +367,58 @@ pub const ENERGY_FLOOR_J: f64 = 1e-12;
 /// layers, while leaving most of the box's depth (≥ 17 ⟨d⟩ even for 300 grains) to grow into.
 pub const DEFAULT_START_DEPTH_D: f64 = 4.0;
 
+/// Where the root's fixed element starts: `start_y_m` if given, else `start_depth_m` (default
+/// [`DEFAULT_START_DEPTH_D`] ⟨d⟩) below the surface, refused unless above the depth where
+/// growth stops and with the tip's cap above the floor; 0 = on the surface grains.
+fn start_point(config: &GrowConfig, prep: &PreparedSoil, target_depth_m: f64) -> Result<[f64; 2]> {
+    let x = config.start_x_m.unwrap_or_else(|| prep.centre_x());
+    match config.start_y_m {
+        Some(y) => Ok([x, y]),
+        None => {
+            let depth = config
+                .start_depth_m
+                .unwrap_or(DEFAULT_START_DEPTH_D * prep.mean_diameter_m);
+            // Above the depth where growth stops, and the tip's cap above the floor.
+            let deepest =
+                target_depth_m.min(prep.surface_y_m - prep.floor_y_m - config.root.radius_m);
+            if !(depth >= 0.0 && depth < deepest) {
+                return Err(crate::Error::input(
+                    "start_depth_m",
+                    depth,
+                    format!(
+                        "must be in [0, {deepest:.3e}) m: the root must start above target_depth_m = {target_depth_m:.3e} m, where growth stops, and R_r above the floor, {:.3e} m below the surface",
+                        prep.surface_y_m - prep.floor_y_m
+                    ),
+                ));
+            }
+            if depth > 0.0 {
+                Ok([x, prep.surface_y_m - depth])
+            } else {
+                Ok(prep.start_point(x, config.root.radius_m))
+            }
+        }
+    }
+}
+
+/// Growth per step must be a small part of an element (else an element would be born longer
+/// than ℓ_r, and contacts would be hit rather than loaded).
+fn check_growth_per_step(root: &RootConfig, dt_s: f64) -> Result<()> {
+    let per_step = root.growth_rate_m_s * dt_s;
+    if per_step > MAX_GROWTH_PER_STEP * root.element_length_m {
+        return Err(crate::Error::input(
+            "root.growth_rate_m_s",
+            root.growth_rate_m_s,
+            format!(
+                "grows v_g dt = {per_step:.3e} m per step (dt = {:.3e} s): must be <= {MAX_GROWTH_PER_STEP} ℓ_r = {:.3e} m, i.e. v_g <= {:.3e} m/s",
+                dt_s,
+                MAX_GROWTH_PER_STEP * root.element_length_m,
+                MAX_GROWTH_PER_STEP * root.element_length_m / dt_s
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Largest growth per time step as a fraction of ℓ_r.
 pub const MAX_GROWTH_PER_STEP: f64 = 0.01;
 
@@ -444,32 +496,7 @@ impl Growth {
             d_max_m,
             mean_diameter_m,
         };
-        let x = config.start_x_m.unwrap_or_else(|| prep.centre_x());
-        let start = match config.start_y_m {
-            Some(y) => [x, y],
-            None => {
-                let depth = config
-                    .start_depth_m
-                    .unwrap_or(DEFAULT_START_DEPTH_D * mean_diameter_m);
-                // Above the depth where growth stops, and the tip's cap above the floor.
-                let deepest = target_depth_m.min(surface_y_m - floor_y_m - config.root.radius_m);
-                if !(depth >= 0.0 && depth < deepest) {
-                    return Err(crate::Error::input(
-                        "start_depth_m",
-                        depth,
-                        format!(
-                            "must be in [0, {deepest:.3e}) m: the root must start above target_depth_m = {target_depth_m:.3e} m, where growth stops, and R_r above the floor, {:.3e} m below the surface",
-                            surface_y_m - floor_y_m
-                        ),
-                    ));
-                }
-                if depth > 0.0 {
-                    [x, surface_y_m - depth]
-                } else {
-                    prep.start_point(x, config.root.radius_m)
-                }
-            }
-        };
+        let start = start_point(&config, &prep, target_depth_m)?;
         let config_lid = config
             .surface_lid
             .then(|| start[1].max(surface_y_m) + config.root.radius_m);
@@ -500,21 +527,7 @@ impl Growth {
             max_length_m / config.root.growth_rate_m_s,
             "growth.max_length_m / root.growth_rate_m_s",
         )?;
-        // Growth per step must be a small part of an element (else an element would be born
-        // longer than ℓ_r, and contacts would be hit rather than loaded).
-        let per_step = config.root.growth_rate_m_s * soil.dt;
-        if per_step > MAX_GROWTH_PER_STEP * config.root.element_length_m {
-            return Err(crate::Error::input(
-                "root.growth_rate_m_s",
-                config.root.growth_rate_m_s,
-                format!(
-                    "grows v_g dt = {per_step:.3e} m per step (dt = {:.3e} s): must be <= {MAX_GROWTH_PER_STEP} ℓ_r = {:.3e} m, i.e. v_g <= {:.3e} m/s",
-                    soil.dt,
-                    MAX_GROWTH_PER_STEP * config.root.element_length_m,
-                    MAX_GROWTH_PER_STEP * config.root.element_length_m / soil.dt
-                ),
-            ));
-        }
+        check_growth_per_step(&config.root, soil.dt)?;
         let stiffest_mode = stiffest(&modes).map(|m| m.what.clone()).unwrap_or_default();
         let mut g = Growth {
             config,
