@@ -41,6 +41,58 @@ pub fn root_attrs(cfg: &RootConfig, root: &Root) -> Attrs {
     ]
 }
 
+/// One saved array of the chain: dataset name under `/root/elements`, unit, description, and
+/// the field it is written from and read back into (one list for both directions).
+struct StateArray {
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    /// One value per joint (n − 1) rather than per element (n).
+    per_joint: bool,
+    field: Field,
+}
+
+/// A field of [`Root`], read-only and mutable.
+enum Field {
+    F64(fn(&Root) -> &Vec<f64>, fn(&mut Root) -> &mut Vec<f64>),
+    Vec2(
+        fn(&Root) -> &Vec<[f64; 2]>,
+        fn(&mut Root) -> &mut Vec<[f64; 2]>,
+    ),
+}
+
+/// A [`StateArray`] of the field `$field` (`f64` or `vec2`, per element unless `per_joint`).
+macro_rules! state {
+    ($kind:ident $field:ident, $per_joint:expr, $name:literal, $unit:literal, $what:literal) => {
+        StateArray {
+            name: $name,
+            unit: $unit,
+            description: $what,
+            per_joint: $per_joint,
+            field: Field::$kind(|r| &r.$field, |r| &mut r.$field),
+        }
+    };
+}
+
+/// The chain's state arrays, in file order (the derived `base`, `end` and `joint_alpha` and the
+/// contact histories are written beside them).
+#[rustfmt::skip]
+const STATE: [StateArray; 10] = [
+    state!(Vec2 center, false, "center", "m", "centre of mass of each element"),
+    state!(F64 length, false, "length", "m", "axis length of each element"),
+    state!(F64 angle, false, "angle", "rad",
+        "orientation φ of each element's axis, counter-clockwise from +x, not wrapped"),
+    state!(Vec2 vel, false, "velocity", "m/s", "centre velocity (growth excluded)"),
+    state!(F64 omega, false, "angular_velocity", "rad/s", "angular velocity"),
+    state!(Vec2 force, false, "force", "N", "total force of the last step (restart state)"),
+    state!(F64 torque, false, "torque", "N m", "total torque of the last step (restart state)"),
+    state!(Vec2 contact_force, false, "contact_force", "N",
+        "force of grains and walls on each element at the last step"),
+    state!(F64 joint_kb, true, "joint_stiffness", "N m/rad",
+        "bending stiffness of joint k (elements k, k+1): K_b growing, f_s K_b mature"),
+    state!(F64 joint_alpha0, true, "joint_alpha0", "rad", "rest angle α0 of joint k (π = straight)"),
+];
+
 /// Writes the chain's exact state into `g` (`/root/elements`).
 pub fn write_root_state(g: &Group, root: &Root) -> Result<()> {
     let n = root.len();
@@ -61,76 +113,12 @@ pub fn write_root_state(g: &Group, root: &Root) -> Result<()> {
         "m",
         "end point of each element's axis; the last is the tip",
     )?;
-    dataset_vec2(
-        g,
-        "center",
-        &root.center,
-        "m",
-        "centre of mass of each element",
-    )?;
-    dataset_f64(
-        g,
-        "length",
-        &root.length,
-        "m",
-        "axis length of each element",
-    )?;
-    dataset_f64(
-        g,
-        "angle",
-        &root.angle,
-        "rad",
-        "orientation φ of each element's axis, counter-clockwise from +x, not wrapped",
-    )?;
-    dataset_vec2(
-        g,
-        "velocity",
-        &root.vel,
-        "m/s",
-        "centre velocity (growth excluded)",
-    )?;
-    dataset_f64(
-        g,
-        "angular_velocity",
-        &root.omega,
-        "rad/s",
-        "angular velocity",
-    )?;
-    dataset_vec2(
-        g,
-        "force",
-        &root.force,
-        "N",
-        "total force of the last step (restart state)",
-    )?;
-    dataset_f64(
-        g,
-        "torque",
-        &root.torque,
-        "N m",
-        "total torque of the last step (restart state)",
-    )?;
-    dataset_vec2(
-        g,
-        "contact_force",
-        &root.contact_force,
-        "N",
-        "force of grains and walls on each element at the last step",
-    )?;
-    dataset_f64(
-        g,
-        "joint_stiffness",
-        &root.joint_kb,
-        "N m/rad",
-        "bending stiffness of joint k (elements k, k+1): K_b growing, f_s K_b mature",
-    )?;
-    dataset_f64(
-        g,
-        "joint_alpha0",
-        &root.joint_alpha0,
-        "rad",
-        "rest angle α0 of joint k (π = straight)",
-    )?;
+    for a in &STATE {
+        match a.field {
+            Field::F64(get, _) => dataset_f64(g, a.name, get(root), a.unit, a.description)?,
+            Field::Vec2(get, _) => dataset_vec2(g, a.name, get(root), a.unit, a.description)?,
+        }
+    }
     let alpha: Vec<f64> = (0..n - 1).map(|k| root.joint_alpha(k)).collect();
     dataset_f64(
         g,
@@ -203,16 +191,13 @@ pub fn read_root_state(
         1.0,
         soil.period(),
     );
-    root.center = read_vec2(g, "center", n)?;
-    root.angle = read_f64(g, "angle", n)?;
-    root.length = read_f64(g, "length", n)?;
-    root.vel = read_vec2(g, "velocity", n)?;
-    root.omega = read_f64(g, "angular_velocity", n)?;
-    root.force = read_vec2(g, "force", n)?;
-    root.torque = read_f64(g, "torque", n)?;
-    root.contact_force = read_vec2(g, "contact_force", n)?;
-    root.joint_kb = read_f64(g, "joint_stiffness", n - 1)?;
-    root.joint_alpha0 = read_f64(g, "joint_alpha0", n - 1)?;
+    for a in &STATE {
+        let len = if a.per_joint { n - 1 } else { n };
+        match a.field {
+            Field::F64(_, get_mut) => *get_mut(&mut root) = read_f64(g, a.name, len)?,
+            Field::Vec2(_, get_mut) => *get_mut(&mut root) = read_vec2(g, a.name, len)?,
+        }
+    }
     let ws: Vec<f64> = read_flat(g, "wall_tangential_displacement", &[n, 4])?;
     root.wall_shear = ws
         .chunks_exact(4)

@@ -89,6 +89,21 @@ pub fn open_checked(path: &Path, kinds: &[&str]) -> Result<File> {
 /// Writes the soil's whole state under the file root: /grains, /contacts, /box, /parameters
 /// (the physics) and /state (time, step, dt).
 pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
+    write_grains(file, soil)?;
+    write_contacts(file, soil)?;
+    write_box(file, soil)?;
+    let p = file.create_group("parameters")?;
+    write_attrs(&p, &physics_attrs(soil))?;
+
+    let s = file.create_group("state")?;
+    attr_f64(&s, "time_s", soil.time)?;
+    attr_u64(&s, "step", soil.step)?;
+    attr_f64(&s, "dt_s", soil.dt)?;
+    Ok(())
+}
+
+/// `/grains`: every grain's state and size.
+fn write_grains(file: &File, soil: &Soil) -> Result<()> {
     let g = &soil.grains;
     let n = g.len();
     let grains = file.create_group("grains")?;
@@ -137,7 +152,12 @@ pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
         "N m",
         "total torque at the last step (restart state)",
     )?;
+    Ok(())
+}
 
+/// `/contacts`: the tangential history of touching pairs and of grains on walls.
+fn write_contacts(file: &File, soil: &Soil) -> Result<()> {
+    let (g, n) = (&soil.grains, soil.grains.len());
     let contacts = file.create_group("contacts")?;
     let mut pairs = Vec::new();
     let mut shear = Vec::new();
@@ -182,7 +202,11 @@ pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
             "tangential displacement of each grain on the walls left, right, bottom, top",
         )?;
     }
+    Ok(())
+}
 
+/// `/box` (walls and period), when the soil has either.
+fn write_box(file: &File, soil: &Soil) -> Result<()> {
     if soil.walls.is_some() || soil.period().is_some() {
         let bx = file.create_group("box")?;
         let w = soil.walls.unwrap_or(Walls {
@@ -204,14 +228,6 @@ pub fn write_soil(file: &File, soil: &Soil) -> Result<()> {
         }
         attr_str(&bx, "sides", sides_name(soil))?;
     }
-
-    let p = file.create_group("parameters")?;
-    write_attrs(&p, &physics_attrs(soil))?;
-
-    let s = file.create_group("state")?;
-    attr_f64(&s, "time_s", soil.time)?;
-    attr_u64(&s, "step", soil.step)?;
-    attr_f64(&s, "dt_s", soil.dt)?;
     Ok(())
 }
 
@@ -289,71 +305,8 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
             all_finite(path, &format!("/grains/{name}"), v)?;
         }
 
-        let p = file.group("parameters")?;
-        let law = ContactLaw {
-            kn_n_per_m: read_attr_f64(&p, "kn_n_per_m")?,
-            kt_n_per_m: read_attr_f64(&p, "kt_n_per_m")?,
-            restitution: read_attr_f64(&p, "restitution")?,
-            tangential_damping_ratio: read_attr_f64(&p, "tangential_damping_ratio")?,
-            friction: read_attr_f64(&p, "friction")?,
-        };
-        law.validate("parameters")?;
-        let mass_model = match read_attr_str(&p, "mass_model")?.as_str() {
-            "sphere" => MassModel::Sphere,
-            "disk" => MassModel::Disk {
-                thickness_m: read_attr_f64(&p, "disk_thickness_m")?,
-            },
-            other => return Err(Error::Other(format!("unknown mass_model '{other}'"))),
-        };
-        let material = Material {
-            density_kg_m3: read_attr_f64(&p, "density_kg_m3")?,
-            mass_model,
-        };
-        material.validate()?;
-        let gravity = if has_attr(&p, "gravity_y_m_s2") {
-            Some([
-                read_attr_f64(&p, "gravity_x_m_s2")?,
-                read_attr_f64(&p, "gravity_y_m_s2")?,
-            ])
-        } else {
-            None
-        };
-        let skin = read_attr_f64(&p, "skin_m")?;
-        let gx = gravity.unwrap_or_default();
-        all_finite(path, "/parameters@gravity_x_m_s2, gravity_y_m_s2", &gx)?;
-        all_finite(path, "/parameters@skin_m", &[skin])?;
-        let (walls, period) = if file.link_exists("box") {
-            let b = file.group("box")?;
-            let get = |name: &str| -> Result<Option<f64>> {
-                Ok(if has_attr(&b, name) {
-                    Some(read_attr_f64(&b, name)?)
-                } else {
-                    None
-                })
-            };
-            let w = Walls {
-                left_x_m: get("left_x_m")?,
-                right_x_m: get("right_x_m")?,
-                bottom_y_m: get("bottom_y_m")?,
-                top_y_m: get("top_y_m")?,
-            };
-            let planes: Vec<f64> = w.planes().iter().flatten().copied().collect();
-            all_finite(path, "/box (wall positions)", &planes)?;
-            let period = get("periodic_width_m")?.map(|width_m| PeriodicX { width_m });
-            if let Some(p) = period
-                && !(p.width_m.is_finite() && p.width_m > 0.0)
-            {
-                return Err(Error::Other(format!(
-                    "box.periodic_width_m = {} is not a width",
-                    p.width_m
-                )));
-            }
-            // A box group without planes is a wall-less periodic soil (or an empty Walls).
-            let any = w.planes().iter().any(Option::is_some);
-            ((any || period.is_none()).then_some(w), period)
-        } else {
-            (None, None)
-        };
+        let (law, material, gravity, skin) = read_parameters(file, path)?;
+        let (walls, period) = read_box(file, path)?;
 
         let mut g = Grains::with_inner(pos, radius, inner_radius, vel, omega, &material)?;
         g.force = force;
@@ -399,6 +352,82 @@ pub fn read_soil(file: &File, path: &Path) -> Result<Soil> {
             format!("incomplete or inconsistent soil state: {other}"),
         ),
     })
+}
+
+/// `/parameters`: the contact law, the material, gravity and the Verlet skin, validated.
+fn read_parameters(
+    file: &File,
+    path: &Path,
+) -> Result<(ContactLaw, Material, Option<[f64; 2]>, f64)> {
+    let p = file.group("parameters")?;
+    let law = ContactLaw {
+        kn_n_per_m: read_attr_f64(&p, "kn_n_per_m")?,
+        kt_n_per_m: read_attr_f64(&p, "kt_n_per_m")?,
+        restitution: read_attr_f64(&p, "restitution")?,
+        tangential_damping_ratio: read_attr_f64(&p, "tangential_damping_ratio")?,
+        friction: read_attr_f64(&p, "friction")?,
+    };
+    law.validate("parameters")?;
+    let mass_model = match read_attr_str(&p, "mass_model")?.as_str() {
+        "sphere" => MassModel::Sphere,
+        "disk" => MassModel::Disk {
+            thickness_m: read_attr_f64(&p, "disk_thickness_m")?,
+        },
+        other => return Err(Error::Other(format!("unknown mass_model '{other}'"))),
+    };
+    let material = Material {
+        density_kg_m3: read_attr_f64(&p, "density_kg_m3")?,
+        mass_model,
+    };
+    material.validate()?;
+    let gravity = if has_attr(&p, "gravity_y_m_s2") {
+        Some([
+            read_attr_f64(&p, "gravity_x_m_s2")?,
+            read_attr_f64(&p, "gravity_y_m_s2")?,
+        ])
+    } else {
+        None
+    };
+    let skin = read_attr_f64(&p, "skin_m")?;
+    let gx = gravity.unwrap_or_default();
+    all_finite(path, "/parameters@gravity_x_m_s2, gravity_y_m_s2", &gx)?;
+    all_finite(path, "/parameters@skin_m", &[skin])?;
+    Ok((law, material, gravity, skin))
+}
+
+/// `/box`: the walls and the period (none without the group).
+fn read_box(file: &File, path: &Path) -> Result<(Option<Walls>, Option<PeriodicX>)> {
+    if !file.link_exists("box") {
+        return Ok((None, None));
+    }
+    let b = file.group("box")?;
+    let get = |name: &str| -> Result<Option<f64>> {
+        Ok(if has_attr(&b, name) {
+            Some(read_attr_f64(&b, name)?)
+        } else {
+            None
+        })
+    };
+    let w = Walls {
+        left_x_m: get("left_x_m")?,
+        right_x_m: get("right_x_m")?,
+        bottom_y_m: get("bottom_y_m")?,
+        top_y_m: get("top_y_m")?,
+    };
+    let planes: Vec<f64> = w.planes().iter().flatten().copied().collect();
+    all_finite(path, "/box (wall positions)", &planes)?;
+    let period = get("periodic_width_m")?.map(|width_m| PeriodicX { width_m });
+    if let Some(p) = period
+        && !(p.width_m.is_finite() && p.width_m > 0.0)
+    {
+        return Err(Error::Other(format!(
+            "box.periodic_width_m = {} is not a width",
+            p.width_m
+        )));
+    }
+    // A box group without planes is a wall-less periodic soil (or an empty Walls).
+    let any = w.planes().iter().any(Option::is_some);
+    Ok(((any || period.is_none()).then_some(w), period))
 }
 
 /// Reads /results attributes as f64 (missing ones are skipped).
