@@ -10,7 +10,8 @@
 //!   the ensemble's observer; `-q`/`-v`).
 //! - [`pipeline`]: a whole job as `rootdem run` does it (runs, summary.csv, aggregation), the
 //!   demo job.
-//! - [`aggregate`]: an ensemble folder's statistics over seeds and fits (`mod`), the records'
+//! - [`aggregate`]: an ensemble folder's statistics over seeds and fits (`mod`), the headline
+//!   numbers with seed-bootstrap intervals (`headline`), the records'
 //!   column tables (`tables`), aggregate.h5 (`write`), summary.csv (`summary`), figures
 //!   (`figures`), report.md (`report`), movies and thumbnails (`movie`), XDMF sidecars
 //!   (`xdmf`), paired folder comparison (`compare`), and the work-precision study (`study`: its

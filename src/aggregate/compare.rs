@@ -358,13 +358,10 @@ fn verdict(v: Option<bool>) -> String {
 /// The comparison as CSV text: S rows per growth cell then the pool, H and H_cap rows per
 /// (β, protocol); `unit` says the unit of the value columns.
 pub fn csv_text(c: &Comparison) -> Result<String> {
-    let err = |e: String| Error::Other(format!("compare CSV: {e}"));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(CSV_COLUMNS)
-        .map_err(|e| err(e.to_string()))?;
+    let mut records = vec![CSV_COLUMNS.map(String::from).to_vec()];
     for r in rows(c) {
         let num = |x: f64| x.to_string();
-        w.write_record([
+        records.push(vec![
             r.quantity.to_string(),
             r.unit.to_string(),
             num(r.beta),
@@ -386,11 +383,9 @@ pub fn csv_text(c: &Comparison) -> Result<String> {
             num(r.ke[1]),
             num(r.wall[0]),
             num(r.wall[1]),
-        ])
-        .map_err(|e| err(e.to_string()))?;
+        ]);
     }
-    let bytes = w.into_inner().map_err(|e| err(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| err(e.to_string()))
+    crate::storage::table::csv_text("compare CSV", "", records)
 }
 
 /// ½SE(10) for the terminal: 4 decimals, – where undefined (the pool).

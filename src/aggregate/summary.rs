@@ -4,7 +4,8 @@
 use crate::ensemble::exec::{self, folder_status};
 use crate::ensemble::plan::Plan;
 use crate::ensemble::{Job, RunStatus};
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::storage::table::csv_text;
 use std::path::Path;
 
 /// Name of the summary file in an output folder.
@@ -68,9 +69,7 @@ pub fn summary_csv(dir: &Path) -> Result<String> {
     let job = Job::load(&dir.join(exec::JOB_COPY))?;
     let plan = Plan::new(&job)?;
     let entries = crate::ensemble::manifest::merged(dir)?;
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let io = |e: csv::Error| Error::Other(format!("summary.csv: {e}"));
-    w.write_record(SUMMARY_COLUMNS).map_err(io)?;
+    let mut records = vec![SUMMARY_COLUMNS.map(String::from).to_vec()];
     for (t, r) in plan.tasks.iter().zip(&rows) {
         let (seed, protocol, beta, kb) = t.kind.key();
         let out = entries
@@ -95,12 +94,9 @@ pub fn summary_csv(dir: &Path) -> Result<String> {
         ];
         rec.extend(results);
         rec.push(out.cloned().unwrap_or_default());
-        w.write_record(&rec).map_err(io)?;
+        records.push(rec);
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| Error::Other(format!("summary.csv: {e}")))?;
-    let text = String::from_utf8(bytes).map_err(|e| Error::Other(e.to_string()))?;
+    let text = csv_text("summary.csv", "", records)?;
     let path = dir.join(SUMMARY_FILE);
     crate::storage::atomic::write_text(&path, &text)?;
     let done = rows.iter().filter(|r| r.status == RunStatus::Done).count();

@@ -1,6 +1,7 @@
 //! Column tables: a record type lists its columns once (name, unit, description, getter), and
 //! one writer turns a slice of records into a group of 1-D datasets (what h5py / pandas read
-//! as a table). The aggregate's and the study's tables are written this way.
+//! as a table). The aggregate's and the study's tables are written this way, and every CSV goes
+//! through [`csv_text`].
 
 use super::h5util::{dataset, dataset_f64};
 use crate::error::{Error, Result};
@@ -107,4 +108,20 @@ pub fn write_table<T: Table>(g: &Group, rows: &[T]) -> Result<()> {
 /// Writes `rows` into `g`, one dataset per column of `cols`.
 pub fn write_columns<T>(g: &Group, rows: &[T], cols: &[Column<T>]) -> Result<()> {
     cols.iter().try_for_each(|c| c.write(g, rows))
+}
+
+/// CSV text through the `csv` crate (RFC 4180 quoting), after `preamble` (comment lines, or
+/// empty); `what` names the table in errors.
+pub fn csv_text(
+    what: &str,
+    preamble: &str,
+    rows: impl IntoIterator<Item = Vec<String>>,
+) -> Result<String> {
+    let err = |e: String| Error::Other(format!("{what}: {e}"));
+    let mut w = csv::Writer::from_writer(preamble.as_bytes().to_vec());
+    for r in rows {
+        w.write_record(&r).map_err(|e| err(e.to_string()))?;
+    }
+    let bytes = w.into_inner().map_err(|e| err(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| err(e.to_string()))
 }

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::storage::h5util::{attr_f64, attr_str, dataset, read_attr_f64, read_attr_str};
 use crate::storage::outputs::check_output_file;
 use crate::storage::soil_file::write_header;
-use crate::storage::table::{Column, write_columns};
+use crate::storage::table::{Column, csv_text, write_columns};
 use std::path::{Path, PathBuf};
 
 /// File name the aggregation looks for in the output folder.
@@ -179,17 +179,6 @@ pub fn write_study(path: &Path, s: &Study) -> Result<()> {
         attr_str(&res, "unstable_settings", &s.unstable.join("; "))?;
         Ok(())
     })
-}
-
-/// CSV text through the `csv` crate (RFC 4180 quoting), after `preamble` lines.
-fn csv_text(what: &str, preamble: &str, rows: impl Iterator<Item = Vec<String>>) -> Result<String> {
-    let err = |e: String| Error::Other(format!("{what}: {e}"));
-    let mut w = csv::Writer::from_writer(preamble.as_bytes().to_vec());
-    for r in rows {
-        w.write_record(&r).map_err(|e| err(e.to_string()))?;
-    }
-    let bytes = w.into_inner().map_err(|e| err(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| err(e.to_string()))
 }
 
 /// OUT.csv: one row per run (H columns `NaN` where no penetration test applies).
