@@ -1,5 +1,6 @@
 //! What a runner gets while it runs: the [`RunContext`] (checkpoints, progress, log, dependency
-//! outputs, result files), the I/O thread, and the checkpoint files.
+//! outputs, result files), the I/O thread, the checkpoint files, and driving a scene to its end
+//! on them ([`drive_to_end`]).
 //!
 //! **HDF5 off the critical path.** The HDF5 library serialises every call, so all HDF5 work of a
 //! runner goes to one I/O thread ([`Io`]) as closures that own their data: a checkpoint is a
@@ -18,7 +19,7 @@ use crate::ensemble::job::Job;
 use crate::ensemble::manifest::{iso8601_utc, now_unix_s};
 use crate::ensemble::plan::TaskKind;
 use crate::error::{Error, Result};
-use crate::scenes::driver::{Control, Scene};
+use crate::scenes::driver::{Control, Driven, Scene, drive};
 use crate::scenes::warning::Warning;
 use crate::storage::h5util::{
     attr_f64, attr_str, attr_u64, read_attr_f64, read_attr_str, read_attr_u64,
@@ -520,4 +521,28 @@ impl<S: Scene> Control<S> for RunContext {
     fn progress(&mut self, scene: &S) {
         self.report_progress(scene.progress(), &scene.status());
     }
+}
+
+/// Steps between two looks at the clock (checkpoint, stop, progress), for root scenes.
+pub const CHUNK_STEPS: u64 = 20_000;
+
+/// The run's packing file.
+pub fn packing(ctx: &RunContext) -> Result<PathBuf> {
+    ctx.packing_file()
+        .map(|p| p.to_path_buf())
+        .ok_or_else(|| Error::Other("the run's packing is missing".into()))
+}
+
+/// Drives a root scene to its end; false if it stopped on request (checkpoint on disk).
+pub fn drive_to_end<S: Scene>(scene: &mut S, ctx: &mut RunContext) -> Result<bool> {
+    if drive(scene, CHUNK_STEPS, ctx)? == Driven::Stopped {
+        ctx.wait_checkpoint()?;
+        ctx.log(&format!(
+            "interrupted at step {} ({})",
+            scene.steps(),
+            scene.status()
+        ));
+        return Ok(false);
+    }
+    Ok(true)
 }

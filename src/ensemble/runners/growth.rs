@@ -2,8 +2,7 @@
 //! written to `growth.h5`. It also reads H from its penetration run (K_b / (H⟨d⟩) goes into its
 //! results).
 
-use super::context::{RunContext, TaskOutcome};
-use super::penetration::{drive_to_end, packing};
+use super::context::{RunContext, TaskOutcome, drive_to_end, packing};
 use super::task::TaskRunner;
 use crate::ensemble::plan::{Task, TaskKind};
 use crate::error::{Error, Result};

@@ -1,44 +1,18 @@
 //! The penetration runner: a [`Penetration`] test per (packing, β), resumed from its
 //! checkpoint, written to `penetration.h5`.
 
-use super::context::{RunContext, TaskOutcome};
+use super::context::{RunContext, TaskOutcome, drive_to_end, packing};
 use super::task::TaskRunner;
 use crate::ensemble::plan::{Task, TaskKind};
 use crate::error::{Error, Result};
-use crate::scenes::driver::{Driven, Scene, drive};
 use crate::scenes::penetrate::Penetration;
 use crate::scenes::penetrate::file::{load_penetration, write_penetration};
 use crate::scenes::results::{resistance_results, run_attrs};
 use crate::storage::soil_file::open_checked;
-use std::path::PathBuf;
 use std::time::Instant;
 
 /// Result file of a penetration run.
 pub const PENETRATION_FILE: &str = "penetration.h5";
-/// Steps between two looks at the clock (checkpoint, stop, progress), for root scenes.
-pub const CHUNK_STEPS: u64 = 20_000;
-
-/// The run's packing file.
-pub fn packing(ctx: &RunContext) -> Result<PathBuf> {
-    ctx.packing_file()
-        .map(|p| p.to_path_buf())
-        .ok_or_else(|| Error::Other("the run's packing is missing".into()))
-}
-
-/// Drives a root scene to its end; false if it stopped on request (checkpoint on disk).
-pub fn drive_to_end<S: Scene>(scene: &mut S, ctx: &mut RunContext) -> Result<bool> {
-    if drive(scene, CHUNK_STEPS, ctx)? == Driven::Stopped {
-        ctx.wait_checkpoint()?;
-        ctx.log(&format!(
-            "interrupted at step {} ({})",
-            scene.steps(),
-            scene.status()
-        ));
-        return Ok(false);
-    }
-    Ok(true)
-}
-
 /// Runs penetration tests.
 pub struct PenetrationRunner;
 
