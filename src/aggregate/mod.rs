@@ -444,36 +444,13 @@ pub fn collect(dir: &Path) -> Result<Collected> {
         let read: Result<()> = (|| {
             match &t.kind {
                 TaskKind::Packing { .. } => {
-                    let f = crate::storage::soil_file::open_checked(&dir.join(rel), &["packing"])?;
-                    c.packings.push(PackingRun {
-                        id: t.id.clone(),
-                        seed,
-                        protocol: protocol.clone(),
-                        packing_fraction: result_f64(&f, "packing_fraction")?,
-                        mean_diameter_m: result_f64(&f, "mean_diameter_m").unwrap_or(f64::NAN),
-                        wall_time_s: wall,
-                    });
+                    let run = read_packing_run(&dir.join(rel), &t.id, seed, &protocol, wall)?;
+                    c.packings.push(run);
                 }
                 TaskKind::Penetration { beta, .. } => {
-                    let f =
-                        crate::storage::soil_file::open_checked(&dir.join(rel), &["penetration"])?;
-                    let (depth_m, cap_axial_n) = cap_profile(&f);
-                    c.penetrations.push(PenetrationRun {
-                        h_cap_n: result_f64(&f, "penetration_resistance_cap_n").unwrap_or(f64::NAN),
-                        slope_n_per_m: result_f64(&f, "force_depth_slope_n_per_m")
-                            .unwrap_or(f64::NAN),
-                        depth_m,
-                        cap_axial_n,
-                        id: t.id.clone(),
-                        seed,
-                        protocol: protocol.clone(),
-                        beta: *beta,
-                        h_n: result_f64(&f, "penetration_resistance_n")?,
-                        h_stderr_n: result_f64(&f, "penetration_resistance_stderr_n")
-                            .unwrap_or(f64::NAN),
-                        mean_diameter_m: result_f64(&f, "mean_diameter_m")?,
-                        wall_time_s: wall,
-                    });
+                    let key = (t.id.as_str(), seed, protocol.as_str(), *beta);
+                    c.penetrations
+                        .push(read_penetration_run(&dir.join(rel), key, wall)?);
                 }
                 TaskKind::Growth { beta, kb_n_m, .. } => {
                     let mut g = read_growth_run(dir, rel)?;
@@ -492,8 +469,56 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             c.missing.push(missing("unreadable", err.to_string()));
         }
     }
-    // H from the penetration file of the same (seed, protocol, β) when it is there: the cap
-    // force over the run's θ band, else the window H.
+    attach_h(&mut c);
+    Ok(c)
+}
+
+/// A done packing run's record, from its result file.
+fn read_packing_run(
+    path: &Path,
+    id: &str,
+    seed: u64,
+    protocol: &str,
+    wall_time_s: f64,
+) -> Result<PackingRun> {
+    let f = crate::storage::soil_file::open_checked(path, &["packing"])?;
+    Ok(PackingRun {
+        id: id.into(),
+        seed,
+        protocol: protocol.into(),
+        packing_fraction: result_f64(&f, "packing_fraction")?,
+        mean_diameter_m: result_f64(&f, "mean_diameter_m").unwrap_or(f64::NAN),
+        wall_time_s,
+    })
+}
+
+/// A done penetration run's record (`key`: id, seed, protocol, β), from its result file.
+fn read_penetration_run(
+    path: &Path,
+    (id, seed, protocol, beta): (&str, u64, &str, f64),
+    wall_time_s: f64,
+) -> Result<PenetrationRun> {
+    let f = crate::storage::soil_file::open_checked(path, &["penetration"])?;
+    let (depth_m, cap_axial_n) = cap_profile(&f);
+    Ok(PenetrationRun {
+        h_cap_n: result_f64(&f, "penetration_resistance_cap_n").unwrap_or(f64::NAN),
+        slope_n_per_m: result_f64(&f, "force_depth_slope_n_per_m").unwrap_or(f64::NAN),
+        depth_m,
+        cap_axial_n,
+        id: id.into(),
+        seed,
+        protocol: protocol.into(),
+        beta,
+        h_n: result_f64(&f, "penetration_resistance_n")?,
+        h_stderr_n: result_f64(&f, "penetration_resistance_stderr_n").unwrap_or(f64::NAN),
+        mean_diameter_m: result_f64(&f, "mean_diameter_m")?,
+        wall_time_s,
+    })
+}
+
+/// Each growth's H from the penetration test of the same (seed, protocol, β) when it is there:
+/// the cap force over the run's θ band, else the window H.
+fn attach_h(c: &mut Collected) {
     for g in c.growth.iter_mut() {
         if let Some(p) = c
             .penetrations
@@ -512,7 +537,6 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             }
         }
     }
-    Ok(c)
 }
 
 fn nan_mean(v: impl Iterator<Item = f64>) -> f64 {
