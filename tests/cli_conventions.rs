@@ -402,17 +402,10 @@ fn a_resumed_session_counts_only_the_remaining_cost() {
     // One worker: seed 1 runs first, and no other run starts once the session stops.
     let r = run_observed(&job, TINY, &runners(true), &o, &mut first);
     assert!(matches!(r, Err(rootdem::Error::Storage { .. })), "{r:?}");
-    // The first session's folder lock is released on its return, unless another test thread's
-    // child is between its fork and its exec at that instant (it holds a copy of every
-    // descriptor until the exec): then the folder stays "in use" for that moment.
+    // (Another test thread's child between its fork and its exec holds a copy of the folder
+    // lock for that instant: `lock_folder` waits it out.)
     let mut again = Recorder::default();
-    let mut tries = 0;
-    while let Err(e) = run_observed(&job, TINY, &runners(false), &o, &mut again) {
-        tries += 1;
-        assert!(tries < 50 && e.to_string().contains("is in use"), "{e}");
-        std::thread::sleep(std::time::Duration::from_millis(100));
-        again = Recorder::default();
-    }
+    run_observed(&job, TINY, &runners(false), &o, &mut again).unwrap();
     let ids: Vec<String> = plan.tasks.iter().map(|t| t.id.clone()).collect();
     assert_eq!(
         again.planned,

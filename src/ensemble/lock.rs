@@ -37,10 +37,11 @@ pub fn lock_folder(dir: &Path, shard: Option<Shard>) -> Result<FolderLock> {
         ))
     };
     let main = open(".lock")?;
-    let take = |f: &File, name: &str, shared: bool| match try_take(f, &dir.join(name), shared)? {
-        true => Ok(()),
-        false => Err(busy(name)),
-    };
+    let take =
+        |f: &File, name: &str, shared: bool| match take_with_grace(f, &dir.join(name), shared)? {
+            true => Ok(()),
+            false => Err(busy(name)),
+        };
     match shard {
         None => {
             take(&main, ".lock", false)?;
@@ -50,7 +51,7 @@ pub fn lock_folder(dir: &Path, shard: Option<Shard>) -> Result<FolderLock> {
             })
         }
         Some(s) => {
-            if !try_take(&main, &dir.join(".lock"), true)? {
+            if !take_with_grace(&main, &dir.join(".lock"), true)? {
                 return Err(busy(".lock (an unsharded run)"));
             }
             let name = format!(".lock-{}", s.tag());
@@ -61,6 +62,26 @@ pub fn lock_folder(dir: &Path, shard: Option<Shard>) -> Result<FolderLock> {
                 exclusive: false,
             })
         }
+    }
+}
+
+/// How long [`lock_folder`] retries a lock that is held: a child process started by another
+/// thread (an ffmpeg, a test's runner) holds copies of every open file between its fork and its
+/// exec, so a lock this process has just released can look held for that instant. A real runner
+/// holds the folder for its whole run, so waiting this long never hides one.
+const LOCK_GRACE: std::time::Duration = std::time::Duration::from_secs(3);
+
+/// [`try_take`], retried every 20 ms for [`LOCK_GRACE`] while the lock is held.
+fn take_with_grace(f: &File, path: &Path, shared: bool) -> Result<bool> {
+    let start = std::time::Instant::now();
+    loop {
+        if try_take(f, path, shared)? {
+            return Ok(true);
+        }
+        if start.elapsed() >= LOCK_GRACE {
+            return Ok(false);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }
 
@@ -162,5 +183,41 @@ pub fn run_held(run_dir: &Path) -> bool {
             held
         }
         Err(_) => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A lock released within the grace (as a forked child's copy is at its exec) is taken; one
+    /// held past it (a live runner) is refused as busy.
+    #[test]
+    fn a_briefly_held_folder_lock_is_waited_for_and_a_held_one_refused() {
+        let dir = std::env::temp_dir().join(format!("rootdem-lock-grace-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let holder = File::create(dir.join(".lock")).unwrap();
+        holder.lock().unwrap();
+        let release = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            drop(holder);
+        });
+        let t = std::time::Instant::now();
+        let lock = lock_folder(&dir, None).expect("released within the grace");
+        assert!(t.elapsed() >= std::time::Duration::from_millis(250));
+        release.join().unwrap();
+        let other = File::open(dir.join(".lock")).unwrap();
+        assert!(matches!(
+            other.try_lock(),
+            Err(std::fs::TryLockError::WouldBlock)
+        ));
+        drop(other);
+        let e = match lock_folder(&dir, None) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("the folder is held by `lock`"),
+        };
+        assert!(e.contains("in use"), "{e}");
+        drop(lock);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
