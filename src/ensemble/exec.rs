@@ -15,7 +15,7 @@
 
 use super::job::{Job, Physics};
 use super::manifest::{Entry, Manifest, Status, manifest_name, merged, now_unix_s};
-use super::observer::{Lines, Observer, PlannedRun, Silent};
+use super::observer::{Ended, Lines, Observer, PlannedRun, Silent};
 use super::plan::{Plan, Shard, Task};
 use super::runners::Runners;
 use super::runners::context::{DepOutput, Event, Io, RunContext, TaskOutcome};
@@ -140,8 +140,11 @@ pub fn run_observed(
 ) -> Result<RunReport> {
     let out = &opts.out;
     let (threads, interval) = run_settings(job, opts)?;
-    let _lock = prepare_folder(out, opts.shard, job, job_text)?;
+    // What the tables alone cannot validate (costs, step counts, the root's start), before the
+    // folder is touched.
     let plan = Plan::new(job)?;
+    super::plan::check_geometry(job)?;
+    let _lock = prepare_folder(out, opts.shard, job, job_text)?;
     let selected = plan.select(opts.shard);
     check_retry(&plan, &selected, &opts.retry)?;
     let manifest_path = out.join(manifest_name(opts.shard));
@@ -426,15 +429,25 @@ impl<'p> Scheduler<'p> {
         Ok(s)
     }
 
-    /// The runs to do, with their cost.
+    /// The runs to do, with their cost and the share an interrupted one has done already.
     fn todo(&self, selected: &[usize]) -> Vec<PlannedRun> {
         selected
             .iter()
             .filter(|&&i| self.state[i] == State::Todo)
-            .map(|&i| PlannedRun {
-                index: i,
-                id: self.plan.tasks[i].id.clone(),
-                cost: self.plan.tasks[i].cost,
+            .map(|&i| {
+                let id = self.plan.tasks[i].id.clone();
+                let done = self
+                    .manifest
+                    .entries
+                    .get(&id)
+                    .filter(|e| e.status == Status::Interrupted)
+                    .map_or(0.0, |e| e.progress.clamp(0.0, 1.0));
+                PlannedRun {
+                    index: i,
+                    id,
+                    cost: self.plan.tasks[i].cost,
+                    done,
+                }
             })
             .collect()
     }
@@ -603,7 +616,7 @@ impl<'p> Scheduler<'p> {
             && verify::problem(&self.out, &e, Check::Full).is_none()
         {
             obs.line(&format!("skip {id}: done by another runner"));
-            obs.finished(i, id);
+            obs.finished(i, id, Ended::Dropped);
             let files = e.outputs.iter().map(|p| self.out.join(p)).collect();
             self.outputs.insert(i, files);
             self.state[i] = State::Done;
@@ -720,7 +733,12 @@ impl<'p> Scheduler<'p> {
         // Only now may another runner take the run: it finds the outcome in the manifest.
         self.run_locks.remove(&index);
         obs.line(&format!("{status} {id} ({wall_s:.1} s): {note}"));
-        obs.finished(index, &id);
+        let how = if status == RunStatus::Done {
+            Ended::Completed
+        } else {
+            Ended::Dropped
+        };
+        obs.finished(index, &id, how);
         self.report.rows.push(SummaryRow {
             id,
             status,
