@@ -291,6 +291,9 @@ fn out_is_spelled_the_same_everywhere_and_old_spellings_still_parse() {
         assert_eq!(usage.contains("--out"), required, "{cmd}: {usage}");
         assert!(help.contains("-q, --quiet") && help.contains("-v, --verbose"));
     }
+    // The study's default output lies under out/ like every other command's.
+    let (_, help, _) = rootdem(&["study", "--help"], &dir);
+    assert!(help.contains("out/study"), "{help}");
     // The long forms with units; the old spellings parse (and fail only on the missing file).
     let (_, help, _) = rootdem(&["grow", "--help"], &dir);
     assert!(

@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 pub struct StudyArgs {
     /// Study settings (TOML: the fields of StudyConfig); default: the built-in small study.
     pub job: Option<PathBuf>,
-    /// Output HDF5 file (a CSV with the same stem is written beside it).
-    #[arg(long, default_value = "study.h5")]
-    pub out: PathBuf,
+    /// Output HDF5 file (a CSV with the same stem is written beside it); default
+    /// out/study-JOB.h5, or out/study.h5 for the built-in study.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Replace existing output files.
     #[arg(long)]
     pub force: bool,
@@ -24,8 +25,15 @@ pub fn run(a: StudyArgs) -> Result<()> {
         Some(p) => parse_toml(p)?,
         None => StudyConfig::default(),
     };
-    let out = StudyOutputs::beside(&a.out)?;
     let inputs: Vec<&Path> = a.job.iter().map(|p| p.as_path()).collect();
+    let h5 = crate::storage::outputs::output_file(
+        a.out.as_deref(),
+        "study",
+        a.job.as_deref(),
+        &inputs,
+        a.force,
+    )?;
+    let out = StudyOutputs::beside(&h5)?;
     let done = run_to_files(cfg, &out, &inputs, a.force, |line| println!("{line}"))?;
     print_summary(&out, &done);
     Ok(())
