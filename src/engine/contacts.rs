@@ -39,9 +39,9 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering::SeqCst};
 pub struct Helpers {
     /// Workers without a run of their own (0: no help offered).
     idle: AtomicUsize,
-    /// Force evaluations now inside a split loop.
+    /// Force evaluations now inside a split loop, or deciding whether to split.
     inside: AtomicUsize,
-    /// Force evaluations split so far (statistics).
+    /// Force evaluations split over idle workers so far (statistics).
     helped: AtomicU64,
 }
 
@@ -76,8 +76,15 @@ impl Helpers {
     }
 }
 
-/// A force evaluation inside a split loop (left on drop).
+/// A force evaluation that may split its loop (left on drop).
 pub(crate) struct Helped(Arc<Helpers>);
+
+impl Helped {
+    /// Counts this evaluation as split (see [`Helpers::helped`]).
+    pub(crate) fn split(&self) {
+        self.0.helped.fetch_add(1, SeqCst);
+    }
+}
 
 impl Drop for Helped {
     fn drop(&mut self) {
@@ -97,7 +104,6 @@ pub(crate) fn enter_helped() -> Option<Helped> {
             h.inside.fetch_sub(1, SeqCst);
             return None;
         }
-        h.helped.fetch_add(1, SeqCst);
         Some(Helped(h.clone()))
     })
 }

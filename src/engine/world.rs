@@ -66,6 +66,57 @@ pub struct Soil {
     wall_near: WallNear,
     /// Sleeping grains, if on (see [`super::sleep`]); None: every grain is integrated.
     pub sleep: Option<SleepState>,
+    /// Whether offered help is worth taking (timing only; no effect on results).
+    split: SplitChoice,
+}
+
+/// Whether a soil takes the help its pool offers: in every cycle of [`SplitChoice::CYCLE`]
+/// helped evaluations the first [`SplitChoice::PROBE`] run as one loop and the next as many
+/// split, both timed, and the rest of the cycle uses the faster. A split costs two fork-joins
+/// per step and pays only for large soils on idle cores (on the loaded 2-core VM neither a
+/// 300- nor a 10k-grain soil gained: BENCHMARKS.md). Split or not, the forces are the same
+/// bits, so this choice never changes a result.
+#[derive(Clone, Debug, Default)]
+struct SplitChoice {
+    /// Helped evaluations so far.
+    count: u64,
+    /// Time of this cycle's timed evaluations, one loop and split, s.
+    one_loop_s: f64,
+    split_s: f64,
+    use_split: bool,
+}
+
+impl SplitChoice {
+    const CYCLE: u64 = 1024;
+    const PROBE: u64 = 8;
+
+    /// (split, timed) for the next helped evaluation.
+    fn plan(&self) -> (bool, bool) {
+        match self.count % Self::CYCLE {
+            p if p < Self::PROBE => (false, true),
+            p if p < 2 * Self::PROBE => (true, true),
+            _ => (self.use_split, false),
+        }
+    }
+
+    /// Records a helped evaluation (its duration if timed).
+    fn record(&mut self, split: bool, took_s: Option<f64>) {
+        let phase = self.count % Self::CYCLE;
+        if let Some(t) = took_s {
+            if phase == 0 {
+                (self.one_loop_s, self.split_s) = (0.0, 0.0);
+            }
+            *(if split {
+                &mut self.split_s
+            } else {
+                &mut self.one_loop_s
+            }) += t;
+            if phase == 2 * Self::PROBE - 1 {
+                self.use_split = self.split_s < self.one_loop_s;
+            }
+        }
+        self.count += 1;
+    }
 }
 
 /// The grains that can touch each wall before the next neighbour-list build: those within their
@@ -115,6 +166,7 @@ impl Soil {
             pairs: PairTable::default(),
             wall_near: WallNear::default(),
             sleep: None,
+            split: SplitChoice::default(),
         }
     }
 
@@ -360,8 +412,10 @@ impl Soil {
         self.last_dissipated_j = dissipated;
     }
 
-    /// Grain-grain forces over the neighbour list, in the two passes of [`super::contacts`],
-    /// each split over `force_threads` when there is enough work. Returns the largest overlap, m.
+    /// Grain-grain forces over the neighbour list, in the two passes of [`super::contacts`]:
+    /// split over the rayon pool when there is enough work and `force_threads` > 1, or when
+    /// the pool offers help and [`SplitChoice`] finds splitting faster. Returns the largest
+    /// overlap, m.
     fn grain_contacts(&mut self, dt: f64) -> f64 {
         let g = &mut self.grains;
         let nl = &mut self.neighbors;
@@ -394,32 +448,28 @@ impl Soil {
         } else {
             None
         };
-        if !worth || (self.force_threads <= 1 && helped.is_none()) {
-            // One loop: each block's forces are added to the grains as soon as computed.
-            let scatter = Scatter {
-                force: &mut g.force,
-                torque: &mut g.torque,
-            };
-            let all = table.slices(nl, usize::MAX).next();
-            return all.map_or(0.0, |s| pass(&inp, s, Some(scatter)));
-        }
-        let pair_task = task_size(nl.len(), threads, PAIR_CHUNK);
-        let slices: Vec<PairSlice> = table.slices(nl, pair_task).collect();
-        let max_overlap = slices
-            .into_par_iter()
-            .map(|s| pass(&inp, s, None))
-            .reduce(|| 0.0, f64::max);
-        let ginp = GrainInputs {
-            table,
-            radius: &g.radius,
-            sleep,
+        let (split, timed) = match &helped {
+            Some(_) => self.split.plan(),
+            None => (worth && self.force_threads > 1, false),
         };
-        let grain_task = task_size(g.len(), threads, GRAIN_CHUNK);
-        g.force
-            .par_chunks_mut(grain_task)
-            .zip(g.torque.par_chunks_mut(grain_task))
-            .enumerate()
-            .for_each(|(c, (f, t))| grain_pass(&ginp, c * grain_task, f, t));
+        let t0 = timed.then(std::time::Instant::now);
+        let acc = Accumulators {
+            force: &mut g.force,
+            torque: &mut g.torque,
+            radius: &g.radius,
+        };
+        let max_overlap = if split {
+            split_contacts(acc, nl, table, &inp, pass, sleep)
+        } else {
+            one_loop_contacts(acc, nl, table, &inp, pass)
+        };
+        if let Some(h) = &helped {
+            if split {
+                h.split();
+            }
+            self.split
+                .record(split, t0.map(|t| t.elapsed().as_secs_f64()));
+        }
         max_overlap
     }
 
@@ -613,6 +663,67 @@ impl Soil {
             })
             .count()
     }
+}
+
+/// The grains' force and torque accumulators, and their radii (for the torques).
+struct Accumulators<'a> {
+    force: &'a mut [Vec2],
+    torque: &'a mut [f64],
+    radius: &'a [f64],
+}
+
+/// Grain-grain forces in one loop: each block's forces are added to the grains as soon as
+/// computed. Returns the largest overlap, m.
+fn one_loop_contacts<P>(
+    acc: Accumulators,
+    nl: &mut NeighborList,
+    table: &mut PairTable,
+    inp: &PairInputs,
+    pass: P,
+) -> f64
+where
+    P: Fn(&PairInputs, PairSlice, Option<Scatter>) -> f64,
+{
+    let scatter = Scatter {
+        force: acc.force,
+        torque: acc.torque,
+    };
+    let all = table.slices(nl, usize::MAX).next();
+    all.map_or(0.0, |s| pass(inp, s, Some(scatter)))
+}
+
+/// Grain-grain forces split over the current rayon pool: pass 1 in slices of pairs, then pass
+/// 2 in chunks of grains (bitwise the one loop). Returns the largest overlap, m.
+fn split_contacts<P>(
+    acc: Accumulators,
+    nl: &mut NeighborList,
+    table: &mut PairTable,
+    inp: &PairInputs,
+    pass: P,
+    sleep: bool,
+) -> f64
+where
+    P: Fn(&PairInputs, PairSlice, Option<Scatter>) -> f64 + Sync,
+{
+    let threads = rayon::current_num_threads();
+    let pair_task = task_size(nl.len(), threads, PAIR_CHUNK);
+    let slices: Vec<PairSlice> = table.slices(nl, pair_task).collect();
+    let max_overlap = slices
+        .into_par_iter()
+        .map(|s| pass(inp, s, None))
+        .reduce(|| 0.0, f64::max);
+    let ginp = GrainInputs {
+        table,
+        radius: acc.radius,
+        sleep,
+    };
+    let grain_task = task_size(acc.force.len(), threads, GRAIN_CHUNK);
+    acc.force
+        .par_chunks_mut(grain_task)
+        .zip(acc.torque.par_chunks_mut(grain_task))
+        .enumerate()
+        .for_each(|(c, (f, t))| grain_pass(&ginp, c * grain_task, f, t));
+    max_overlap
 }
 
 /// The stiffest modes (normal and rolling-tangential) of `count` grains whose lightest weighs
