@@ -242,10 +242,10 @@ fn idle_workers_help_at_the_tail_with_bitwise_the_same_results() {
     let r2 = run(&job, JOB, &Runners::builtin(), &common::opts(&two, 2)).unwrap();
     assert_eq!((r1.done, r2.done), (2, 2));
     assert_eq!(r1.helped_force_evaluations, 0);
-    // The loose deposit's tail (~10^5 steps) was split at least in the timing probes (8 of
-    // every 1024 helped evaluations; all of them where splitting is faster).
+    // The loose deposit's tail (~10^5 steps) was split at least in the first timing probe (8
+    // evaluations; all of them where splitting is faster).
     assert!(
-        r2.helped_force_evaluations > 500,
+        r2.helped_force_evaluations >= 8,
         "helped {} force evaluations",
         r2.helped_force_evaluations
     );

@@ -70,29 +70,45 @@ pub struct Soil {
     split: SplitChoice,
 }
 
-/// Whether a soil takes the help its pool offers: in every cycle of [`SplitChoice::CYCLE`]
-/// helped evaluations the first [`SplitChoice::PROBE`] run as one loop and the next as many
-/// split, both timed, and the rest of the cycle uses the faster. A split costs two fork-joins
-/// per step and pays only for large soils on idle cores (on the loaded 2-core VM neither a
-/// 300- nor a 10k-grain soil gained: BENCHMARKS.md). Split or not, the forces are the same
-/// bits, so this choice never changes a result.
-#[derive(Clone, Debug, Default)]
+/// Whether a soil takes the help its pool offers: each cycle of helped evaluations starts
+/// with [`SplitChoice::PROBE`] run as one loop and as many split, both timed, and the rest of
+/// the cycle uses the faster. A cycle is [`SplitChoice::FIRST`] evaluations long and doubles
+/// (up to [`SplitChoice::LONGEST`]) each time splitting loses, because on a loaded machine a
+/// split can wait a whole scheduler slice for its helper and even the probes cost. A split
+/// costs two fork-joins per step and pays only for large soils on idle cores (on the loaded
+/// 2-core VM neither a 300- nor a 10k-grain soil gained: BENCHMARKS.md). Split or not, the
+/// forces are the same bits, so this choice never changes a result.
+#[derive(Clone, Debug)]
 struct SplitChoice {
-    /// Helped evaluations so far.
-    count: u64,
+    /// Helped evaluations so far in this cycle, and the cycle's length.
+    phase: u64,
+    cycle: u64,
     /// Time of this cycle's timed evaluations, one loop and split, s.
     one_loop_s: f64,
     split_s: f64,
     use_split: bool,
 }
 
+impl Default for SplitChoice {
+    fn default() -> Self {
+        SplitChoice {
+            phase: 0,
+            cycle: Self::FIRST,
+            one_loop_s: 0.0,
+            split_s: 0.0,
+            use_split: false,
+        }
+    }
+}
+
 impl SplitChoice {
-    const CYCLE: u64 = 1024;
+    const FIRST: u64 = 1024;
+    const LONGEST: u64 = 1 << 20;
     const PROBE: u64 = 8;
 
     /// (split, timed) for the next helped evaluation.
     fn plan(&self) -> (bool, bool) {
-        match self.count % Self::CYCLE {
+        match self.phase {
             p if p < Self::PROBE => (false, true),
             p if p < 2 * Self::PROBE => (true, true),
             _ => (self.use_split, false),
@@ -101,21 +117,25 @@ impl SplitChoice {
 
     /// Records a helped evaluation (its duration if timed).
     fn record(&mut self, split: bool, took_s: Option<f64>) {
-        let phase = self.count % Self::CYCLE;
         if let Some(t) = took_s {
-            if phase == 0 {
-                (self.one_loop_s, self.split_s) = (0.0, 0.0);
-            }
             *(if split {
                 &mut self.split_s
             } else {
                 &mut self.one_loop_s
             }) += t;
-            if phase == 2 * Self::PROBE - 1 {
+            if self.phase == 2 * Self::PROBE - 1 {
                 self.use_split = self.split_s < self.one_loop_s;
+                self.cycle = if self.use_split {
+                    Self::FIRST
+                } else {
+                    (2 * self.cycle).min(Self::LONGEST)
+                };
             }
         }
-        self.count += 1;
+        self.phase += 1;
+        if self.phase >= self.cycle {
+            (self.phase, self.one_loop_s, self.split_s) = (0, 0.0, 0.0);
+        }
     }
 }
 
