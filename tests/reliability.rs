@@ -289,6 +289,16 @@ fn resumed_from_prev(log: &str) -> bool {
     log.contains("resumed from") && log.contains("checkpoint.h5.prev")
 }
 
+/// The warnings an ensemble run reports to its observer.
+#[derive(Default)]
+struct Warnings(Vec<String>);
+
+impl rootdem::ensemble::Observer for Warnings {
+    fn warning(&mut self, text: &str) {
+        self.0.push(text.to_string());
+    }
+}
+
 /// Case 2: one flipped bit in a checkpoint's /grains/position was resumed silently, giving a
 /// different result. A corrupt checkpoint is refused (logged), the run resumes from `.prev`, or
 /// starts over when both are corrupt; either way the result equals the uninterrupted run's.
@@ -306,9 +316,23 @@ fn a_corrupt_checkpoint_is_refused_and_the_run_falls_back() {
         if both {
             flip_bit(&run_dir.join("checkpoint.h5.prev"), "grains/velocity");
         }
-        let r = run(&job, ONE_PACKING, &Runners::builtin(), &opts(&out, 1)).unwrap();
+        let mut seen = Warnings::default();
+        let r = rootdem::ensemble::run_observed(
+            &job,
+            ONE_PACKING,
+            &Runners::builtin(),
+            &opts(&out, 1),
+            &mut seen,
+        )
+        .unwrap();
         assert_eq!(r.done, 1);
         let log = log_refusing_the_checkpoint(&run_dir);
+        // The refusal also reaches the user as a warning, through the observer.
+        assert!(
+            seen.0.iter().any(|w| w.contains("checkpoint.h5 refused")),
+            "{:?}",
+            seen.0
+        );
         if both {
             assert!(log.contains("checkpoint.h5.prev refused"), "{log}");
             assert!(log.contains("started from scratch"), "{log}");

@@ -162,6 +162,16 @@ impl Observer for Progress {
         }
     }
 
+    /// Warnings are shown at every verbosity (`-q` keeps errors and warnings).
+    fn warning(&mut self, text: &str) {
+        let text = format!("rootdem: warning: {text}");
+        match &self.multi {
+            Some(m) => {
+                let _ = m.println(&text);
+            }
+            None => eprintln!("{text}"),
+        }
+    }
     fn line(&mut self, text: &str) {
         match &self.multi {
             Some(m) => {

@@ -493,6 +493,7 @@ impl<'p> Scheduler<'p> {
                     warnings,
                     wall_s,
                 }) => self.finished(index, result, &warnings, wall_s, &shared.stop, obs),
+                Ok(Event::Warning(text)) => obs.warning(&text),
                 Err(mpsc::RecvTimeoutError::Timeout) => {}
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,
             }

@@ -34,6 +34,8 @@ pub trait Observer {
     fn begin(&mut self, _runs: &[PlannedRun]) {}
     /// A line for the user (start, finish, redo notes; the closing table).
     fn line(&mut self, _text: &str) {}
+    /// A warning while a run goes on (e.g. a refused checkpoint): shown even when lines are not.
+    fn warning(&mut self, _text: &str) {}
     /// Run `index` started.
     fn started(&mut self, _index: usize, _id: &str) {}
     /// Run `index` is `fraction` (in [0, 1]) done; `msg` is its short status.
@@ -59,6 +61,9 @@ pub struct Lines {
 impl Observer for Lines {
     fn line(&mut self, text: &str) {
         eprintln!("{text}");
+    }
+    fn warning(&mut self, text: &str) {
+        eprintln!("rootdem: warning: {text}");
     }
     fn progress(&mut self, index: usize, id: &str, fraction: f64, msg: &str) {
         let due = self

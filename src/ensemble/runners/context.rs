@@ -116,6 +116,8 @@ pub(crate) enum Event {
         warnings: Vec<Warning>,
         wall_s: f64,
     },
+    /// A warning for the user while a run goes on (a refused checkpoint, …).
+    Warning(String),
 }
 
 /// What a runner may use while it runs.
@@ -353,7 +355,7 @@ impl RunContext {
         for n in &notes {
             self.log(n);
             self.report_progress(0.0, n);
-            eprintln!("rootdem: warning: {n}");
+            let _ = self.events.send(Event::Warning(n.clone()));
         }
         found.map(|(t, seq, path)| {
             self.sequence = seq;
