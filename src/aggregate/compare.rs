@@ -276,8 +276,14 @@ fn compare_h(a: &Collected, b: &Collected) -> Vec<HComparison> {
         .collect()
 }
 
+/// The same case in both folders: seed, protocol, β, and K_b equal to a relative 1e-9 (two jobs'
+/// log grids with different end points give the same K_b up to the last bits).
 fn same_case(x: &GrowthRun, y: &GrowthRun) -> bool {
-    x.seed == y.seed && x.protocol == y.protocol && x.beta == y.beta && x.kb_n_m == y.kb_n_m
+    x.seed == y.seed && x.protocol == y.protocol && x.beta == y.beta && same_kb(x.kb_n_m, y.kb_n_m)
+}
+
+fn same_kb(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
 fn with_shares<'a>(dir: &Path, c: &'a Collected) -> Result<Vec<Run<'a>>> {
@@ -571,6 +577,25 @@ mod tests {
             !Paired::new(&[(1.0, 2.0)]).agree(),
             "one pair has no interval"
         );
+    }
+
+    /// 1e-5 from the grids 1e-6 … 1e-3 (10 values) and 1e-6 … 1e-4 (7 values) differ in the last
+    /// bits; they are one K_b, a tenth of a per cent apart are not.
+    #[test]
+    fn kb_of_two_log_grids_pair_up_to_round_off() {
+        use crate::ensemble::job::Values;
+        let grid = |log_to, count| {
+            Values::Log {
+                log_from: 1e-6,
+                log_to,
+                count,
+            }
+            .expand()[3]
+        };
+        let (a, b) = (grid(1e-3, 10), grid(1e-4, 7));
+        assert_ne!(a, b, "the two grids differ in the last bits");
+        assert!(same_kb(a, b) && same_kb(1e-5, a));
+        assert!(!same_kb(1e-5, 1.001e-5));
     }
 
     /// A cell's bound is half its A spread scaled to 10 seeds; the pool of cells has none.
