@@ -190,7 +190,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
         .map(|(beta, protocol, kb)| {
             let in_cell: Vec<_> = pairs
                 .iter()
-                .filter(|(x, _)| x.g.beta == beta && x.g.protocol == protocol && x.g.kb_n_m == kb)
+                .filter(|(x, _)| in_cell(x.g, beta, &protocol, kb))
                 .copied()
                 .collect();
             summarize(beta, protocol, kb, &in_cell)
@@ -222,9 +222,9 @@ fn standardize(cells: &[CellComparison], pairs: &[(&Run, &Run)]) -> Option<Paire
         if c.s.pairs < 2 || sd.is_nan() || sd <= 0.0 {
             continue;
         }
-        let of_cell = pairs.iter().filter(|(x, _)| {
-            x.g.beta == c.beta && x.g.protocol == c.protocol && x.g.kb_n_m == c.kb_n_m
-        });
+        let of_cell = pairs
+            .iter()
+            .filter(|(x, _)| in_cell(x.g, c.beta, &c.protocol, c.kb_n_m));
         scaled.extend(
             of_cell.map(|(x, y)| (x.g.shape_parameter_rad / sd, y.g.shape_parameter_rad / sd)),
         );
@@ -280,6 +280,11 @@ fn compare_h(a: &Collected, b: &Collected) -> Vec<HComparison> {
 /// log grids with different end points give the same K_b up to the last bits).
 fn same_case(x: &GrowthRun, y: &GrowthRun) -> bool {
     x.seed == y.seed && x.protocol == y.protocol && x.beta == y.beta && same_kb(x.kb_n_m, y.kb_n_m)
+}
+
+/// Run `g` belongs to the cell (β, protocol, K_b) (the cell's values are A's own).
+fn in_cell(g: &GrowthRun, beta: f64, protocol: &str, kb_n_m: f64) -> bool {
+    g.beta == beta && g.protocol == protocol && g.kb_n_m == kb_n_m
 }
 
 fn same_kb(a: f64, b: f64) -> bool {

@@ -199,13 +199,7 @@ fn phi_delta(s: &Summary, order: &[String], beta: f64, kb: f64) -> f64 {
 
 /// The runs of each seed, by increasing seed.
 fn runs_by_seed(c: &Collected) -> Vec<Vec<&GrowthRun>> {
-    let mut seeds: Vec<u64> = c.growth.iter().map(|g| g.seed).collect();
-    seeds.sort_unstable();
-    seeds.dedup();
-    seeds
-        .iter()
-        .map(|&seed| c.growth.iter().filter(|g| g.seed == seed).collect())
-        .collect()
+    seed_groups(&c.growth.iter().collect::<Vec<_>>())
 }
 
 /// The headline numbers of `s` (the summary of all of `c`) with seed-bootstrap intervals.

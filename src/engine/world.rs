@@ -598,18 +598,31 @@ impl Soil {
         })
     }
 
-    /// The neighbour pair of largest overlap relative to its smaller radius: (fraction, i, j,
-    /// overlap in m), at the positions of the last force evaluation.
-    fn worst_pair_overlap(&self) -> Option<(f64, usize, usize, f64)> {
+    /// (list index k, i, j, overlap in m, negative = a gap) of every neighbour-list pair at the
+    /// current positions (across the period).
+    fn pair_overlaps(&self) -> impl Iterator<Item = (usize, usize, usize, f64)> + '_ {
         let g = &self.grains;
-        let mut worst: Option<(f64, usize, usize, f64)> = None;
-        for k in 0..self.neighbors.len() {
+        (0..self.neighbors.len()).map(move |k| {
             let (i, j) = (
                 self.neighbors.first[k] as usize,
                 self.neighbors.second[k] as usize,
             );
             let [dx, dy] = displacement(self.period(), g.pos[i], g.pos[j]);
-            let overlap = g.radius[i] + g.radius[j] - (dx * dx + dy * dy).sqrt();
+            (
+                k,
+                i,
+                j,
+                g.radius[i] + g.radius[j] - (dx * dx + dy * dy).sqrt(),
+            )
+        })
+    }
+
+    /// The neighbour pair of largest overlap relative to its smaller radius: (fraction, i, j,
+    /// overlap in m), at the positions of the last force evaluation.
+    fn worst_pair_overlap(&self) -> Option<(f64, usize, usize, f64)> {
+        let g = &self.grains;
+        let mut worst: Option<(f64, usize, usize, f64)> = None;
+        for (_, i, j, overlap) in self.pair_overlaps() {
             let f = overlap / g.radius[i].min(g.radius[j]);
             if overlap > 0.0 && worst.is_none_or(|w| f > w.0) {
                 worst = Some((f, i, j, overlap));
@@ -618,7 +631,7 @@ impl Soil {
         worst
     }
 
-    /// Mean and largest grain speed, m/s, and total kinetic energy, J.
+    /// Total kinetic energy of the grains, translation + rotation, J.
     pub fn kinetic_energy(&self) -> f64 {
         self.grains.kinetic_energy()
     }
@@ -628,13 +641,7 @@ impl Soil {
         let g = &self.grains;
         let (kn, kt) = (self.coeffs.kn, self.coeffs.kt);
         let mut e = 0.0;
-        for k in 0..self.neighbors.len() {
-            let (i, j) = (
-                self.neighbors.first[k] as usize,
-                self.neighbors.second[k] as usize,
-            );
-            let [dx, dy] = displacement(self.period(), g.pos[i], g.pos[j]);
-            let overlap = g.radius[i] + g.radius[j] - (dx * dx + dy * dy).sqrt();
+        for (k, _, _, overlap) in self.pair_overlaps() {
             if overlap > 0.0 {
                 let s = self.neighbors.shear[k];
                 e += 0.5 * kn * overlap * overlap + 0.5 * kt * s * s;
