@@ -57,3 +57,54 @@ fn check_uses_the_stored_speed_of_this_host() {
 fn stored_for_other_host() -> String {
     "{\"dense_particle_steps_per_s\": 1e9, \"host\": \"elsewhere-0\", \"measured_unix_s\": 0, \"version\": \"t\"}".into()
 }
+
+/// `rootdem bench` stores this machine's speed only when asked (`--store`): a figure measured
+/// under load once made `check` price the demo at 32 min.
+#[test]
+fn bench_stores_the_speed_only_with_store() {
+    let dir = tmpdir("bench-store");
+    // 16 touching 2 mm disks on a square lattice in a 0.05 m box (atom_style sphere lines).
+    let atoms: Vec<String> = (0..16)
+        .map(|i| {
+            let (x, y) = (
+                0.01 + 0.002 * (i % 4) as f64,
+                0.001 + 0.002 * (i / 4) as f64,
+            );
+            format!("{} 1 0.002 2600 {x} {y} 0", i + 1)
+        })
+        .collect();
+    std::fs::write(
+        dir.join("a.data"),
+        format!(
+            "LAMMPS data file\n\n16 atoms\n1 atom types\n\n0 0.05 xlo xhi\n0 0.05 ylo yhi\n-0.002 0.002 zlo zhi\n\nAtoms # sphere\n\n{}\n",
+            atoms.join("\n")
+        ),
+    )
+    .unwrap();
+    let file = dir.join("speed.json");
+    let bench = |extra: &[&str]| {
+        let out = common::command(common::BIN)
+            .args([
+                "bench",
+                "--data",
+                "a.data",
+                "--steps",
+                "50",
+                "--repeats",
+                "1",
+            ])
+            .args(extra)
+            .env("ROOTDEM_SPEED_FILE", &file)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(0), "{out:?}");
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    assert!(bench(&[]).contains("not stored"));
+    assert!(!file.exists(), "bench without --store wrote the speed file");
+    assert!(bench(&["--store"]).contains("stored for `rootdem check`"));
+    let stored = std::fs::read_to_string(&file).unwrap();
+    assert!(stored.contains("dense_particle_steps_per_s"), "{stored}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -282,6 +282,27 @@ fn same_case(x: &GrowthRun, y: &GrowthRun) -> bool {
     x.seed == y.seed && x.protocol == y.protocol && x.beta == y.beta && same_kb(x.kb_n_m, y.kb_n_m)
 }
 
+/// B with only its runs that pair with one of A's ([`same_case`]), each carrying A's K_b, so the
+/// headline numbers of both folders are summarized over the same cells.
+fn aligned_to(a: &Collected, b: &Collected) -> Collected {
+    let growth = b
+        .growth
+        .iter()
+        .filter_map(|y| {
+            let x = a.growth.iter().find(|x| same_case(x, y))?;
+            Some(GrowthRun {
+                kb_n_m: x.kb_n_m,
+                ..y.clone()
+            })
+        })
+        .collect();
+    Collected {
+        growth,
+        kbs: a.kbs.clone(),
+        ..b.clone()
+    }
+}
+
 /// Run `g` belongs to the cell (β, protocol, K_b) (the cell's values are A's own).
 fn in_cell(g: &GrowthRun, beta: f64, protocol: &str, kb_n_m: f64) -> bool {
     g.beta == beta && g.protocol == protocol && g.kb_n_m == kb_n_m
@@ -456,7 +477,7 @@ pub fn headline_deltas(a: &Path, b: &Path) -> Result<Vec<super::headline::Headli
     let (ca, cb) = (collect(a)?, collect(b)?);
     Ok(super::headline::paired_delta(
         &ca,
-        &cb,
+        &aligned_to(&ca, &cb),
         super::headline::HEADLINE_RESAMPLES,
     ))
 }
@@ -601,6 +622,38 @@ mod tests {
         assert_ne!(a, b, "the two grids differ in the last bits");
         assert!(same_kb(a, b) && same_kb(1e-5, a));
         assert!(!same_kb(1e-5, 1.001e-5));
+    }
+
+    /// `--headline` pairs K_b like the cell table: B = A with every K_b one ulp off pairs every
+    /// run, so every headline number changes by exactly 0 (paired exactly on bits, B shares no
+    /// run with A and there is no number at all).
+    #[test]
+    fn headline_pairs_kb_up_to_round_off() {
+        use crate::aggregate::testutil::run;
+        let mut a = Collected {
+            protocols: vec!["dense".into()],
+            betas: vec![1.54],
+            seeds: (1..=4).collect(),
+            kbs: (0..6).map(|i| 1e-6 * 10f64.powi(i)).collect(),
+            ..Default::default()
+        };
+        for seed in 1..=4u64 {
+            for &kb in &a.kbs.clone() {
+                let s = (1.0 + 0.1 * seed as f64) * 0.5 * (kb / 1e-6).powf(-0.2);
+                a.growth.push(run(seed, "dense", kb, s, 0.05));
+            }
+        }
+        let mut b = a.clone();
+        for g in b.growth.iter_mut() {
+            g.kb_n_m = f64::from_bits(g.kb_n_m.to_bits() + 1);
+        }
+        let exact = super::super::headline::paired_delta(&a, &b, 50);
+        assert!(exact.is_empty(), "{exact:?}");
+        let d = super::super::headline::paired_delta(&a, &aligned_to(&a, &b), 50);
+        assert!(!d.is_empty());
+        for x in &d {
+            assert_eq!(x.delta.value, 0.0, "{}", x.label);
+        }
     }
 
     /// A cell's bound is half its A spread scaled to 10 seeds; the pool of cells has none.

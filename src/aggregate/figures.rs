@@ -269,7 +269,21 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
 where
     DB::ErrorType: 'static,
 {
+    legend_at(ch, font_px, SeriesLabelPosition::UpperRight)
+}
+
+/// The legend box at `at`: the log-log S curves fall from upper left to lower right, so their
+/// legend goes lower left, where no point can be.
+fn legend_at<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    ch: &mut ChartContext<'a, DB, CT>,
+    font_px: u32,
+    at: SeriesLabelPosition,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
     ch.configure_series_labels()
+        .position(at)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font(("sans-serif", font_px))
@@ -319,9 +333,94 @@ fn normalized(g: &GrowthRun) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Fig. 2 as the paper draws it: the trajectories of one seed side by side in increasing K_b,
-/// each shifted right by the widest excursion plus 2 ⟨d⟩ and numbered 1, 2, … at its start;
-/// the caption lists the K_b of each number. Equal scales on both axes (⟨d⟩).
+/// Fig. 2's layout: one seed's trajectories in increasing K_b, each shifted right by the widest
+/// excursion so far plus 2 ⟨d⟩, and the x and y ranges (⟨d⟩) that frame them all at equal scales.
+struct SideBySide<'a> {
+    protocol: &'a str,
+    seed: u64,
+    runs: Vec<&'a GrowthRun>,
+    /// (shift, shifted line) of each run.
+    shifted: Vec<(f64, Vec<(f64, f64)>)>,
+    xs: std::ops::Range<f64>,
+    ys: std::ops::Range<f64>,
+}
+
+/// Fig. 2's frame in pixels: the plot is `SBS_PLOT_W` wide and as high as equal scales make the
+/// data's depth, within [`SBS_PLOT_H`]; the K_b key takes one line per `SBS_KEY_PER_LINE` roots.
+const SBS_PLOT_W: f64 = 900.0;
+const SBS_PLOT_H: (f64, f64) = (220.0, 1200.0);
+const SBS_KEY_PER_LINE: usize = 5;
+/// Caption, margins and label areas around the plot (pixels), as `trajectories_side_by_side`
+/// builds the chart.
+const SBS_MARGIN: u32 = 15;
+const SBS_X_LABEL: u32 = 45;
+const SBS_Y_LABEL: u32 = 60;
+const SBS_CAPTION: u32 = 34;
+const SBS_KEY_LINE: u32 = 20;
+
+fn side_by_side_layout(c: &Collected, beta: f64) -> Option<SideBySide<'_>> {
+    let protocol = first_protocol(c, beta)?;
+    let seed = lowest_seed(c, beta, protocol);
+    let runs = runs_of(c, beta, protocol, seed);
+    let mut shifted: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
+    let mut offset = 0.0;
+    for g in &runs {
+        let l = normalized(g);
+        let (lo, hi) = lin_range(l.iter().map(|p| p.0)).unwrap_or((0.0, 0.0));
+        offset += -lo.min(0.0);
+        shifted.push((offset, l.iter().map(|&(x, y)| (x + offset, y)).collect()));
+        offset += hi.max(0.0) + 2.0;
+    }
+    let (y0, y1) =
+        lin_range(shifted.iter().flat_map(|(_, l)| l.iter().map(|p| p.1))).unwrap_or((-1.0, 0.0));
+    // Room above the surface for the numbers; equal scales: the shorter span grows.
+    let (top, mut bottom, mut right) = (y1 + 2.0, y0, offset.max(1.0));
+    let ratio = (top - bottom) / (right + 1.0) * SBS_PLOT_W;
+    let plot_h = ratio.clamp(SBS_PLOT_H.0, SBS_PLOT_H.1);
+    if ratio < plot_h {
+        bottom = top - (right + 1.0) * plot_h / SBS_PLOT_W;
+    } else if ratio > plot_h {
+        right = (top - bottom) * SBS_PLOT_W / plot_h - 1.0;
+    }
+    Some(SideBySide {
+        protocol,
+        seed,
+        runs,
+        shifted,
+        xs: -1.0..right,
+        ys: bottom..top,
+    })
+}
+
+impl SideBySide<'_> {
+    fn key_lines(&self) -> Vec<String> {
+        let items: Vec<String> = self
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let emerged = if g.emerged { " (emerged)" } else { "" };
+                format!("{} = {}{emerged}", i + 1, fmt_g(g.kb_n_m))
+            })
+            .collect();
+        items
+            .chunks(SBS_KEY_PER_LINE)
+            .map(|c| c.join(",   "))
+            .collect()
+    }
+
+    /// Image size (pixels) giving the plot equal scales.
+    fn size(&self) -> (u32, u32) {
+        let plot_h = (self.ys.end - self.ys.start) / (self.xs.end - self.xs.start) * SBS_PLOT_W;
+        let w = SBS_PLOT_W as u32 + 2 * SBS_MARGIN + SBS_Y_LABEL;
+        let key = SBS_KEY_LINE * (self.key_lines().len() as u32 + 1);
+        let h = plot_h.round() as u32 + 2 * SBS_MARGIN + SBS_X_LABEL + SBS_CAPTION + key;
+        (w, h)
+    }
+}
+
+/// Fig. 2 as the paper draws it ([`SideBySide`]): numbered 1, 2, … at each start, the K_b of
+/// each number in the key below, equal scales on both axes (⟨d⟩), framed to the data.
 fn trajectories_side_by_side<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     c: &Collected,
@@ -330,49 +429,31 @@ fn trajectories_side_by_side<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let Some(protocol) = first_protocol(c, beta) else {
+    let Some(f) = side_by_side_layout(c, beta) else {
         return Ok(());
     };
-    let seed = lowest_seed(c, beta, protocol);
-    let runs = runs_of(c, beta, protocol, seed);
-    let mut shifted = Vec::new();
-    let mut offset = 0.0;
-    for g in &runs {
-        let l = normalized(g);
-        let (lo, hi) = lin_range(l.iter().map(|p| p.0)).unwrap_or((0.0, 0.0));
-        offset += -lo.min(0.0);
-        shifted.push((
-            offset,
-            l.iter().map(|&(x, y)| (x + offset, y)).collect::<Vec<_>>(),
-        ));
-        offset += hi.max(0.0) + 2.0;
-    }
-    let (y0, y1) =
-        lin_range(shifted.iter().flat_map(|(_, l)| l.iter().map(|p| p.1))).unwrap_or((-1.0, 0.0));
-    let width = offset.max(y1 - y0);
-    let numbers: Vec<String> = runs
-        .iter()
-        .enumerate()
-        .map(|(i, g)| format!("{} = {}", i + 1, fmt_g(g.kb_n_m)))
-        .collect();
-    let mut ch = ChartBuilder::on(root)
+    let key = f.key_lines();
+    let key_px = SBS_KEY_LINE * (key.len() as u32 + 1);
+    let h_px = root.dim_in_pixel().1;
+    let (plot, bottom) = root.split_vertically(h_px.saturating_sub(key_px));
+    let mut ch = ChartBuilder::on(&plot)
         .caption(
-            format!("Root trajectories, β = {beta}, {protocol}, seed {seed}"),
+            format!(
+                "Root trajectories, β = {beta}, {}, seed {}",
+                f.protocol, f.seed
+            ),
             ("sans-serif", 20),
         )
-        .margin(15)
-        .x_label_area_size(60)
-        .y_label_area_size(60)
-        .build_cartesian_2d(-1.0..width, y1 + 1.5 - width * 0.75..y1 + 1.5)?;
+        .margin(SBS_MARGIN)
+        .x_label_area_size(SBS_X_LABEL)
+        .y_label_area_size(SBS_Y_LABEL)
+        .build_cartesian_2d(f.xs.clone(), f.ys.clone())?;
     ch.configure_mesh()
-        .x_desc(format!(
-            "x / <d>, shifted; K_b (N m): {}",
-            numbers.join(", ")
-        ))
+        .x_desc("x / <d>, each root shifted right")
         .y_desc("(y − y_surface) / <d>")
         .label_style(("sans-serif", 13))
         .draw()?;
-    for (i, (x0, l)) in shifted.iter().enumerate() {
+    for (i, (x0, l)) in f.shifted.iter().enumerate() {
         ch.draw_series(LineSeries::new(l.clone(), BLACK.stroke_width(2)))?;
         let top = l.first().map(|p| p.1).unwrap_or(0.0);
         ch.draw_series(std::iter::once(Text::new(
@@ -380,6 +461,20 @@ where
             (*x0 - 0.3, top + 1.2),
             ("sans-serif", 16),
         )))?;
+    }
+    let font = ("sans-serif", 14).into_font();
+    bottom.draw(&Text::new(
+        "K_b (N m):",
+        (SBS_Y_LABEL as i32, 2),
+        font.clone(),
+    ))?;
+    for (i, line) in key.iter().enumerate() {
+        let y = (SBS_KEY_LINE * (i as u32 + 1)) as i32;
+        bottom.draw(&Text::new(
+            line.clone(),
+            (SBS_Y_LABEL as i32, y),
+            font.clone(),
+        ))?;
     }
     Ok(())
 }
@@ -649,7 +744,7 @@ where
             RGBColor(150, 150, 150).stroke_width(1),
         ))?;
     }
-    legend(&mut ch, 13)
+    legend_at(&mut ch, 13, SeriesLabelPosition::LowerLeft)
 }
 
 /// Draws `fig` into DIR/STEM.png and DIR/STEM.svg (size w × h pixels), with the embedded font.
@@ -696,9 +791,11 @@ pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<Strin
             &format!("fig2_trajectories_{}", tag(beta)),
             &Fig::Trajectories(c, beta),
         )?);
-        out.push(both(
+        let size = side_by_side_layout(c, beta).map_or((W, H), |f| f.size());
+        out.push(save_png_svg(
             dir,
             &format!("fig2_paper_{}", tag(beta)),
+            size,
             &Fig::TrajectoriesSideBySide(c, beta),
         )?);
         out.push(save_png_svg(
@@ -734,4 +831,84 @@ pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<Strin
         )?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aggregate::testutil::run;
+
+    /// One seed's roots as straight vertical lines of the given depths (⟨d⟩ = 1 mm, surface at
+    /// y = 0, start 4 ⟨d⟩ below it), each 0.5 ⟨d⟩ wide.
+    fn roots(depths_d: &[f64]) -> Collected {
+        let mut c = Collected {
+            protocols: vec!["dense".into()],
+            betas: vec![1.54],
+            seeds: vec![1],
+            ..Default::default()
+        };
+        for (i, &depth) in depths_d.iter().enumerate() {
+            let mut g = run(1, "dense", 1e-6 * 10f64.powi(i as i32), 0.1, 0.05);
+            g.line = (0..=20)
+                .map(|k| {
+                    let f = k as f64 / 20.0;
+                    [0.5e-3 * f, -4e-3 - (depth - 4.0) * 1e-3 * f]
+                })
+                .collect();
+            c.growth.push(g);
+        }
+        c
+    }
+
+    /// The frame holds every point, has equal scales at the size it asks for, and (the flaw of
+    /// the first version: a 4:3 frame showed roots 17 ⟨d⟩ deep down to −45 ⟨d⟩) is no taller
+    /// than the padded data, unless equal scales at the least plot height force it.
+    #[test]
+    fn fig2_frame_fits_the_roots_at_equal_scales() {
+        for depths in [
+            vec![6.0, 6.0, 17.0, 17.0, 17.0, 17.0],
+            vec![40.0, 60.0],
+            vec![5.0],
+        ] {
+            let c = roots(&depths);
+            let f = side_by_side_layout(&c, 1.54).unwrap();
+            for (_, l) in &f.shifted {
+                for &(x, y) in l {
+                    assert!(f.xs.contains(&x) && f.ys.contains(&y), "({x}, {y}) outside");
+                }
+            }
+            let (xs, ys) = (f.xs.end - f.xs.start, f.ys.end - f.ys.start);
+            let (w, h) = f.size();
+            let plot_w = (w - 2 * SBS_MARGIN - SBS_Y_LABEL) as f64;
+            let key = SBS_KEY_LINE * (f.key_lines().len() as u32 + 1);
+            let plot_h = (h - 2 * SBS_MARGIN - SBS_X_LABEL - SBS_CAPTION - key) as f64;
+            assert!(
+                (plot_h / plot_w - ys / xs).abs() < 1.0 / plot_w,
+                "{depths:?}"
+            );
+            // The data span at most the deepest depth; `lin_range` pads 8 % on each side and
+            // the numbers take 2 ⟨d⟩ above.
+            let deepest = depths.iter().cloned().fold(0.0, f64::max);
+            let least = xs * SBS_PLOT_H.0 / SBS_PLOT_W;
+            let tight = 1.16 * deepest + 2.0 + 1e-9;
+            assert!(ys <= least.max(tight), "{depths:?}: {ys} ⟨d⟩ tall");
+        }
+    }
+
+    /// Every K_b is in the key, each key line at most [`SBS_KEY_PER_LINE`] of them.
+    #[test]
+    fn fig2_key_lists_every_kb() {
+        let c = roots(&[6.0; 12]);
+        let f = side_by_side_layout(&c, 1.54).unwrap();
+        let key = f.key_lines();
+        assert_eq!(key.len(), 12usize.div_ceil(SBS_KEY_PER_LINE));
+        for (i, g) in f.runs.iter().enumerate() {
+            let item = format!("{} = {}", i + 1, fmt_g(g.kb_n_m));
+            assert_eq!(
+                key.iter().filter(|l| l.contains(&item)).count(),
+                1,
+                "{item}"
+            );
+        }
+    }
 }

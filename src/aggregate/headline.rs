@@ -392,45 +392,9 @@ fn estimate(value: f64, mut draws: Vec<f64>) -> Estimate {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::aggregate::testutil::run;
     use crate::aggregate::{PackingRun, summarize, summarize_with};
     use crate::analysis::stats::standard_normal;
-    use crate::analysis::windows::{PHASES, WindowCounts};
-    use crate::scenes::grow::StopReason;
-
-    /// A run whose bulk θ are ±a (so its S is exactly a, at every window phase).
-    fn run(seed: u64, protocol: &str, kb: f64, a: f64, h_n: f64) -> GrowthRun {
-        let theta = vec![a, -a, a, -a];
-        GrowthRun {
-            id: format!("g{seed}{protocol}{kb}"),
-            seed,
-            protocol: protocol.into(),
-            beta: 1.54,
-            kb_n_m: kb,
-            stop_reason: StopReason::TargetDepth,
-            emerged: false,
-            self_crossings: 0,
-            lid: false,
-            line: Vec::new(),
-            surface_y_m: 0.0,
-            mean_diameter_m: 1e-3,
-            phase_theta_rad: vec![theta.clone(); PHASES],
-            theta_rad: theta,
-            windows: WindowCounts::default(),
-            theta_mean_rad: 0.0,
-            shape_parameter_rad: a,
-            shape_parameter_literal_rad: a,
-            shape_parameter_file_rad: a,
-            tortuosity: 1.0,
-            tip_axial_mean_n: 0.0,
-            tip_axial_max_n: 0.0,
-            tip_lateral_rms_n: 0.0,
-            h_n,
-            h_definition: "cap_band".into(),
-            h_window_n: h_n,
-            band_depth_m: [0.0, 1.0],
-            wall_time_s: 0.0,
-        }
-    }
 
     const KBS: [f64; 6] = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1];
 

@@ -853,6 +853,49 @@ pub fn outcome_lines(dir: &Path, c: &Collected, s: &Summary) -> Vec<String> {
     lines
 }
 
+/// Synthetic runs for the unit tests of the aggregate's modules.
+#[cfg(test)]
+pub(crate) mod testutil {
+    use super::GrowthRun;
+    use crate::analysis::windows::{PHASES, WindowCounts};
+    use crate::scenes::grow::StopReason;
+
+    /// A run whose bulk θ are ±a (so its S is exactly a, at every window phase).
+    pub(crate) fn run(seed: u64, protocol: &str, kb: f64, a: f64, h_n: f64) -> GrowthRun {
+        let theta = vec![a, -a, a, -a];
+        GrowthRun {
+            id: format!("g{seed}{protocol}{kb}"),
+            seed,
+            protocol: protocol.into(),
+            beta: 1.54,
+            kb_n_m: kb,
+            stop_reason: StopReason::TargetDepth,
+            emerged: false,
+            self_crossings: 0,
+            lid: false,
+            line: Vec::new(),
+            surface_y_m: 0.0,
+            mean_diameter_m: 1e-3,
+            phase_theta_rad: vec![theta.clone(); PHASES],
+            theta_rad: theta,
+            windows: WindowCounts::default(),
+            theta_mean_rad: 0.0,
+            shape_parameter_rad: a,
+            shape_parameter_literal_rad: a,
+            shape_parameter_file_rad: a,
+            tortuosity: 1.0,
+            tip_axial_mean_n: 0.0,
+            tip_axial_max_n: 0.0,
+            tip_lateral_rms_n: 0.0,
+            h_n,
+            h_definition: "cap_band".into(),
+            h_window_n: h_n,
+            band_depth_m: [0.0, 1.0],
+            wall_time_s: 0.0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,8 +4,9 @@
 //! and how the time per particle-step changes with the number of grains: `--packing FILE`
 //! measures a deposited packing (or `--copies K` of a periodic one side by side), in repeats
 //! alternating with the dense deck's; `--scaling` tiles the LAMMPS deck (seams included).
-//! Figures are medians over repeats. The dense deck's figure is stored for `rootdem check`
-//! (see `speed`).
+//! Figures are medians over repeats. With `--store` the dense deck's figure is stored for
+//! `rootdem check` (see `speed`); without it nothing is written, so a benchmark on a loaded
+//! machine cannot make later estimates too long.
 
 use crate::engine::{ContactLaw, MassModel, PeriodicX, Soil};
 use crate::error::{Error, Result};
@@ -52,6 +53,10 @@ pub struct BenchArgs {
     /// Threads of the force loop in the packing measurement (1: the one-thread figure).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Store the dense deck's figure as this machine's speed for `rootdem check` (only on a quiet
+    /// machine: a figure measured under load makes every later estimate too long).
+    #[arg(long)]
+    pub store: bool,
 }
 
 /// Tiles the packing `k` times along x; every other copy is mirrored so that grains pressed on a
@@ -122,12 +127,16 @@ pub fn run(a: BenchArgs) -> Result<()> {
         z,
         soil.neighbors.builds
     );
-    match super::speed::store(rate) {
-        Ok(p) => println!(
-            "stored for `rootdem check` cost estimates in {}",
-            p.display()
-        ),
-        Err(e) => eprintln!("warning: the speed was not stored for `rootdem check`: {e}"),
+    if a.store {
+        match super::speed::store(rate) {
+            Ok(p) => println!(
+                "stored for `rootdem check` cost estimates in {}",
+                p.display()
+            ),
+            Err(e) => eprintln!("warning: the speed was not stored for `rootdem check`: {e}"),
+        }
+    } else {
+        println!("not stored for `rootdem check` (`--store` stores it; run it on a quiet machine)");
     }
     if a.root {
         root_cost(&data, a.steps, a.repeats)?;
