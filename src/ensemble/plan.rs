@@ -196,8 +196,25 @@ fn travel_depth(job: &Job) -> f64 {
     (settled_height(job) - 3.0 * d.d_max_m).max(d.d_max_m)
 }
 
+/// A scene's cost priced at the packing's step (`at_packing_step`, particle-steps) moved to the
+/// scene's own step: the packing's dt stands for the default fraction
+/// [`crate::engine::timestep::DEFAULT_SAFETY`] of the critical step, steps go as 1/dt (measured:
+/// `dt_safety = 0.2` halves a growth's steps, BENCHMARKS.md), and a user `dt_s` gives
+/// `grain_seconds` (N × simulated time) / dt_s.
+fn at_own_step(
+    at_packing_step: f64,
+    s: &crate::engine::timestep::Stepping,
+    grain_seconds: f64,
+) -> f64 {
+    match s.dt_s {
+        Some(dt_s) => grain_seconds / dt_s,
+        None => at_packing_step * crate::engine::timestep::DEFAULT_SAFETY / s.dt_safety,
+    }
+}
+
 /// Cost model of a penetration test, particle-steps: N × (travel depth / speed) / dt, with the
-/// packing's dt (the rod adds no faster mode).
+/// packing's dt (the rod adds no faster mode) scaled to the test's own `dt_safety` or `dt_s`
+/// ([`at_own_step`]).
 pub fn penetration_cost(
     job: &Job,
     beta: f64,
@@ -205,7 +222,12 @@ pub fn penetration_cost(
     packing_time_s: f64,
 ) -> Result<f64> {
     let p = job.penetrate_config(beta)?;
-    let cost = packing_cost * (travel_depth(job) / p.speed_m_s) / packing_time_s;
+    let time_s = travel_depth(job) / p.speed_m_s;
+    let cost = at_own_step(
+        packing_cost * time_s / packing_time_s,
+        &p.stepping,
+        job.deposit.grains as f64 * time_s,
+    );
     let field = if job.penetration.contains_key("speed_m_s") {
         "penetration.speed_m_s"
     } else {
@@ -236,7 +258,8 @@ fn check_steps(job: &Job, cost: f64, field: &str, speed_m_s: f64) -> Result<()> 
 
 /// Cost model of a growth run, particle-steps: N × (1.5 × travel depth / v_g) / dt (a root's
 /// length runs from the depth, straight, to twice it, tortuous), at the packing's dt (the
-/// inertia scaling keeps the root's modes no faster than the soil's).
+/// inertia scaling keeps the root's modes no faster than the soil's) scaled to the growth's own
+/// `dt_safety` or `dt_s` ([`at_own_step`]).
 pub fn growth_cost(
     job: &Job,
     beta: f64,
@@ -245,7 +268,12 @@ pub fn growth_cost(
     packing_time_s: f64,
 ) -> Result<f64> {
     let g = job.grow_config(kb, beta)?;
-    let cost = packing_cost * (1.5 * travel_depth(job) / g.root.growth_rate_m_s) / packing_time_s;
+    let time_s = 1.5 * travel_depth(job) / g.root.growth_rate_m_s;
+    let cost = at_own_step(
+        packing_cost * time_s / packing_time_s,
+        &g.stepping,
+        job.deposit.grains as f64 * time_s,
+    );
     check_steps(job, cost, "root.growth_rate_m_s", g.root.growth_rate_m_s)?;
     Ok(cost)
 }
@@ -437,5 +465,32 @@ mod tests {
         assert_ne!(a, growth_id(1, "dense", 0.86, 1.00001e-5));
         assert!("1/2".parse::<Shard>().is_ok());
         assert!("2/2".parse::<Shard>().is_err());
+    }
+
+    /// Steps go as 1/dt: twice the growth's `dt_safety` halves its cost, a user `dt_s` prices
+    /// N × T / dt_s with T the modelled growth time; the penetration follows its own table.
+    #[test]
+    fn growth_and_penetration_costs_follow_their_own_time_step() {
+        let job = |growth: &str, pen: &str| {
+            Job::parse(&format!(
+                "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-5]\n\
+                 [deposit]\ngrains = 300\n[growth]\n{growth}\n[penetration]\n{pen}\n"
+            ))
+            .unwrap()
+        };
+        let costs = |j: &Job| {
+            let (pc, pt) = packing_cost(j, 1, "dense").unwrap();
+            (
+                growth_cost(j, 1.54, 1e-5, pc, pt).unwrap(),
+                penetration_cost(j, 1.54, pc, pt).unwrap(),
+            )
+        };
+        let (g, p) = costs(&job("", ""));
+        let (g2, p2) = costs(&job("dt_safety = 0.2", "dt_safety = 0.05"));
+        assert!((g2 / g - 0.5).abs() < 1e-12 && (p2 / p - 2.0).abs() < 1e-12);
+        let j = job("dt_s = 1e-6", "");
+        let time_s =
+            1.5 * travel_depth(&j) / j.grow_config(1e-5, 1.54).unwrap().root.growth_rate_m_s;
+        assert!((costs(&j).0 - 300.0 * time_s / 1e-6).abs() < 1e-9 * costs(&j).0);
     }
 }

@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""What one changed setting does to an ensemble's results, from two folders' summary.csv and
+aggregate.h5 alone (for folders whose run files are gone: `rootdem compare` needs them).
+
+Usage: scripts/setting_change.py REF NEW
+
+REF and NEW are aggregated folders of the same job but for one setting (say `[growth]
+dt_safety`), on the same seeds (NEW may have fewer). Prints markdown:
+
+1. Runs paired on (seed, protocol, β, K_b to a relative 1e-9): the mean paired change of S
+   pooled over all pairs with its 95 % Student-t interval, and the same with each pair divided
+   by its cell's seed spread of S in REF (a bias of δ sd in every cell shows as δ), judged
+   against half the standard error of a 10-seed cell, ½/√10 sd, as issue 10 asks: "resolved
+   below the bar" when the whole interval lies inside ± that bound. The same statistics as
+   `rootdem compare` (its S and S_std rows).
+2. Every headline number of NEW beside REF with NEW − REF and a conservative 95 % interval: the
+   two folders' seed-bootstrap intervals combined in quadrature, side by side (lower end of
+   NEW with upper end of REF and the other way round). The two folders share their packings, so
+   their errors are positively correlated and the true interval is narrower: this bounds the
+   change, it does not resolve a small one.
+"""
+import csv
+import math
+import statistics
+import sys
+
+import h5py
+
+Z975 = statistics.NormalDist().inv_cdf(0.975)
+
+
+def t975(dof):
+    """Student-t 97.5 % quantile (Cornish-Fisher to 1/ν², within 1e-3 of the table for ν ≥ 5)."""
+    z = Z975
+    return z + (z**3 + z) / (4 * dof) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * dof**2)
+
+
+def growth_rows(folder):
+    rows = {}
+    with open(f"{folder}/summary.csv") as f:
+        for r in csv.DictReader(f):
+            if r["kind"] != "growth" or r["status"] != "done":
+                continue
+            s = float(r["shape_parameter_rad"])
+            if math.isfinite(s):
+                key = (int(r["seed"]), r["protocol"], float(r["beta"]))
+                rows.setdefault(key, []).append((float(r["kb_n_m"]), s))
+    return rows
+
+
+def pairs(ref, new):
+    """[(cell, s_ref, s_new)] with cell = (β, protocol, K_b of REF)."""
+    out = []
+    for key, runs in ref.items():
+        for kb, s in runs:
+            match = [t for k, t in new.get(key, []) if abs(k - kb) <= 1e-9 * max(k, kb)]
+            if match:
+                out.append(((key[2], key[1], kb), s, match[0]))
+    return out
+
+
+def mean_interval(d):
+    n = len(d)
+    m = statistics.fmean(d)
+    hw = t975(n - 1) * statistics.stdev(d) / math.sqrt(n) if n > 2 else float("nan")
+    return m, hw
+
+
+def s_table(p):
+    diffs = [b - a for _, a, b in p]
+    m, hw = mean_interval(diffs)
+    cells = {}
+    for c, a, b in p:
+        cells.setdefault(c, []).append((a, b))
+    std = []
+    for v in cells.values():
+        if len(v) >= 2:
+            sd = statistics.stdev([a for a, _ in v])
+            if sd > 0:
+                std.extend((b - a) / sd for a, b in v)
+    ms, hws = mean_interval(std)
+    bar = 0.5 / math.sqrt(10)
+    verdict = (
+        "resolved below the bar"
+        if abs(ms) + hws <= bar
+        else ("a bias above the bar" if abs(ms) - hws > bar else "not resolved at the bar")
+    )
+    print(f"| pairs | cells | ΔS pooled (rad) | ΔS in cell seed spreads (sd) | bar ½/√10 sd | verdict |")
+    print("|---|---|---|---|---|---|")
+    print(
+        f"| {len(diffs)} | {len(cells)} | {m:+.4f} ± {hw:.4f} | {ms:+.3f} ± {hws:.3f} "
+        f"({len(std)} pairs) | ± {bar:.3f} | {verdict} |"
+    )
+
+
+def col(g, name):
+    d = g[name]
+    return d.asstr()[:] if d.dtype.kind == "O" else d[:]
+
+
+def fmt(x):
+    if not math.isfinite(x):
+        return "—"
+    return f"{x:+.3f}" if 1e-2 <= abs(x) < 1e3 else f"{x:+.2e}"
+
+
+def headline_rows(folder):
+    """{(table, quantity, β, curve): (value, lo, hi)} of a folder's headline tables."""
+    f = h5py.File(f"{folder}/aggregate.h5", "r")
+    out = {}
+    hc = f["headline_curves"]
+    for q in ["gamma", "kb_star_over_h_d", "straight_over_h_d"]:
+        for i, (b, c) in enumerate(zip(col(hc, "beta"), col(hc, "curve"))):
+            out[(q, round(float(b), 4), c)] = tuple(col(hc, q + s)[i] for s in ["", "_lo", "_hi"])
+    pt = f["headline_phi_trend"]
+    for i, (b, kb) in enumerate(zip(col(pt, "beta"), col(pt, "kb_n_m"))):
+        if not math.isfinite(kb):
+            v = tuple(col(pt, "delta_s_rad" + s)[i] for s in ["", "_lo", "_hi"])
+            out[("S(dense) − S(loose), mean over K_b", round(float(b), 4), "")] = v
+    hcol = f["headline_collapse"]
+    for i, b in enumerate(col(hcol, "beta")):
+        v = tuple(col(hcol, "ratio" + s)[i] for s in ["", "_lo", "_hi"])
+        out[("collapse ratio", round(float(b), 4), "")] = v
+    return out
+
+
+def headline_table(ref, new):
+    a, b = headline_rows(ref), headline_rows(new)
+    print("| quantity | β | curve | REF | NEW | NEW − REF | conservative 95 % |")
+    print("|---|---|---|---|---|---|---|")
+    for k, (va, la, ha) in a.items():
+        if k not in b:
+            continue
+        vb, lb, hb = b[k]
+        d = vb - va
+        lo = d - math.hypot(vb - lb, ha - va)
+        hi = d + math.hypot(hb - vb, va - la)
+        print(
+            f"| {k[0]} | {k[1]} | {k[2]} | {va:.3f} | {vb:.3f} | {fmt(d)} | [{fmt(lo)}, {fmt(hi)}] |"
+        )
+
+
+def main():
+    ref, new = sys.argv[1], sys.argv[2]
+    print(f"**{new} against {ref}**\n")
+    s_table(pairs(growth_rows(ref), growth_rows(new)))
+    print()
+    headline_table(ref, new)
+
+
+if __name__ == "__main__":
+    main()
