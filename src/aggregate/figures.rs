@@ -362,14 +362,48 @@ fn side_by_side_layout(c: &Collected, beta: f64) -> Option<SideBySide<'_>> {
     let protocol = first_protocol(c, beta)?;
     let seed = lowest_seed(c, beta, protocol);
     let runs = runs_of(c, beta, protocol, seed);
+    let lines: Vec<Vec<(f64, f64)>> = runs.iter().map(|g| normalized(g)).collect();
+    // The gap between roots is at least a number's width at the frame's final scale, so the
+    // numbers of neighbouring roots never overlap (a wide excursion shrinks the scale).
+    let mut gap_d = 2.0;
+    let (mut shifted, mut xs, mut ys) = frame_side_by_side(&lines, gap_d);
+    for _ in 0..20 {
+        let need = SBS_LABEL_PX * (xs.end - xs.start) / SBS_PLOT_W;
+        if need <= gap_d * (1.0 + 1e-9) {
+            break;
+        }
+        gap_d = need;
+        (shifted, xs, ys) = frame_side_by_side(&lines, gap_d);
+    }
+    Some(SideBySide {
+        protocol,
+        seed,
+        runs,
+        shifted,
+        xs,
+        ys,
+    })
+}
+
+/// Width of a root's number in pixels (two digits of the 16 px font and a margin).
+const SBS_LABEL_PX: f64 = 24.0;
+
+type Frame = (
+    Vec<(f64, Vec<(f64, f64)>)>,
+    std::ops::Range<f64>,
+    std::ops::Range<f64>,
+);
+
+/// The lines shifted right one after another, `gap_d` ⟨d⟩ apart, and the x and y ranges that
+/// frame them at equal scales within [`SBS_PLOT_H`].
+fn frame_side_by_side(lines: &[Vec<(f64, f64)>], gap_d: f64) -> Frame {
     let mut shifted: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
     let mut offset = 0.0;
-    for g in &runs {
-        let l = normalized(g);
+    for l in lines {
         let (lo, hi) = lin_range(l.iter().map(|p| p.0)).unwrap_or((0.0, 0.0));
         offset += -lo.min(0.0);
         shifted.push((offset, l.iter().map(|&(x, y)| (x + offset, y)).collect()));
-        offset += hi.max(0.0) + 2.0;
+        offset += hi.max(0.0) + gap_d;
     }
     let (y0, y1) =
         lin_range(shifted.iter().flat_map(|(_, l)| l.iter().map(|p| p.1))).unwrap_or((-1.0, 0.0));
@@ -382,14 +416,7 @@ fn side_by_side_layout(c: &Collected, beta: f64) -> Option<SideBySide<'_>> {
     } else if ratio > plot_h {
         right = (top - bottom) * SBS_PLOT_W / plot_h - 1.0;
     }
-    Some(SideBySide {
-        protocol,
-        seed,
-        runs,
-        shifted,
-        xs: -1.0..right,
-        ys: bottom..top,
-    })
+    (shifted, -1.0..right, bottom..top)
 }
 
 impl SideBySide<'_> {
@@ -892,6 +919,27 @@ mod tests {
             let least = xs * SBS_PLOT_H.0 / SBS_PLOT_W;
             let tight = 1.16 * deepest + 2.0 + 1e-9;
             assert!(ys <= least.max(tight), "{depths:?}: {ys} ⟨d⟩ tall");
+        }
+    }
+
+    /// Neighbouring roots' numbers (at each root's start) are at least a number's width apart
+    /// at the frame's scale, also when one root's wide excursion shrinks the scale (the flaw of
+    /// the first version: at 1500 grains the straight roots' numbers 10-13 overlapped).
+    #[test]
+    fn fig2_numbers_do_not_overlap() {
+        let mut c = roots(&[6.0; 8]);
+        // Root 3 wanders 150 ⟨d⟩ sideways.
+        c.growth[2].line = (0..=50)
+            .map(|k| [-0.15 * k as f64 / 50.0, -4e-3 - 2e-3 * k as f64 / 50.0])
+            .collect();
+        let f = side_by_side_layout(&c, 1.54).unwrap();
+        let px_per_d = SBS_PLOT_W / (f.xs.end - f.xs.start);
+        let starts: Vec<f64> = f.shifted.iter().map(|(x0, _)| *x0).collect();
+        for w in starts.windows(2) {
+            assert!(
+                (w[1] - w[0]) * px_per_d >= SBS_LABEL_PX - 1e-6,
+                "{starts:?}"
+            );
         }
     }
 
