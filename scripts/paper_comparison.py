@@ -22,10 +22,11 @@ def col(g, name):
     return d.asstr()[:] if d.dtype.kind == "O" else d[:]
 
 
-def fmt(x):
+def fmt(x, sign=""):
+    """x to 3 decimals, or in e-notation outside [1e-2, 1e3); `sign="+"` prints the sign."""
     if not math.isfinite(x):
         return "—"
-    return f"{x:.3f}" if 1e-2 <= abs(x) < 1e3 else f"{x:.2e}"
+    return f"{x:{sign}.3f}" if 1e-2 <= abs(x) < 1e3 else f"{x:{sign}.2e}"
 
 
 def est(g, name, i):

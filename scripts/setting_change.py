@@ -26,6 +26,8 @@ import sys
 
 import h5py
 
+from paper_comparison import col, fmt
+
 Z975 = statistics.NormalDist().inv_cdf(0.975)
 
 
@@ -93,17 +95,6 @@ def s_table(p):
     )
 
 
-def col(g, name):
-    d = g[name]
-    return d.asstr()[:] if d.dtype.kind == "O" else d[:]
-
-
-def fmt(x):
-    if not math.isfinite(x):
-        return "—"
-    return f"{x:+.3f}" if 1e-2 <= abs(x) < 1e3 else f"{x:+.2e}"
-
-
 def headline_rows(folder):
     """{(table, quantity, β, curve): (value, lo, hi)} of a folder's headline tables."""
     f = h5py.File(f"{folder}/aggregate.h5", "r")
@@ -136,7 +127,7 @@ def headline_table(ref, new):
         lo = d - math.hypot(vb - lb, ha - va)
         hi = d + math.hypot(hb - vb, va - la)
         print(
-            f"| {k[0]} | {k[1]} | {k[2]} | {va:.3f} | {vb:.3f} | {fmt(d)} | [{fmt(lo)}, {fmt(hi)}] |"
+            f"| {k[0]} | {k[1]} | {k[2]} | {va:.3f} | {vb:.3f} | {fmt(d, '+')} | [{fmt(lo, '+')}, {fmt(hi, '+')}] |"
         )
 
 
