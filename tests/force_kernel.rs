@@ -253,4 +253,20 @@ fn idle_workers_help_at_the_tail_with_bitwise_the_same_results() {
         common::folder_fingerprint(&one),
         common::folder_fingerprint(&two)
     );
+    // `[run] tail_help = false` (for timing the help) offers none, with the same results.
+    let off_text = format!("{JOB}[run]\ntail_help = false\n");
+    let off_job = Job::parse(&off_text).unwrap();
+    let off = common::tmpdir("tail-off");
+    let r3 = run(
+        &off_job,
+        &off_text,
+        &Runners::builtin(),
+        &common::opts(&off, 2),
+    )
+    .unwrap();
+    assert_eq!((r3.done, r3.helped_force_evaluations), (2, 0));
+    assert_eq!(
+        common::folder_fingerprint(&one),
+        common::folder_fingerprint(&off)
+    );
 }

@@ -471,7 +471,8 @@ impl<'p> Scheduler<'p> {
             // the same results), once every queued run has begun (see engine::contacts::Helpers).
             let all_started = shared.started.load(Ordering::SeqCst) == self.spawned;
             let idle = threads.saturating_sub(self.active);
-            shared.helpers.offer(if all_started { idle } else { 0 });
+            let help = all_started && shared.job.run.tail_help;
+            shared.helpers.offer(if help { idle } else { 0 });
             // Runs another runner holds are waited for (polled every 200 ms below).
             if self.active == 0 && (stopping || self.elsewhere.is_empty()) {
                 shared.helpers.offer(0);

@@ -109,6 +109,9 @@ pub struct RunSettings {
     pub checkpoint_interval_s: f64,
     /// Worker threads; 0 = all cores.
     pub threads: usize,
+    /// Whether workers without a run of their own split the running runs' force loops (the
+    /// tail of an ensemble). Bitwise the same results either way; off, to time its effect.
+    pub tail_help: bool,
 }
 
 /// Longest checkpoint interval, s (about 116 days: longer than any batch allocation).
@@ -161,6 +164,7 @@ impl Default for RunSettings {
         RunSettings {
             checkpoint_interval_s: 300.0,
             threads: 0,
+            tail_help: true,
         }
     }
 }
