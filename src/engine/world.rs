@@ -314,11 +314,13 @@ impl Soil {
             .zip(g.vel_pred.iter_mut())
             .zip(g.force.iter().zip(&g.inv_mass));
         for (((x, v), vp), (f, &im)) in linear {
-            for a in 0..2 {
-                v[a] += h * f[a] * im;
-                x[a] += dt * v[a];
-                vp[a] = v[a] + h * f[a] * im;
-            }
+            // Whole-vector loads and stores: written per component, the compiler stored each
+            // half on its own and the next grain's 16-byte load stalled on them (store-forward).
+            let dv = [h * f[0] * im, h * f[1] * im];
+            let v1 = [v[0] + dv[0], v[1] + dv[1]];
+            *v = v1;
+            *x = [x[0] + dt * v1[0], x[1] + dt * v1[1]];
+            *vp = [v1[0] + dv[0], v1[1] + dv[1]];
         }
         let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
             .zip(g.torque.iter().zip(&g.inv_inertia));
@@ -365,20 +367,24 @@ impl Soil {
     pub fn kick(&mut self) {
         let h = 0.5 * self.dt;
         let g = &mut self.grains;
-        let asleep = self.sleep.as_ref().map(|s| &s.asleep[..]);
-        for (i, ((v, f), &im)) in g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass).enumerate() {
-            if asleep.is_some_and(|a| a[i]) {
-                continue;
-            }
-            v[0] += h * f[0] * im;
-            v[1] += h * f[1] * im;
-        }
+        let kick =
+            |v: &mut Vec2, f: &Vec2, im: f64| *v = [v[0] + h * f[0] * im, v[1] + h * f[1] * im];
+        let linear = g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass);
         let spins = g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia);
-        for (i, ((w, t), &ii)) in spins.enumerate() {
-            if asleep.is_some_and(|a| a[i]) {
-                continue;
+        // Without sleeping, loops with no per-grain test, which the compiler vectorizes.
+        match self.sleep.as_ref().map(|s| &s.asleep[..]) {
+            None => {
+                linear.for_each(|((v, f), &im)| kick(v, f, im));
+                spins.for_each(|((w, t), &ii)| *w += h * t * ii);
             }
-            *w += h * t * ii;
+            Some(asleep) => {
+                for (((v, f), &im), _) in linear.zip(asleep).filter(|(_, a)| !**a) {
+                    kick(v, f, im);
+                }
+                for (((w, t), &ii), _) in spins.zip(asleep).filter(|(_, a)| !**a) {
+                    *w += h * t * ii;
+                }
+            }
         }
         self.time += self.dt;
         self.step += 1;
