@@ -463,16 +463,31 @@ fn gather<const PERIODIC: bool>(
     for (b, k) in (lo..hi).enumerate() {
         let i = s.first[k] as usize;
         let j = s.second[k] as usize;
-        let mut dx = pos[j][0] - pos[i][0];
-        if PERIODIC {
-            dx = image.nearest(dx);
-        }
-        g.dx[b] = dx;
-        g.dy[b] = pos[j][1] - pos[i][1];
-        g.dvx[b] = vel[j][0] - vel[i][0];
-        g.dvy[b] = vel[j][1] - vel[i][1];
+        let [dx, dy] = sub2(pos[j], pos[i]);
+        g.dx[b] = if PERIODIC { image.nearest(dx) } else { dx };
+        g.dy[b] = dy;
+        [g.dvx[b], g.dvy[b]] = sub2(vel[j], vel[i]);
         g.spin[b] = omega[i] * s.r1[k] + omega[j] * s.r2[k];
     }
+}
+
+/// a − b for two-vectors, as one packed subtraction where the target has one (SSE2 on
+/// x86_64): half the loads of the gather, the same result bit for bit.
+#[inline(always)]
+fn sub2(a: Vec2, b: Vec2) -> Vec2 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_loadu_pd, _mm_storeu_pd, _mm_sub_pd};
+        let mut out = [0.0; 2];
+        // SAFETY: SSE2 is part of x86_64; the pointers are to two f64s each.
+        unsafe {
+            let d = _mm_sub_pd(_mm_loadu_pd(a.as_ptr()), _mm_loadu_pd(b.as_ptr()));
+            _mm_storeu_pd(out.as_mut_ptr(), d);
+        }
+        out
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    [a[0] - b[0], a[1] - b[1]]
 }
 
 /// The contact law over one gathered block: contiguous arrays, selects only. With `SLEEP`, a
