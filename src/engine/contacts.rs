@@ -325,7 +325,7 @@ const BLOCK: usize = 128;
 pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
-    scatter: Option<Scatter>,
+    scatter: Option<&mut Scatter>,
 ) -> f64 {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx512f") {
@@ -341,20 +341,28 @@ pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
 }
 
 /// Where a one-thread pass 1 adds each block's forces right away (in pair order, so exactly as
-/// [`grain_pass`] would): the grains' force and torque accumulators.
+/// [`grain_pass`] would): the grains' force and torque accumulators, and (with accounting) the
+/// sum of the pairs' dissipated energies, J, in pair order from 0 — the sum over the whole
+/// table the soil would otherwise make after the pass (a frozen pair's entry is 0, and adding
+/// 0 changes no sum that starts at +0), made here where its chain of additions overlaps the
+/// scatter's memory traffic instead of running alone.
 pub struct Scatter<'a> {
     pub force: &'a mut [Vec2],
     pub torque: &'a mut [f64],
+    pub dissipated_j: f64,
 }
 
 impl Scatter<'_> {
     /// Adds the forces of pairs `lo..hi` of `s` to both grains of each pair (if `SLEEP`, of
-    /// the pairs not frozen).
+    /// the pairs not frozen), and if `ACCOUNT` their dissipated energy to the sum.
     #[inline(always)]
-    fn add<const SLEEP: bool>(&mut self, s: &PairSlice, lo: usize, hi: usize) {
+    fn add<const ACCOUNT: bool, const SLEEP: bool>(&mut self, s: &PairSlice, lo: usize, hi: usize) {
         for k in lo..hi {
             if SLEEP && s.frozen[k] != 0 {
                 continue;
+            }
+            if ACCOUNT {
+                self.dissipated_j += s.de[k];
             }
             let (i, j) = (s.first[k] as usize, s.second[k] as usize);
             let (fx, fy, ft) = (s.fx[k], s.fy[k], s.ft[k]);
@@ -374,7 +382,7 @@ impl Scatter<'_> {
 fn pair_pass_avx2<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
-    scatter: Option<Scatter>,
+    scatter: Option<&mut Scatter>,
 ) -> f64 {
     pair_pass_blocks::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter)
 }
@@ -385,7 +393,7 @@ fn pair_pass_avx2<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
 fn pair_pass_avx512<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
-    scatter: Option<Scatter>,
+    scatter: Option<&mut Scatter>,
 ) -> f64 {
     pair_pass_blocks::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter)
 }
@@ -405,7 +413,7 @@ struct Gathered {
 fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     inp: &PairInputs,
     s: PairSlice,
-    mut scatter: Option<Scatter>,
+    mut scatter: Option<&mut Scatter>,
 ) -> f64 {
     let mut g = Gathered {
         dx: [0.0; BLOCK],
@@ -442,7 +450,7 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
         compute::<ACCOUNT, SLEEP>(inp, block, &mut g);
         max_overlap = max_of(max_overlap, &g.overlap[..hi - lo]);
         if let Some(out) = scatter.as_mut() {
-            out.add::<SLEEP>(&s, lo, hi);
+            out.add::<ACCOUNT, SLEEP>(&s, lo, hi);
         }
         lo = hi;
     }

@@ -422,16 +422,11 @@ impl Soil {
         if let Some(s) = self.sleep.as_mut() {
             s.sync_mask(&self.neighbors, &mut self.pairs);
         }
-        let max_overlap = self.grain_contacts(dt);
+        let (max_overlap, mut dissipated) = self.grain_contacts(dt);
         if let Some(s) = self.sleep.as_mut() {
             s.after_forces(&self.pairs, &self.grains.radius);
         }
         self.last_max_overlap = max_overlap;
-        let mut dissipated = if self.account_energy {
-            self.pairs.de.iter().fold(0.0, |acc, de| acc + de)
-        } else {
-            0.0
-        };
         if let Some(walls) = self.walls {
             dissipated += self.wall_contacts(walls, dt);
         }
@@ -441,8 +436,9 @@ impl Soil {
     /// Grain-grain forces over the neighbour list, in the two passes of [`super::contacts`]:
     /// split over the rayon pool when there is enough work and `force_threads` > 1, or when
     /// the pool offers help and [`SplitChoice`] finds splitting faster. Returns the largest
-    /// overlap, m.
-    fn grain_contacts(&mut self, dt: f64) -> f64 {
+    /// overlap, m, and the energy the pairs dissipated, J (0 without accounting): their sum in
+    /// pair order either way.
+    fn grain_contacts(&mut self, dt: f64) -> (f64, f64) {
         let g = &mut self.grains;
         let nl = &mut self.neighbors;
         let table = &mut self.pairs;
@@ -484,8 +480,14 @@ impl Soil {
             torque: &mut g.torque,
             radius: &g.radius,
         };
-        let max_overlap = if split {
-            split_contacts(acc, nl, table, &inp, pass, sleep)
+        let (max_overlap, dissipated_j) = if split {
+            let max_overlap = split_contacts(acc, nl, table, &inp, pass, sleep);
+            let dissipated_j = if self.account_energy {
+                table.de.iter().fold(0.0, |acc, de| acc + de)
+            } else {
+                0.0
+            };
+            (max_overlap, dissipated_j)
         } else {
             one_loop_contacts(acc, nl, table, &inp, pass)
         };
@@ -496,7 +498,7 @@ impl Soil {
             self.split
                 .record(split, t0.map(|t| t.elapsed().as_secs_f64()));
         }
-        max_overlap
+        (max_overlap, dissipated_j)
     }
 
     /// Grain-wall forces; returns the energy dissipated, J. Right after a list build every grain
@@ -751,23 +753,26 @@ struct Accumulators<'a> {
 }
 
 /// Grain-grain forces in one loop: each block's forces are added to the grains as soon as
-/// computed. Returns the largest overlap, m.
+/// computed. Returns the largest overlap, m, and the pairs' dissipated energy, J (0 without
+/// accounting).
 fn one_loop_contacts<P>(
     acc: Accumulators,
     nl: &mut NeighborList,
     table: &mut PairTable,
     inp: &PairInputs,
     pass: P,
-) -> f64
+) -> (f64, f64)
 where
-    P: Fn(&PairInputs, PairSlice, Option<Scatter>) -> f64,
+    P: Fn(&PairInputs, PairSlice, Option<&mut Scatter>) -> f64,
 {
-    let scatter = Scatter {
+    let mut scatter = Scatter {
         force: acc.force,
         torque: acc.torque,
+        dissipated_j: 0.0,
     };
     let all = table.slices(nl, usize::MAX).next();
-    all.map_or(0.0, |s| pass(inp, s, Some(scatter)))
+    let max_overlap = all.map_or(0.0, |s| pass(inp, s, Some(&mut scatter)));
+    (max_overlap, scatter.dissipated_j)
 }
 
 /// Grain-grain forces split over the current rayon pool: pass 1 in slices of pairs, then pass
@@ -781,7 +786,7 @@ fn split_contacts<P>(
     sleep: bool,
 ) -> f64
 where
-    P: Fn(&PairInputs, PairSlice, Option<Scatter>) -> f64 + Sync,
+    P: Fn(&PairInputs, PairSlice, Option<&mut Scatter>) -> f64 + Sync,
 {
     let threads = rayon::current_num_threads();
     let pair_task = task_size(nl.len(), threads, PAIR_CHUNK);
