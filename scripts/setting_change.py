@@ -21,6 +21,7 @@ dt_safety`), on the same seeds (NEW may have fewer). Prints markdown:
 """
 import csv
 import math
+import os
 import statistics
 import sys
 
@@ -136,7 +137,11 @@ def main():
     print(f"**{new} against {ref}**\n")
     s_table(pairs(growth_rows(ref), growth_rows(new)))
     print()
-    headline_table(ref, new)
+    missing = [d for d in (ref, new) if not os.path.exists(f"{d}/aggregate.h5")]
+    if missing:
+        print(f"(no aggregate.h5 in {', '.join(missing)}: headline numbers left out)")
+    else:
+        headline_table(ref, new)
 
 
 if __name__ == "__main__":
