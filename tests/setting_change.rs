@@ -62,7 +62,7 @@ fn run_case(name: &str, delta: f64, a: f64) -> (usize, f64, f64, f64, f64, Strin
     let dir = common::tmpdir(name);
     let (r, n) = (dir.join("ref"), dir.join("new"));
     write_summary(&r, 1.0, false, s_ref);
-    let sign = |seed: u32| if seed % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = |seed: u32| if seed.is_multiple_of(2) { 1.0 } else { -1.0 };
     // K_b off by a relative 1e-12: the script pairs to 1e-9.
     write_summary(&n, 1.0 + 1e-12, true, |c, seed| {
         s_ref(c, seed) + sd_ref(c) * (delta + a * sign(seed))
