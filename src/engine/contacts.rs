@@ -570,9 +570,7 @@ fn max_of(m: f64, x: &[f64]) -> f64 {
     let mut chunks = x.chunks_exact(4);
     for c in &mut chunks {
         for l in 0..4 {
-            // Compare-and-select (one maxpd); f64::max's NaN rule costs more and a NaN
-            // overlap is never the largest under either.
-            acc[l] = if c[l] > acc[l] { c[l] } else { acc[l] };
+            acc[l] = super::larger(acc[l], c[l]);
         }
     }
     let tail = chunks.remainder().iter().fold(m, |a, &b| a.max(b));

@@ -29,3 +29,10 @@ pub use world::Soil;
 
 /// 2D vector, metres or m/s or N depending on context.
 pub type Vec2 = [f64; 2];
+
+/// The larger of `a` and `b` as one compare-and-select (a single `maxpd` in vectorized loops):
+/// `f64::max`'s NaN rule costs a mask and blend per lane. Like `f64::max` it skips a NaN `b`.
+#[inline(always)]
+pub(crate) fn larger(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
+}

@@ -88,10 +88,8 @@ impl NeighborList {
         let mut chunks = pos.chunks_exact(4).zip(self.ref_pos.chunks_exact(4));
         for (p, q) in &mut chunks {
             for l in 0..4 {
-                // A compare-and-select (one maxpd), not f64::max with its NaN rule: both
-                // skip a NaN here, and a NaN position fails the soil's checks anyway.
-                let d = d2((&p[l], &q[l]));
-                worst[l] = if d > worst[l] { d } else { worst[l] };
+                // A NaN position is skipped here and fails the soil's checks anyway.
+                worst[l] = super::larger(worst[l], d2((&p[l], &q[l])));
             }
         }
         let n4 = pos.len() / 4 * 4;

@@ -481,13 +481,7 @@ impl Soil {
             radius: &g.radius,
         };
         let (max_overlap, dissipated_j) = if split {
-            let max_overlap = split_contacts(acc, nl, table, &inp, pass, sleep);
-            let dissipated_j = if self.account_energy {
-                table.de.iter().fold(0.0, |acc, de| acc + de)
-            } else {
-                0.0
-            };
-            (max_overlap, dissipated_j)
+            split_contacts(acc, nl, table, &inp, pass, sleep, self.account_energy)
         } else {
             one_loop_contacts(acc, nl, table, &inp, pass)
         };
@@ -776,7 +770,8 @@ where
 }
 
 /// Grain-grain forces split over the current rayon pool: pass 1 in slices of pairs, then pass
-/// 2 in chunks of grains (bitwise the one loop). Returns the largest overlap, m.
+/// 2 in chunks of grains (bitwise the one loop). Returns the largest overlap, m, and (if
+/// `account`) the pairs' dissipated energy, J, summed in pair order as the one loop sums it.
 fn split_contacts<P>(
     acc: Accumulators,
     nl: &mut NeighborList,
@@ -784,7 +779,8 @@ fn split_contacts<P>(
     inp: &PairInputs,
     pass: P,
     sleep: bool,
-) -> f64
+    account: bool,
+) -> (f64, f64)
 where
     P: Fn(&PairInputs, PairSlice, Option<&mut Scatter>) -> f64 + Sync,
 {
@@ -806,7 +802,12 @@ where
         .zip(acc.torque.par_chunks_mut(grain_task))
         .enumerate()
         .for_each(|(c, (f, t))| grain_pass(&ginp, c * grain_task, f, t));
-    max_overlap
+    let dissipated_j = if account {
+        table.de.iter().fold(0.0, |acc, de| acc + de)
+    } else {
+        0.0
+    };
+    (max_overlap, dissipated_j)
 }
 
 /// The stiffest modes (normal and rolling-tangential) of `count` grains whose lightest weighs
