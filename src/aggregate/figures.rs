@@ -346,9 +346,11 @@ struct SideBySide<'a> {
 }
 
 /// Fig. 2's frame in pixels: the plot is `SBS_PLOT_W` wide and as high as equal scales make the
-/// data's depth, within [`SBS_PLOT_H`]; the K_b key takes one line per `SBS_KEY_PER_LINE` roots.
+/// data's depth, within [`SBS_PLOT_H`] (the least is room for four depth ticks: a taller floor
+/// padded shallow roots with empty depth, at 1500 grains down to −57 ⟨d⟩ for roots ending at
+/// −33); the K_b key takes one line per `SBS_KEY_PER_LINE` roots.
 const SBS_PLOT_W: f64 = 900.0;
-const SBS_PLOT_H: (f64, f64) = (220.0, 1200.0);
+const SBS_PLOT_H: (f64, f64) = (120.0, 1200.0);
 const SBS_KEY_PER_LINE: usize = 5;
 /// Caption, margins and label areas around the plot (pixels), as `trajectories_side_by_side`
 /// builds the chart.
