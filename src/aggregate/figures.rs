@@ -37,6 +37,34 @@ pub fn color(i: usize) -> RGBColor {
     C[i % C.len()]
 }
 
+/// Ticks of a log axis over (lo, hi): labelled at 1, 2 and 5 × 10^k, light lines at every
+/// integer multiple of 10^k. The plotting library's own log ticks labelled 0.1 … 1 at every
+/// tenth (crowded, overlapping at the top) and nothing below 0.1, where the stiff roots' S are.
+pub fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (mut labelled, mut light) = (Vec::new(), Vec::new());
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return (labelled, light);
+    }
+    for k in lo.log10().floor() as i32..=hi.log10().ceil() as i32 {
+        for m in 1..10 {
+            let v = m as f64 * 10f64.powi(k);
+            if (lo..=hi).contains(&v) {
+                light.push(v);
+                if [1, 2, 5].contains(&m) {
+                    labelled.push(v);
+                }
+            }
+        }
+    }
+    (labelled, light)
+}
+
+/// A 1-2-5 tick value with as many decimals as its leading digit needs (0.005, 0.05, 2).
+fn tick_label(v: f64) -> String {
+    let decimals = (-v.log10().floor()).max(0.0) as usize;
+    format!("{v:.decimals$}")
+}
+
 /// A padded range of the finite positive values, for a log axis.
 pub fn log_range(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (lo, hi) = v
@@ -706,17 +734,22 @@ where
     ) else {
         return Ok(());
     };
+    let (labelled, light) = log_ticks(y0, y1);
+    let ys = (y0..y1)
+        .log_scale()
+        .with_key_points(labelled)
+        .with_light_points(light);
     let mut ch = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 18))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+        .build_cartesian_2d((x0..x1).log_scale(), ys)?;
     ch.configure_mesh()
         .x_desc(xdesc)
         .y_desc("S (rad)")
         .x_label_formatter(&|x| format!("{x:.0e}"))
-        .y_label_formatter(&|y| format!("{y:.2}"))
+        .y_label_formatter(&|y| tick_label(*y))
         .label_style(("sans-serif", 14))
         .draw()?;
     let fit_line = |k: &Curve| -> Option<Vec<(f64, f64)>> {
@@ -943,6 +976,23 @@ mod tests {
                 "{starts:?}"
             );
         }
+    }
+
+    /// Log ticks over (0.012, 1.5): labels at 1-2-5 × 10^k inside the range, light lines at
+    /// every multiple, labels printed with the digits the value has.
+    #[test]
+    fn log_ticks_label_one_two_five() {
+        let (labelled, light) = log_ticks(0.012, 1.5);
+        let want = [0.02, 0.05, 0.1, 0.2, 0.5, 1.0];
+        assert_eq!(labelled.len(), want.len(), "{labelled:?}");
+        for (a, b) in labelled.iter().zip(want) {
+            assert!((a / b - 1.0).abs() < 1e-12, "{labelled:?}");
+        }
+        // 0.02 … 0.09, 0.1 … 0.9, 1.
+        assert_eq!(light.len(), 8 + 9 + 1, "{light:?}");
+        let text: Vec<String> = labelled.iter().map(|&v| tick_label(v)).collect();
+        assert_eq!(text, ["0.02", "0.05", "0.1", "0.2", "0.5", "1"]);
+        assert_eq!(tick_label(5e-3), "0.005");
     }
 
     /// Every K_b is in the key, each key line at most [`SBS_KEY_PER_LINE`] of them.
