@@ -22,6 +22,30 @@ pub fn register_font() {
     });
 }
 
+/// The i-th of `n` colours of a sequential ramp (viridis, stopped before its pale yellow), for
+/// curves in an order, such as one per K_b: the categorical [`color`] repeats after 8, which
+/// gave the softest and the stiffest of 10 K_b the same colour.
+pub fn ordered_color(i: usize, n: usize) -> RGBColor {
+    const RAMP: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (190.0, 215.0, 40.0),
+    ];
+    let t = if n > 1 {
+        i as f64 / (n - 1) as f64
+    } else {
+        0.0
+    };
+    let x = t.clamp(0.0, 1.0) * (RAMP.len() - 1) as f64;
+    let k = (x.floor() as usize).min(RAMP.len() - 2);
+    let f = x - k as f64;
+    let (a, b) = (RAMP[k], RAMP[k + 1]);
+    let mix = |p: f64, q: f64| (p + f * (q - p)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
 /// The i-th colour of the figures' palette.
 pub fn color(i: usize) -> RGBColor {
     const C: [RGBColor; 8] = [
@@ -259,6 +283,7 @@ fn trajectory_panel<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    let corner = emptiest_corner(lines.iter().flatten().copied(), &xs, &ys);
     let mut ch = ChartBuilder::on(area)
         .caption(title, ("sans-serif", style.caption_px))
         .margin(style.margin_px)
@@ -274,7 +299,7 @@ where
         .max_light_lines(style.light_lines)
         .draw()?;
     for (i, (g, l)) in runs.iter().zip(lines).enumerate() {
-        let col = color(i);
+        let col = ordered_color(i, runs.len());
         let series = ch.draw_series(LineSeries::new(l.clone(), col.stroke_width(2)))?;
         if style.annotated {
             let emerged = if g.emerged { " (emerged)" } else { "" };
@@ -284,9 +309,36 @@ where
         }
     }
     if style.annotated {
-        legend(&mut ch, 14)?;
+        legend_at(&mut ch, 14, corner)?;
     }
     Ok(())
+}
+
+/// The corner of the frame (`xs` × `ys`) whose box of 45 % of each span holds the fewest of
+/// `points`: roots go anywhere, so a fixed legend corner hid one (a root curling up to the
+/// right under the upper-right legend). Ties go to upper right, then upper left.
+fn emptiest_corner(
+    points: impl Iterator<Item = (f64, f64)>,
+    xs: &std::ops::Range<f64>,
+    ys: &std::ops::Range<f64>,
+) -> SeriesLabelPosition {
+    let (fx, fy) = (0.45 * (xs.end - xs.start), 0.45 * (ys.end - ys.start));
+    // Upper right, upper left, lower left, lower right.
+    let mut count = [0usize; 4];
+    for (x, y) in points {
+        let (right, left) = (x > xs.end - fx, x < xs.start + fx);
+        let (upper, lower) = (y > ys.end - fy, y < ys.start + fy);
+        count[0] += (upper && right) as usize;
+        count[1] += (upper && left) as usize;
+        count[2] += (lower && left) as usize;
+        count[3] += (lower && right) as usize;
+    }
+    match (0..4).min_by_key(|&k| (count[k], k)) {
+        Some(1) => SeriesLabelPosition::UpperLeft,
+        Some(2) => SeriesLabelPosition::LowerLeft,
+        Some(3) => SeriesLabelPosition::LowerRight,
+        _ => SeriesLabelPosition::UpperRight,
+    }
 }
 
 /// The legend box every figure draws (white, framed, upper right).
@@ -575,7 +627,7 @@ where
         .label_style(("sans-serif", 14))
         .draw()?;
     for (i, k) in cells.iter().enumerate() {
-        let col = color(i);
+        let col = ordered_color(i, cells.len());
         let pts: Vec<(f64, f64)> = centres
             .iter()
             .copied()
@@ -993,6 +1045,39 @@ mod tests {
         let text: Vec<String> = labelled.iter().map(|&v| tick_label(v)).collect();
         assert_eq!(text, ["0.02", "0.05", "0.1", "0.2", "0.5", "1"]);
         assert_eq!(tick_label(5e-3), "0.005");
+    }
+
+    /// The legend goes to the corner the lines leave empty, upper right when none is crowded.
+    #[test]
+    fn legend_corner_avoids_the_lines() {
+        let (xs, ys) = (0.0..10.0, -10.0..0.0);
+        let pos = |p: SeriesLabelPosition| format!("{p:?}");
+        // A line through the upper right and lower left corners: upper left is empty.
+        let diag: Vec<(f64, f64)> = (0..=10).map(|k| (k as f64, -10.0 + k as f64)).collect();
+        assert_eq!(
+            pos(emptiest_corner(diag.iter().copied(), &xs, &ys)),
+            pos(SeriesLabelPosition::UpperLeft)
+        );
+        // Only the centre: no corner is crowded, upper right.
+        let centre = [(5.0, -5.0)];
+        assert_eq!(
+            pos(emptiest_corner(centre.iter().copied(), &xs, &ys)),
+            pos(SeriesLabelPosition::UpperRight)
+        );
+    }
+
+    /// The ordered ramp starts and ends at its anchors and gives 13 curves 13 colours.
+    #[test]
+    fn ordered_colors_are_distinct_and_span_the_ramp() {
+        let c: Vec<RGBColor> = (0..13).map(|i| ordered_color(i, 13)).collect();
+        assert_eq!(c[0], RGBColor(68, 1, 84));
+        assert_eq!(c[12], RGBColor(190, 215, 40));
+        for i in 0..13 {
+            for j in 0..i {
+                assert_ne!(c[i], c[j], "{i} and {j}");
+            }
+        }
+        assert_eq!(ordered_color(0, 1), RGBColor(68, 1, 84));
     }
 
     /// Every K_b is in the key, each key line at most [`SBS_KEY_PER_LINE`] of them.
