@@ -400,8 +400,7 @@ impl Job {
 
     /// Parses and validates a job from text.
     pub fn parse(text: &str) -> Result<Job> {
-        let job: Job =
-            toml::from_str(text).map_err(|e| Error::bad_file("job", e.message().to_string()))?;
+        let job: Job = crate::storage::toml_text::from_text(text, "job")?;
         if let Ok(raw) = text.parse::<toml::Table>() {
             refuse_per_run_keys(&raw)?;
         }
@@ -562,11 +561,7 @@ impl Job {
 
 /// Deserialises a job table into a typed config, naming the table in errors.
 fn table_into<T: serde::de::DeserializeOwned>(t: &toml::Table, name: &str) -> Result<T> {
-    toml::Value::Table(t.clone())
-        .try_into()
-        .map_err(|e: toml::de::Error| {
-            Error::input(format!("[{name}]"), "table", e.message().to_string())
-        })
+    crate::storage::toml_text::from_table(t, name)
 }
 
 /// The keys of a job set per run from `[ensemble]`: refused in the shared tables, where they
@@ -762,5 +757,41 @@ mod tests {
             .unwrap();
         let d = a.physics().diff(&c.physics());
         assert_eq!(d, vec!["deposit.grains: 1500 -> 100".to_string()]);
+    }
+
+    /// A wrong key or type in any table is named by its dotted path and value, on one line.
+    #[test]
+    fn type_and_key_errors_name_the_dotted_key() {
+        let head =
+            "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nkb_n_m = [1e-4]\nbeta = [1.54]\n";
+        let cases = [
+            (
+                "[deposit]\ngrains = 'many'\n",
+                "deposit.grains = \"many\"",
+                "(line 7)",
+            ),
+            (
+                "[deposit]\ngrainz = 4\n",
+                "deposit.grainz = 4",
+                "unknown field",
+            ),
+            (
+                "[root]\ngrowth_rate_m_s = 'fast'\n",
+                "root.growth_rate_m_s = \"fast\"",
+                "f64",
+            ),
+            (
+                "[penetration]\nspeed = 1.0\n",
+                "penetration.speed = 1.0",
+                "unknown field",
+            ),
+        ];
+        for (tail, field, why) in cases {
+            let e = Job::parse(&format!("{head}{tail}")).unwrap_err();
+            assert_eq!(e.exit_code(), 2);
+            let e = e.to_string();
+            assert!(e.contains(field) && e.contains(why), "{e}");
+            assert_eq!(e.lines().count(), 1, "{e}");
+        }
     }
 }

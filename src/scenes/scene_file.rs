@@ -94,21 +94,11 @@ pub struct SceneFile {
     pub stepping: Stepping,
 }
 
-/// Parses TOML with unknown keys refused; errors name the file.
+/// Parses TOML with unknown keys refused; errors name the file, or the key, its value and line.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::bad_file(path.display(), format!("cannot read: {e}")))?;
-    toml::from_str(&text).map_err(|e| {
-        let msg = e.message().to_string();
-        let at = e
-            .span()
-            .map(|s| {
-                let line = text[..s.start].matches('\n').count() + 1;
-                format!(" (line {line})")
-            })
-            .unwrap_or_default();
-        Error::bad_file(path.display(), format!("{msg}{at}"))
-    })
+    crate::storage::toml_text::from_text(&text, &path.display().to_string())
 }
 
 impl SceneFile {

@@ -9,6 +9,7 @@
 //!   paths that never replace an input.
 //! - [`lammps`]: LAMMPS data import; [`child`]: child processes without HDF5's open files.
 //! - [`table`]: column tables (name, unit, description, getter) and their one writer.
+//! - [`toml_text`]: TOML input into typed configurations, errors naming the failing key.
 
 pub mod atomic;
 pub mod checksum;
@@ -20,5 +21,6 @@ pub mod packing_file;
 pub mod root_file;
 pub mod soil_file;
 pub mod table;
+pub mod toml_text;
 
 pub use soil_file::{Attrs, SCHEMA_VERSION, Value};
