@@ -52,6 +52,8 @@ pub struct CurveHeadline {
     pub curve: String,
     /// γ of S ∝ x^−γ below the break (1).
     pub gamma: Estimate,
+    /// γ over the fixed range K_b ≤ H⟨d⟩ (1; [`super::Curve::gamma_below_h_d_fit`]).
+    pub gamma_below_h_d: Estimate,
     /// K_b*/(H⟨d⟩) (1): the break of the two-regime fit over the curve's H⟨d⟩.
     pub kb_star_over_h_d: Estimate,
     /// x where S first falls below [`S_STRAIGHT_RAD`] for good (log-log interpolation), in
@@ -102,6 +104,10 @@ fn numbers(s: &Summary, base: &Summary, order: &[String]) -> Vec<f64> {
             .iter()
             .find(|k| k.beta == b.beta && k.protocol == b.protocol);
         v.push(k.and_then(|k| k.gamma_fit).map_or(f64::NAN, |f| f.gamma));
+        v.push(
+            k.and_then(|k| k.gamma_below_h_d_fit)
+                .map_or(f64::NAN, |f| f.gamma),
+        );
         v.push(k.map_or(f64::NAN, |k| {
             k.two_regime.map_or(f64::NAN, |t| t.x_break / k.h_d)
         }));
@@ -244,6 +250,7 @@ pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
             beta: k.beta,
             curve: k.protocol.clone(),
             gamma: est.next().unwrap_or_default(),
+            gamma_below_h_d: est.next().unwrap_or_default(),
             kb_star_over_h_d: est.next().unwrap_or_default(),
             straight_x: est.next().unwrap_or_default(),
             straight_over_h_d: est.next().unwrap_or_default(),
@@ -358,6 +365,7 @@ fn labels(base: &Summary, order: &[String]) -> Vec<String> {
     for k in &base.curves {
         let c = format!("β = {}, {}", k.beta, k.protocol);
         v.push(format!("γ ({c})"));
+        v.push(format!("γ for K_b ≤ H⟨d⟩ ({c})"));
         v.push(format!("K_b*/(H⟨d⟩) ({c})"));
         v.push(format!("straight above x ({c})"));
         v.push(format!("straight above K_b/(H⟨d⟩) ({c})"));

@@ -215,6 +215,10 @@ pub struct Curve {
     pub gamma_x_max: f64,
     pub gamma_points: usize,
     pub gamma_regime: String,
+    /// γ over the fixed range x ≤ H⟨d⟩ (K_b ≤ H⟨d⟩; x ≤ 1 on the collapsed curve): the paper's
+    /// regime below K_b* ≈ H⟨d⟩, the same range for every curve whatever its fitted break, so
+    /// that curves (β = 0.86 against 1.54) are compared over like ranges.
+    pub gamma_below_h_d_fit: Option<PowerLawFit>,
 }
 
 /// Collapse measure of one β's protocol curves ([`collapse_quality`]; smaller = better).
@@ -587,6 +591,10 @@ fn fit_curve(
         .collect();
     let fx: Vec<f64> = sel.iter().map(|&i| x[i]).collect();
     let fy: Vec<f64> = sel.iter().map(|&i| s[i]).collect();
+    let (bx, by): (Vec<f64>, Vec<f64>) = (x.iter().zip(&s))
+        .filter(|(xi, _)| **xi <= h_d * (1.0 + 1e-9))
+        .map(|(xi, si)| (*xi, *si))
+        .unzip();
     Curve {
         beta,
         protocol: protocol.into(),
@@ -600,6 +608,7 @@ fn fit_curve(
         gamma_x_max: x_max,
         gamma_points: fx.len(),
         gamma_regime: regime,
+        gamma_below_h_d_fit: (bx.len() >= 3).then(|| power_law_fit(&bx, &by)).flatten(),
     }
 }
 
@@ -909,6 +918,33 @@ mod tests {
         let (all, was) = in_soil_part(&line[..3], 0.0);
         assert!(!was);
         assert_eq!(all.len(), 3);
+    }
+
+    /// S = x^−0.2 up to x = 1, x^−0.6 up to 10, then steeper: over K_b ≤ H⟨d⟩ = 1 the
+    /// fixed-range γ is the first slope exactly, whatever the break fit makes of the rest; the
+    /// range moves with H⟨d⟩ (x and H⟨d⟩ scaled together give the same γ), and fewer than
+    /// three cells in range give no fit.
+    #[test]
+    fn gamma_below_h_d_fits_exactly_the_cells_up_to_h_d() {
+        let s_of = |x: f64| match x {
+            x if x <= 1.0 => x.powf(-0.2),
+            x if x <= 10.0 => x.powf(-0.6),
+            x => 10f64.powf(-0.6) * (x / 10.0).powf(-3.0),
+        };
+        let pts = |c: f64| -> Vec<(f64, f64, f64, f64)> {
+            (-6..=6)
+                .map(|k| 10f64.powf(k as f64 / 3.0))
+                .map(|x| (c * x, s_of(x), s_of(x), s_of(x)))
+                .collect()
+        };
+        let k = fit_curve(1.54, "dense", pts(1.0), 1.0 + 1e-12, "H");
+        let g = k.gamma_below_h_d_fit.expect("7 cells up to H<d>");
+        assert!((g.gamma - 0.2).abs() < 1e-12, "{}", g.gamma);
+        let scaled = fit_curve(1.54, "dense", pts(3e-5), 3e-5 * (1.0 + 1e-12), "H");
+        let gs = scaled.gamma_below_h_d_fit.expect("the same cells");
+        assert!((gs.gamma - 0.2).abs() < 1e-9, "{}", gs.gamma);
+        let few = fit_curve(1.54, "dense", pts(1.0), 0.03, "H");
+        assert!(few.gamma_below_h_d_fit.is_none());
     }
 
     #[test]

@@ -147,19 +147,23 @@ fn headline_method(r: &mut String, h: &Headline) {
 fn headline_tables(r: &mut String, h: &Headline) {
     let _ = writeln!(
         r,
-        "Straight: S below {S_STRAIGHT_RAD} rad for good (log-log interpolation between cells).\n"
+        "Straight: S below {S_STRAIGHT_RAD} rad for good (log-log interpolation between cells). \
+         γ is fitted below the curve's own break; \"γ for K_b ≤ H⟨d⟩\" over the fixed range \
+         K_b ≤ H⟨d⟩ (x ≤ 1 collapsed), the paper's regime below K_b* ≈ H⟨d⟩, the same for every \
+         curve, so that two curves are compared over like ranges.\n"
     );
     r.push_str(
-        "| β | curve | γ | K_b*/(H⟨d⟩) | straight above K_b (N m) | straight above K_b/(H⟨d⟩) |\n\
-         |---|---|---|---|---|---|\n",
+        "| β | curve | γ | γ for K_b ≤ H⟨d⟩ | K_b*/(H⟨d⟩) | straight above K_b (N m) | straight above K_b/(H⟨d⟩) |\n\
+         |---|---|---|---|---|---|---|\n",
     );
     for k in &h.curves {
         let _ = writeln!(
             r,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             k.beta,
             k.curve,
             est(&k.gamma),
+            est(&k.gamma_below_h_d),
             est(&k.kb_star_over_h_d),
             if k.curve == COLLAPSED {
                 "—".into()

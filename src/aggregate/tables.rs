@@ -530,6 +530,24 @@ impl Table for Curve {
                 "how the fit range was chosen",
                 |x: &Self| x.gamma_regime.clone(),
             ),
+            Column::f64(
+                "gamma_below_h_d",
+                "1",
+                "γ of S ∝ x^−γ over the fixed range K_b ≤ H⟨d⟩ (x ≤ 1 collapsed)",
+                |x: &Self| opt(x.gamma_below_h_d_fit.map(|g| g.gamma)),
+            ),
+            Column::f64(
+                "gamma_below_h_d_lo",
+                "1",
+                "Student-t lower bound",
+                |x: &Self| opt(x.gamma_below_h_d_fit.map(|g| g.gamma_ci(LEVEL).0)),
+            ),
+            Column::f64(
+                "gamma_below_h_d_hi",
+                "1",
+                "Student-t upper bound",
+                |x: &Self| opt(x.gamma_below_h_d_fit.map(|g| g.gamma_ci(LEVEL).1)),
+            ),
         ];
         type Pick = fn(&TwoRegimeFit) -> f64;
         let picks: [(&str, Pick, &str); 3] = [
@@ -659,6 +677,12 @@ impl Table for CurveHeadline {
             "1",
             "γ of S ∝ x^-γ below the break (aggregate::headline)",
             |x: &Self| x.gamma,
+        ));
+        c.extend(estimate_columns(
+            "gamma_below_h_d",
+            "1",
+            "γ of S ∝ x^-γ over the fixed range K_b ≤ H⟨d⟩ (x ≤ 1 collapsed), the same for every curve",
+            |x: &Self| x.gamma_below_h_d,
         ));
         c.extend(estimate_columns(
             "kb_star_over_h_d",
