@@ -355,8 +355,19 @@ pub struct Scatter<'a> {
 impl Scatter<'_> {
     /// Adds the forces of pairs `lo..hi` of `s` to both grains of each pair (if `SLEEP`, of
     /// the pairs not frozen), and if `ACCOUNT` their dissipated energy to the sum.
+    ///
+    /// # Safety
+    /// Every grain index of `s.first[lo..hi]` and `s.second[lo..hi]` is below
+    /// `self.force.len()` and `self.torque.len()` ([`pair_pass_blocks`] checks it once per
+    /// pass): the grains are indexed without a bounds check each, which cost 10 % of the
+    /// kernel (the checks sit between the loads and stores of the accumulation chain).
     #[inline(always)]
-    fn add<const ACCOUNT: bool, const SLEEP: bool>(&mut self, s: &PairSlice, lo: usize, hi: usize) {
+    unsafe fn add<const ACCOUNT: bool, const SLEEP: bool>(
+        &mut self,
+        s: &PairSlice,
+        lo: usize,
+        hi: usize,
+    ) {
         for k in lo..hi {
             if SLEEP && s.frozen[k] != 0 {
                 continue;
@@ -366,14 +377,27 @@ impl Scatter<'_> {
             }
             let (i, j) = (s.first[k] as usize, s.second[k] as usize);
             let (fx, fy, ft) = (s.fx[k], s.fy[k], s.ft[k]);
-            self.force[j][0] += fx;
-            self.force[j][1] += fy;
-            self.force[i][0] -= fx;
-            self.force[i][1] -= fy;
-            self.torque[i] -= s.r1[k] * ft;
-            self.torque[j] -= s.r2[k] * ft;
+            let (r1, r2) = (s.r1[k], s.r2[k]);
+            // SAFETY: i, j < force.len(), torque.len() (this function's contract).
+            unsafe {
+                let fj = self.force.get_unchecked_mut(j);
+                fj[0] += fx;
+                fj[1] += fy;
+                let fi = self.force.get_unchecked_mut(i);
+                fi[0] -= fx;
+                fi[1] -= fy;
+                *self.torque.get_unchecked_mut(i) -= r1 * ft;
+                *self.torque.get_unchecked_mut(j) -= r2 * ft;
+            }
         }
     }
+}
+
+/// The largest grain index of `idx` (0 if empty), in one pass that vectorizes (a few hundredths
+/// of a cycle per pair): with it in range, the gather and scatter index grains unchecked.
+#[inline(always)]
+fn max_index(idx: &[u32]) -> usize {
+    idx.iter().fold(0u32, |m, &i| m.max(i)) as usize
 }
 
 /// [`pair_pass_blocks`] compiled for AVX2.
@@ -425,6 +449,21 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
     };
     let mut max_overlap: f64 = 0.0;
     let n = s.first.len();
+    // Checked once here instead of at every grain access of the gather and scatter.
+    let top = max_index(s.first).max(max_index(s.second));
+    let grains = inp.pos.len().min(inp.vel.len()).min(inp.omega.len());
+    assert!(
+        n == 0 || top < grains,
+        "pair of grain {top} among {grains} grains"
+    );
+    if let Some(out) = scatter.as_ref() {
+        let accumulators = out.force.len().min(out.torque.len());
+        assert!(
+            n == 0 || top < accumulators,
+            "pair of grain {top}, {accumulators} accumulators"
+        );
+    }
+    assert_eq!(s.second.len(), n, "pair slice: second indices");
     let mut lo = 0;
     while lo < n {
         let hi = (lo + BLOCK).min(n);
@@ -433,7 +472,8 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
             lo = hi;
             continue;
         }
-        gather::<PERIODIC>(inp, &s, lo, hi, &mut g);
+        // SAFETY: every index of the slice is below `grains` (checked above).
+        unsafe { gather::<PERIODIC>(inp, &s, lo, hi, &mut g) };
         let block = PairSlice {
             first: &s.first[lo..hi],
             second: &s.second[lo..hi],
@@ -450,7 +490,8 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
         compute::<ACCOUNT, SLEEP>(inp, block, &mut g);
         max_overlap = max_of(max_overlap, &g.overlap[..hi - lo]);
         if let Some(out) = scatter.as_mut() {
-            out.add::<ACCOUNT, SLEEP>(&s, lo, hi);
+            // SAFETY: every index of the slice is below the accumulators' length (checked).
+            unsafe { out.add::<ACCOUNT, SLEEP>(&s, lo, hi) };
         }
         lo = hi;
     }
@@ -458,8 +499,12 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
 }
 
 /// Relative positions (minimum image if `PERIODIC`) and velocities of pairs `lo..hi`.
+///
+/// # Safety
+/// Every grain index of `s.first[lo..hi]` and `s.second[lo..hi]` is below the lengths of
+/// `inp.pos`, `inp.vel` and `inp.omega` (the grains are read without bounds checks).
 #[inline(always)]
-fn gather<const PERIODIC: bool>(
+unsafe fn gather<const PERIODIC: bool>(
     inp: &PairInputs,
     s: &PairSlice,
     lo: usize,
@@ -471,11 +516,23 @@ fn gather<const PERIODIC: bool>(
     for (b, k) in (lo..hi).enumerate() {
         let i = s.first[k] as usize;
         let j = s.second[k] as usize;
-        let [dx, dy] = sub2(pos[j], pos[i]);
+        let (r1, r2) = (s.r1[k], s.r2[k]);
+        // SAFETY: i, j < pos.len(), vel.len(), omega.len() (this function's contract).
+        let (pi, pj, vi, vj, wi, wj) = unsafe {
+            (
+                *pos.get_unchecked(i),
+                *pos.get_unchecked(j),
+                *vel.get_unchecked(i),
+                *vel.get_unchecked(j),
+                *omega.get_unchecked(i),
+                *omega.get_unchecked(j),
+            )
+        };
+        let [dx, dy] = sub2(pj, pi);
         g.dx[b] = if PERIODIC { image.nearest(dx) } else { dx };
         g.dy[b] = dy;
-        [g.dvx[b], g.dvy[b]] = sub2(vel[j], vel[i]);
-        g.spin[b] = omega[i] * s.r1[k] + omega[j] * s.r2[k];
+        [g.dvx[b], g.dvy[b]] = sub2(vj, vi);
+        g.spin[b] = wi * r1 + wj * r2;
     }
 }
 
