@@ -84,6 +84,11 @@ def main():
             f"| S(Φ={col(pt, 'phi_dense')[i]:.3f}) − S(Φ={col(pt, 'phi_loose')[i]:.3f}), "
             f"mean over K_b (rad) | {col(pt, 'beta')[i]} | | {est(pt, 'delta_s_rad', i)} | | > 0 (S larger in denser soil) |"
         )
+    if "headline_beta_contrast" in f and len(f["headline_beta_contrast"]["beta_low"]) > 0:
+        bc = f["headline_beta_contrast"]
+        lo, hi = col(bc, "beta_low")[0], col(bc, "beta_high")[0]
+        print(f"| γ(β={hi}) − γ(β={lo}), collapsed, below each break | | | {est(bc, 'gamma_delta', 0)} | | +0.05 (0.21 − 0.16) |")
+        print(f"| γ(β={hi}) − γ(β={lo}), collapsed, K_b ≤ H⟨d⟩ | | | {est(bc, 'gamma_below_h_d_delta', 0)} | | +0.05 (0.21 − 0.16) |")
     hcol = f["headline_collapse"]
     for i, b in enumerate(col(hcol, "beta")):
         print(

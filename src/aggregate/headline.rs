@@ -84,6 +84,19 @@ pub struct CollapseHeadline {
     pub ratio: Estimate,
 }
 
+/// γ of the thickest root's collapsed curve minus that of the thinnest (1), both ways of
+/// fitting: does the exponent depend on β? (The paper: 0.21 at β = 1.54 against 0.16 at 0.86.)
+/// Each draw takes both from the same resampled seeds, so their shared packings cancel.
+#[derive(Clone, Debug, Default)]
+pub struct BetaContrast {
+    pub beta_low: f64,
+    pub beta_high: f64,
+    /// γ(β_high) − γ(β_low), each below its own break.
+    pub gamma_delta: Estimate,
+    /// The same over the fixed range K_b ≤ H⟨d⟩ (like ranges).
+    pub gamma_below_h_d_delta: Estimate,
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Headline {
     /// Draws made (0: fewer than [`MIN_RUNS_FOR_INTERVAL`] seeds, nothing resampled).
@@ -92,6 +105,8 @@ pub struct Headline {
     pub curves: Vec<CurveHeadline>,
     pub phi_trend: Vec<PhiTrend>,
     pub collapses: Vec<CollapseHeadline>,
+    /// Empty with fewer than two β.
+    pub beta_contrast: Vec<BetaContrast>,
 }
 
 /// The numbers read off summary `s`, row by row of the full-sample summary `base` (a draw's
@@ -124,7 +139,36 @@ fn numbers(s: &Summary, base: &Summary, order: &[String]) -> Vec<f64> {
         let k = s.collapses.iter().find(|k| k.beta == b.beta);
         v.push(k.map_or(f64::NAN, |k| k.normalized / k.raw));
     }
+    if let Some((lo, hi)) = beta_extremes(base) {
+        let collapsed = |beta: f64| {
+            s.curves
+                .iter()
+                .find(|k| k.beta == beta && k.protocol == super::COLLAPSED)
+        };
+        let gamma = |beta: f64, fixed: bool| {
+            collapsed(beta)
+                .and_then(|k| {
+                    if fixed {
+                        k.gamma_below_h_d_fit
+                    } else {
+                        k.gamma_fit
+                    }
+                })
+                .map_or(f64::NAN, |f| f.gamma)
+        };
+        v.push(gamma(hi, false) - gamma(lo, false));
+        v.push(gamma(hi, true) - gamma(lo, true));
+    }
     v
+}
+
+/// The smallest and largest β of the summary's collapsed curves, if they differ.
+fn beta_extremes(s: &Summary) -> Option<(f64, f64)> {
+    let betas = s.curves.iter().filter(|k| k.protocol == super::COLLAPSED);
+    let (lo, hi) = betas.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
+        (lo.min(k.beta), hi.max(k.beta))
+    });
+    (lo < hi).then_some((lo, hi))
 }
 
 /// x where the curve (sorted by x) falls below [`S_STRAIGHT_RAD`] after its last point at or
@@ -273,6 +317,14 @@ pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
             ratio: est.next().unwrap_or_default(),
         });
     }
+    if let Some((beta_low, beta_high)) = beta_extremes(s) {
+        h.beta_contrast.push(BetaContrast {
+            beta_low,
+            beta_high,
+            gamma_delta: est.next().unwrap_or_default(),
+            gamma_below_h_d_delta: est.next().unwrap_or_default(),
+        });
+    }
     h
 }
 
@@ -379,6 +431,12 @@ fn labels(base: &Summary, order: &[String]) -> Vec<String> {
     }
     for k in &base.collapses {
         v.push(format!("collapse ratio (β = {})", k.beta));
+    }
+    if let Some((lo, hi)) = beta_extremes(base) {
+        v.push(format!("γ(β = {hi}) − γ(β = {lo}), collapsed"));
+        v.push(format!(
+            "γ(β = {hi}) − γ(β = {lo}) for K_b ≤ H⟨d⟩, collapsed"
+        ));
     }
     v
 }
@@ -504,6 +562,56 @@ mod tests {
             t.delta.hi > t.delta.lo,
             "the trend's change varies with the seeds drawn: {t:?}"
         );
+    }
+
+    /// β = 0.86 with S ∝ K_b^−0.2 and β = 1.54 with K_b^−0.3, both protocols alike (so each
+    /// collapsed curve is one pure power law), every seed scaled by its own factor in both β:
+    /// γ(1.54) − γ(0.86) is 0.1 in every draw, both ways of fitting, with a zero-width interval;
+    /// with one β there is no contrast.
+    #[test]
+    fn beta_contrast_is_the_difference_of_the_exponents() {
+        let scatter = |seed: u64| 1.0 + 0.3 * (seed as f64).sin();
+        let mut c = Collected {
+            protocols: vec!["dense".into(), "loose".into()],
+            betas: vec![0.86, 1.54],
+            kbs: KBS.to_vec(),
+            seeds: (1..=6).collect(),
+            ..Default::default()
+        };
+        for seed in 1..=6u64 {
+            for protocol in ["dense", "loose"] {
+                c.packings.push(PackingRun {
+                    id: format!("p{seed}{protocol}"),
+                    seed,
+                    protocol: protocol.into(),
+                    packing_fraction: 0.82,
+                    mean_diameter_m: 1e-3,
+                    wall_time_s: 0.0,
+                });
+                for (beta, gamma) in [(0.86, 0.2), (1.54, 0.3)] {
+                    for kb in KBS {
+                        let a = scatter(seed) * 0.5 * (kb / 1e-6f64).powf(-gamma);
+                        let mut g = run(seed, protocol, kb, a, 0.1);
+                        g.beta = beta;
+                        g.id = format!("{}b{beta}", g.id);
+                        c.growth.push(g);
+                    }
+                }
+            }
+        }
+        c.planned = c.growth.len();
+        let h = summarize(&c).headline;
+        let b = &h.beta_contrast[0];
+        assert_eq!((b.beta_low, b.beta_high), (0.86, 1.54));
+        for e in [b.gamma_delta, b.gamma_below_h_d_delta] {
+            assert!((e.value - 0.1).abs() < 1e-9, "{e:?}");
+            assert!(
+                (e.lo - 0.1).abs() < 1e-9 && (e.hi - 0.1).abs() < 1e-9,
+                "{e:?}"
+            );
+        }
+        let one = summarize(&ensemble(0.2, scatter, 6)).headline;
+        assert!(one.beta_contrast.is_empty());
     }
 
     #[test]

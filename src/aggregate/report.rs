@@ -196,6 +196,18 @@ fn headline_tables(r: &mut String, h: &Headline) {
     for k in &h.collapses {
         let _ = writeln!(r, "| {} | {} |", k.beta, est(&k.ratio));
     }
+    for b in &h.beta_contrast {
+        let _ = writeln!(
+            r,
+            "\nDoes γ depend on β? γ(β = {}) − γ(β = {}) of the collapsed curves (the paper: \
+             0.21 − 0.16 = +0.05): below each curve's own break {}; over the fixed range \
+             K_b ≤ H⟨d⟩ {}.",
+            b.beta_high,
+            b.beta_low,
+            est(&b.gamma_delta),
+            est(&b.gamma_below_h_d_delta)
+        );
+    }
     r.push('\n');
 }
 

@@ -1,7 +1,7 @@
 //! The column tables of the aggregate's records (aggregate.h5's groups, data_schema.md
 //! "Aggregate file"): each record type lists its columns once, with unit and description.
 
-use super::headline::{CollapseHeadline, CurveHeadline, Estimate, PhiTrend};
+use super::headline::{BetaContrast, CollapseHeadline, CurveHeadline, Estimate, PhiTrend};
 use super::study::{HGroup, t_half_width};
 use super::*;
 use crate::analysis::fit::TwoRegimeFit;
@@ -737,6 +737,32 @@ impl Table for PhiTrend {
             "rad",
             "S(dense) − S(loose) (phase-averaged S of the cells)",
             |x: &Self| x.delta_s_rad,
+        ));
+        c
+    }
+}
+
+impl Table for BetaContrast {
+    fn columns() -> Vec<Column<Self>> {
+        let mut c = vec![
+            Column::f64("beta_low", "1", "the thinner root's β", |x: &Self| {
+                x.beta_low
+            }),
+            Column::f64("beta_high", "1", "the thicker root's β", |x: &Self| {
+                x.beta_high
+            }),
+        ];
+        c.extend(estimate_columns(
+            "gamma_delta",
+            "1",
+            "γ(beta_high) − γ(beta_low) of the collapsed curves, each below its own break",
+            |x: &Self| x.gamma_delta,
+        ));
+        c.extend(estimate_columns(
+            "gamma_below_h_d_delta",
+            "1",
+            "the same over the fixed range K_b ≤ H⟨d⟩ (like ranges)",
+            |x: &Self| x.gamma_below_h_d_delta,
         ));
         c
     }

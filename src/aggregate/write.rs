@@ -27,7 +27,8 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
     })
 }
 
-/// `/headline_curves`, `/headline_phi_trend`, `/headline_collapse`: the seed-bootstrap
+/// `/headline_curves`, `/headline_phi_trend`, `/headline_collapse`, `/headline_beta_contrast`:
+/// the seed-bootstrap
 /// numbers, each group with the draws, seeds and straight bound as attributes.
 fn write_headline(f: &File, h: &super::headline::Headline) -> Result<()> {
     let attrs = |g: &Group| -> Result<()> {
@@ -43,7 +44,10 @@ fn write_headline(f: &File, h: &super::headline::Headline) -> Result<()> {
     write_table(&g, &h.phi_trend)?;
     let g = f.create_group("headline_collapse")?;
     attrs(&g)?;
-    write_table(&g, &h.collapses)
+    write_table(&g, &h.collapses)?;
+    let g = f.create_group("headline_beta_contrast")?;
+    attrs(&g)?;
+    write_table(&g, &h.beta_contrast)
 }
 
 /// A new group `name` holding `rows`' table.
