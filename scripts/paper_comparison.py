@@ -54,19 +54,17 @@ def main():
     print("|---|---|---|---|---|---|")
     betas, curves = col(hc, "beta"), col(hc, "curve")
     cbeta, cprot = col(cu, "beta"), col(cu, "protocol")
-    for i, (b, c) in enumerate(zip(betas, curves)):
-        j = [k for k in range(len(cbeta)) if cbeta[k] == b and cprot[k] == c][0]
-        t = f"[{fmt(col(cu, 'gamma_lo')[j])}, {fmt(col(cu, 'gamma_hi')[j])}]"
-        paper = "≈ 0.13 (β = 1.54)" if c == "collapsed" else PAPER_GAMMA.get(round(b, 2), "—")
-        print(f"| γ | {b} | {c} | {est(hc, 'gamma', i)} | {t} | {paper} |")
-    fixed = "gamma_below_h_d" in hc  # files from before the fixed-range fit lack it
-    for i, (b, c) in enumerate(zip(betas, curves)):
-        if not fixed:
-            break
-        j = [k for k in range(len(cbeta)) if cbeta[k] == b and cprot[k] == c][0]
-        t = f"[{fmt(col(cu, 'gamma_below_h_d_lo')[j])}, {fmt(col(cu, 'gamma_below_h_d_hi')[j])}]"
-        paper = "≈ 0.13 (β = 1.54)" if c == "collapsed" else PAPER_GAMMA.get(round(b, 2), "—")
-        print(f"| γ for K_b ≤ H⟨d⟩ (fixed range) | {b} | {c} | {est(hc, 'gamma_below_h_d', i)} | {t} | {paper} |")
+    # γ below each curve's break, then (files from before the fixed-range fit lack it) over
+    # the fixed range K_b ≤ H⟨d⟩, each with the fit's Student-t interval from /curves
+    fits = [("gamma", "γ")]
+    if "gamma_below_h_d" in hc:
+        fits.append(("gamma_below_h_d", "γ for K_b ≤ H⟨d⟩ (fixed range)"))
+    for name, quantity in fits:
+        for i, (b, c) in enumerate(zip(betas, curves)):
+            j = [k for k in range(len(cbeta)) if cbeta[k] == b and cprot[k] == c][0]
+            t = f"[{fmt(col(cu, name + '_lo')[j])}, {fmt(col(cu, name + '_hi')[j])}]"
+            paper = "≈ 0.13 (β = 1.54)" if c == "collapsed" else PAPER_GAMMA.get(round(b, 2), "—")
+            print(f"| {quantity} | {b} | {c} | {est(hc, name, i)} | {t} | {paper} |")
     for i, (b, c) in enumerate(zip(betas, curves)):
         print(f"| K_b*/(H⟨d⟩) | {b} | {c} | {est(hc, 'kb_star_over_h_d', i)} | | ≈ 1 |")
     s_straight = hc.attrs["s_straight_rad"]

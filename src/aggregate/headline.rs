@@ -11,6 +11,7 @@
 //! crosses the straight bound) is counted and left out of that number's interval.
 
 use super::{Collected, GrowthRun, LEVEL, Summary, summarize_view};
+use crate::analysis::fit::PowerLawFit;
 use crate::analysis::stats::{quantile_sorted, rng_from_seed, uniform_index};
 use crate::analysis::windows::MIN_RUNS_FOR_INTERVAL;
 use crate::ensemble::job::fnv1a;
@@ -145,19 +146,12 @@ fn numbers(s: &Summary, base: &Summary, order: &[String]) -> Vec<f64> {
                 .iter()
                 .find(|k| k.beta == beta && k.protocol == super::COLLAPSED)
         };
-        let gamma = |beta: f64, fixed: bool| {
-            collapsed(beta)
-                .and_then(|k| {
-                    if fixed {
-                        k.gamma_below_h_d_fit
-                    } else {
-                        k.gamma_fit
-                    }
-                })
-                .map_or(f64::NAN, |f| f.gamma)
+        let gamma = |beta: f64, fit: fn(&super::Curve) -> Option<PowerLawFit>| {
+            collapsed(beta).and_then(fit).map_or(f64::NAN, |f| f.gamma)
         };
-        v.push(gamma(hi, false) - gamma(lo, false));
-        v.push(gamma(hi, true) - gamma(lo, true));
+        let delta = |fit| gamma(hi, fit) - gamma(lo, fit);
+        v.push(delta(|k| k.gamma_fit));
+        v.push(delta(|k| k.gamma_below_h_d_fit));
     }
     v
 }

@@ -561,6 +561,14 @@ pub fn pooled_s_ci(thetas: &[&[f64]], level: f64, resamples: usize, seed: u64) -
     bootstrap_ci(&idx, stat, level, resamples, seed)
 }
 
+/// The (x, S) points with x ≤ `x_max` (to a relative 1e-9, so a cell at the limit counts).
+fn points_up_to(x: &[f64], s: &[f64], x_max: f64) -> (Vec<f64>, Vec<f64>) {
+    (x.iter().zip(s))
+        .filter(|(xi, _)| **xi <= x_max * (1.0 + 1e-9))
+        .map(|(xi, si)| (*xi, *si))
+        .unzip()
+}
+
 fn fit_curve(
     beta: f64,
     protocol: &str,
@@ -586,15 +594,8 @@ fn fit_curve(
             format!("x <= {hd_name} (two-regime fit needs >= 5 points with >= 4 distinct x)"),
         ),
     };
-    let sel: Vec<usize> = (0..x.len())
-        .filter(|&i| x[i] <= x_max * (1.0 + 1e-9))
-        .collect();
-    let fx: Vec<f64> = sel.iter().map(|&i| x[i]).collect();
-    let fy: Vec<f64> = sel.iter().map(|&i| s[i]).collect();
-    let (bx, by): (Vec<f64>, Vec<f64>) = (x.iter().zip(&s))
-        .filter(|(xi, _)| **xi <= h_d * (1.0 + 1e-9))
-        .map(|(xi, si)| (*xi, *si))
-        .unzip();
+    let (fx, fy) = points_up_to(&x, &s, x_max);
+    let (bx, by) = points_up_to(&x, &s, h_d);
     Curve {
         beta,
         protocol: protocol.into(),

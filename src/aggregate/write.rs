@@ -28,26 +28,27 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
 }
 
 /// `/headline_curves`, `/headline_phi_trend`, `/headline_collapse`, `/headline_beta_contrast`:
-/// the seed-bootstrap
-/// numbers, each group with the draws, seeds and straight bound as attributes.
+/// the seed-bootstrap numbers, each group with the draws, seeds and straight bound as
+/// attributes.
 fn write_headline(f: &File, h: &super::headline::Headline) -> Result<()> {
-    let attrs = |g: &Group| -> Result<()> {
-        attr_u64(g, "resamples", h.resamples as u64)?;
-        attr_u64(g, "seeds", h.seeds as u64)?;
-        attr_f64(g, "s_straight_rad", super::headline::S_STRAIGHT_RAD)
-    };
-    let g = f.create_group("headline_curves")?;
-    attrs(&g)?;
-    write_table(&g, &h.curves)?;
-    let g = f.create_group("headline_phi_trend")?;
-    attrs(&g)?;
-    write_table(&g, &h.phi_trend)?;
-    let g = f.create_group("headline_collapse")?;
-    attrs(&g)?;
-    write_table(&g, &h.collapses)?;
-    let g = f.create_group("headline_beta_contrast")?;
-    attrs(&g)?;
-    write_table(&g, &h.beta_contrast)
+    headline_group(f, h, "headline_curves", &h.curves)?;
+    headline_group(f, h, "headline_phi_trend", &h.phi_trend)?;
+    headline_group(f, h, "headline_collapse", &h.collapses)?;
+    headline_group(f, h, "headline_beta_contrast", &h.beta_contrast)
+}
+
+/// A new group `name` holding `rows`' table and the headline's attributes.
+fn headline_group<T: Table>(
+    f: &File,
+    h: &super::headline::Headline,
+    name: &str,
+    rows: &[T],
+) -> Result<()> {
+    let g = f.create_group(name)?;
+    attr_u64(&g, "resamples", h.resamples as u64)?;
+    attr_u64(&g, "seeds", h.seeds as u64)?;
+    attr_f64(&g, "s_straight_rad", super::headline::S_STRAIGHT_RAD)?;
+    write_table(&g, rows)
 }
 
 /// A new group `name` holding `rows`' table.

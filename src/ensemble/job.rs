@@ -385,22 +385,21 @@ pub struct Physics {
 }
 
 impl Job {
-    /// Reads and validates a job file.
+    /// Reads and validates a job file (read once; errors name the file).
     pub fn load(path: &Path) -> Result<Job> {
-        let job: Job = crate::scenes::scene_file::parse_toml(path)?;
-        if let Ok(raw) = std::fs::read_to_string(path)
-            .map_err(|_| ())
-            .and_then(|t| t.parse::<toml::Table>().map_err(|_| ()))
-        {
-            refuse_per_run_keys(&raw)?;
-        }
-        job.validate()?;
-        Ok(job)
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::bad_file(path.display(), format!("cannot read: {e}")))?;
+        Self::parse_named(&text, &path.display().to_string())
     }
 
     /// Parses and validates a job from text.
     pub fn parse(text: &str) -> Result<Job> {
-        let job: Job = crate::storage::toml_text::from_text(text, "job")?;
+        Self::parse_named(text, "job")
+    }
+
+    /// [`Job::parse`] with errors naming `file`.
+    fn parse_named(text: &str, file: &str) -> Result<Job> {
+        let job: Job = crate::storage::toml_text::from_text(text, file)?;
         if let Ok(raw) = text.parse::<toml::Table>() {
             refuse_per_run_keys(&raw)?;
         }

@@ -11,11 +11,13 @@ use serde::de::{DeserializeOwned, IntoDeserializer};
 pub fn from_text<T: DeserializeOwned>(text: &str, file: &str) -> Result<T, Error> {
     let de = toml::Deserializer::parse(text)
         .map_err(|e| Error::bad_file(file, with_line(e.message(), text, e.span())))?;
-    let parsed: Option<toml::Table> = text.parse().ok();
     serde_path_to_error::deserialize(de).map_err(|e| {
         let inner_message = e.inner().message().to_string();
         let path = with_unknown_key(dotted(e.path()), &inner_message);
         let inner = e.into_inner();
+        // The value as TOML prints it (parsed again only here, on the error path), else as
+        // written at the error's span.
+        let parsed: Option<toml::Table> = text.parse().ok();
         let value = (parsed
             .as_ref()
             .and_then(|t| lookup(t, &path))
@@ -45,16 +47,13 @@ pub fn from_table<T: DeserializeOwned>(table: &toml::Table, name: &str) -> Resul
 /// The error for key `path` of table `prefix` (empty: top level): an input error naming
 /// `prefix.path = value` when there is a key, else a bad-file error of `file`.
 fn keyed(file: &str, prefix: &str, path: &str, value: Option<String>, why: String) -> Error {
-    let field = match (prefix.is_empty(), path.is_empty()) {
-        (_, true) if prefix.is_empty() => return Error::bad_file(file, why),
-        (true, _) => path.to_string(),
-        (false, true) => format!("[{prefix}]"),
-        (false, false) => format!("{prefix}.{path}"),
+    let field = match (prefix, path) {
+        ("", "") => return Error::bad_file(file, why),
+        ("", key) => key.to_string(),
+        (table, "") => format!("[{table}]"),
+        (table, key) => format!("{table}.{key}"),
     };
-    match value {
-        Some(v) => Error::input(field, v, why),
-        None => Error::input(field, "(table)", why),
-    }
+    Error::input(field, value.as_deref().unwrap_or("(table)"), why)
 }
 
 /// The path as dotted keys, empty at the top level (the crate prints `.` there).
