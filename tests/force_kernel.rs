@@ -11,6 +11,7 @@ mod common;
 
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
+use rootdem::engine::contacts::PREFETCH_FROM_GRAINS;
 use rootdem::engine::timestep::choose_dt;
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use rootdem::ensemble::Job;
@@ -84,6 +85,9 @@ fn reference(s: &Soil) -> Reference {
         grains.torque[i] = 0.0;
     }
     let (pos, vel, omega) = (&g.pos, &g.vel_pred, &g.omega_pred);
+    // A listed pair's gap is below two skins (one at the build, half a skin of motion per
+    // grain since): farther pairs cannot hold a history, and skip the lookup.
+    let listed_gap = 4.0 * s.neighbors.skin_m;
     let mut dissipated = 0.0;
     for i in 0..n {
         for j in i + 1..n {
@@ -94,7 +98,8 @@ fn reference(s: &Soil) -> Reference {
             let rsum = ri + rj;
             let d2 = dx * dx + dy * dy;
             if d2 >= rsum * rsum {
-                if let Some(h) = shear.get_mut(&key) {
+                let far = d2 >= (rsum + listed_gap) * (rsum + listed_gap);
+                if let Some(h) = shear.get_mut(&key).filter(|_| !far) {
                     dissipated += 0.5 * law.kt * *h * *h;
                     *h = 0.0;
                 }
@@ -191,6 +196,32 @@ fn kernel_equals_brute_force_bitwise() {
         // The run must have exercised list rebuilds, contacts and wall contacts.
         assert!(soil.neighbors.builds > builds_before + 1, "no list rebuild");
         assert!(soil.wall_shear.iter().flatten().any(|&h| h != 0.0));
+    }
+}
+
+/// Beyond [`PREFETCH_FROM_GRAINS`] grains the pair pass prefetches the second grains' state: a
+/// hint that must change nothing. One and two threads against brute force on 33 124 grains.
+#[test]
+fn prefetching_kernel_equals_brute_force_bitwise() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut soil = lattice_soil(182, 182, 5);
+    assert!(soil.grains.len() >= PREFETCH_FROM_GRAINS);
+    for _ in 0..20 {
+        soil.step();
+    }
+    soil.kick_drift();
+    let r = reference(&soil);
+    for threads in [1, 2] {
+        let mut s = soil.clone();
+        s.force_threads = threads;
+        pool.install(|| s.compute_forces());
+        // More than one contact per grain: most grains' forces are sums of contacts.
+        assert!(s.contact_count() > s.grains.len(), "{}", s.contact_count());
+        assert_eq!(bits2(&s.grains.force), bits2(&r.force), "{threads} threads");
+        assert_eq!(bits(&s.grains.torque), bits(&r.torque), "{threads} threads");
     }
 }
 

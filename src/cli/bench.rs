@@ -292,6 +292,7 @@ fn packing_cost(
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
+    let phases = pool.install(|| phase_costs(&mut soil, steps));
     let p = median(rows.iter().map(|r| r.0).collect());
     let ratio = median(rows.iter().map(|r| r.1).collect());
     let z = 2.0 * soil.contact_count() as f64 / n as f64;
@@ -307,12 +308,34 @@ fn packing_cost(
         soil.neighbors.builds - builds,
     );
     println!(
+        "phases (one more run of {steps} steps): kick + drift {:.2}, forces {:.2}, kick {:.2} ns per particle-step",
+        phases[0], phases[1], phases[2]
+    );
+    println!(
         "memory: {:.0} bytes per grain in the soil's arrays, peak resident {:.0} MiB ({:.0} bytes per grain)",
         soil.state_bytes() as f64 / n as f64,
         peak_rss_bytes() as f64 / (1 << 20) as f64,
         peak_rss_bytes() as f64 / n as f64
     );
     Ok(())
+}
+
+/// Where a step's time goes: ns per particle-step of the three phases of [`Soil::step`] (kick
+/// and drift, force evaluation with the list check, closing kick) over `steps` steps.
+fn phase_costs(soil: &mut Soil, steps: u64) -> [f64; 3] {
+    let mut took_s = [0.0f64; 3];
+    for _ in 0..steps {
+        let t0 = Instant::now();
+        soil.kick_drift();
+        let t1 = Instant::now();
+        soil.compute_forces();
+        let t2 = Instant::now();
+        soil.kick();
+        took_s[0] += (t1 - t0).as_secs_f64();
+        took_s[1] += (t2 - t1).as_secs_f64();
+        took_s[2] += t2.elapsed().as_secs_f64();
+    }
+    took_s.map(|t| 1e9 * t / (soil.grains.len() as f64 * steps as f64))
 }
 
 /// `copies` of a periodic soil side by side, a soil of period `copies` × W: grain i of copy c

@@ -12,10 +12,12 @@
 //! pair's force to its two grains, and each pass may be split over threads in any partition
 //! without changing a bit: the parallel force loop is bitwise the single-threaded one. On one
 //! thread pass 2 is folded into pass 1: each block's forces go to its two grains right after the
-//! block is computed ([`Scatter`], the same order), while the block is still in cache.
+//! block is computed ([`Scatter`], the same order), while the block is still in cache; without
+//! sleeping they never reach the table's force buffers.
 //!
-//! [`PairTable`] holds what the passes need beyond the list: per-pair radii and sqrt(m_eff)
-//! (constants between two list builds), the force buffers, and the grain → pair index.
+//! [`PairTable`] holds what the passes need beyond the list: per-pair sqrt(m_eff) (constant
+//! between two list builds), the force buffers, and the grain → pair index. The radii are read
+//! from the grains in the gather (beside their positions, in cache), not streamed per pair.
 
 use super::Vec2;
 use super::contact_law::LawCoefficients;
@@ -125,9 +127,6 @@ pub fn task_size(items: usize, threads: usize, min: usize) -> usize {
 pub struct PairTable {
     /// Generation of the neighbour list these entries describe.
     generation: Option<u64>,
-    /// Radii of each pair's first and second grain, m.
-    pub(crate) r1: Vec<f64>,
-    pub(crate) r2: Vec<f64>,
     /// sqrt(m_i m_j / (m_i + m_j)) per pair, kg^½.
     pub(crate) sqrt_meff: Vec<f64>,
     /// Force on the second grain of each pair (the first gets its opposite), N.
@@ -152,7 +151,7 @@ impl PairTable {
     /// in m, one entry per grain.
     pub fn sync(&mut self, nl: &NeighborList, radius: &[f64], mass: &[f64]) {
         if self.generation == Some(nl.generation())
-            && self.r1.len() == nl.len()
+            && self.sqrt_meff.len() == nl.len()
             && self.first_start.len() == radius.len() + 1
         {
             return;
@@ -160,13 +159,9 @@ impl PairTable {
         let (first, second) = (&nl.first, &nl.second);
         let m = first.len();
         let n = radius.len();
-        self.r1.clear();
-        self.r2.clear();
         self.sqrt_meff.clear();
         for k in 0..m {
             let (i, j) = (first[k] as usize, second[k] as usize);
-            self.r1.push(radius[i]);
-            self.r2.push(radius[j]);
             let (mi, mj) = (mass[i], mass[j]);
             self.sqrt_meff.push((mi * mj / (mi + mj)).sqrt());
         }
@@ -211,8 +206,6 @@ impl PairTable {
             .first
             .chunks(c)
             .zip(nl.second.chunks(c))
-            .zip(self.r1.chunks(c))
-            .zip(self.r2.chunks(c))
             .zip(self.sqrt_meff.chunks(c))
             .zip(self.frozen.chunks(c));
         let outs = nl
@@ -223,14 +216,9 @@ impl PairTable {
             .zip(self.ft.chunks_mut(c))
             .zip(self.de.chunks_mut(c));
         consts.zip(outs).map(
-            |(
-                (((((first, second), r1), r2), sqrt_meff), frozen),
-                ((((shear, fx), fy), ft), de),
-            )| PairSlice {
+            |((((first, second), sqrt_meff), frozen), ((((shear, fx), fy), ft), de))| PairSlice {
                 first,
                 second,
-                r1,
-                r2,
                 sqrt_meff,
                 frozen,
                 shear,
@@ -244,7 +232,7 @@ impl PairTable {
 
     /// Number of pairs.
     pub fn len(&self) -> usize {
-        self.r1.len()
+        self.sqrt_meff.len()
     }
 
     /// The pairs of grain `i` in increasing pair order (the order of [`grain_pass`]), each as
@@ -260,14 +248,12 @@ impl PairTable {
 
     /// True when there is no pair.
     pub fn is_empty(&self) -> bool {
-        self.r1.is_empty()
+        self.sqrt_meff.is_empty()
     }
 
     /// Bytes held, for memory reports.
     pub fn bytes(&self) -> usize {
-        8 * (self.r1.capacity()
-            + self.r2.capacity()
-            + self.sqrt_meff.capacity()
+        8 * (self.sqrt_meff.capacity()
             + self.fx.capacity()
             + self.fy.capacity()
             + self.ft.capacity()
@@ -285,6 +271,8 @@ pub struct PairInputs<'a> {
     pub pos: &'a [Vec2],
     pub vel: &'a [Vec2],
     pub omega: &'a [f64],
+    /// Outer radii, m.
+    pub radius: &'a [f64],
     pub law: &'a LawCoefficients,
     /// Period along x, m (used only when `PERIODIC`).
     pub width: f64,
@@ -293,14 +281,21 @@ pub struct PairInputs<'a> {
     /// With sleeping: also recompute the frozen pairs' rest forces (they are still not added
     /// to the grains, and their histories stay).
     pub recompute_frozen: bool,
+    /// Prefetch the second grains' state (see [`prefetch_second_grains`]): worth it from
+    /// [`PREFETCH_FROM_GRAINS`] grains on.
+    pub prefetch: bool,
 }
+
+/// Fewest grains for which [`prefetch_second_grains`] pays: below, the state stays in the
+/// last-level cache and the hints cost a tenth of the kernel (measured at 1 500 grains, no gain
+/// at 10⁴); at 10⁵ and 10⁶ grains they save a fifth to a third of the step. 2¹⁵ grains hold
+/// about 15 MB of state, half the 32 MB last-level cache of the machine measured.
+pub const PREFETCH_FROM_GRAINS: usize = 1 << 15;
 
 /// One slice of the per-pair arrays (consecutive pairs of the list).
 pub struct PairSlice<'a> {
     pub first: &'a [u32],
     pub second: &'a [u32],
-    pub r1: &'a [f64],
-    pub r2: &'a [f64],
     pub sqrt_meff: &'a [f64],
     pub frozen: &'a [u8],
     pub shear: &'a mut [f64],
@@ -353,22 +348,17 @@ pub struct Scatter<'a> {
 }
 
 impl Scatter<'_> {
-    /// Adds the forces of pairs `lo..hi` of `s` to both grains of each pair (if `SLEEP`, of
-    /// the pairs not frozen), and if `ACCOUNT` their dissipated energy to the sum.
+    /// Adds the forces of the pairs of `s` to both grains of each pair (if `SLEEP`, of the
+    /// pairs not frozen), and if `ACCOUNT` their dissipated energy to the sum.
     ///
     /// # Safety
-    /// Every grain index of `s.first[lo..hi]` and `s.second[lo..hi]` is below
-    /// `self.force.len()` and `self.torque.len()` ([`pair_pass_blocks`] checks it once per
-    /// pass): the grains are indexed without a bounds check each, which cost 10 % of the
-    /// kernel (the checks sit between the loads and stores of the accumulation chain).
+    /// Every grain index of `s.first` and `s.second` is below `self.force.len()` and
+    /// `self.torque.len()` ([`pair_pass_blocks`] checks it once per block): the grains are
+    /// indexed without a bounds check each, which cost 10 % of the kernel (the checks sit
+    /// between the loads and stores of the accumulation chain).
     #[inline(always)]
-    unsafe fn add<const ACCOUNT: bool, const SLEEP: bool>(
-        &mut self,
-        s: &PairSlice,
-        lo: usize,
-        hi: usize,
-    ) {
-        for k in lo..hi {
+    unsafe fn add<const ACCOUNT: bool, const SLEEP: bool>(&mut self, s: &PairSlice, g: &Gathered) {
+        for k in 0..s.first.len() {
             if SLEEP && s.frozen[k] != 0 {
                 continue;
             }
@@ -377,7 +367,7 @@ impl Scatter<'_> {
             }
             let (i, j) = (s.first[k] as usize, s.second[k] as usize);
             let (fx, fy, ft) = (s.fx[k], s.fy[k], s.ft[k]);
-            let (r1, r2) = (s.r1[k], s.r2[k]);
+            let (r1, r2) = (g.r1[k], g.r2[k]);
             // SAFETY: i, j < force.len(), torque.len() (this function's contract).
             unsafe {
                 let fj = self.force.get_unchecked_mut(j);
@@ -422,6 +412,14 @@ fn pair_pass_avx512<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
     pair_pass_blocks::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter)
 }
 
+/// One block's pair forces when they go to the grains at once (see [`pair_pass_blocks`]).
+struct BlockForces {
+    fx: [f64; BLOCK],
+    fy: [f64; BLOCK],
+    ft: [f64; BLOCK],
+    de: [f64; BLOCK],
+}
+
 /// Relative state of a block of pairs, gathered from the grains.
 struct Gathered {
     dx: [f64; BLOCK],
@@ -430,6 +428,9 @@ struct Gathered {
     dvy: [f64; BLOCK],
     /// ω_i r_i + ω_j r_j, m/s.
     spin: [f64; BLOCK],
+    /// Radii of the first and second grains, m.
+    r1: [f64; BLOCK],
+    r2: [f64; BLOCK],
     overlap: [f64; BLOCK],
 }
 
@@ -445,25 +446,30 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
         dvx: [0.0; BLOCK],
         dvy: [0.0; BLOCK],
         spin: [0.0; BLOCK],
+        r1: [0.0; BLOCK],
+        r2: [0.0; BLOCK],
         overlap: [0.0; BLOCK],
     };
     let mut max_overlap: f64 = 0.0;
     let n = s.first.len();
-    // Checked once here instead of at every grain access of the gather and scatter.
-    let top = max_index(s.first).max(max_index(s.second));
-    let grains = inp.pos.len().min(inp.vel.len()).min(inp.omega.len());
-    assert!(
-        n == 0 || top < grains,
-        "pair of grain {top} among {grains} grains"
-    );
-    if let Some(out) = scatter.as_ref() {
-        let accumulators = out.force.len().min(out.torque.len());
-        assert!(
-            n == 0 || top < accumulators,
-            "pair of grain {top}, {accumulators} accumulators"
-        );
-    }
+    // Grain indices are checked once per block against this instead of at every grain access
+    // of the gather and scatter (per block rather than per pass: the block's indices are then
+    // in cache for the gather, where a pass of its own streamed them from memory).
+    let grains = (inp.pos.len().min(inp.vel.len())).min(inp.omega.len().min(inp.radius.len()));
+    let limit = scatter.as_ref().map_or(grains, |out| {
+        grains.min(out.force.len().min(out.torque.len()))
+    });
     assert_eq!(s.second.len(), n, "pair slice: second indices");
+    // Forces added right away and read by nobody later (no sleeping: no frozen pair keeps its
+    // force) stay in a block buffer in L1: the table's force columns are neither written nor
+    // read back, which at a million grains is a fifth of the step's memory traffic.
+    let local = scatter.is_some() && !SLEEP;
+    let mut buf = BlockForces {
+        fx: [0.0; BLOCK],
+        fy: [0.0; BLOCK],
+        ft: [0.0; BLOCK],
+        de: [0.0; BLOCK],
+    };
     let mut lo = 0;
     while lo < n {
         let hi = (lo + BLOCK).min(n);
@@ -472,37 +478,97 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
             lo = hi;
             continue;
         }
-        // SAFETY: every index of the slice is below `grains` (checked above).
+        let top = max_index(&s.first[lo..hi]).max(max_index(&s.second[lo..hi]));
+        assert!(
+            top < limit,
+            "pair of grain {top}, {limit} grains and accumulators"
+        );
+        // SAFETY: every index of the block is below `grains` (checked just above).
         unsafe { gather::<PERIODIC>(inp, &s, lo, hi, &mut g) };
-        let block = PairSlice {
+        if inp.prefetch {
+            let ahead = ((hi + BLOCK).min(n), (hi + 2 * BLOCK).min(n));
+            prefetch_second_grains(inp, &s, ahead, scatter.as_deref());
+        }
+        let len = hi - lo;
+        let (fx, fy, ft, de) = if local {
+            (
+                &mut buf.fx[..len],
+                &mut buf.fy[..len],
+                &mut buf.ft[..len],
+                &mut buf.de[..len],
+            )
+        } else {
+            (
+                &mut s.fx[lo..hi],
+                &mut s.fy[lo..hi],
+                &mut s.ft[lo..hi],
+                &mut s.de[lo..hi],
+            )
+        };
+        let mut block = PairSlice {
             first: &s.first[lo..hi],
             second: &s.second[lo..hi],
-            r1: &s.r1[lo..hi],
-            r2: &s.r2[lo..hi],
             sqrt_meff: &s.sqrt_meff[lo..hi],
             frozen: &s.frozen[lo..hi],
             shear: &mut s.shear[lo..hi],
-            fx: &mut s.fx[lo..hi],
-            fy: &mut s.fy[lo..hi],
-            ft: &mut s.ft[lo..hi],
-            de: &mut s.de[lo..hi],
+            fx,
+            fy,
+            ft,
+            de,
         };
-        compute::<ACCOUNT, SLEEP>(inp, block, &mut g);
-        max_overlap = max_of(max_overlap, &g.overlap[..hi - lo]);
+        compute::<ACCOUNT, SLEEP>(inp, &mut block, &mut g);
+        max_overlap = max_of(max_overlap, &g.overlap[..len]);
         if let Some(out) = scatter.as_mut() {
-            // SAFETY: every index of the slice is below the accumulators' length (checked).
-            unsafe { out.add::<ACCOUNT, SLEEP>(&s, lo, hi) };
+            // SAFETY: every index of the block is below the accumulators' lengths (checked).
+            unsafe { out.add::<ACCOUNT, SLEEP>(&block, &g) };
         }
         lo = hi;
     }
     max_overlap
 }
 
+/// Asks the cache for the second grains' state and accumulators of pairs `lo..hi` (the block
+/// after the next one). The first grains advance through memory in order and the
+/// hardware prefetcher follows them; the second grains are about a row of the packing ahead, in
+/// an order it does not follow, and beyond the last-level cache (from about 10⁵ grains) each of
+/// their loads waited on memory: at 10⁶ grains this cut the time per step by a fifth. A hint
+/// only: it never faults and changes no value.
+#[inline(always)]
+fn prefetch_second_grains(
+    inp: &PairInputs,
+    s: &PairSlice,
+    (lo, hi): (usize, usize),
+    out: Option<&Scatter>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let at = |p: *const f64, j: usize| p.wrapping_add(j) as *const i8;
+        for &j in &s.second[lo..hi] {
+            let (j, j2) = (j as usize, 2 * j as usize);
+            // SAFETY: a prefetch never faults and reads nothing; wrapping_add needs no bound.
+            unsafe {
+                _mm_prefetch(at(inp.pos.as_ptr().cast(), j2), _MM_HINT_T0);
+                _mm_prefetch(at(inp.vel.as_ptr().cast(), j2), _MM_HINT_T0);
+                _mm_prefetch(at(inp.omega.as_ptr(), j), _MM_HINT_T0);
+                _mm_prefetch(at(inp.radius.as_ptr(), j), _MM_HINT_T0);
+                if let Some(o) = out {
+                    _mm_prefetch(at(o.force.as_ptr().cast(), j2), _MM_HINT_T0);
+                    _mm_prefetch(at(o.torque.as_ptr(), j), _MM_HINT_T0);
+                }
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (inp, s, lo, hi, out);
+}
+
 /// Relative positions (minimum image if `PERIODIC`) and velocities of pairs `lo..hi`.
 ///
 /// # Safety
 /// Every grain index of `s.first[lo..hi]` and `s.second[lo..hi]` is below the lengths of
-/// `inp.pos`, `inp.vel` and `inp.omega` (the grains are read without bounds checks).
+/// `inp.pos`, `inp.vel`, `inp.omega` and `inp.radius` (the grains are read without bounds
+/// checks).
 #[inline(always)]
 unsafe fn gather<const PERIODIC: bool>(
     inp: &PairInputs,
@@ -512,13 +578,13 @@ unsafe fn gather<const PERIODIC: bool>(
     g: &mut Gathered,
 ) {
     let image = PeriodicX { width_m: inp.width };
-    let (pos, vel, omega) = (inp.pos, inp.vel, inp.omega);
+    let (pos, vel, omega, radius) = (inp.pos, inp.vel, inp.omega, inp.radius);
     for (b, k) in (lo..hi).enumerate() {
         let i = s.first[k] as usize;
         let j = s.second[k] as usize;
-        let (r1, r2) = (s.r1[k], s.r2[k]);
-        // SAFETY: i, j < pos.len(), vel.len(), omega.len() (this function's contract).
-        let (pi, pj, vi, vj, wi, wj) = unsafe {
+        // SAFETY: i, j < pos.len(), vel.len(), omega.len(), radius.len() (this function's
+        // contract).
+        let (pi, pj, vi, vj, wi, wj, r1, r2) = unsafe {
             (
                 *pos.get_unchecked(i),
                 *pos.get_unchecked(j),
@@ -526,8 +592,11 @@ unsafe fn gather<const PERIODIC: bool>(
                 *vel.get_unchecked(j),
                 *omega.get_unchecked(i),
                 *omega.get_unchecked(j),
+                *radius.get_unchecked(i),
+                *radius.get_unchecked(j),
             )
         };
+        (g.r1[b], g.r2[b]) = (r1, r2);
         let [dx, dy] = sub2(pj, pi);
         g.dx[b] = if PERIODIC { image.nearest(dx) } else { dx };
         g.dy[b] = dy;
@@ -561,12 +630,12 @@ fn sub2(a: Vec2, b: Vec2) -> Vec2 {
 #[inline(always)]
 fn compute<const ACCOUNT: bool, const SLEEP: bool>(
     inp: &PairInputs,
-    s: PairSlice,
+    s: &mut PairSlice,
     g: &mut Gathered,
 ) {
     // Copied: loop-invariant values the vectorizer can keep in registers.
     let (law, dt, recompute) = (*inp.law, inp.dt, inp.recompute_frozen);
-    let n = s.r1.len();
+    let n = s.sqrt_meff.len();
     let (dx, dy, dvx, dvy, spin) = (
         &g.dx[..n],
         &g.dy[..n],
@@ -574,7 +643,7 @@ fn compute<const ACCOUNT: bool, const SLEEP: bool>(
         &g.dvy[..n],
         &g.spin[..n],
     );
-    let (r1, r2, sqrt_meff) = (&s.r1[..n], &s.r2[..n], &s.sqrt_meff[..n]);
+    let (r1, r2, sqrt_meff) = (&g.r1[..n], &g.r2[..n], &s.sqrt_meff[..n]);
     let frozen = &s.frozen[..n];
     let (shear, fx, fy, ft, de) = (
         &mut s.shear[..n],

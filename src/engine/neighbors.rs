@@ -97,9 +97,21 @@ impl NeighborList {
         tail.chain(worst).fold(0.0, f64::max) > limit
     }
 
-    /// Rebuilds the list if needed. Returns true if it did.
-    pub fn update(&mut self, pos: &[Vec2], radius: &[f64]) -> bool {
-        if self.needs_rebuild(pos) {
+    /// Positions at the last build, m (empty before the first).
+    pub fn ref_positions(&self) -> &[Vec2] {
+        &self.ref_pos
+    }
+
+    /// Rebuilds the list if needed. Returns true if it did. `worst_d2`: the largest squared
+    /// displacement from [`NeighborList::ref_positions`] (m², NaNs skipped, every grain of
+    /// `pos` counted) if the caller already has it, as [`NeighborList::needs_rebuild`] would
+    /// find it; otherwise it is computed here.
+    pub fn update(&mut self, pos: &[Vec2], radius: &[f64], worst_d2: Option<f64>) -> bool {
+        let rebuild = match worst_d2 {
+            Some(d2) if self.ref_pos.len() == pos.len() => d2 > 0.25 * self.skin_m * self.skin_m,
+            _ => self.needs_rebuild(pos),
+        };
+        if rebuild {
             self.build(pos, radius);
             true
         } else {

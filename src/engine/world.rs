@@ -14,8 +14,8 @@
 
 use super::contact_law::LawCoefficients;
 use super::contacts::{
-    GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PairInputs, PairSlice, PairTable, Scatter, enter_helped,
-    grain_pass, pair_pass, task_size,
+    GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PREFETCH_FROM_GRAINS, PairInputs, PairSlice, PairTable,
+    Scatter, enter_helped, grain_pass, pair_pass, task_size,
 };
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
@@ -68,6 +68,16 @@ pub struct Soil {
     pub sleep: Option<SleepState>,
     /// Whether offered help is worth taking (timing only; no effect on results).
     split: SplitChoice,
+    /// Left by [`Soil::kick_drift`] for the force evaluation of the same step, which takes it.
+    drifted: Option<Drifted>,
+}
+
+/// What [`Soil::kick_drift`] did beyond kicking and drifting, for the force evaluation that
+/// follows: the accumulators hold the body forces, and the grains' largest squared
+/// displacement since the last list build (m²) is known, if the list had been built.
+#[derive(Clone, Copy, Debug)]
+struct Drifted {
+    worst_move_d2: Option<f64>,
 }
 
 /// Whether a soil takes the help its pool offers: each cycle of helped evaluations starts
@@ -187,6 +197,7 @@ impl Soil {
             wall_near: WallNear::default(),
             sleep: None,
             split: SplitChoice::default(),
+            drifted: None,
         }
     }
 
@@ -302,37 +313,89 @@ impl Soil {
             .is_some_and(|s| s.falls_due(self.step + 1))
     }
 
-    /// Phase 1 of a step: half kick with the current forces, then drift.
+    /// Phase 1 of a step: half kick with the current forces, then drift; then (the forces'
+    /// last use) the accumulators reset to the body forces of [`Soil::body_force`] and zero
+    /// torque, and each grain's displacement since the last list build measured for the list
+    /// check, in the same pass: at 10⁶ grains each separate pass over the grains cost a tenth
+    /// of the step in memory traffic. Nothing reads the grain forces or moves a grain between
+    /// this and [`Soil::compute_forces`], which adds the contact forces to these.
     pub fn kick_drift(&mut self) {
         if self.sleep.is_some() {
             return self.kick_drift_awake();
         }
-        let dt = self.dt;
-        let h = 0.5 * dt;
+        let (dt, h) = (self.dt, 0.5 * self.dt);
+        let body = (self.gravity, self.drag_per_s);
+        let refs = self.neighbors.ref_positions();
         let g = &mut self.grains;
-        let linear = (g.pos.iter_mut().zip(g.vel.iter_mut()))
-            .zip(g.vel_pred.iter_mut())
-            .zip(g.force.iter().zip(&g.inv_mass));
-        for (((x, v), vp), (f, &im)) in linear {
+        let period = self.neighbors.period;
+        // The list check's displacements, from the positions as they are written (none before
+        // the first build).
+        let worst_move_d2 = if refs.len() == g.pos.len() {
+            Some(Self::kick_drift_linear::<true>(g, refs, dt, body, period))
+        } else {
+            Self::kick_drift_linear::<false>(g, &[], dt, body, period);
+            None
+        };
+        let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
+            .zip(g.torque.iter_mut().zip(&g.inv_inertia));
+        for ((w, wp), (t, &ii)) in angular {
+            *w += h * *t * ii;
+            *wp = *w + h * *t * ii;
+            *t = 0.0;
+        }
+        self.drifted = Some(Drifted { worst_move_d2 });
+    }
+
+    /// The translation part of [`Soil::kick_drift`]; with `CHECK`, returns the largest squared
+    /// displacement from `refs` (m², NaNs skipped), else 0. `body`: gravity and drag rate.
+    #[inline(always)]
+    fn kick_drift_linear<const CHECK: bool>(
+        g: &mut Grains,
+        refs: &[Vec2],
+        dt: f64,
+        (gravity, drag): (Option<Vec2>, f64),
+        period: Option<PeriodicX>,
+    ) -> f64 {
+        let h = 0.5 * dt;
+        let n = g.pos.len();
+        let (pos, vel, vel_pred) = (&mut g.pos[..n], &mut g.vel[..n], &mut g.vel_pred[..n]);
+        let (force, inv_mass, mass) = (&mut g.force[..n], &g.inv_mass[..n], &g.mass[..n]);
+        let refs = if CHECK { &refs[..n] } else { &[][..] };
+        let mut worst_d2: f64 = 0.0;
+        for i in 0..n {
             // Whole-vector loads and stores: written per component, the compiler stored each
             // half on its own and the next grain's 16-byte load stalled on them (store-forward).
+            let (x, v, f, im) = (pos[i], vel[i], force[i], inv_mass[i]);
             let dv = [h * f[0] * im, h * f[1] * im];
             let v1 = [v[0] + dv[0], v[1] + dv[1]];
-            *v = v1;
-            *x = [x[0] + dt * v1[0], x[1] + dt * v1[1]];
-            *vp = [v1[0] + dv[0], v1[1] + dv[1]];
-        }
-        let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
-            .zip(g.torque.iter().zip(&g.inv_inertia));
-        for ((w, wp), (t, &ii)) in angular {
-            *w += h * t * ii;
-            *wp = *w + h * t * ii;
-        }
-        if let Some(p) = self.neighbors.period {
-            for x in &mut g.pos {
-                x[0] = p.wrap(x[0]);
+            vel[i] = v1;
+            let x1 = [x[0] + dt * v1[0], x[1] + dt * v1[1]];
+            let x1 = [period.map_or(x1[0], |p| p.wrap(x1[0])), x1[1]];
+            pos[i] = x1;
+            if CHECK {
+                let [dx, dy] = displacement(period, refs[i], x1);
+                // A NaN position is skipped here and fails the soil's checks anyway.
+                worst_d2 = super::larger(worst_d2, dx * dx + dy * dy);
             }
+            let vp1 = [v1[0] + dv[0], v1[1] + dv[1]];
+            vel_pred[i] = vp1;
+            force[i] = Self::body_force(gravity, drag, mass[i], vp1);
         }
+        worst_d2
+    }
+
+    /// The force on a grain of mass `m` (kg) before contacts, N: gravity m g, and with a drag
+    /// rate γ > 0 (a deposition fluid, 1/s) the viscous drag −m γ v_pred, so grains rain down
+    /// at g/γ at most.
+    #[inline(always)]
+    fn body_force(gravity: Option<Vec2>, drag_per_s: f64, m: f64, vel_pred: Vec2) -> Vec2 {
+        let mut f = gravity.map_or([0.0; 2], |[gx, gy]| [m * gx, m * gy]);
+        if drag_per_s > 0.0 {
+            let c = m * drag_per_s;
+            f[0] -= c * vel_pred[0];
+            f[1] -= c * vel_pred[1];
+        }
+        f
     }
 
     /// [`Soil::kick_drift`] of the awake grains only (the same operations per grain).
@@ -400,24 +463,17 @@ impl Soil {
     pub fn compute_forces_with(&mut self, advance_history: bool) {
         let dt = if advance_history { self.dt } else { 0.0 };
         let g = &mut self.grains;
-        match self.gravity {
-            Some([gx, gy]) => {
-                for (f, m) in g.force.iter_mut().zip(&g.mass) {
-                    *f = [m * gx, m * gy];
-                }
+        let drifted = self.drifted.take();
+        if drifted.is_none() {
+            let (gravity, drag) = (self.gravity, self.drag_per_s);
+            let per_grain = g.force.iter_mut().zip(g.mass.iter().zip(&g.vel_pred));
+            for (f, (&m, &vp)) in per_grain {
+                *f = Self::body_force(gravity, drag, m, vp);
             }
-            None => g.force.iter_mut().for_each(|f| *f = [0.0; 2]),
+            g.torque.iter_mut().for_each(|t| *t = 0.0);
         }
-        if self.drag_per_s > 0.0 {
-            // Viscous drag −m γ v (a deposition fluid): grains rain down at g/γ at most.
-            for i in 0..g.pos.len() {
-                let c = g.mass[i] * self.drag_per_s;
-                g.force[i][0] -= c * g.vel_pred[i][0];
-                g.force[i][1] -= c * g.vel_pred[i][1];
-            }
-        }
-        g.torque.iter_mut().for_each(|t| *t = 0.0);
-        self.neighbors.update(&g.pos, &g.radius);
+        let worst_move_d2 = drifted.and_then(|d| d.worst_move_d2);
+        self.neighbors.update(&g.pos, &g.radius, worst_move_d2);
         self.pairs.sync(&self.neighbors, &g.radius, &g.mass);
         if let Some(s) = self.sleep.as_mut() {
             s.sync_mask(&self.neighbors, &mut self.pairs);
@@ -446,10 +502,12 @@ impl Soil {
             pos: &g.pos,
             vel: &g.vel_pred,
             omega: &g.omega_pred,
+            radius: &g.radius,
             law: &self.coeffs,
             width: nl.period.map_or(0.0, |p| p.width_m),
             dt,
             recompute_frozen: self.sleep.as_ref().is_some_and(|s| s.recompute),
+            prefetch: g.pos.len() >= PREFETCH_FROM_GRAINS,
         };
         let sleep = self.sleep.is_some();
         let pass = match (self.account_energy, nl.period.is_some(), sleep) {
