@@ -101,9 +101,17 @@ def headline_rows(folder):
     f = h5py.File(f"{folder}/aggregate.h5", "r")
     out = {}
     hc = f["headline_curves"]
-    for q in ["gamma", "kb_star_over_h_d", "straight_over_h_d"]:
+    for q in ["gamma", "gamma_below_h_d", "kb_star_over_h_d", "straight_over_h_d"]:
+        if q not in hc:
+            continue
         for i, (b, c) in enumerate(zip(col(hc, "beta"), col(hc, "curve"))):
             out[(q, round(float(b), 4), c)] = tuple(col(hc, q + s)[i] for s in ["", "_lo", "_hi"])
+    if "headline_beta_contrast" in f:
+        bc = f["headline_beta_contrast"]
+        for i, (lo_b, hi_b) in enumerate(zip(col(bc, "beta_low"), col(bc, "beta_high"))):
+            for q in ["gamma_delta", "gamma_below_h_d_delta"]:
+                name = f"{q}: γ(β={float(hi_b):g}) − γ(β={float(lo_b):g}), collapsed"
+                out[(name, "", "")] = tuple(col(bc, q + s)[i] for s in ["", "_lo", "_hi"])
     pt = f["headline_phi_trend"]
     for i, (b, kb) in enumerate(zip(col(pt, "beta"), col(pt, "kb_n_m"))):
         if not math.isfinite(kb):
