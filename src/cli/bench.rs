@@ -50,6 +50,10 @@ pub struct BenchArgs {
     /// without seams, being images of one another), for sizes beyond what a deposit can make.
     #[arg(long, default_value_t = 1)]
     pub copies: usize,
+    /// Renumber the packing's grains in Z (Morton) order of cells of ⟨d⟩ before measuring, as
+    /// growth runs number theirs (a deposit keeps the order the grains were placed in).
+    #[arg(long)]
+    pub morton: bool,
     /// Threads of the force loop in the packing measurement (1: the one-thread figure).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
@@ -143,7 +147,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     }
     if let Some(path) = &a.packing {
         let budget = a.steps as f64 * data.pos.len() as f64;
-        packing_cost(&mut soil, path, a.copies, a.threads, budget, a.repeats)?;
+        packing_cost(&mut soil, path, &a, budget)?;
     }
     if a.scaling {
         let budget = a.steps as f64 * data.pos.len() as f64;
@@ -233,14 +237,8 @@ fn bench_dt(soil: &Soil) -> f64 {
 /// of the dense deck `dense` (one thread), so that each ratio compares two figures taken within
 /// seconds of each other on a noisy machine. Prints the medians of the time per particle-step and
 /// of the ratio, memory per grain, and progress lines on stderr.
-fn packing_cost(
-    dense: &mut Soil,
-    path: &Path,
-    copies: usize,
-    threads: usize,
-    budget: f64,
-    repeats: usize,
-) -> Result<()> {
+fn packing_cost(dense: &mut Soil, path: &Path, a: &BenchArgs, budget: f64) -> Result<()> {
+    let (copies, threads, repeats) = (a.copies, a.threads, a.repeats);
     if copies == 0 || threads == 0 {
         return Err(Error::input("--copies/--threads", 0, "must be >= 1"));
     }
@@ -249,6 +247,12 @@ fn packing_cost(
     let mut soil = read_soil(&file, path)?;
     if copies > 1 {
         soil = side_by_side(&soil, copies)?;
+    }
+    if a.morton {
+        // As growth runs number their grains (cells of ⟨d⟩).
+        let mean_d = 2.0 * soil.grains.radius.iter().sum::<f64>() / soil.grains.len() as f64;
+        soil.reorder_spatially(mean_d);
+        soil.prime();
     }
     let n = soil.grains.len();
     eprintln!(
@@ -297,12 +301,13 @@ fn packing_cost(
     let ratio = median(rows.iter().map(|r| r.1).collect());
     let z = 2.0 * soil.contact_count() as f64 / n as f64;
     println!(
-        "packing {} ({} cop{}, {} grains, {}): {p:.2} ns per particle-step, {ratio:.3} × the dense deck's (medians of {repeats} alternating repeats of {steps} and {dense_steps} steps, {threads} thread{}, dt = {:.4e} s, z = {z:.2}, {} list builds while timed)",
+        "packing {} ({} cop{}, {} grains, {}{}): {p:.2} ns per particle-step, {ratio:.3} × the dense deck's (medians of {repeats} alternating repeats of {steps} and {dense_steps} steps, {threads} thread{}, dt = {:.4e} s, z = {z:.2}, {} list builds while timed)",
         path.display(),
         copies,
         if copies == 1 { "y" } else { "ies" },
         n,
         crate::storage::soil_file::sides_name(&soil),
+        if a.morton { ", Morton order" } else { "" },
         if threads == 1 { "" } else { "s" },
         soil.dt,
         soil.neighbors.builds - builds,
