@@ -197,7 +197,7 @@ fn root_cost(data: &LammpsData, steps: u64, repeats: usize) -> Result<()> {
     tops.sort_by(f64::total_cmp);
     let surface = tops[((tops.len() - 1) as f64 * 0.98) as usize];
     let d_max = 2.0 * g.max_radius();
-    let mean_d = 2.0 * g.radius.iter().sum::<f64>() / g.len() as f64;
+    let mean_d = g.mean_diameter_m();
     let prep = PreparedSoil {
         soil,
         surface_y_m: surface,
@@ -250,8 +250,7 @@ fn packing_cost(dense: &mut Soil, path: &Path, a: &BenchArgs, budget: f64) -> Re
     }
     if a.morton {
         // As growth runs number their grains (cells of ⟨d⟩).
-        let mean_d = 2.0 * soil.grains.radius.iter().sum::<f64>() / soil.grains.len() as f64;
-        soil.reorder_spatially(mean_d);
+        soil.reorder_spatially(soil.grains.mean_diameter_m());
         soil.prime();
     }
     let n = soil.grains.len();

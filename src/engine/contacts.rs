@@ -288,7 +288,7 @@ pub struct PairInputs<'a> {
 
 /// Fewest grains for which [`prefetch_second_grains`] pays: below, the state stays in the
 /// last-level cache and the hints cost a tenth of the kernel (measured at 1 500 grains, no gain
-/// at 10⁴); at 10⁵ and 10⁶ grains they save a fifth to a third of the step. 2¹⁵ grains hold
+/// at 10⁴); at 10⁵ and 10⁶ grains they saved an eighth to a fifth of the step. 2¹⁵ grains hold
 /// about 15 MB of state, half the 32 MB last-level cache of the machine measured.
 pub const PREFETCH_FROM_GRAINS: usize = 1 << 15;
 
@@ -461,8 +461,8 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
     });
     assert_eq!(s.second.len(), n, "pair slice: second indices");
     // Forces added right away and read by nobody later (no sleeping: no frozen pair keeps its
-    // force) stay in a block buffer in L1: the table's force columns are neither written nor
-    // read back, which at a million grains is a fifth of the step's memory traffic.
+    // force) stay in a block buffer in L1, so the table's force columns are neither written nor
+    // read back (48 B per pair less to move; no change measured beyond noise on its own).
     let local = scatter.is_some() && !SLEEP;
     let mut buf = BlockForces {
         fx: [0.0; BLOCK],

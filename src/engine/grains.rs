@@ -176,6 +176,11 @@ impl Grains {
         self.radius.iter().cloned().fold(f64::INFINITY, f64::min)
     }
 
+    /// Mean diameter 2 Σr/N over the outer radii, m (NaN if empty).
+    pub fn mean_diameter_m(&self) -> f64 {
+        2.0 * self.radius.iter().sum::<f64>() / self.len() as f64
+    }
+
     /// Smallest mass, kg (inf if empty).
     pub fn min_mass(&self) -> f64 {
         self.mass.iter().cloned().fold(f64::INFINITY, f64::min)

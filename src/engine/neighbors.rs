@@ -77,7 +77,6 @@ impl NeighborList {
         if self.ref_pos.len() != pos.len() {
             return true;
         }
-        let limit = 0.25 * self.skin_m * self.skin_m;
         // The largest squared displacement, without an early exit: a loop that vectorizes
         // (the list almost never needs rebuilding).
         let d2 = |(p, q): (&Vec2, &Vec2)| {
@@ -94,7 +93,12 @@ impl NeighborList {
         }
         let n4 = pos.len() / 4 * 4;
         let tail = pos[n4..].iter().zip(&self.ref_pos[n4..]).map(d2);
-        tail.chain(worst).fold(0.0, f64::max) > limit
+        self.moved_too_far(tail.chain(worst).fold(0.0, f64::max))
+    }
+
+    /// Whether a largest squared displacement `worst_d2` (m²) since the build exceeds (skin/2)².
+    fn moved_too_far(&self, worst_d2: f64) -> bool {
+        worst_d2 > 0.25 * self.skin_m * self.skin_m
     }
 
     /// Positions at the last build, m (empty before the first).
@@ -108,7 +112,7 @@ impl NeighborList {
     /// find it; otherwise it is computed here.
     pub fn update(&mut self, pos: &[Vec2], radius: &[f64], worst_d2: Option<f64>) -> bool {
         let rebuild = match worst_d2 {
-            Some(d2) if self.ref_pos.len() == pos.len() => d2 > 0.25 * self.skin_m * self.skin_m,
+            Some(d2) if self.ref_pos.len() == pos.len() => self.moved_too_far(d2),
             _ => self.needs_rebuild(pos),
         };
         if rebuild {

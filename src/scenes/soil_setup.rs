@@ -45,8 +45,7 @@ pub fn load_packing(path: &Path, gap_m: f64, max_overlap_fraction: f64) -> Resul
         soil.grains.inner_radius[i] = soil.grains.radius[i] - 0.5 * gap_m;
     }
     let g = &soil.grains;
-    let mean_d = read_result_finite(&file, path, "mean_diameter_m")?
-        .unwrap_or(2.0 * g.radius.iter().sum::<f64>() / g.len() as f64);
+    let mean_d = read_result_finite(&file, path, "mean_diameter_m")?.unwrap_or(g.mean_diameter_m());
     let surface = read_result_finite(&file, path, "surface_y_m")?.unwrap_or_else(|| {
         let mut tops: Vec<f64> = g.pos.iter().zip(&g.radius).map(|(p, r)| p[1] + r).collect();
         tops.sort_by(f64::total_cmp);
