@@ -469,6 +469,18 @@ fn every_table_is_validated_before_any_work() {
         ("[growth]\ndt_safety = 0.0\n", "growth.dt_safety"),
         ("[growth]\nrecord_every_m = 0.0\n", "growth.record_every_m"),
         ("[growth]\ndt_s = -1e-6\n", "growth.dt_s"),
+        (
+            "[root]\ninertia_scaling = { auto_times = 0.0 }\n",
+            "root.inertia_scaling.auto_times",
+        ),
+        (
+            "[root]\ninertia_scaling = \"fast\"\n",
+            "root.inertia_scaling",
+        ),
+        (
+            "[root]\ninertia_scaling = { times = 2.0 }\n",
+            "root.inertia_scaling",
+        ),
     ] {
         let e = job_error(extra);
         assert!(e.contains(field), "{extra}: {e}");

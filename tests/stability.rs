@@ -311,6 +311,39 @@ fn stiffening_factor_1e3_and_1e6_get_a_sane_step() {
     assert!(ratio > 1e2 && ratio <= 1.001e3, "λ ratio {ratio}: {dts:?}");
 }
 
+/// `{ auto_times = f }` scales the automatic λ: f = 2 doubles it at the soil's time step (the
+/// root's modes get slower, the soil's stay the fastest); f = 1/2 halves it and, the root's
+/// internal mode then setting the step, shortens dt by √2 (dt ∝ √λ at fixed stiffness).
+#[test]
+fn inertia_auto_times_scales_the_automatic_lambda() {
+    let mut out = Vec::new();
+    for scaling in [
+        InertiaScaling::Auto,
+        InertiaScaling::AutoTimes(2.0),
+        InertiaScaling::AutoTimes(0.5),
+    ] {
+        let mut c = Case::new("λ × f");
+        c.root.kb_n_m = 1e-3;
+        c.root.inertia_scaling = scaling;
+        eprint!("{scaling:?}: ");
+        let g = runs_within_bounds(&c);
+        out.push((g.soil.dt, g.root.inertia_scale));
+    }
+    let (dt, lambda) = out[0];
+    assert!(
+        lambda > 4.0,
+        "the case must need the remedy: λ auto = {lambda}"
+    );
+    assert_eq!(out[1].1, 2.0 * lambda, "{out:?}");
+    assert_eq!(out[2].1, 0.5 * lambda, "{out:?}");
+    assert!((out[1].0 - dt).abs() <= 1e-12 * dt, "{out:?}");
+    let ratio = out[2].0 / dt;
+    assert!(
+        (ratio - std::f64::consts::FRAC_1_SQRT_2).abs() < 0.01,
+        "dt ratio {ratio}: {out:?}"
+    );
+}
+
 #[test]
 fn contact_stiffness_times_0_01_and_100() {
     for f in [0.01, 100.0] {

@@ -130,7 +130,7 @@ impl Root {
         };
         let lambda = match root.cfg.inertia_scaling {
             InertiaScaling::Factor(f) => f,
-            InertiaScaling::Auto => root.auto_scale(soil_dt_crit_s, grain_mass_min_kg),
+            scaling => scaling.resolve(root.auto_scale(soil_dt_crit_s, grain_mass_min_kg)),
         };
         root.set_inertia_scale(lambda);
         root

@@ -10,7 +10,8 @@
 //! root elements' tiny inertia, than any grain contact: left alone they would force a time step
 //! 30× to 1000× smaller than the soil needs. rootdem scales the mass and moment of inertia of the
 //! root elements (only) by λ, by default the smallest λ ≥ 1 that brings the root's stiffest mode
-//! down to the soil's (`inertia_scaling = "auto"`; a number fixes λ, 1 is the unremedied model).
+//! down to the soil's (`inertia_scaling = "auto"`; a number fixes λ, 1 is the unremedied model;
+//! `{ auto_times = f }` is f times the automatic λ, for convergence checks).
 //! The root grows quasi-statically (v_g ≪ sqrt(g⟨d⟩)), so its inertia plays no physical role;
 //! the cost is a heavier root in grain impacts, measured in BENCHMARKS.md and the tests against
 //! the unremedied model.

@@ -5,7 +5,7 @@ use crate::error::{Error, Result, require_in, require_positive};
 use serde::{Deserialize, Serialize};
 
 /// How the root's inertia is scaled (the stiff-root remedy, see [`super`]). In TOML: a number
-/// ≥ 1 or the string `"auto"`.
+/// ≥ 1, the string `"auto"`, or `{ auto_times = f }`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum InertiaScaling {
     /// A fixed factor λ ≥ 1 (1 = the unremedied model).
@@ -14,16 +14,39 @@ pub enum InertiaScaling {
     /// the soil's stiffest contact mode.
     #[default]
     Auto,
+    /// `{ auto_times = f }`: f times the automatic λ (at least 1). With λ's error first order in
+    /// λ, f = 2 changes a result by about the automatic λ's own error, at the automatic λ's cost
+    /// (the time step is the soil's); f < 1 is tighter and costs more steps.
+    AutoTimes(f64),
+}
+
+impl InertiaScaling {
+    /// λ given the automatic one.
+    pub fn resolve(self, lambda_auto: f64) -> f64 {
+        match self {
+            InertiaScaling::Factor(f) => f,
+            InertiaScaling::Auto => lambda_auto,
+            InertiaScaling::AutoTimes(f) => (f * lambda_auto).max(1.0),
+        }
+    }
 }
 
 /// The TOML spelling of [`InertiaScaling::Auto`].
 const AUTO: &str = "auto";
+/// The TOML key of [`InertiaScaling::AutoTimes`].
+const AUTO_TIMES: &str = "auto_times";
 
 impl Serialize for InertiaScaling {
     fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
         match self {
             InertiaScaling::Factor(f) => s.serialize_f64(*f),
             InertiaScaling::Auto => s.serialize_str(AUTO),
+            InertiaScaling::AutoTimes(f) => {
+                use serde::ser::SerializeMap;
+                let mut m = s.serialize_map(Some(1))?;
+                m.serialize_entry(AUTO_TIMES, f)?;
+                m.end()
+            }
         }
     }
 }
@@ -35,12 +58,18 @@ impl<'de> Deserialize<'de> for InertiaScaling {
         enum Raw {
             Number(f64),
             Name(String),
+            Times { auto_times: f64 },
         }
-        match Raw::deserialize(d)? {
+        match Raw::deserialize(d).map_err(|_| {
+            serde::de::Error::custom(
+                "root.inertia_scaling: must be a number >= 1, \"auto\" or { auto_times = f }",
+            )
+        })? {
             Raw::Number(f) => Ok(InertiaScaling::Factor(f)),
             Raw::Name(n) if n == AUTO => Ok(InertiaScaling::Auto),
+            Raw::Times { auto_times } => Ok(InertiaScaling::AutoTimes(auto_times)),
             Raw::Name(n) => Err(serde::de::Error::custom(format!(
-                "root.inertia_scaling = {n:?}: must be a number >= 1 or \"auto\""
+                "root.inertia_scaling = {n:?}: must be a number >= 1, \"auto\" or {{ auto_times = f }}"
             ))),
         }
     }
@@ -72,7 +101,7 @@ pub struct RootConfig {
     pub friction: f64,
     /// β = 2 R_r / d_g: sets the gap d_g = 2 R_r / β and so the grains' inner radii.
     pub beta: f64,
-    /// Inertia scaling of root elements (number ≥ 1, or "auto").
+    /// Inertia scaling of root elements (number ≥ 1, "auto", or { auto_times = f }).
     pub inertia_scaling: InertiaScaling,
 }
 
@@ -150,6 +179,9 @@ impl RootConfig {
         }
         match &self.inertia_scaling {
             InertiaScaling::Factor(f) => require_in("root.inertia_scaling", *f, 1.0, 1e12)?,
+            InertiaScaling::AutoTimes(f) => {
+                require_in("root.inertia_scaling.auto_times", *f, 1e-6, 1e6)?
+            }
             InertiaScaling::Auto => {}
         }
         Ok(())

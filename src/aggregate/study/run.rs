@@ -173,7 +173,7 @@ fn grow_config(config: &StudyConfig, s: &Settings, lambda_auto: f64) -> GrowConf
     g.stepping.dt_s = None;
     g.root.growth_rate_m_s = s.growth_rate;
     g.root.inertia_scaling = match s.inertia_factor {
-        Some(f) => InertiaScaling::Factor((f * lambda_auto).max(1.0)),
+        Some(f) => InertiaScaling::Factor(InertiaScaling::AutoTimes(f).resolve(lambda_auto)),
         None => InertiaScaling::Auto,
     };
     g.max_length_m = Some(config.grow_length_m);
