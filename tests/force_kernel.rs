@@ -301,3 +301,41 @@ fn idle_workers_help_at_the_tail_with_bitwise_the_same_results() {
         common::folder_fingerprint(&off)
     );
 }
+
+/// [`Soil::steps`] fuses each step's closing kick with the next step's kick-drift: it must give
+/// bitwise the state of the same number of plain steps, in any chunking, with gravity only and
+/// with a deposition drag (the body forces the fused pass writes), across list rebuilds.
+#[test]
+fn fused_steps_equal_plain_steps_bitwise() {
+    for drag_per_s in [0.0, 5.0] {
+        let mut plain = lattice_soil(30, 20, 5);
+        plain.drag_per_s = drag_per_s;
+        plain.account_energy = true;
+        let mut fused = plain.clone();
+        let chunks = [1u64, 0, 7, 150, 2, 240];
+        for _ in 0..chunks.iter().sum::<u64>() {
+            plain.step();
+        }
+        for n in chunks {
+            fused.steps(n);
+        }
+        let (a, b) = (&plain.grains, &fused.grains);
+        assert_eq!(bits2(&a.pos), bits2(&b.pos), "drag {drag_per_s}");
+        assert_eq!(bits2(&a.vel), bits2(&b.vel), "drag {drag_per_s}");
+        assert_eq!(bits2(&a.vel_pred), bits2(&b.vel_pred));
+        assert_eq!(bits(&a.omega), bits(&b.omega));
+        assert_eq!(bits(&a.omega_pred), bits(&b.omega_pred));
+        assert_eq!(bits2(&a.force), bits2(&b.force));
+        assert_eq!(bits(&plain.neighbors.shear), bits(&fused.neighbors.shear));
+        assert_eq!(plain.time.to_bits(), fused.time.to_bits());
+        assert_eq!(
+            (plain.step, plain.neighbors.builds),
+            (fused.step, fused.neighbors.builds)
+        );
+        assert_eq!(
+            plain.last_dissipated_j.to_bits(),
+            fused.last_dissipated_j.to_bits()
+        );
+        assert!(plain.neighbors.builds > 1, "the run must rebuild its list");
+    }
+}

@@ -100,15 +100,11 @@ fn soil_for(d: &LammpsData) -> Result<Soil> {
 
 /// Median particle-steps/s over `repeats` runs of `steps` steps after `warmup` steps.
 fn measure(soil: &mut Soil, steps: u64, repeats: usize, warmup: u64) -> (f64, f64) {
-    for _ in 0..warmup {
-        soil.step();
-    }
+    soil.steps(warmup);
     let mut rates: Vec<f64> = (0..repeats)
         .map(|_| {
             let t = Instant::now();
-            for _ in 0..steps {
-                soil.step();
-            }
+            soil.steps(steps);
             soil.grains.len() as f64 * steps as f64 / t.elapsed().as_secs_f64()
         })
         .collect();
@@ -270,9 +266,7 @@ fn packing_cost(dense: &mut Soil, path: &Path, a: &BenchArgs, budget: f64) -> Re
     // ns per particle-step of `steps` steps of `s`.
     let ns = |s: &mut Soil, steps: u64| {
         let t = Instant::now();
-        for _ in 0..steps {
-            s.step();
-        }
+        s.steps(steps);
         1e9 * t.elapsed().as_secs_f64() / (s.grains.len() as f64 * steps as f64)
     };
     pool.install(|| ns(&mut soil, 1));

@@ -323,6 +323,12 @@ impl Soil {
         if self.sleep.is_some() {
             return self.kick_drift_awake();
         }
+        self.kick_drift_fused::<false>();
+    }
+
+    /// [`Soil::kick_drift`] without sleeping; with `CLOSE`, the previous step's closing kick
+    /// ([`Soil::kick`], same forces, same operations) first, in the same pass.
+    fn kick_drift_fused<const CLOSE: bool>(&mut self) {
         let (dt, h) = (self.dt, 0.5 * self.dt);
         let body = (self.gravity, self.drag_per_s);
         let refs = self.neighbors.ref_positions();
@@ -331,14 +337,19 @@ impl Soil {
         // The list check's displacements, from the positions as they are written (none before
         // the first build).
         let worst_move_d2 = if refs.len() == g.pos.len() {
-            Some(Self::kick_drift_linear::<true>(g, refs, dt, body, period))
+            Some(Self::kick_drift_linear::<true, CLOSE>(
+                g, refs, dt, body, period,
+            ))
         } else {
-            Self::kick_drift_linear::<false>(g, &[], dt, body, period);
+            Self::kick_drift_linear::<false, CLOSE>(g, &[], dt, body, period);
             None
         };
         let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
             .zip(g.torque.iter_mut().zip(&g.inv_inertia));
         for ((w, wp), (t, &ii)) in angular {
+            if CLOSE {
+                *w += h * *t * ii;
+            }
             *w += h * *t * ii;
             *wp = *w + h * *t * ii;
             *t = 0.0;
@@ -347,9 +358,10 @@ impl Soil {
     }
 
     /// The translation part of [`Soil::kick_drift`]; with `CHECK`, returns the largest squared
-    /// displacement from `refs` (m², NaNs skipped), else 0. `body`: gravity and drag rate.
+    /// displacement from `refs` (m², NaNs skipped), else 0; with `CLOSE`, the closing kick of
+    /// the previous step first. `body`: gravity and drag rate.
     #[inline(always)]
-    fn kick_drift_linear<const CHECK: bool>(
+    fn kick_drift_linear<const CHECK: bool, const CLOSE: bool>(
         g: &mut Grains,
         refs: &[Vec2],
         dt: f64,
@@ -367,6 +379,11 @@ impl Soil {
             // half on its own and the next grain's 16-byte load stalled on them (store-forward).
             let (x, v, f, im) = (pos[i], vel[i], force[i], inv_mass[i]);
             let dv = [h * f[0] * im, h * f[1] * im];
+            let v = if CLOSE {
+                [v[0] + dv[0], v[1] + dv[1]]
+            } else {
+                v
+            };
             let v1 = [v[0] + dv[0], v[1] + dv[1]];
             vel[i] = v1;
             let x1 = [x[0] + dt * v1[0], x[1] + dt * v1[1]];
@@ -586,6 +603,29 @@ impl Soil {
     pub fn step(&mut self) {
         self.kick_drift();
         self.compute_forces();
+        self.kick();
+    }
+
+    /// `n` full steps, bitwise equal to `n` calls of [`Soil::step`]: between two steps the
+    /// closing kick of one and the opening kick-drift of the next use the same forces, so they
+    /// run as one pass over the grains (at 10⁶ grains a pass over the velocities and forces
+    /// costs a sixth of the step in memory traffic). With sleeping on, plain steps.
+    pub fn steps(&mut self, n: u64) {
+        if n == 0 {
+            return;
+        }
+        if self.sleep.is_some() {
+            return (0..n).for_each(|_| self.step());
+        }
+        self.kick_drift();
+        self.compute_forces();
+        for _ in 1..n {
+            // What `kick` does besides its kick, without sleeping.
+            self.time += self.dt;
+            self.step += 1;
+            self.kick_drift_fused::<true>();
+            self.compute_forces();
+        }
         self.kick();
     }
 

@@ -701,6 +701,9 @@ impl Scene for Deposit {
     fn step(&mut self) {
         self.soil.step()
     }
+    fn step_n(&mut self, n: u64) {
+        self.soil.steps(n)
+    }
     /// The settling check period or the monitor's, whichever is shorter.
     fn check_interval(&self) -> u64 {
         self.config

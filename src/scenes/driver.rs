@@ -14,6 +14,11 @@ use crate::error::Result;
 pub trait Scene: Clone + Send + 'static {
     /// One whole time step of every part (integration and per-step bookkeeping).
     fn step(&mut self);
+    /// `n` whole steps, bitwise equal to `n` calls of [`Scene::step`] (a scene may fuse the
+    /// work between two steps, as [`crate::engine::Soil::steps`] does).
+    fn step_n(&mut self, n: u64) {
+        (0..n).for_each(|_| self.step());
+    }
     /// Steps between two calls of [`Scene::check`].
     fn check_interval(&self) -> u64;
     /// Runs at every step that is a multiple of the check interval: the monitor's bounds (an
@@ -122,9 +127,7 @@ pub fn advance<S: Scene>(scene: &mut S, max_steps: u64) -> Result<bool> {
     let mut taken = 0;
     while !scene.done() && taken < max_steps {
         let chunk = (every - scene.steps() % every).min(max_steps - taken);
-        for _ in 0..chunk {
-            scene.step();
-        }
+        scene.step_n(chunk);
         taken += chunk;
         if scene.steps().is_multiple_of(every) {
             scene.check()?;
