@@ -514,7 +514,7 @@ fn partial_folder_aggregates_and_reports_missing() {
     let h_rows: Vec<&str> = report
         .lines()
         .skip_while(|l| !l.starts_with("## Penetration resistance H"))
-        .take_while(|l| !l.starts_with("## Cells"))
+        .take_while(|l| !l.starts_with("Do the protocols"))
         .filter(|l| l.starts_with("| 1.54 |"))
         .collect();
     assert_eq!(h_rows.len(), 2, "{h_rows:?}");
@@ -715,4 +715,109 @@ batches = 5
         .unwrap();
     assert_eq!(e.h_error_n, dh[1]);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A job of penetration tests alone (no K_b) still gets its H table, and the protocols'
+/// separation is judged on differences paired by seed: synthetic H with a shared per-seed
+/// draw (which pairing cancels) and known offsets: dense − loose = 0.010 N exactly on every
+/// seed (separated), medium − loose = ±0.002 N alternating (mean 0: not separated).
+#[test]
+fn h_only_job_reports_h_groups_and_paired_protocol_separation() {
+    let dir = tmpdir("agg-h");
+    let job = "[ensemble]\nseeds = { start = 1, count = 4 }\nprotocols = [\"dense\", \"medium\", \"loose\"]\nbeta = [1.54]\n[deposit]\ngrains = 300\n";
+    std::fs::write(dir.join("job.toml"), job).unwrap();
+    let plan = Plan::new(&Job::parse(job).unwrap()).unwrap();
+    let draw = [0.0, 0.03, -0.02, 0.05];
+    let h = |seed: u64, protocol: &str| {
+        let s = seed as usize - 1;
+        let offset = match protocol {
+            "dense" => 0.010,
+            "medium" => {
+                if s % 2 == 0 {
+                    0.002
+                } else {
+                    -0.002
+                }
+            }
+            _ => 0.0,
+        };
+        0.1 + draw[s] + offset
+    };
+    let mut m = Manifest::new("test");
+    for t in &plan.tasks {
+        let (name, kind, attrs) = match &t.kind {
+            TaskKind::Packing { seed, .. } => (
+                "packing.h5",
+                "packing",
+                vec![
+                    ("packing_fraction", 0.82 + 0.001 * *seed as f64),
+                    ("mean_diameter_m", D),
+                ],
+            ),
+            TaskKind::Penetration { seed, protocol, .. } => (
+                "penetration.h5",
+                "penetration",
+                vec![
+                    ("penetration_resistance_n", h(*seed, protocol)),
+                    ("penetration_resistance_stderr_n", 0.001),
+                    ("penetration_resistance_cap_n", 0.5 * h(*seed, protocol)),
+                    ("mean_diameter_m", D),
+                ],
+            ),
+            TaskKind::Growth { .. } => panic!("the job has no K_b"),
+        };
+        let rel = format!("runs/{}/{name}", t.id);
+        std::fs::create_dir_all(dir.join("runs").join(&t.id)).unwrap();
+        write_results(&dir.join(&rel), kind, &attrs);
+        m.entries.insert(
+            t.id.clone(),
+            Entry {
+                id: t.id.clone(),
+                kind: t.kind_name().into(),
+                status: Status::Done,
+                wall_time_s: 1.0,
+                attempts: 1,
+                outputs: vec![rel],
+                ..Default::default()
+            },
+        );
+    }
+    m.write(&dir.join("manifest.json")).unwrap();
+    rootdem::aggregate::aggregate(&dir).unwrap();
+
+    let f = hdf5::File::open(dir.join("aggregate.h5")).unwrap();
+    assert_eq!(
+        strings(&f, "discretisation/h_protocol"),
+        ["dense", "medium", "loose"]
+    );
+    let means = f64s(&f, "discretisation/h_mean_n");
+    let caps = f64s(&f, "discretisation/h_cap_mean_n");
+    for (k, protocol) in ["dense", "medium", "loose"].iter().enumerate() {
+        let expect = (1..=4).map(|s| h(s, protocol)).sum::<f64>() / 4.0;
+        assert!(
+            (means[k] - expect).abs() < 1e-12,
+            "{protocol}: {} vs {expect}",
+            means[k]
+        );
+        assert!((caps[k] - 0.5 * expect).abs() < 1e-12, "{protocol} cap");
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let row = |pair: &str| -> Vec<String> {
+        let line = report
+            .lines()
+            .find(|l| l.starts_with(&format!("| 1.54 | {pair} |")))
+            .unwrap_or_else(|| panic!("no row {pair}:\n{report}"));
+        line.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    // Cells: "", β, pair, seeds, ΔH, separated, Δcap, separated.
+    let dl = row("dense − loose");
+    assert_eq!(
+        (dl[3].as_str(), dl[5].as_str(), dl[7].as_str()),
+        ("4", "yes", "yes")
+    );
+    let ml = row("medium − loose");
+    assert_eq!((ml[5].as_str(), ml[7].as_str()), ("no", "no"), "{ml:?}");
+    // Unpaired, the per-seed draw (spread 0.03 N) would hide the 0.010 N offset.
+    let dm = row("dense − medium");
+    assert_eq!(dm[5], "yes", "{dm:?}");
 }

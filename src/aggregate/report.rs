@@ -2,7 +2,9 @@
 //! figures.
 
 use super::headline::{Estimate, Headline, S_STRAIGHT_RAD};
-use super::study::{Discretisation, HOW_TO_GET, STUDY_FILE, dominant, h_groups, t_half_width};
+use super::study::{
+    Discretisation, HGroup, HOW_TO_GET, STUDY_FILE, dominant, h_groups, t_half_width,
+};
 use super::*;
 use std::fmt::Write as _;
 
@@ -391,23 +393,93 @@ fn h_section(r: &mut String, c: &Collected, s: &Summary) {
          force-depth slope (/penetrations/force_depth_slope_n_per_m).\n",
         c.growth.len()
     );
-    r.push_str("| β | protocol | tests | H (N) [95 % t-interval over seeds] | mean batch-means SE of one test (N) | ± disc. (study, N) | dominates |\n|---|---|---|---|---|---|---|\n");
-    for h in h_groups(c) {
+    r.push_str("| β | protocol | tests | H (N) [95 % t-interval over seeds] | mean batch-means SE of one test (N) | ± disc. (study, N) | dominates | cap force over the window (N) [95 %] |\n|---|---|---|---|---|---|---|---|\n");
+    let groups = h_groups(c);
+    for h in &groups {
         let half = t_half_width(h.h_seed_stderr_n, h.n, LEVEL);
         let d = disc_h * h.h_mean_n.abs();
+        let cap_half = t_half_width(h.h_cap_seed_stderr_n, h.cap_n, LEVEL);
         let _ = writeln!(
             r,
-            "| {} | {} | {} | {} [{}, {}] | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             h.beta,
             h.protocol,
             h.n,
-            g(h.h_mean_n),
-            g(h.h_mean_n - half),
-            g(h.h_mean_n + half),
+            interval(h.h_mean_n, half),
             g(h.h_batch_stderr_n),
             g(d),
-            dominant(d, half)
+            dominant(d, half),
+            interval(h.h_cap_mean_n, cap_half)
         );
+    }
+    protocol_separation(r, c, &groups);
+}
+
+/// `m [m − half, m + half]`, or "—" when m is unknown.
+fn interval(m: f64, half: f64) -> String {
+    if !m.is_finite() {
+        return "—".into();
+    }
+    format!("{} [{}, {}]", g(m), g(m - half), g(m + half))
+}
+
+/// Whether the protocols' H differ by more than their errors: per β, every pair of protocols'
+/// mean difference over the seeds both have, with its 95 % t-interval. Paired by seed because
+/// a seed draws the same grains for every protocol, so the draw's share of H cancels.
+fn protocol_separation(r: &mut String, c: &Collected, groups: &[HGroup]) {
+    let pairs: Vec<(&HGroup, &HGroup)> = (groups.iter().enumerate())
+        .flat_map(|(k, a)| groups[k + 1..].iter().map(move |b| (a, b)))
+        .filter(|(a, b)| a.beta == b.beta)
+        .collect();
+    if pairs.is_empty() {
+        return;
+    }
+    r.push_str(
+        "\nDo the protocols' H differ by more than their errors? Mean over seeds of the difference A − B \
+         of the tests on the same seed (a seed draws the same grains for every protocol), with its 95 % \
+         t-interval; separated when the interval excludes 0.\n\n\
+         | β | A − B | seeds | ΔH window (N) [95 %] | separated | Δ cap force (N) [95 %] | separated |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for (a, b) in pairs {
+        let diffs = |get: fn(&PenetrationRun) -> f64| -> Vec<f64> {
+            let of = |protocol: &str, seed: u64| {
+                (c.penetrations.iter())
+                    .find(|p| p.beta == a.beta && p.protocol == protocol && p.seed == seed)
+                    .map(get)
+            };
+            (c.seeds.iter())
+                .filter_map(|&s| Some(of(&a.protocol, s)? - of(&b.protocol, s)?))
+                .filter(|d| d.is_finite())
+                .collect()
+        };
+        let (dh, dc) = (diffs(|p| p.h_n), diffs(|p| p.h_cap_n));
+        let ((mh, seh), (mc, sec)) = (mean_std_err(&dh), mean_std_err(&dc));
+        let (hh, hc) = (
+            t_half_width(seh, dh.len(), LEVEL),
+            t_half_width(sec, dc.len(), LEVEL),
+        );
+        let _ = writeln!(
+            r,
+            "| {} | {} − {} | {} | {} | {} | {} | {} |",
+            a.beta,
+            a.protocol,
+            b.protocol,
+            dh.len(),
+            interval(mh, hh),
+            separated(mh, hh),
+            interval(mc, hc),
+            separated(mc, hc)
+        );
+    }
+}
+
+/// "yes" when `[d − half, d + half]` excludes 0, "no" when it holds it, "—" when unknown.
+fn separated(d: f64, half: f64) -> &'static str {
+    match (d.abs() > half, half.is_finite()) {
+        (_, false) => "—",
+        (true, true) => "yes",
+        (false, true) => "no",
     }
 }
 

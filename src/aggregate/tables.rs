@@ -628,6 +628,18 @@ impl Table for HGroup {
                 "half-width of the Student-t interval (confidence_level) of the mean H over seeds",
                 |h: &Self| t_half_width(h.h_seed_stderr_n, h.n, LEVEL),
             ),
+            Column::f64(
+                "h_cap_mean_n",
+                "N",
+                "mean over seeds of the cap force over the window (NaN without cap profiles)",
+                |h: &Self| h.h_cap_mean_n,
+            ),
+            Column::f64(
+                "h_cap_statistical_half_width_n",
+                "N",
+                "half-width of the Student-t interval (confidence_level) of h_cap_mean_n",
+                |h: &Self| t_half_width(h.h_cap_seed_stderr_n, h.cap_n, LEVEL),
+            ),
         ]
     }
 }

@@ -3,7 +3,7 @@
 //! dominates.
 
 use super::files::{StudyErrors, read_study};
-use crate::aggregate::{Collected, nan_mean};
+use crate::aggregate::{Collected, PenetrationRun, nan_mean};
 use crate::analysis::stats::mean_std_err;
 use std::path::Path;
 
@@ -20,7 +20,8 @@ pub fn dominant(discretisation: f64, statistical: f64) -> &'static str {
 }
 
 /// H of one (β, protocol) over its seeds: mean, standard error over seeds, mean batch-means
-/// standard error of the single tests, and the number of tests.
+/// standard error of the single tests, and the number of tests; the same of the cap force
+/// over the window (NaN, 0 tests, in files without a cap profile).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HGroup {
     pub beta: f64,
@@ -29,35 +30,49 @@ pub struct HGroup {
     pub h_mean_n: f64,
     pub h_seed_stderr_n: f64,
     pub h_batch_stderr_n: f64,
+    pub cap_n: usize,
+    pub h_cap_mean_n: f64,
+    pub h_cap_seed_stderr_n: f64,
 }
 
-/// The penetration tests grouped by (β, protocol).
+/// The penetration tests grouped by (β, protocol), the β in the order the tests come (a job
+/// of penetration tests alone has its groups too).
 pub fn h_groups(c: &Collected) -> Vec<HGroup> {
+    let mut betas: Vec<f64> = Vec::new();
+    for p in &c.penetrations {
+        if !betas.contains(&p.beta) {
+            betas.push(p.beta);
+        }
+    }
     let mut out = Vec::new();
-    for &beta in &c.betas {
+    for &beta in &betas {
         for protocol in &c.protocols {
-            let hs: Vec<f64> = c
-                .penetrations
-                .iter()
-                .filter(|p| p.beta == beta && &p.protocol == protocol && p.h_n.is_finite())
-                .map(|p| p.h_n)
+            let tests: Vec<_> = (c.penetrations.iter())
+                .filter(|p| p.beta == beta && &p.protocol == protocol)
                 .collect();
+            let finite = |get: fn(&PenetrationRun) -> f64| -> Vec<f64> {
+                tests
+                    .iter()
+                    .map(|p| get(p))
+                    .filter(|x| x.is_finite())
+                    .collect()
+            };
+            let (hs, caps) = (finite(|p| p.h_n), finite(|p| p.h_cap_n));
             if hs.is_empty() {
                 continue;
             }
             let (m, se) = mean_std_err(&hs);
+            let (cap_m, cap_se) = mean_std_err(&caps);
             out.push(HGroup {
                 beta,
                 protocol: protocol.clone(),
                 n: hs.len(),
                 h_mean_n: m,
                 h_seed_stderr_n: se,
-                h_batch_stderr_n: nan_mean(
-                    c.penetrations
-                        .iter()
-                        .filter(|p| p.beta == beta && &p.protocol == protocol)
-                        .map(|p| p.h_stderr_n),
-                ),
+                h_batch_stderr_n: nan_mean(tests.iter().map(|p| p.h_stderr_n)),
+                cap_n: caps.len(),
+                h_cap_mean_n: cap_m,
+                h_cap_seed_stderr_n: cap_se,
             });
         }
     }
