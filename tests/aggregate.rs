@@ -733,7 +733,7 @@ fn h_only_job_reports_h_groups_and_paired_protocol_separation() {
         let offset = match protocol {
             "dense" => 0.010,
             "medium" => {
-                if s % 2 == 0 {
+                if s.is_multiple_of(2) {
                     0.002
                 } else {
                     -0.002
