@@ -608,8 +608,8 @@ impl Soil {
 
     /// `n` full steps, bitwise equal to `n` calls of [`Soil::step`]: between two steps the
     /// closing kick of one and the opening kick-drift of the next use the same forces, so they
-    /// run as one pass over the grains (at 10⁶ grains a pass over the velocities and forces
-    /// costs a sixth of the step in memory traffic). With sleeping on, plain steps.
+    /// run as one pass over the grains (a pass fewer: 3 % of the step at 1.5k grains, 7 % at
+    /// 10⁶, BENCHMARKS.md session 10). With sleeping on, plain steps.
     pub fn steps(&mut self, n: u64) {
         if n == 0 {
             return;
