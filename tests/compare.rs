@@ -95,4 +95,61 @@ fn paired_differences_equal_an_independent_join_and_flip_sign_on_swap() {
     let csv = rootdem::aggregate::compare::csv_text(&ab).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 + 2, "{csv}");
     assert!(csv.lines().any(|l| l.starts_with("S_std,sd,")), "{csv}");
+    same_from_the_aggregate_alone(&a, &b);
+}
+
+/// The aggregate files alone give what the run folders give: the same runs (θ at every window
+/// phase, bit for bit), the same summary, and the same comparison and headline text, whether
+/// named as files or as folders holding only them (a collaborator's copy); a file without the
+/// tables it needs is refused with the field named.
+fn same_from_the_aggregate_alone(a: &Path, b: &Path) {
+    use rootdem::aggregate::compare::{csv_text, headline_deltas, headline_text, table_text};
+    use rootdem::aggregate::read_back::load;
+    let shared = tmpdir("compare-shared");
+    for (name, dir) in [("a", a), ("b", b)] {
+        std::fs::create_dir_all(shared.join(name)).unwrap();
+        std::fs::copy(
+            dir.join("aggregate.h5"),
+            shared.join(name).join("aggregate.h5"),
+        )
+        .unwrap();
+    }
+    let (fa, fb) = (a.join("aggregate.h5"), b.join("aggregate.h5"));
+    let (from_runs, from_file) = (load("A", a).unwrap(), load("A", &fa).unwrap());
+    assert_eq!(from_runs.growth.len(), from_file.growth.len());
+    assert!(from_runs.growth.iter().any(|g| !g.theta_rad.is_empty()));
+    for (x, y) in from_runs.growth.iter().zip(&from_file.growth) {
+        assert_eq!(x.phase_theta_rad, y.phase_theta_rad, "{}", x.id);
+        assert_eq!(x.theta_rad, y.theta_rad);
+        assert_eq!(
+            x.shape_parameter_rad.to_bits(),
+            y.shape_parameter_rad.to_bits()
+        );
+        assert_eq!(x.ke_root_share.to_bits(), y.ke_root_share.to_bits());
+    }
+    let summary = |c: &rootdem::aggregate::Collected| {
+        let s = rootdem::aggregate::summarize_with(c, 0);
+        format!("{:?}{:?}", s.cells, s.curves)
+    };
+    assert_eq!(summary(&from_runs), summary(&from_file));
+    let text = |x: &Path, y: &Path| {
+        let c = compare(x, y).unwrap();
+        let h = headline_text(&headline_deltas(x, y).unwrap());
+        format!("{}{}{h}", table_text(&c), csv_text(&c).unwrap())
+    };
+    let expected = text(a, b);
+    assert_eq!(text(&fa, &fb), expected);
+    assert_eq!(text(&shared.join("a"), &shared.join("b")), expected);
+    // An aggregate without /theta_phases (as older versions wrote) cannot give the phase S.
+    let old = shared.join("a").join("aggregate.h5");
+    {
+        let f = hdf5::File::open_rw(&old).unwrap();
+        f.unlink("theta_phases").unwrap();
+        rootdem::storage::checksum::seal(&f).unwrap();
+    }
+    let e = load("A", &old).unwrap_err().to_string();
+    assert!(
+        e.contains("A") && e.contains("/theta_phases") && e.contains("rootdem aggregate"),
+        "{e}"
+    );
 }

@@ -1,5 +1,6 @@
-//! `rootdem compare A B`: two ensemble folders that differ in one setting (λ, v_g, dt_safety, …)
-//! and share everything else, judged run against run.
+//! `rootdem compare A B`: two ensembles that differ in one setting (λ, v_g, dt_safety, …) and
+//! share everything else, judged run against run. Each is read by [`load`]: its run folder or
+//! its aggregate.h5 alone, which give the same comparison.
 //!
 //! Root paths are chaotic: any perturbation sends a tip round the other side of a grain after a
 //! few ⟨d⟩, so |S_A − S_B| of one packing measures that sensitivity, not a bias. What a setting
@@ -13,12 +14,12 @@
 //! energy, Σ_t KE_root / Σ_t (KE_root + KE_grains) over the growth file's `/energy` samples
 //! (a ratio of time sums, so quiet instants do not dominate), and the mean wall time per run.
 
+use super::read_back::load;
 use super::study::CELL_SEEDS;
 use super::study::t_half_width;
-use super::{Collected, GrowthRun, LEVEL, collect};
+use super::{Collected, GrowthRun, LEVEL};
 use crate::analysis::stats::{mean_std_err, sign_flip_p_value};
 use crate::error::{Error, Result};
-use crate::storage::h5util::read_flat;
 use std::path::Path;
 
 /// Paired values of A and B: the mean difference B − A with its interval and test.
@@ -151,20 +152,14 @@ pub struct Comparison {
     pub unpaired: usize,
 }
 
-/// A growth run with its root kinetic-energy share.
-struct Run<'a> {
-    g: &'a GrowthRun,
-    ke_share: f64,
-}
-
 /// Compares the finished growth runs and penetration tests of folders `a` and `b` (see the
 /// module docs).
 pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
-    let (ca, cb) = (collect(a)?, collect(b)?);
-    let (ra, rb) = (with_shares(a, &ca)?, with_shares(b, &cb)?);
-    let mut pairs: Vec<(&Run, &Run)> = Vec::new();
-    for x in &ra {
-        if let Some(y) = rb.iter().find(|y| same_case(x.g, y.g)) {
+    let (ca, cb) = (load("A", a)?, load("B", b)?);
+    let (ra, rb) = (with_s(&ca), with_s(&cb));
+    let mut pairs: Vec<(&GrowthRun, &GrowthRun)> = Vec::new();
+    for &x in &ra {
+        if let Some(&y) = rb.iter().find(|y| same_case(x, y)) {
             pairs.push((x, y));
         }
     }
@@ -179,7 +174,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
     let unpaired = ra.len() + rb.len() - 2 * pairs.len();
     let mut keys: Vec<(f64, String, f64)> = Vec::new();
     for (x, _) in &pairs {
-        let k = (x.g.beta, x.g.protocol.clone(), x.g.kb_n_m);
+        let k = (x.beta, x.protocol.clone(), x.kb_n_m);
         if !keys.contains(&k) {
             keys.push(k);
         }
@@ -190,7 +185,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
         .map(|(beta, protocol, kb)| {
             let in_cell: Vec<_> = pairs
                 .iter()
-                .filter(|(x, _)| in_cell(x.g, beta, &protocol, kb))
+                .filter(|(x, _)| in_cell(x, beta, &protocol, kb))
                 .copied()
                 .collect();
             summarize(beta, protocol, kb, &in_cell)
@@ -215,7 +210,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
 /// [`Scope::Standardized`] sample in which each cell weighs by its pairs. A bias of δ sd in
 /// every cell shows as δ; biases of opposite sign in different cells cancel, so the per-cell
 /// rows stay the test of a bias that changes sign with K_b.
-fn standardize(cells: &[CellComparison], pairs: &[(&Run, &Run)]) -> Option<Paired> {
+fn standardize(cells: &[CellComparison], pairs: &[(&GrowthRun, &GrowthRun)]) -> Option<Paired> {
     let mut scaled = Vec::new();
     for c in cells {
         let sd = c.s.a_stderr * (c.s.pairs as f64).sqrt();
@@ -224,10 +219,9 @@ fn standardize(cells: &[CellComparison], pairs: &[(&Run, &Run)]) -> Option<Paire
         }
         let of_cell = pairs
             .iter()
-            .filter(|(x, _)| in_cell(x.g, c.beta, &c.protocol, c.kb_n_m));
-        scaled.extend(
-            of_cell.map(|(x, y)| (x.g.shape_parameter_rad / sd, y.g.shape_parameter_rad / sd)),
-        );
+            .filter(|(x, _)| in_cell(x, c.beta, &c.protocol, c.kb_n_m));
+        scaled
+            .extend(of_cell.map(|(x, y)| (x.shape_parameter_rad / sd, y.shape_parameter_rad / sd)));
     }
     (!scaled.is_empty()).then(|| Paired {
         scope: Scope::Standardized,
@@ -312,44 +306,29 @@ fn same_kb(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
-fn with_shares<'a>(dir: &Path, c: &'a Collected) -> Result<Vec<Run<'a>>> {
+/// The growth runs with a finite S (the only ones a comparison pairs).
+fn with_s(c: &Collected) -> Vec<&GrowthRun> {
     c.growth
         .iter()
         .filter(|g| g.shape_parameter_rad.is_finite())
-        .map(|g| {
-            let h5 = dir.join("runs").join(&g.id).join("growth.h5");
-            Ok(Run {
-                g,
-                ke_share: root_kinetic_share(&h5)?,
-            })
-        })
         .collect()
 }
 
-/// Σ KE_root / Σ (KE_root + KE_grains) over a growth file's energy samples (NaN when the soil
-/// never moved or the file has no energy history).
-pub fn root_kinetic_share(h5: &Path) -> Result<f64> {
-    let f = crate::storage::soil_file::open_checked(h5, &["growth"])?;
-    let Ok(e) = f.group("energy") else {
-        return Ok(f64::NAN);
-    };
-    let root: Vec<f64> = read_flat(&e, "kinetic_root", &[usize::MAX])?;
-    let grains: Vec<f64> = read_flat(&e, "kinetic_grains", &[usize::MAX])?;
-    let r: f64 = root.iter().sum();
-    let total = r + grains.iter().sum::<f64>();
-    Ok(if total > 0.0 { r / total } else { f64::NAN })
-}
-
-fn summarize(beta: f64, protocol: String, kb_n_m: f64, pairs: &[(&Run, &Run)]) -> CellComparison {
-    let of = |f: fn(&Run) -> f64| -> Paired {
+fn summarize(
+    beta: f64,
+    protocol: String,
+    kb_n_m: f64,
+    pairs: &[(&GrowthRun, &GrowthRun)],
+) -> CellComparison {
+    let of = |f: fn(&GrowthRun) -> f64| -> Paired {
         Paired::new(&pairs.iter().map(|(x, y)| (f(x), f(y))).collect::<Vec<_>>())
     };
-    let (ke, wall) = (of(|r| r.ke_share), of(|r| r.g.wall_time_s));
+    let (ke, wall) = (of(|r| r.ke_root_share), of(|r| r.wall_time_s));
     CellComparison {
         beta,
         protocol,
         kb_n_m,
-        s: of(|r| r.g.shape_parameter_rad),
+        s: of(|r| r.shape_parameter_rad),
         ke_root_share_a: ke.a_mean,
         ke_root_share_b: ke.b_mean,
         wall_a_s: wall.a_mean,
@@ -474,7 +453,7 @@ pub fn csv_text(c: &Comparison) -> Result<String> {
 /// The headline numbers of B against A over their common runs, with paired seed-bootstrap
 /// intervals ([`super::headline::paired_delta`]).
 pub fn headline_deltas(a: &Path, b: &Path) -> Result<Vec<super::headline::HeadlineDelta>> {
-    let (ca, cb) = (collect(a)?, collect(b)?);
+    let (ca, cb) = (load("A", a)?, load("B", b)?);
     Ok(super::headline::paired_delta(
         &ca,
         &aligned_to(&ca, &cb),

@@ -20,6 +20,7 @@ pub mod compare;
 pub mod figures;
 pub mod headline;
 pub mod movie;
+pub mod read_back;
 pub mod report;
 pub mod study;
 pub mod summary;
@@ -103,6 +104,9 @@ pub struct GrowthRun {
     pub h_window_n: f64,
     /// Depth band of the counted θ windows below the surface, m (NaN without one).
     pub band_depth_m: [f64; 2],
+    /// Σ_t KE_root / Σ_t (KE_root + KE_grains) over the growth file's `/energy` samples (a
+    /// ratio of time sums, so quiet instants do not dominate); NaN without energy samples.
+    pub ke_root_share: f64,
     pub wall_time_s: f64,
 }
 
@@ -338,10 +342,23 @@ fn read_growth_run(dir: &Path, rel: &str) -> Result<GrowthRun> {
             .counted_y_m
             .map(|[lo, hi]| [surface - hi, surface - lo])
             .unwrap_or([f64::NAN; 2]),
+        ke_root_share: root_kinetic_share(&f)?,
         wall_time_s: read_attr_f64(&run, "wall_time_s").unwrap_or(f64::NAN),
         theta_rad: theta,
         line,
     })
+}
+
+/// [`GrowthRun::ke_root_share`] of an open growth file.
+fn root_kinetic_share(f: &hdf5::File) -> Result<f64> {
+    let Ok(e) = f.group("energy") else {
+        return Ok(f64::NAN);
+    };
+    let root: Vec<f64> = read_flat(&e, "kinetic_root", &[usize::MAX])?;
+    let grains: Vec<f64> = read_flat(&e, "kinetic_grains", &[usize::MAX])?;
+    let r: f64 = root.iter().sum();
+    let total = r + grains.iter().sum::<f64>();
+    Ok(if total > 0.0 { r / total } else { f64::NAN })
 }
 
 /// The bulk of a growth file's box ([`crate::scenes::grow::Growth::bulk`]): floor, surface and
@@ -820,7 +837,7 @@ pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     );
     let mut s = summarize(&c);
     s.discretisation = study::Discretisation::load(dir);
-    write::write_aggregate(&dir.join("aggregate.h5"), &c, &s)?;
+    write::write_aggregate(&dir.join(read_back::AGGREGATE_FILE), &c, &s)?;
     let figs = figures::write_figures(&dir.join("figures"), &c, &s)?;
     for g in &c.growth {
         xdmf::write_growth_xdmf(&dir.join("runs").join(&g.id))?;
@@ -901,6 +918,7 @@ pub(crate) mod testutil {
             h_definition: "cap_band".into(),
             h_window_n: h_n,
             band_depth_m: [0.0, 1.0],
+            ke_root_share: f64::NAN,
             wall_time_s: 0.0,
         }
     }

@@ -148,6 +148,11 @@ impl Table for GrowthRun {
                 "places where the grown line crosses itself (no root-root contact in the model)",
                 |x: &Self| x.self_crossings as u64,
             ),
+            Column::u64(
+                "surface_lid",
+                "1 = grown under the root-only surface lid (surface_lid = true)",
+                |x: &Self| x.lid as u64,
+            ),
             Column::u64("theta_count", "number of θ_i", |x: &Self| {
                 x.theta_rad.len() as u64
             }),
@@ -234,9 +239,71 @@ impl Table for GrowthRun {
             Column::f64("kb_over_h_d", "1", "K_b/(H⟨d⟩)", |x: &Self| {
                 x.kb_n_m / (x.h_n * x.mean_diameter_m)
             }),
+            Column::f64(
+                "kinetic_energy_root_share",
+                "1",
+                "Σ_t KE_root / Σ_t (KE_root + KE_grains) over the growth file's /energy samples",
+                |x: &Self| x.ke_root_share,
+            ),
             Column::f64("wall_time_s", "s", WALL_TIME, |x: &Self| x.wall_time_s),
         ]);
         c
+    }
+}
+
+/// One θ_i of a run at one window phase: a row of `/theta_phases` (long format), from which
+/// a reader recomputes the phase-averaged S of any set of runs exactly.
+pub struct PhaseThetaRow {
+    /// Row of /runs.
+    pub run: usize,
+    /// Window phase k (the grid shifted by k⟨d⟩/PHASES; 0 is the paper's grid, /theta).
+    pub phase: usize,
+    /// i along the run's centre line at that phase.
+    pub index: usize,
+    pub theta_rad: f64,
+}
+
+impl PhaseThetaRow {
+    /// Every θ_i of every phase of every run: runs in order, then phases, then i.
+    pub fn all(runs: &[GrowthRun]) -> Vec<PhaseThetaRow> {
+        let mut rows = Vec::new();
+        for (run, x) in runs.iter().enumerate() {
+            for (phase, theta) in x.phase_theta_rad.iter().enumerate() {
+                rows.extend(
+                    theta
+                        .iter()
+                        .enumerate()
+                        .map(|(index, &theta_rad)| PhaseThetaRow {
+                            run,
+                            phase,
+                            index,
+                            theta_rad,
+                        }),
+                );
+            }
+        }
+        rows
+    }
+}
+
+impl Table for PhaseThetaRow {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::u64("run", "row of /runs", |x: &Self| x.run as u64),
+            Column::u64(
+                "phase",
+                "window phase k: grid shifted by k⟨d⟩/8 (0 = the paper's grid, as /theta)",
+                |x: &Self| x.phase as u64,
+            ),
+            Column::u64(
+                "index",
+                "i of θ_i at that phase (from the top)",
+                |x: &Self| x.index as u64,
+            ),
+            Column::f64("theta_rad", "rad", "re-direction angle θ_i", |x: &Self| {
+                x.theta_rad
+            }),
+        ]
     }
 }
 

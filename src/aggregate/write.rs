@@ -2,9 +2,9 @@
 //! directly; each group is a record type's column table ([`super::tables`]). Layout in
 //! data_schema.md ("Aggregate file").
 
-use super::tables::{PThetaRow, ThetaRow};
+use super::tables::{PThetaRow, PhaseThetaRow, ThetaRow};
 use super::*;
-use crate::storage::h5util::{attr_f64, attr_str, attr_u64, dataset_f64};
+use crate::storage::h5util::{attr_array, attr_f64, attr_str, attr_strings, attr_u64, dataset_f64};
 use crate::storage::soil_file::write_header;
 use crate::storage::table::{Table, write_table};
 use hdf5::{File, Group};
@@ -13,11 +13,13 @@ use hdf5::{File, Group};
 pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
     crate::storage::atomic::write_hdf5_atomically(path, |f| {
         write_definitions(f, c)?;
+        write_plan(&f.create_group("plan")?, c)?;
         table(f, "missing", &c.missing)?;
         table(f, "packings", &c.packings)?;
         table(f, "penetrations", &c.penetrations)?;
         table(f, "runs", &c.growth)?;
         table(f, "theta", &ThetaRow::all(&c.growth))?;
+        table(f, "theta_phases", &PhaseThetaRow::all(&c.growth))?;
         table(f, "cells", &s.cells)?;
         table(f, "p_theta", &PThetaRow::all(s))?;
         table(f, "curves", &s.curves)?;
@@ -79,6 +81,16 @@ fn write_definitions(f: &File, c: &Collected) -> Result<()> {
     )?;
     attr_u64(f, "runs_planned", c.planned as u64)?;
     attr_u64(f, "runs_missing", c.missing.len() as u64)
+}
+
+/// `/plan`: the job's seeds, protocols, β and K_b in plan order (the cells' order), as array
+/// attributes (the lists differ in length, and every dataset group of the file is a table), so
+/// a reader of this file alone rebuilds the summary's cells ([`super::read_back`]).
+fn write_plan(g: &Group, c: &Collected) -> Result<()> {
+    attr_array(g, "seeds", &c.seeds)?;
+    attr_strings(g, "protocols", &c.protocols)?;
+    attr_array(g, "beta", &c.betas)?;
+    attr_array(g, "kb_n_m", &c.kbs)
 }
 
 /// `/discretisation`: the study's errors at the default settings (attributes, NaN without a

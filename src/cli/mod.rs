@@ -84,13 +84,14 @@ pub enum Command {
         /// Output folder of `rootdem run`.
         dir: PathBuf,
     },
-    /// Compare two output folders that differ in one setting, run against run on the same
+    /// Compare two ensembles (folders or aggregate.h5 files) that differ in one setting, run against run on the same
     /// packings: mean paired ΔS per cell with its 95 % interval and sign-flip p-value, the
     /// root's kinetic-energy share, wall time.
     Compare {
-        /// Output folder A (the baseline).
+        /// A, the baseline: an output folder, a folder holding an aggregate.h5, or an
+        /// aggregate.h5 (the file alone gives the same table).
         a: PathBuf,
-        /// Output folder B (the changed setting).
+        /// B, the changed setting (the same kinds as A).
         b: PathBuf,
         /// Also write the table as CSV here (`--csv` is the old spelling).
         #[arg(long = "out", alias = "csv")]

@@ -79,6 +79,55 @@ pub fn dataset<T: hdf5::H5Type>(
     Ok(())
 }
 
+/// Writes a 1-D dataset of strings (unit "1"), as pandas and h5py read them.
+pub fn dataset_str(group: &Group, name: &str, data: &[String], description: &str) -> Result<()> {
+    let v = unicode(name, data)?;
+    dataset(group, name, &[v.len()], &v, "1", description)
+}
+
+/// Writes a 1-D array attribute (a list that is no table column).
+pub fn attr_array<T: hdf5::H5Type>(loc: &Location, name: &str, data: &[T]) -> Result<()> {
+    let a = loc.new_attr::<T>().shape([data.len()]).create(name)?;
+    if !data.is_empty() {
+        a.write_raw(data)?;
+    }
+    Ok(())
+}
+
+/// Writes a 1-D array attribute of strings.
+pub fn attr_strings(loc: &Location, name: &str, data: &[String]) -> Result<()> {
+    attr_array(loc, name, &unicode(name, data)?)
+}
+
+/// Reads a 1-D array attribute.
+pub fn read_attr_array<T: hdf5::H5Type>(loc: &Location, name: &str) -> Result<Vec<T>> {
+    let a = loc
+        .attr(name)
+        .map_err(|_| Error::Other(format!("missing attribute {}@{name}", loc.name())))?;
+    if a.size() == 0 {
+        return Ok(Vec::new());
+    }
+    Ok(a.read_raw::<T>()?)
+}
+
+/// Reads a 1-D array attribute of strings.
+pub fn read_attr_strings(loc: &Location, name: &str) -> Result<Vec<String>> {
+    let v: Vec<VarLenUnicode> = read_attr_array(loc, name)?;
+    Ok(v.iter().map(|x| x.as_str().to_string()).collect())
+}
+
+/// Reads a 1-D dataset of strings.
+pub fn read_strings(group: &Group, name: &str) -> Result<Vec<String>> {
+    let v: Vec<VarLenUnicode> = read_flat(group, name, &[usize::MAX])?;
+    Ok(v.iter().map(|x| x.as_str().to_string()).collect())
+}
+
+fn unicode(name: &str, data: &[String]) -> Result<Vec<VarLenUnicode>> {
+    data.iter()
+        .map(|x| x.parse().map_err(|e| Error::Other(format!("{name}: {e}"))))
+        .collect()
+}
+
 /// Writes an N×2 dataset of vectors.
 pub fn dataset_vec2(
     group: &Group,

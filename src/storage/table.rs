@@ -3,10 +3,9 @@
 //! as a table). The aggregate's and the study's tables are written this way, and every CSV goes
 //! through [`csv_text`].
 
-use super::h5util::{dataset, dataset_f64};
+use super::h5util::{dataset, dataset_f64, dataset_str};
 use crate::error::{Error, Result};
 use hdf5::Group;
-use hdf5::types::VarLenUnicode;
 
 /// How a column reads its value from a record.
 pub enum Get<T> {
@@ -81,14 +80,8 @@ impl<T> Column<T> {
                 dataset(g, name, &[v.len()], &v, self.unit, desc)
             }
             Get::Str(f) => {
-                let v: Vec<VarLenUnicode> = rows
-                    .iter()
-                    .map(|r| {
-                        f(r).parse()
-                            .map_err(|e| Error::Other(format!("{name}: {e}")))
-                    })
-                    .collect::<Result<_>>()?;
-                dataset(g, name, &[v.len()], &v, self.unit, desc)
+                let v: Vec<String> = rows.iter().map(f).collect();
+                dataset_str(g, name, &v, desc)
             }
         }
     }
