@@ -1,6 +1,9 @@
 #!/usr/bin/env python3
 """What one changed setting does to an ensemble's results, from two folders' summary.csv and
-aggregate.h5 alone (for folders whose run files are gone: `rootdem compare` needs them).
+aggregate.h5 alone, for aggregates written before session 11 (no /theta_phases) whose run files
+are gone. Newer aggregate.h5 files: `rootdem compare REF/aggregate.h5 NEW/aggregate.h5
+[--headline]` gives the exact paired statistics, including the paired bootstrap this script
+can only bound.
 
 Usage: scripts/setting_change.py REF NEW
 
