@@ -309,11 +309,17 @@ fn out_is_spelled_the_same_everywhere_and_old_spellings_still_parse() {
     let (code, _, err) = rootdem(&["compare", "x", "y", "--csv", "t.csv"], &dir);
     assert_eq!(code, 2, "{err}");
     assert!(!err.contains("unexpected argument"), "{err}");
-    assert!(err.contains("A = x") && err.contains("does not exist"), "{err}");
+    assert!(
+        err.contains("A = x") && err.contains("does not exist"),
+        "{err}"
+    );
     std::fs::create_dir_all(dir.join("empty")).unwrap();
     let (code, _, err) = rootdem(&["compare", "empty", "y"], &dir);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("A = empty") && err.contains("aggregate.h5"), "{err}");
+    assert!(
+        err.contains("A = empty") && err.contains("aggregate.h5"),
+        "{err}"
+    );
     // -q after the command: a deposit says nothing on stderr.
     let (code, _, err) = rootdem(&["deposit", "--grains", "100", "--out", "p.h5", "-q"], &dir);
     assert_eq!(code, 0, "{err}");

@@ -742,3 +742,171 @@ pub fn grain_pass(inp: &GrainInputs, offset: usize, force: &mut [Vec2], torque: 
         *tq = tz;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    use rand_xoshiro::rand_core::{Rng, SeedableRng};
+
+    /// Random overlapping disks and every pair within 0.3 mm of contact (brute force), with
+    /// random velocities, spins, m_eff and tangential histories (a third of them 0).
+    struct Scene {
+        pos: Vec<Vec2>,
+        vel: Vec<Vec2>,
+        omega: Vec<f64>,
+        radius: Vec<f64>,
+        first: Vec<u32>,
+        second: Vec<u32>,
+        sqrt_meff: Vec<f64>,
+        shear: Vec<f64>,
+    }
+
+    fn scene(seed: u64) -> Scene {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let n = 600;
+        let pos: Vec<Vec2> = (0..n).map(|_| [0.05 * u(), 0.05 * u()]).collect();
+        let radius: Vec<f64> = (0..n).map(|_| 1e-3 + 1e-3 * u()).collect();
+        let vel: Vec<Vec2> = (0..n).map(|_| [u() - 0.5, u() - 0.5]).collect();
+        let omega: Vec<f64> = (0..n).map(|_| 100.0 * (u() - 0.5)).collect();
+        let (mut first, mut second) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = ((pos[j][0] - pos[i][0]).powi(2) + (pos[j][1] - pos[i][1]).powi(2)).sqrt();
+                if d < radius[i] + radius[j] + 3e-4 {
+                    first.push(i as u32);
+                    second.push(j as u32);
+                }
+            }
+        }
+        let p = first.len();
+        let sqrt_meff = (0..p).map(|_| 0.05 + 0.05 * u()).collect();
+        let shear = (0..p)
+            .map(|k| if k % 3 == 0 { 0.0 } else { 1e-6 * (u() - 0.5) })
+            .collect();
+        Scene {
+            pos,
+            vel,
+            omega,
+            radius,
+            first,
+            second,
+            sqrt_meff,
+            shear,
+        }
+    }
+
+    /// What one pass produced: the largest overlap, histories, per-pair forces, accumulators.
+    type Out = (f64, Vec<f64>, Vec<f64>, Vec<Vec2>, Vec<f64>, f64);
+
+    /// One pass over `sc` by `pass`, with the scatter (`scatter`) or into the table's columns.
+    fn run(sc: &Scene, pass: PassFn, scatter: bool) -> Out {
+        let law = LawCoefficients {
+            kn: 1e5,
+            kt: 2e5 / 7.0,
+            two_xi_sqrt_kn: 2.0 * 0.2 * 1e5f64.sqrt(),
+            ct_ratio: 0.5,
+            mu: 0.4,
+            inv_kt: 7.0 / 2e5,
+        };
+        let inp = PairInputs {
+            pos: &sc.pos,
+            vel: &sc.vel,
+            omega: &sc.omega,
+            radius: &sc.radius,
+            law: &law,
+            width: 0.05,
+            dt: 1e-6,
+            recompute_frozen: false,
+            prefetch: true,
+        };
+        let p = sc.first.len();
+        let (mut shear, frozen) = (sc.shear.clone(), vec![0u8; p]);
+        let (mut fx, mut fy, mut ft, mut de) =
+            (vec![0.0; p], vec![0.0; p], vec![0.0; p], vec![0.0; p]);
+        let (mut force, mut torque) = (vec![[0.0; 2]; sc.pos.len()], vec![0.0; sc.pos.len()]);
+        let mut out = Scatter {
+            force: &mut force,
+            torque: &mut torque,
+            dissipated_j: 0.0,
+        };
+        let s = PairSlice {
+            first: &sc.first,
+            second: &sc.second,
+            sqrt_meff: &sc.sqrt_meff,
+            frozen: &frozen,
+            shear: &mut shear,
+            fx: &mut fx,
+            fy: &mut fy,
+            ft: &mut ft,
+            de: &mut de,
+        };
+        let max = pass(&inp, s, scatter.then_some(&mut out));
+        let dissipated = out.dissipated_j;
+        fx.extend(fy);
+        fx.extend(ft);
+        fx.extend(de);
+        (max, shear, fx, force, torque, dissipated)
+    }
+
+    type PassFn = fn(&PairInputs, PairSlice, Option<&mut Scatter>) -> f64;
+
+    fn bits(o: &Out) -> Vec<u64> {
+        let mut v = vec![o.0.to_bits(), o.5.to_bits()];
+        v.extend(o.1.iter().chain(&o.2).chain(&o.4).map(|x| x.to_bits()));
+        v.extend(o.3.iter().flatten().map(|x| x.to_bits()));
+        v
+    }
+
+    /// The vector builds (AVX2, AVX-512, where this CPU has them) give the generic build's
+    /// result bit for bit, with and without energy accounting, periodic or not, scattered or
+    /// into the table: results do not depend on the machine's instruction set.
+    #[test]
+    fn vector_builds_equal_the_generic_build_bitwise() {
+        let sc = scene(7);
+        assert!(sc.first.len() > 1000, "{} pairs", sc.first.len());
+        let generic: [PassFn; 4] = [
+            pair_pass_blocks::<false, false, false>,
+            pair_pass_blocks::<true, false, false>,
+            pair_pass_blocks::<false, true, false>,
+            pair_pass_blocks::<true, true, false>,
+        ];
+        let mut checked = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            let avx2: [PassFn; 4] = [
+                |i, s, o| unsafe { pair_pass_avx2::<false, false, false>(i, s, o) },
+                |i, s, o| unsafe { pair_pass_avx2::<true, false, false>(i, s, o) },
+                |i, s, o| unsafe { pair_pass_avx2::<false, true, false>(i, s, o) },
+                |i, s, o| unsafe { pair_pass_avx2::<true, true, false>(i, s, o) },
+            ];
+            let avx512: [PassFn; 4] = [
+                |i, s, o| unsafe { pair_pass_avx512::<false, false, false>(i, s, o) },
+                |i, s, o| unsafe { pair_pass_avx512::<true, false, false>(i, s, o) },
+                |i, s, o| unsafe { pair_pass_avx512::<false, true, false>(i, s, o) },
+                |i, s, o| unsafe { pair_pass_avx512::<true, true, false>(i, s, o) },
+            ];
+            if std::is_x86_feature_detected!("avx2") {
+                checked.push(("avx2", avx2));
+            }
+            if std::is_x86_feature_detected!("avx512f") {
+                checked.push(("avx512f", avx512));
+            }
+        }
+        for (name, vector) in &checked {
+            for (g, v) in generic.iter().zip(vector) {
+                for scatter in [false, true] {
+                    let (a, b) = (run(&sc, *g, scatter), run(&sc, *v, scatter));
+                    let pushed = a.2.iter().any(|&f| f != 0.0) || a.3.iter().any(|f| f[0] != 0.0);
+                    assert!(a.0 > 0.0 && pushed, "no contact");
+                    assert!(bits(&a) == bits(&b), "{name}, scatter {scatter}");
+                }
+            }
+        }
+        eprintln!(
+            "vector builds checked: {:?}",
+            checked.iter().map(|c| c.0).collect::<Vec<_>>()
+        );
+    }
+}
