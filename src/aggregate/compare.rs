@@ -152,18 +152,28 @@ pub struct Comparison {
     pub unpaired: usize,
 }
 
+/// A and B read once for [`compare_collected`] and [`headline_deltas_of`].
+pub fn load_pair(a: &Path, b: &Path) -> Result<(Collected, Collected)> {
+    Ok((load("A", a)?, load("B", b)?))
+}
+
 /// Compares the finished growth runs and penetration tests of folders `a` and `b` (see the
 /// module docs).
 pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
-    let (ca, cb) = (load("A", a)?, load("B", b)?);
-    let (ra, rb) = (with_s(&ca), with_s(&cb));
+    let (ca, cb) = load_pair(a, b)?;
+    compare_collected(&ca, &cb, b)
+}
+
+/// [`compare`] of two loaded ensembles; `b` names B in the error when nothing pairs.
+pub fn compare_collected(ca: &Collected, cb: &Collected, b: &Path) -> Result<Comparison> {
+    let (ra, rb) = (with_s(ca), with_s(cb));
     let mut pairs: Vec<(&GrowthRun, &GrowthRun)> = Vec::new();
     for &x in &ra {
         if let Some(&y) = rb.iter().find(|y| same_case(x, y)) {
             pairs.push((x, y));
         }
     }
-    let h = compare_h(&ca, &cb);
+    let h = compare_h(ca, cb);
     if pairs.is_empty() && h.is_empty() {
         return Err(Error::input(
             "B",
@@ -453,16 +463,20 @@ pub fn csv_text(c: &Comparison) -> Result<String> {
 /// The headline numbers of B against A over their common runs, with paired seed-bootstrap
 /// intervals ([`super::headline::paired_delta`]).
 pub fn headline_deltas(a: &Path, b: &Path) -> Result<Vec<super::headline::HeadlineDelta>> {
-    let (ca, cb) = (load("A", a)?, load("B", b)?);
-    Ok(super::headline::paired_delta(
-        &ca,
-        &aligned_to(&ca, &cb),
-        super::headline::HEADLINE_RESAMPLES,
-    ))
+    let (ca, cb) = load_pair(a, b)?;
+    Ok(headline_deltas_of(&ca, &cb))
+}
+
+/// [`headline_deltas`] of two loaded ensembles.
+pub fn headline_deltas_of(ca: &Collected, cb: &Collected) -> Vec<super::headline::HeadlineDelta> {
+    super::headline::paired_delta(ca, &aligned_to(ca, cb), super::headline::HEADLINE_RESAMPLES)
 }
 
 /// [`headline_deltas`] as aligned text: A, B, B − A and its 95 % interval per number.
 pub fn headline_text(d: &[super::headline::HeadlineDelta]) -> String {
+    if d.is_empty() {
+        return "headline numbers: none (no growth runs in common)\n".into();
+    }
     let mut s = format!(
         "{:<62} {:>10} {:>10} {:>10} {:>24}\n",
         "headline number (common runs)", "A", "B", "B − A", "95 % paired seed bootstrap"

@@ -2,8 +2,8 @@
 //! compare` (and the summary, the headline and its bootstrap) works from the shared files alone:
 //! collaborators get aggregate.h5, not the gigabytes of run folders, and run folders get
 //! deleted. The file keeps every run's θ at every window phase (`/theta_phases`) and the plan's
-//! lists in plan order (`/plan`'s attributes), which is all the summary reads of a run; the same folder read
-//! either way gives the same summary, bit for bit (tests/compare.rs).
+//! lists in plan order (`/plan`'s attributes), which is all the summary reads of a run; the same
+//! folder read either way gives the same summary, bit for bit (tests/compare.rs).
 //!
 //! Not kept in the file, and so empty in what this returns: each run's centre line
 //! (`GrowthRun::line`, for figures; the growth files have it) and each penetration test's force

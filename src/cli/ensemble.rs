@@ -300,10 +300,12 @@ pub fn aggregate(dir: &Path) -> Result<()> {
 /// headline numbers' changes), optionally writes the cell table as CSV.
 pub fn compare(a: &Path, b: &Path, csv: Option<&Path>, force: bool, headline: bool) -> Result<()> {
     use crate::aggregate::compare as cmp;
-    let c = cmp::compare(a, b)?;
+    // Each read once: a folder's growth files are read whole.
+    let (ca, cb) = cmp::load_pair(a, b)?;
+    let c = cmp::compare_collected(&ca, &cb, b)?;
     print!("{}", cmp::table_text(&c));
     if headline {
-        print!("{}", cmp::headline_text(&cmp::headline_deltas(a, b)?));
+        print!("{}", cmp::headline_text(&cmp::headline_deltas_of(&ca, &cb)));
     }
     if let Some(out) = csv {
         crate::storage::outputs::check_output_file("--out", out, &[a, b], force)?;

@@ -84,9 +84,9 @@ pub enum Command {
         /// Output folder of `rootdem run`.
         dir: PathBuf,
     },
-    /// Compare two ensembles (folders or aggregate.h5 files) that differ in one setting, run against run on the same
-    /// packings: mean paired ΔS per cell with its 95 % interval and sign-flip p-value, the
-    /// root's kinetic-energy share, wall time.
+    /// Compare two ensembles (folders or aggregate.h5 files) that differ in one setting, run
+    /// against run on the same packings: mean paired ΔS per cell with its 95 % interval and
+    /// sign-flip p-value, the root's kinetic-energy share, wall time.
     Compare {
         /// A, the baseline: an output folder, a folder holding an aggregate.h5, or an
         /// aggregate.h5 (the file alone gives the same table).

@@ -872,26 +872,26 @@ mod tests {
             pair_pass_blocks::<false, true, false>,
             pair_pass_blocks::<true, true, false>,
         ];
-        let mut checked = Vec::new();
+        let mut checked: Vec<(&str, [PassFn; 4])> = Vec::new();
         #[cfg(target_arch = "x86_64")]
         {
-            let avx2: [PassFn; 4] = [
-                |i, s, o| unsafe { pair_pass_avx2::<false, false, false>(i, s, o) },
-                |i, s, o| unsafe { pair_pass_avx2::<true, false, false>(i, s, o) },
-                |i, s, o| unsafe { pair_pass_avx2::<false, true, false>(i, s, o) },
-                |i, s, o| unsafe { pair_pass_avx2::<true, true, false>(i, s, o) },
-            ];
-            let avx512: [PassFn; 4] = [
-                |i, s, o| unsafe { pair_pass_avx512::<false, false, false>(i, s, o) },
-                |i, s, o| unsafe { pair_pass_avx512::<true, false, false>(i, s, o) },
-                |i, s, o| unsafe { pair_pass_avx512::<false, true, false>(i, s, o) },
-                |i, s, o| unsafe { pair_pass_avx512::<true, true, false>(i, s, o) },
-            ];
+            // The four const-generic cases of one target-feature build, in `generic`'s order.
+            // SAFETY (each call): pushed below only when the CPU has that feature.
+            macro_rules! cases {
+                ($f:ident) => {
+                    [
+                        |i, s, o| unsafe { $f::<false, false, false>(i, s, o) },
+                        |i, s, o| unsafe { $f::<true, false, false>(i, s, o) },
+                        |i, s, o| unsafe { $f::<false, true, false>(i, s, o) },
+                        |i, s, o| unsafe { $f::<true, true, false>(i, s, o) },
+                    ]
+                };
+            }
             if std::is_x86_feature_detected!("avx2") {
-                checked.push(("avx2", avx2));
+                checked.push(("avx2", cases!(pair_pass_avx2)));
             }
             if std::is_x86_feature_detected!("avx512f") {
-                checked.push(("avx512f", avx512));
+                checked.push(("avx512f", cases!(pair_pass_avx512)));
             }
         }
         for (name, vector) in &checked {
