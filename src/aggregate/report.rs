@@ -259,11 +259,19 @@ fn cells_intro(r: &mut String, c: &Collected, s: &Summary) {
 pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     let mut r = String::from("# rootdem ensemble report\n\n");
     plan_section(&mut r, c);
-    fits_section(&mut r, s);
-    headline_section(&mut r, &s.headline);
+    // A job of packings and penetration tests alone: no S, so no fits, headline or cells.
+    let roots = !c.growth.is_empty();
+    if roots {
+        fits_section(&mut r, s);
+        headline_section(&mut r, &s.headline);
+    } else {
+        r.push_str("No growth runs usable: no S, γ or K_b* (sections left out); H below.\n\n");
+    }
     discretisation_section(&mut r, c, s);
     h_section(&mut r, c, s);
-    cells_section(&mut r, c, s);
+    if roots {
+        cells_section(&mut r, c, s);
+    }
     run_times_section(&mut r, c);
     figures_section(&mut r, figs);
     r
