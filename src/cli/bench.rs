@@ -91,7 +91,7 @@ fn tile(d: &LammpsData, k: usize) -> LammpsData {
 
 fn soil_for(d: &LammpsData) -> Result<Soil> {
     let mean_d = 2.0 * d.radius.iter().sum::<f64>() / d.radius.len() as f64;
-    let law = ContactLaw::default();
+    let law = ContactLaw::lammps_deck();
     let mut soil = soil_from_lammps(d, law, MassModel::Sphere, 0.0, 0.1 * mean_d)?;
     let m_min = 2600.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.001f64.powi(3);
     soil.dt = std::f64::consts::PI * (m_min / law.kn_n_per_m).sqrt() / 20.0;

@@ -38,8 +38,22 @@ pub struct ContactLaw {
     pub friction: f64,
 }
 
+/// The default law is the LAMMPS deck's. Its k_n = 1e5 N/m has a first-order error of S of
+/// −0.18 [−0.30, −0.06] cell seed spreads (BENCHMARKS.md session 12), beyond the half standard
+/// error of a 10-seed cell that issue 10 sets (0.16); 2e5 would meet it, but at 2e5 the
+/// f_s = 1e6 stability case's energy balance fails (13 % at its stop), so the default waits
+/// until that is understood.
 impl Default for ContactLaw {
     fn default() -> Self {
+        ContactLaw::lammps_deck()
+    }
+}
+
+impl ContactLaw {
+    /// The law of the LAMMPS peer benchmark (shared/bench/lammps-2d/params2d.in): k_n = 1e5
+    /// N/m, k_t = 2/7 k_n, e = 0.5, c_t/c_n = 0.5, μ = 0.4. `rootdem bench` measures with it
+    /// (whatever the default), so the kernel does the same work as the peer.
+    pub fn lammps_deck() -> ContactLaw {
         ContactLaw {
             kn_n_per_m: 1.0e5,
             kt_n_per_m: 2.0 / 7.0 * 1.0e5,
