@@ -20,8 +20,8 @@ use rootdem::engine::monitor::Bounds;
 use rootdem::engine::timestep::Stepping;
 use rootdem::engine::timestep::choose_dt;
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
-use rootdem::root::RootConfig;
 use rootdem::root::params::InertiaScaling;
+use rootdem::root::{JointContacts, RootConfig};
 use rootdem::scenes::grow::{GrowConfig, Growth};
 use rootdem::scenes::results::growth_results;
 use rootdem::scenes::soil_setup::PreparedSoil;
@@ -309,6 +309,33 @@ fn stiffening_factor_1e3_and_1e6_get_a_sane_step() {
     );
     let ratio = dts[1].1 / dts[0].1;
     assert!(ratio > 1e2 && ratio <= 1.001e3, "λ ratio {ratio}: {dts:?}");
+}
+
+/// An element born at a jammed tip (f_s = 1e6 at k_n = 2e5 N/m, where the birth at 4 mm meets a
+/// jam): counted per capsule, the newborn's rounded base doubles the tip's contact with the
+/// grain it presses, elastic energy no work paid for, and the balance is off by more than
+/// `ENERGY`; counted as a union the contact passes to the newborn and the balance holds to a
+/// tenth of that bound (it is 1e-3 of the exchange without the jam).
+#[test]
+fn an_element_born_at_a_jammed_tip_keeps_the_balance_as_a_union() {
+    let case = |joints| {
+        let mut c = Case::new("birth at a jam");
+        c.root.stiffening_factor = 1e6;
+        c.root.joint_contacts = joints;
+        c.law.kn_n_per_m = 2e5;
+        c.law.kt_n_per_m = 2.0 / 7.0 * 2e5;
+        c
+    };
+    let mut each = case(JointContacts::EachElement);
+    each.energy = f64::INFINITY;
+    let rel = runs_within_bounds(&each).max_relative_balance_error();
+    assert!(
+        rel > ENERGY,
+        "the scene must meet the birth at a jam (re-point it if the trajectory moved): {rel}"
+    );
+    let mut union = case(JointContacts::Union);
+    union.energy = 0.1 * ENERGY;
+    runs_within_bounds(&union);
 }
 
 /// `{ auto_times = f }` scales the automatic λ: f = 2 doubles it at the soil's time step (the

@@ -11,6 +11,16 @@
 //! (segment, grain), and the tangential history of each pair moves across rebuilds by a merge, so
 //! it survives the creation of new elements (indices of existing elements never change).
 //!
+//! A chain of capsules ([`CapsuleContacts::as_chain`], the root with `joint_contacts =
+//! "union"`) is treated as their union: a pair whose closest point is clamped to an end that
+//! the segment shares with a neighbour (segment k's tip is k + 1's base) is left out when the
+//! neighbour's axis is as close to the grain (the parent's tip end yields to a child at least as
+//! close; the child's base end to a parent strictly closer, so of two equal contacts at one
+//! joint the child's stays). A grain beside a joint then meets the root's surface once;
+//! counted per capsule, both rounded ends overlap it and it is pushed up to twice as hard. A
+//! left-out pair is handled as an open one (its tangential spring energy is dissipated, its
+//! history cleared). Only the outer ends of the chain keep their caps unconditionally.
+//!
 //! Periodic sides: the capsules are not wrapped (the root's centre line is stored as grown); each
 //! pair uses the image of the grain nearest to the segment's midpoint, which is the only image
 //! within reach while R_r + R'_max + skin + ℓ/2 < W/2.
@@ -104,6 +114,8 @@ pub struct CapsuleContacts {
     ref_seg: Vec<[Vec2; 2]>,
     /// Candidate rebuilds so far.
     pub builds: u64,
+    /// The segments are a chain counted as one body (see the module docs).
+    pub chain: bool,
     grid: CellGrid,
 }
 
@@ -138,6 +150,32 @@ impl CapsuleContacts {
             period,
             ..Default::default()
         }
+    }
+
+    /// Treats the segments as one chain, the union of its capsules (module docs), if `chain`.
+    pub fn as_chain(mut self, chain: bool) -> Self {
+        self.chain = chain;
+        self
+    }
+
+    /// For a chain: whether the contact of segment `s` with the grain at `pos` (closest point at
+    /// arc length `along`, squared distance `d2`) is made by a neighbour instead.
+    fn made_by_neighbour(
+        &self,
+        segs: &[Segment],
+        s: usize,
+        pos: Vec2,
+        along: f64,
+        d2: f64,
+    ) -> bool {
+        let neighbour_d2 = |k: usize| {
+            let n = &segs[k];
+            let p = n.image_of(pos, self.period);
+            dist2(p, closest_point(n, p).0)
+        };
+        let seg = &segs[s];
+        (along >= seg.length && s + 1 < segs.len() && neighbour_d2(s + 1) <= d2)
+            || (along <= 0.0 && s > 0 && neighbour_d2(s - 1) < d2)
     }
 
     fn needs_rebuild(&self, segs: &[Segment], grains: &Grains) -> bool {
@@ -255,7 +293,9 @@ impl CapsuleContacts {
             let d = [p[0] - q[0], p[1] - q[1]];
             let dist2 = d[0] * d[0] + d[1] * d[1];
             let rsum = rr + rg;
-            if dist2 >= rsum * rsum || dist2 == 0.0 {
+            let apart = dist2 >= rsum * rsum || dist2 == 0.0;
+            if apart || (self.chain && self.made_by_neighbour(segs, s, grains.pos[g], along, dist2))
+            {
                 let sh = self.shear[k];
                 sums.dissipated_j += 0.5 * law.kt * sh * sh;
                 self.shear[k] = 0.0;
@@ -404,6 +444,113 @@ mod tests {
         c.invalidate();
         c.compute(&[seg], &mut g2, &law, 0.0);
         assert!((g2.force[0][1] + expect).abs() < 1e-9 * expect);
+    }
+
+    /// A kinematic capsule from `base` along the unit `dir`, `length` long.
+    fn capsule(base: Vec2, dir: Vec2, length: f64) -> Segment {
+        Segment {
+            base,
+            dir,
+            length,
+            center: [
+                base[0] + 0.5 * length * dir[0],
+                base[1] + 0.5 * length * dir[1],
+            ],
+            sqrt_mass: f64::INFINITY,
+            ..Default::default()
+        }
+    }
+
+    /// Net force on one grain at `p` from `segs` (R_r 0.5 mm, inner radius 0.7 mm), and the
+    /// total force and torque about the origin the segments receive.
+    fn push(segs: &[Segment], p: Vec2, chain: bool) -> (Vec2, Vec2, f64) {
+        let mut g = grains(vec![p], 1.0e-3, 0.7e-3);
+        let mut c = CapsuleContacts::new(0.5e-3, 1e-4, None).as_chain(chain);
+        let sums = c.compute(segs, &mut g, &ContactLaw::default().coefficients(), 0.0);
+        let mut total = ([0.0; 2], 0.0);
+        for (k, s) in segs.iter().enumerate() {
+            let f = sums.force[k];
+            total.0 = [total.0[0] + f[0], total.0[1] + f[1]];
+            total.1 += sums.torque[k] + s.center[0] * f[1] - s.center[1] * f[0];
+        }
+        (g.force[0], total.0, total.1)
+    }
+
+    /// A straight chain of two capsules counted as a union pushes every grain exactly as one
+    /// capsule of the same axis does (the same surface), to round-off, on the grain and (force
+    /// and torque about the origin) on the root; counted per capsule, a grain beside the joint
+    /// gets both rounded ends, up to twice the force.
+    #[test]
+    fn a_straight_chain_as_a_union_pushes_like_one_capsule() {
+        let one = [capsule([0.0, 0.0], [0.0, 1.0], 2e-3)];
+        let two = [
+            capsule([0.0, 0.0], [0.0, 1.0], 1e-3),
+            capsule([0.0, 1e-3], [0.0, 1.0], 1e-3),
+        ];
+        let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-9 * scale;
+        let mut worst_ratio: f64 = 0.0;
+        for k in 0..41 {
+            for side in [-1.0, 1.0] {
+                // Grains from 1 mm below the base to 1 mm above the tip, 0.1 mm into the surface.
+                let p = [side * 1.1e-3, -1e-3 + k as f64 * 0.1e-3];
+                let (f1, t1, m1) = push(&one, p, false);
+                let (f2, t2, m2) = push(&two, p, true);
+                let scale = f1[0].hypot(f1[1]).max(1.0);
+                for a in 0..2 {
+                    assert!(
+                        close(f1[a], f2[a], scale),
+                        "grain at {p:?}: {f1:?} vs {f2:?}"
+                    );
+                    assert!(
+                        close(t1[a], t2[a], scale),
+                        "root at {p:?}: {t1:?} vs {t2:?}"
+                    );
+                }
+                assert!(close(m1, m2, 1e-3 * scale), "torque at {p:?}: {m1} vs {m2}");
+                let (fe, _, _) = push(&two, p, false);
+                if f1[0] != 0.0 {
+                    worst_ratio = worst_ratio.max(fe[0].hypot(fe[1]) / f1[0].hypot(f1[1]));
+                }
+            }
+        }
+        assert!(
+            worst_ratio > 1.9,
+            "per capsule, the joint doubles: {worst_ratio}"
+        );
+    }
+
+    /// Outside a bend, a grain at the corner touches both capsules' rounded ends at the joint:
+    /// as a union it feels k_n δ once, δ = R_r + R' − |p − J|, along p − J; on the inside of the
+    /// bend a grain against both straight faces keeps both contacts (two faces of the union).
+    #[test]
+    fn a_bent_chain_as_a_union_counts_the_corner_once_and_both_inner_faces() {
+        let law = ContactLaw::default().coefficients();
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        // Up the y axis to J = (0, 3 mm), then off at 90° along +x.
+        let segs = [
+            capsule([0.0, 0.0], [0.0, 1.0], 3e-3),
+            capsule([0.0, 3e-3], [1.0, 0.0], 3e-3),
+        ];
+        // Outside: on the bisector away from both, 1.1 mm from J.
+        let p = [-1.1e-3 * s, 3e-3 + 1.1e-3 * s];
+        let (f, _, _) = push(&segs, p, true);
+        let expect = law.kn * 0.1e-3;
+        assert!((f[0] + expect * s).abs() < 1e-9 * expect, "{f:?}");
+        assert!((f[1] - expect * s).abs() < 1e-9 * expect, "{f:?}");
+        let (fe, _, _) = push(&segs, p, false);
+        assert!(
+            (fe[0] - 2.0 * f[0]).abs() < 1e-9 * expect,
+            "per capsule: {fe:?}"
+        );
+        // Inside: 1.1 mm from each face (0.1 mm into both), away from the ends' caps.
+        let q = [1.1e-3, 3e-3 - 1.1e-3];
+        let (fi, _, _) = push(&segs, q, true);
+        let (fie, _, _) = push(&segs, q, false);
+        assert!(
+            (fi[0] - expect).abs() < 1e-9 * expect && (fi[1] + expect).abs() < 1e-9 * expect,
+            "{fi:?}"
+        );
+        assert_eq!(fi, fie, "two interior contacts are the same either way");
     }
 
     /// The candidate list equals a brute-force list of pairs within range on random scenes.

@@ -17,7 +17,7 @@
 //!   current angle, and a new element starts at its end, along it, with K_b and α0 = π.
 
 use super::capsule_contacts::{CapsuleContacts, ContactSums, Segment};
-use super::params::{InertiaScaling, RootConfig};
+use super::params::{InertiaScaling, JointContacts, RootConfig};
 use crate::engine::contact_law::LawCoefficients;
 use crate::engine::timestep::Mode;
 use crate::engine::{ContactLaw, Grains, PeriodicX, Vec2, Walls};
@@ -113,7 +113,8 @@ impl Root {
             torque: vec![0.0; 2],
             joint_kb: vec![cfg.kb_n_m],
             joint_alpha0: vec![PI],
-            contacts: CapsuleContacts::new(cfg.radius_m, skin_m, period),
+            contacts: CapsuleContacts::new(cfg.radius_m, skin_m, period)
+                .as_chain(cfg.joint_contacts == JointContacts::Union),
             wall_shear: vec![[0.0; 4]; 2],
             contact_force: vec![[0.0; 2]; 2],
             last_max_overlap: 0.0,

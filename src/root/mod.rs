@@ -22,4 +22,4 @@ pub mod params;
 pub mod rod;
 
 pub use chain::Root;
-pub use params::RootConfig;
+pub use params::{JointContacts, RootConfig};

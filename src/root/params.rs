@@ -103,6 +103,33 @@ pub struct RootConfig {
     pub beta: f64,
     /// Inertia scaling of root elements (number ≥ 1, "auto", or { auto_times = f }).
     pub inertia_scaling: InertiaScaling,
+    /// How a grain beside a joint touches the chain ("each_element" or "union").
+    pub joint_contacts: JointContacts,
+}
+
+/// How the chain's capsules meet a grain near a joint.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointContacts {
+    /// Every element's capsule touches a grain on its own (the model of sessions 1-12): a grain
+    /// beside a joint is pushed by both capsules' rounded ends, up to twice the force one
+    /// straight capsule of the same surface gives (BENCHMARKS.md session 12).
+    #[default]
+    EachElement,
+    /// The chain is the union of its capsules: a contact on an end shared with a neighbour is
+    /// left out when the neighbour is at least as close to the grain, so the grain meets the
+    /// root's surface once ([`crate::root::capsule_contacts`]).
+    Union,
+}
+
+impl JointContacts {
+    /// The name a job file and the growth files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            JointContacts::EachElement => "each_element",
+            JointContacts::Union => "union",
+        }
+    }
 }
 
 impl Default for RootConfig {
@@ -120,6 +147,7 @@ impl Default for RootConfig {
             friction: 0.4,
             beta: 1.54,
             inertia_scaling: InertiaScaling::default(),
+            joint_contacts: JointContacts::default(),
         }
     }
 }

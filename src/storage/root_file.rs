@@ -38,6 +38,10 @@ pub fn root_attrs(cfg: &RootConfig, root: &Root) -> Attrs {
         ("inertia_scale".into(), Value::F64(root.inertia_scale)),
         ("element_mass_kg".into(), Value::F64(root.mass)),
         ("element_inertia_kg_m2".into(), Value::F64(root.inertia)),
+        (
+            "joint_contacts".into(),
+            Value::Str(cfg.joint_contacts.name().into()),
+        ),
     ]
 }
 
