@@ -32,5 +32,10 @@ fn main() {
     {
         println!("cargo:rerun-if-changed={path}");
     }
+    // And when the sources change: an edit that is not staged moves neither HEAD nor the index,
+    // and the binary built from it must say `-dirty` (a stale clean hash was seen in session 12).
+    for p in ["src", "Cargo.toml", "Cargo.lock"] {
+        println!("cargo:rerun-if-changed={p}");
+    }
     println!("cargo:rerun-if-changed=build.rs");
 }
