@@ -41,8 +41,8 @@ pub struct ContactLaw {
 /// The default law is the LAMMPS deck's. Its k_n = 1e5 N/m has a first-order error of S of
 /// −0.18 [−0.30, −0.06] cell seed spreads (BENCHMARKS.md session 12), beyond the half standard
 /// error of a 10-seed cell that issue 10 sets (0.16); 2e5 would meet it, but at 2e5 the
-/// f_s = 1e6 stability case's energy balance fails (13 % at its stop), so the default waits
-/// until that is understood.
+/// f_s = 1e6 stability case's energy balance fails (13 %) through the double count of grains at
+/// the root's joints (`root::JointContacts`), so the default waits for the union contacts.
 impl Default for ContactLaw {
     fn default() -> Self {
         ContactLaw::lammps_deck()
