@@ -19,7 +19,9 @@
 //! joint the child's stays). A grain beside a joint then meets the root's surface once;
 //! counted per capsule, both rounded ends overlap it and it is pushed up to twice as hard. A
 //! left-out pair is handled as an open one (its tangential spring energy is dissipated, its
-//! history cleared). Only the outer ends of the chain keep their caps unconditionally.
+//! history cleared), so a grain sliding past a joint starts a new tangential history on the
+//! next element (at most μ F_n / k_t of spring, as after any re-contact). Only the outer ends
+//! of the chain keep their caps unconditionally.
 //!
 //! Periodic sides: the capsules are not wrapped (the root's centre line is stored as grown); each
 //! pair uses the image of the grain nearest to the segment's midpoint, which is the only image
