@@ -42,7 +42,8 @@ pub struct ContactLaw {
 /// −0.18 [−0.30, −0.06] cell seed spreads (BENCHMARKS.md session 12), beyond the half standard
 /// error of a 10-seed cell that issue 10 sets (0.16); 2e5 would meet it, but at 2e5 the
 /// f_s = 1e6 stability case's energy balance fails (13 %) through the double count of grains at
-/// the root's joints (`root::JointContacts`), so the default waits for the union contacts.
+/// the root's joints, which the union contacts (`root::JointContacts`, the default since) remove:
+/// k_n = 2e5 is the next default, with the scenes written at 1e5 pinned to it.
 impl Default for ContactLaw {
     fn default() -> Self {
         ContactLaw::lammps_deck()

@@ -467,9 +467,15 @@ impl Job {
         let mut dep = toml::Table::try_from(&self.deposit).expect("deposit config serialises");
         dep.remove("seed");
         dep.remove("protocol");
+        // The contact model is always spelled out here (see `name_joint_contacts`).
+        let mut root = self.root.clone();
+        if !root.contains_key(JOINT_CONTACTS) {
+            let default = RootConfig::default().joint_contacts.name();
+            root.insert(JOINT_CONTACTS.into(), default.into());
+        }
         Physics {
             deposit: dep,
-            root: self.root.clone(),
+            root,
             growth: self.growth.clone(),
             penetration: self.penetration.clone(),
         }
@@ -613,13 +619,31 @@ where
     out
 }
 
+/// `[root] joint_contacts`.
+const JOINT_CONTACTS: &str = "joint_contacts";
+
+/// The root table of a canonical physics text names `joint_contacts` unless it is
+/// `each_element`: every text written before the key existed (session 12) means
+/// `each_element` by its absence, and must keep meaning it whatever the default, so a folder
+/// begun then keeps its hash with a job that pins `each_element` and refuses one at `union`.
+/// (A job's own table says the model or takes the default: [`Job::physics`] fills it in first.)
+fn name_joint_contacts(mut stripped: toml::Table, table: &toml::Table) -> toml::Table {
+    let named = table.get(JOINT_CONTACTS).and_then(|v| v.as_str());
+    let model = named.unwrap_or(crate::root::JointContacts::EachElement.name());
+    stripped.remove(JOINT_CONTACTS);
+    if model != crate::root::JointContacts::EachElement.name() {
+        stripped.insert(JOINT_CONTACTS.into(), model.into());
+    }
+    stripped
+}
+
 impl Physics {
     /// The same physics with keys that restate a default left out (of the root, growth and
     /// penetration tables; the deposit table is always complete). `penetration.speed_m_s` is
     /// kept: without it the rod takes the root's growth rate.
     pub fn without_defaults(self) -> Physics {
         Physics {
-            root: without_defaults::<RootConfig>(&self.root, &[]),
+            root: name_joint_contacts(without_defaults::<RootConfig>(&self.root, &[]), &self.root),
             growth: without_defaults::<GrowConfig>(&self.growth, &[]),
             penetration: without_defaults::<PenetrateConfig>(&self.penetration, &["speed_m_s"]),
             deposit: self.deposit,
@@ -756,6 +780,32 @@ mod tests {
             .unwrap();
         let d = a.physics().diff(&c.physics());
         assert_eq!(d, vec!["deposit.grains: 1500 -> 100".to_string()]);
+    }
+
+    /// A folder begun before `joint_contacts` existed stored physics without the key, meaning
+    /// `each_element`: a job pinning `each_element` has its hash and no difference; a job at
+    /// the default (`union`) or naming it differs from it by exactly that key.
+    #[test]
+    fn a_folder_begun_before_union_contacts_keeps_its_physics() {
+        let head = "[ensemble]\nseeds=[1]\nprotocols=['dense']\n[root]\ngrowth_rate_m_s = 0.04\n";
+        let pinned = Job::parse(&format!("{head}joint_contacts = 'each_element'\n")).unwrap();
+        // What such a folder holds: the canonical text of the same job with no key at all.
+        let mut old = pinned.physics();
+        old.root.remove(JOINT_CONTACTS);
+        let stored = Physics::parse(&old.canonical()).unwrap().without_defaults();
+        assert_eq!(stored.hash(), pinned.physics().hash());
+        assert!(stored.diff(&pinned.physics()).is_empty());
+        for text in [
+            head.to_string(),
+            format!("{head}joint_contacts = 'union'\n"),
+        ] {
+            let d = stored.diff(&Job::parse(&text).unwrap().physics());
+            assert_eq!(d.len(), 1, "{text}: {d:?}");
+            assert!(
+                d[0].starts_with("root.joint_contacts: (absent)") && d[0].ends_with("\"union\""),
+                "{d:?}"
+            );
+        }
     }
 
     /// A wrong key or type in any table is named by its dotted path and value, on one line.

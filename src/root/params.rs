@@ -111,14 +111,16 @@ pub struct RootConfig {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointContacts {
-    /// Every element's capsule touches a grain on its own (the model of sessions 1-12): a grain
-    /// beside a joint is pushed by both capsules' rounded ends, up to twice the force one
-    /// straight capsule of the same surface gives (BENCHMARKS.md session 12).
-    #[default]
+    /// Every element's capsule touches a grain on its own (the model of every run before
+    /// session 12, kept to reproduce them): a grain beside a joint is pushed by both capsules'
+    /// rounded ends, up to twice the force one straight capsule of the same surface gives
+    /// (BENCHMARKS.md session 12).
     EachElement,
     /// The chain is the union of its capsules: a contact on an end shared with a neighbour is
     /// left out when the neighbour is at least as close to the grain, so the grain meets the
-    /// root's surface once ([`crate::root::capsule_contacts`]).
+    /// root's surface once ([`crate::root::capsule_contacts`]). The default since session 12
+    /// (its effect on S, +0.15 cell seed spreads over paper-quick: BENCHMARKS.md session 12).
+    #[default]
     Union,
 }
 

@@ -284,6 +284,14 @@ fn read_frames(g: &Group) -> Result<Vec<RootFrame>> {
         .collect())
 }
 
+/// Whether a stored `GrowConfig` text names `[root] joint_contacts`.
+fn names_joint_contacts(cfg_text: &str) -> bool {
+    toml::from_str::<toml::Table>(cfg_text)
+        .ok()
+        .and_then(|t| t.get("root")?.as_table()?.get("joint_contacts").cloned())
+        .is_some()
+}
+
 /// Reads a growth file back into a resumable run (bitwise: the state continues exactly).
 pub fn read_growth(path: &Path) -> Result<Growth> {
     let f: File = open_checked(path, &["growth"])?;
@@ -294,8 +302,13 @@ pub fn read_growth(path: &Path) -> Result<Growth> {
 pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
     let inner = || -> Result<Growth> {
         let cfg_text = read_attr_str(f, "grow_config_toml")?;
-        let config: GrowConfig =
+        let mut config: GrowConfig =
             toml::from_str(&cfg_text).map_err(|e| Error::Other(e.to_string()))?;
+        // Files written before `joint_contacts` existed ran every element's contacts on their
+        // own; they resume so, whatever the default now.
+        if !names_joint_contacts(&cfg_text) {
+            config.root.joint_contacts = crate::root::JointContacts::EachElement;
+        }
         let mut soil = read_soil(f, path)?;
         soil.account_energy = true;
         config.sleep.validate()?;
@@ -365,4 +378,32 @@ pub fn read_stop_reason(run: &Group) -> Result<StopReason> {
             format!("/run@stop_reason = {name:?} is no stop reason"),
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stored config written before `joint_contacts` existed does not name it (and so
+    /// resumes as `each_element`); one written now always does, whatever the model.
+    #[test]
+    fn stored_configs_say_whether_they_name_the_joint_contacts() {
+        let mut g = GrowConfig::default();
+        for model in [
+            crate::root::JointContacts::EachElement,
+            crate::root::JointContacts::Union,
+        ] {
+            g.root.joint_contacts = model;
+            let text = toml::to_string(&g).unwrap();
+            assert!(names_joint_contacts(&text), "{text}");
+            let old: String = text
+                .lines()
+                .filter(|l| !l.starts_with("joint_contacts"))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            assert!(!names_joint_contacts(&old), "{old}");
+            let back: GrowConfig = toml::from_str(&text).unwrap();
+            assert_eq!(back.root.joint_contacts, model);
+        }
+    }
 }
