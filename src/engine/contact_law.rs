@@ -50,6 +50,12 @@ impl Default for ContactLaw {
     }
 }
 
+/// Damping ratio ξ giving restitution e for a linear spring-dashpot.
+pub fn damping_ratio(restitution: f64) -> f64 {
+    let l = restitution.ln();
+    -l / (std::f64::consts::PI * std::f64::consts::PI + l * l).sqrt()
+}
+
 impl ContactLaw {
     /// The law of the LAMMPS peer benchmark (shared/bench/lammps-2d/params2d.in): k_n = 1e5
     /// N/m, k_t = 2/7 k_n, e = 0.5, c_t/c_n = 0.5, μ = 0.4. `rootdem bench` measures with it
@@ -63,15 +69,7 @@ impl ContactLaw {
             friction: 0.4,
         }
     }
-}
 
-/// Damping ratio ξ giving restitution e for a linear spring-dashpot.
-pub fn damping_ratio(restitution: f64) -> f64 {
-    let l = restitution.ln();
-    -l / (std::f64::consts::PI * std::f64::consts::PI + l * l).sqrt()
-}
-
-impl ContactLaw {
     /// Rejects values outside their physical range; `prefix` names the table in the message.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         require_positive(&format!("{prefix}.kn_n_per_m"), self.kn_n_per_m)?;

@@ -9,7 +9,7 @@
 //! changes a result.
 
 use crate::error::{Error, Result, prefix_field};
-use crate::root::RootConfig;
+use crate::root::{JointContacts, RootConfig};
 use crate::scenes::deposit::{DepositConfig, Protocol};
 use crate::scenes::grow::GrowConfig;
 use crate::scenes::penetrate::PenetrateConfig;
@@ -469,9 +469,9 @@ impl Job {
         dep.remove("protocol");
         // The contact model is always spelled out here (see `name_joint_contacts`).
         let mut root = self.root.clone();
-        if !root.contains_key(JOINT_CONTACTS) {
+        if !root.contains_key(JointContacts::KEY) {
             let default = RootConfig::default().joint_contacts.name();
-            root.insert(JOINT_CONTACTS.into(), default.into());
+            root.insert(JointContacts::KEY.into(), default.into());
         }
         Physics {
             deposit: dep,
@@ -619,20 +619,19 @@ where
     out
 }
 
-/// `[root] joint_contacts`.
-const JOINT_CONTACTS: &str = "joint_contacts";
-
 /// The root table of a canonical physics text names `joint_contacts` unless it is
-/// `each_element`: every text written before the key existed (session 12) means
-/// `each_element` by its absence, and must keep meaning it whatever the default, so a folder
-/// begun then keeps its hash with a job that pins `each_element` and refuses one at `union`.
-/// (A job's own table says the model or takes the default: [`Job::physics`] fills it in first.)
+/// `each_element`, which is what a stored text means by its silence
+/// ([`JointContacts::stored`]): a folder begun before the key existed keeps its hash with a job
+/// that pins `each_element` and refuses one at `union`. (A job's own table says the model or
+/// takes the default: [`Job::physics`] fills it in first.) A name that is no model is kept as
+/// written, so the difference still shows.
 fn name_joint_contacts(mut stripped: toml::Table, table: &toml::Table) -> toml::Table {
-    let named = table.get(JOINT_CONTACTS).and_then(|v| v.as_str());
-    let model = named.unwrap_or(crate::root::JointContacts::EachElement.name());
-    stripped.remove(JOINT_CONTACTS);
-    if model != crate::root::JointContacts::EachElement.name() {
-        stripped.insert(JOINT_CONTACTS.into(), model.into());
+    let named = table.get(JointContacts::KEY).and_then(|v| v.as_str());
+    stripped.remove(JointContacts::KEY);
+    if JointContacts::stored(named) != Some(JointContacts::EachElement)
+        && let Some(v) = table.get(JointContacts::KEY)
+    {
+        stripped.insert(JointContacts::KEY.into(), v.clone());
     }
     stripped
 }
@@ -791,7 +790,7 @@ mod tests {
         let pinned = Job::parse(&format!("{head}joint_contacts = 'each_element'\n")).unwrap();
         // What such a folder holds: the canonical text of the same job with no key at all.
         let mut old = pinned.physics();
-        old.root.remove(JOINT_CONTACTS);
+        old.root.remove(JointContacts::KEY);
         let stored = Physics::parse(&old.canonical()).unwrap().without_defaults();
         assert_eq!(stored.hash(), pinned.physics().hash());
         assert!(stored.diff(&pinned.physics()).is_empty());

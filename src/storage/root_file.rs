@@ -4,7 +4,7 @@
 use super::h5util::*;
 use super::soil_file::{Attrs, Value};
 use crate::error::{Error, Result};
-use crate::root::params::InertiaScaling;
+use crate::root::params::{InertiaScaling, JointContacts};
 use crate::root::{Root, RootConfig};
 use hdf5::Group;
 
@@ -39,7 +39,7 @@ pub fn root_attrs(cfg: &RootConfig, root: &Root) -> Attrs {
         ("element_mass_kg".into(), Value::F64(root.mass)),
         ("element_inertia_kg_m2".into(), Value::F64(root.inertia)),
         (
-            "joint_contacts".into(),
+            JointContacts::KEY.into(),
             Value::Str(cfg.joint_contacts.name().into()),
         ),
     ]

@@ -6,6 +6,7 @@ use super::{
     EnergyAccount, EnergyLog, GrainFrames, GrowConfig, Growth, RootFrame, StopReason, TipForces,
 };
 use crate::error::{Error, Result};
+use crate::root::JointContacts;
 use crate::storage::h5util::*;
 use crate::storage::root_file::{read_root_state, root_attrs, write_root_state};
 use crate::storage::soil_file::{
@@ -284,12 +285,24 @@ fn read_frames(g: &Group) -> Result<Vec<RootFrame>> {
         .collect())
 }
 
-/// Whether a stored `GrowConfig` text names `[root] joint_contacts`.
-fn names_joint_contacts(cfg_text: &str) -> bool {
-    toml::from_str::<toml::Table>(cfg_text)
-        .ok()
-        .and_then(|t| t.get("root")?.as_table()?.get("joint_contacts").cloned())
-        .is_some()
+/// A growth file's stored settings, read as stored texts mean them: the grain-root contact model
+/// by [`JointContacts::stored`] (a file written before the key existed resumes as
+/// `each_element`, whatever the default now).
+fn stored_grow_config(cfg_text: &str) -> Result<GrowConfig> {
+    let table: toml::Table = toml::from_str(cfg_text).map_err(|e| Error::Other(e.to_string()))?;
+    let named = table
+        .get("root")
+        .and_then(|r| r.get(JointContacts::KEY))
+        .and_then(|v| v.as_str())
+        .map(str::to_string);
+    let mut config: GrowConfig = table
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::Other(e.to_string()))?;
+    // A valid name reads as serde read it; only the silence of an old text changes the model.
+    if let Some(model) = JointContacts::stored(named.as_deref()) {
+        config.root.joint_contacts = model;
+    }
+    Ok(config)
 }
 
 /// Reads a growth file back into a resumable run (bitwise: the state continues exactly).
@@ -302,13 +315,7 @@ pub fn read_growth(path: &Path) -> Result<Growth> {
 pub fn load_growth(f: &File, path: &Path) -> Result<Growth> {
     let inner = || -> Result<Growth> {
         let cfg_text = read_attr_str(f, "grow_config_toml")?;
-        let mut config: GrowConfig =
-            toml::from_str(&cfg_text).map_err(|e| Error::Other(e.to_string()))?;
-        // Files written before `joint_contacts` existed ran every element's contacts on their
-        // own; they resume so, whatever the default now.
-        if !names_joint_contacts(&cfg_text) {
-            config.root.joint_contacts = crate::root::JointContacts::EachElement;
-        }
+        let config = stored_grow_config(&cfg_text)?;
         let mut soil = read_soil(f, path)?;
         soil.account_energy = true;
         config.sleep.validate()?;
@@ -384,26 +391,27 @@ pub fn read_stop_reason(run: &Group) -> Result<StopReason> {
 mod tests {
     use super::*;
 
-    /// A stored config written before `joint_contacts` existed does not name it (and so
-    /// resumes as `each_element`); one written now always does, whatever the model.
+    /// A stored config written now names its model and reads back with it; the same text
+    /// without the key (as written before it existed) reads back as `each_element`, whatever
+    /// the default.
     #[test]
-    fn stored_configs_say_whether_they_name_the_joint_contacts() {
+    fn stored_configs_keep_their_contact_model() {
         let mut g = GrowConfig::default();
-        for model in [
-            crate::root::JointContacts::EachElement,
-            crate::root::JointContacts::Union,
-        ] {
+        for model in [JointContacts::EachElement, JointContacts::Union] {
             g.root.joint_contacts = model;
             let text = toml::to_string(&g).unwrap();
-            assert!(names_joint_contacts(&text), "{text}");
+            assert_eq!(
+                stored_grow_config(&text).unwrap().root.joint_contacts,
+                model
+            );
             let old: String = text
                 .lines()
-                .filter(|l| !l.starts_with("joint_contacts"))
+                .filter(|l| !l.starts_with(JointContacts::KEY))
                 .map(|l| format!("{l}\n"))
                 .collect();
-            assert!(!names_joint_contacts(&old), "{old}");
-            let back: GrowConfig = toml::from_str(&text).unwrap();
-            assert_eq!(back.root.joint_contacts, model);
+            assert_ne!(old, text);
+            let back = stored_grow_config(&old).unwrap().root.joint_contacts;
+            assert_eq!(back, JointContacts::EachElement, "{old}");
         }
     }
 }
