@@ -3,6 +3,7 @@
 table of results/README.md ("Comparison with the paper"), row by row.
 
 Usage: scripts/table_column.py COMPARE.txt TABLE.md "COLUMN HEADER" [--header "NEW HEADER"]
+       scripts/table_column.py --values COMPARISON.md TABLE.md
 
 COMPARE.txt is the text `rootdem compare A B --headline` prints (its "headline number" section:
 B − A with the 95 % paired seed bootstrap). Each table row (quantity, β, curve) is matched to
@@ -10,6 +11,10 @@ its headline line; the cell becomes "B − A [lo, hi]" in the table's number for
 (paper_comparison.fmt), with "(n draws undefined)" kept. Rows with no line are left as they
 are and listed on stderr. The file is rewritten in place; with --header the column's header
 cell is renamed too.
+
+With --values, COMPARISON.md is the table `scripts/paper_comparison.py DIR` prints for the
+ensemble the table reports: its "this work" and "fit t-interval" cells replace those of the
+table's columns whose headers begin with those words, row by row (quantity, β, curve).
 """
 import re
 import sys
@@ -59,37 +64,73 @@ def key(quantity, beta, curve):
     return None
 
 
-def main(argv):
-    if len(argv) not in (4, 6):
-        sys.exit(__doc__)
-    cells = headline(argv[1])
-    path, column = argv[2], argv[3]
-    rename = argv[5] if len(argv) == 6 and argv[4] == "--header" else None
+def row_key(parts):
+    """(quantity, β, curve) of a markdown table row split at "|"."""
+    return tuple(p.strip().replace("\\*", "*") for p in parts[1:4])
+
+
+def is_body(line):
+    return line.startswith("|") and not set(line) <= set("|-")
+
+
+def values(path):
+    """{(quantity, β, curve): {header: cell}} of a paper_comparison.py table."""
+    out, names = {}, None
+    for line in open(path, encoding="utf-8"):
+        parts = line.rstrip("\n").split("|")
+        if names is None:
+            if line.startswith("| quantity"):
+                names = [p.strip() for p in parts]
+            continue
+        if not is_body(line):
+            continue
+        out[row_key(parts)] = {n: parts[i].strip() for i, n in enumerate(names) if n}
+    return out
+
+
+def fill(path, cell_of, columns, rename=None):
+    """Rewrites the first table of `path` whose header has every column of `columns` (header
+    prefixes): cell_of(row key, column) gives the new cell, or None to leave it."""
     lines = open(path, encoding="utf-8").read().split("\n")
-    col = None
+    cols = None
     for i, line in enumerate(lines):
         parts = line.split("|")
-        if col is None:
+        if cols is None:
             names = [p.strip() for p in parts]
-            if column in names:
-                col = names.index(column)
+            found = [next((j for j, n in enumerate(names) if n.startswith(c)), None) for c in columns]
+            if line.startswith("|") and None not in found:
+                cols = found
                 if rename:
-                    parts[col] = f" {rename} "
+                    parts[cols[0]] = f" {rename} "
                     lines[i] = "|".join(parts)
             continue
         if not line.startswith("|"):
             break
-        if set(line) <= set("|-"):
+        if not is_body(line):
             continue
-        k = key(*(p.strip().replace("\\*", "*") for p in parts[1:4]))
-        if k in cells:
-            parts[col] = f" {cells[k]} "
-            lines[i] = "|".join(parts)
-        else:
-            print(f"left as it was: {parts[1].strip()} | {parts[2].strip()} | {parts[3].strip()}", file=sys.stderr)
-    if col is None:
-        sys.exit(f"table_column.py: no column {column!r} in {path}")
+        for c, j in zip(columns, cols):
+            cell = cell_of(row_key(parts), c)
+            if cell is None:
+                print(f"left as it was: {' | '.join(row_key(parts))} ({c})", file=sys.stderr)
+            else:
+                parts[j] = f" {cell} "
+        lines[i] = "|".join(parts)
+    if cols is None:
+        sys.exit(f"table_column.py: no table with columns {columns!r} in {path}")
     open(path, "w", encoding="utf-8").write("\n".join(lines))
+
+
+def main(argv):
+    if len(argv) == 4 and argv[1] == "--values":
+        v = values(argv[2])
+        columns = ["this work", "fit t-interval"]
+        fill(argv[3], lambda k, c: v.get(k, {}).get(c), columns)
+        return
+    if len(argv) not in (4, 6):
+        sys.exit(__doc__)
+    cells = headline(argv[1])
+    rename = argv[5] if len(argv) == 6 and argv[4] == "--header" else None
+    fill(argv[2], lambda k, c: cells.get(key(*k)), [argv[3]], rename)
 
 
 if __name__ == "__main__":

@@ -193,6 +193,10 @@ fn one_grain(fixed: bool, kb: f64, offset: f64, friction: f64, start_above: f64)
     let r = 1.5e-3;
     let r_in = 1.2e-3;
     let mut s = soil(vec![[offset, -4.0e-3]], r, r_in);
+    // The deck's law (k_n = 1e5 N/m): at twice it the wedged tip's joint (k_j = 1e5 N/m) opens
+    // before the grain-root overlap reaches the monitor's bound.
+    s.set_law(ContactLaw::lammps_deck());
+    s.prime();
     if fixed {
         s.grains.inv_mass[0] = 0.0;
         s.grains.inv_inertia[0] = 0.0;

@@ -29,7 +29,8 @@ fn pile(nx: usize, ny: usize, settle: usize) -> Soil {
     let m = Material::default();
     let g = Grains::new(pos, radius, vec![[0.0; 2]; n], vec![0.0; n], 0.0, &m).unwrap();
     let walls = Walls::open_box(2.0 * R * nx as f64);
-    let law = ContactLaw::default();
+    // The deck's law: the scenes' step counts (settling, sleeping, waking) were sized for its step.
+    let law = ContactLaw::lammps_deck();
     let mut soil = Soil::new(g, m, law, Some(walls), Some([0.0, -9.81]), 0.2 * R);
     soil.dt = choose_dt(&soil.modes(), None, 0.1).unwrap();
     soil.prime();

@@ -38,15 +38,22 @@ pub struct ContactLaw {
     pub friction: f64,
 }
 
-/// The default law is the LAMMPS deck's. Its k_n = 1e5 N/m has a first-order error of S of
-/// −0.18 [−0.30, −0.06] cell seed spreads (BENCHMARKS.md session 12), beyond the half standard
-/// error of a 10-seed cell that issue 10 sets (0.16); 2e5 would meet it, but at 2e5 the
-/// f_s = 1e6 stability case's energy balance fails (13 %) through the double count of grains at
-/// the root's joints, which the union contacts (`root::JointContacts`, the default since) remove:
-/// k_n = 2e5 is the next default, with the scenes written at 1e5 pinned to it.
+/// The default law is the LAMMPS deck's with k_n, k_t doubled (k_n = 2e5 N/m). Issue 10 sets
+/// the defaults where a setting's discretisation error of S is at most half the standard error of
+/// a 10-seed cell (0.16 cell seed spreads). At the deck's k_n = 1e5 the first-order error of S is
+/// −0.18 [−0.30, −0.06] cell seed spreads, beyond that bar; at 2e5 it is −0.09 [−0.15, −0.03],
+/// within it (regression over k_n = 0.5, 1, 2 × 1e5 on 320 paired growths, BENCHMARKS.md
+/// session 12). The cost is √2 in time steps. Scenes written for the deck pin
+/// [`ContactLaw::lammps_deck`], and so does `rootdem bench`.
 impl Default for ContactLaw {
     fn default() -> Self {
-        ContactLaw::lammps_deck()
+        let kn_n_per_m = 2.0e5;
+        ContactLaw {
+            kn_n_per_m,
+            // k_t = 2/7 k_n, rounded as in studies/paper-quick-kn2 (that study is this law).
+            kt_n_per_m: 2.0 * kn_n_per_m / 7.0,
+            ..ContactLaw::lammps_deck()
+        }
     }
 }
 

@@ -144,7 +144,10 @@ impl Root {
         self.inertia = lambda * self.cfg.element_inertia();
     }
 
-    /// The smallest λ ≥ 1 for which no root mode is faster than the soil's stiffest mode.
+    /// The smallest λ ≥ 1 for which no internal root mode (joint springs) is faster than the
+    /// soil's stiffest mode. The grain-root contact mode enters the same formula, but its
+    /// effective mass saturates at the grain's as λ grows, so it may stay faster: the step is
+    /// then set by it (at k_n = 2e5 N/m, 13 % below the soil's in the stability lattice).
     fn auto_scale(&self, soil_dt_crit_s: f64, grain_mass_min_kg: f64) -> f64 {
         let unscaled = Self::modes_for(
             &self.cfg,
@@ -155,8 +158,7 @@ impl Root {
         );
         let mut lambda: f64 = 1.0;
         for m in &unscaled {
-            // Internal modes scale as dt ∝ sqrt(λ); the contact mode is bounded by the grain mass
-            // and handled by the same formula conservatively (its λ-dependence is weaker).
+            // Internal modes scale as dt ∝ sqrt(λ); the contact mode more weakly (see above).
             lambda = lambda.max((soil_dt_crit_s / m.dt_crit_s).powi(2));
         }
         lambda
