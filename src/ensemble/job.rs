@@ -674,10 +674,20 @@ impl Physics {
         keys.into_iter()
             .filter(|k| a.get(*k) != b.get(*k))
             .map(|k| {
-                let show = |v: Option<&String>| v.cloned().unwrap_or_else(|| "(absent)".into());
+                let show = |v: Option<&String>| v.cloned().unwrap_or_else(|| absent(k));
                 format!("{k}: {} -> {}", show(a.get(k)), show(b.get(k)))
             })
             .collect()
+    }
+}
+
+/// What a dotted key's absence from a canonical physics text means: the default, except for the
+/// root's contact model, whose silence means `each_element` ([`JointContacts::stored`]).
+fn absent(key: &str) -> String {
+    if key == format!("root.{}", JointContacts::KEY) {
+        format!("(absent: \"{}\")", JointContacts::EachElement.name())
+    } else {
+        "(absent: the default)".into()
     }
 }
 
@@ -801,7 +811,7 @@ mod tests {
             let d = stored.diff(&Job::parse(&text).unwrap().physics());
             assert_eq!(d.len(), 1, "{text}: {d:?}");
             assert!(
-                d[0].starts_with("root.joint_contacts: (absent)") && d[0].ends_with("\"union\""),
+                d[0] == "root.joint_contacts: (absent: \"each_element\") -> \"union\"",
                 "{d:?}"
             );
         }
