@@ -13,9 +13,10 @@
 //! `interrupted = true` (the CLI exits with code 130). A second SIGINT/SIGTERM exits at once
 //! (code 130) — checkpoints already on disk stay valid.
 
-use super::job::{Job, Physics};
+use super::job::Job;
 use super::manifest::{Entry, Manifest, Status, manifest_name, merged, now_unix_s};
 use super::observer::{Ended, Lines, Observer, PlannedRun, Silent};
+use super::physics::Physics;
 use super::plan::{Plan, Shard, Task};
 use super::runners::Runners;
 use super::runners::context::{DepOutput, Event, Io, RunContext, TaskOutcome};

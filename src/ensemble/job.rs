@@ -8,8 +8,9 @@
 //! runs and leaves the others alone. The `[run]` table (threads, checkpoint interval) never
 //! changes a result.
 
+pub use super::physics::Physics;
 use crate::error::{Error, Result, prefix_field};
-use crate::root::{JointContacts, RootConfig};
+use crate::root::RootConfig;
 use crate::scenes::deposit::{DepositConfig, Protocol};
 use crate::scenes::grow::GrowConfig;
 use crate::scenes::penetrate::PenetrateConfig;
@@ -374,16 +375,6 @@ pub fn format_value(x: f64) -> String {
     format!("{x:.3e}")
 }
 
-/// The physics part of a job, the thing a folder is bound to.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Physics {
-    pub deposit: toml::Table,
-    pub root: toml::Table,
-    #[serde(default)]
-    pub growth: toml::Table,
-    pub penetration: toml::Table,
-}
-
 impl Job {
     /// Reads and validates a job file (read once; errors name the file).
     pub fn load(path: &Path) -> Result<Job> {
@@ -461,25 +452,13 @@ impl Job {
         c
     }
 
-    /// The job's physics (deposit without seed/protocol, root, penetration), with keys that
-    /// only restate a default left out, so an explicit default is the same physics as none.
+    /// The job's physics (deposit without seed/protocol, root, growth, penetration): see
+    /// [`Physics::of_job`].
     pub fn physics(&self) -> Physics {
         let mut dep = toml::Table::try_from(&self.deposit).expect("deposit config serialises");
         dep.remove("seed");
         dep.remove("protocol");
-        // The contact model is always spelled out here (see `name_joint_contacts`).
-        let mut root = self.root.clone();
-        if !root.contains_key(JointContacts::KEY) {
-            let default = RootConfig::default().joint_contacts.name();
-            root.insert(JointContacts::KEY.into(), default.into());
-        }
-        Physics {
-            deposit: dep,
-            root,
-            growth: self.growth.clone(),
-            penetration: self.penetration.clone(),
-        }
-        .without_defaults()
+        Physics::of_job(dep, &self.root, &self.growth, &self.penetration)
     }
 
     /// The root settings with this run's K_b and β.
@@ -595,125 +574,6 @@ fn refuse_per_run_keys(raw: &toml::Table) -> Result<()> {
     Ok(())
 }
 
-/// `table` without the keys whose value (as the typed config reads it) equals the default's;
-/// `keep` are keys whose mere presence changes the physics.
-fn without_defaults<T>(table: &toml::Table, keep: &[&str]) -> toml::Table
-where
-    T: Serialize + serde::de::DeserializeOwned + Default,
-{
-    let Ok(typed) = table_into::<T>(table, "") else {
-        return table.clone();
-    };
-    let (Ok(full), Ok(default)) = (
-        toml::Table::try_from(&typed),
-        toml::Table::try_from(T::default()),
-    ) else {
-        return table.clone();
-    };
-    let mut out = table.clone();
-    for k in table.keys() {
-        if !keep.contains(&k.as_str()) && full.get(k).is_some() && full.get(k) == default.get(k) {
-            out.remove(k);
-        }
-    }
-    out
-}
-
-/// The root table of a canonical physics text names `joint_contacts` unless it is
-/// `each_element`, which is what a stored text means by its silence
-/// ([`JointContacts::stored`]): a folder begun before the key existed keeps its hash with a job
-/// that pins `each_element` and refuses one at `union`. (A job's own table says the model or
-/// takes the default: [`Job::physics`] fills it in first.) A name that is no model is kept as
-/// written, so the difference still shows.
-fn name_joint_contacts(mut stripped: toml::Table, table: &toml::Table) -> toml::Table {
-    let named = table.get(JointContacts::KEY).and_then(|v| v.as_str());
-    stripped.remove(JointContacts::KEY);
-    if JointContacts::stored(named) != Some(JointContacts::EachElement)
-        && let Some(v) = table.get(JointContacts::KEY)
-    {
-        stripped.insert(JointContacts::KEY.into(), v.clone());
-    }
-    stripped
-}
-
-impl Physics {
-    /// The same physics with keys that restate a default left out (of the root, growth and
-    /// penetration tables; the deposit table is always complete). `penetration.speed_m_s` is
-    /// kept: without it the rod takes the root's growth rate.
-    pub fn without_defaults(self) -> Physics {
-        Physics {
-            root: name_joint_contacts(without_defaults::<RootConfig>(&self.root, &[]), &self.root),
-            growth: without_defaults::<GrowConfig>(&self.growth, &[]),
-            penetration: without_defaults::<PenetrateConfig>(&self.penetration, &["speed_m_s"]),
-            deposit: self.deposit,
-        }
-    }
-
-    /// Canonical text: TOML with sorted keys.
-    pub fn canonical(&self) -> String {
-        toml::to_string(self).expect("physics serialises")
-    }
-
-    /// 64-bit FNV-1a hash of the canonical text, as 16 hex digits.
-    pub fn hash(&self) -> String {
-        format!("{:016x}", fnv1a(self.canonical().as_bytes()))
-    }
-
-    /// Parses a stored canonical text.
-    pub fn parse(text: &str) -> Result<Physics> {
-        toml::from_str(text).map_err(|e| Error::bad_file("job-physics.toml", e.to_string()))
-    }
-
-    /// Differences as `key: old -> new` lines (dotted keys).
-    pub fn diff(&self, other: &Physics) -> Vec<String> {
-        let a = flatten(&toml::Table::try_from(self).expect("table"));
-        let b = flatten(&toml::Table::try_from(other).expect("table"));
-        let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
-        keys.sort();
-        keys.dedup();
-        keys.into_iter()
-            .filter(|k| a.get(*k) != b.get(*k))
-            .map(|k| {
-                let show = |v: Option<&String>| v.cloned().unwrap_or_else(|| absent(k));
-                format!("{k}: {} -> {}", show(a.get(k)), show(b.get(k)))
-            })
-            .collect()
-    }
-}
-
-/// What a dotted key's absence from a canonical physics text means: the default, except for the
-/// root's contact model, whose silence means `each_element` ([`JointContacts::stored`]).
-fn absent(key: &str) -> String {
-    if key == format!("root.{}", JointContacts::KEY) {
-        format!("(absent: \"{}\")", JointContacts::EachElement.name())
-    } else {
-        "(absent: the default)".into()
-    }
-}
-
-fn flatten(t: &toml::Table) -> std::collections::BTreeMap<String, String> {
-    fn go(prefix: &str, v: &toml::Value, out: &mut std::collections::BTreeMap<String, String>) {
-        match v {
-            toml::Value::Table(t) => {
-                for (k, v) in t {
-                    let key = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
-                    go(&key, v, out);
-                }
-            }
-            other => {
-                out.insert(prefix.to_string(), other.to_string());
-            }
-        }
-    }
-    let mut out = Default::default();
-    go("", &toml::Value::Table(t.clone()), &mut out);
-    out
-}
-
 /// 64-bit FNV-1a: a small, stable, dependency-free hash for ids and the physics hash.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;
@@ -727,6 +587,7 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::root::JointContacts;
 
     /// Issue 12 case 6: a 20 000-value K_b list took 47 s to check (a quadratic duplicate test).
     /// The repeat search counts its comparisons: at most 2 n log2 n for n = 20 000 (a quadratic

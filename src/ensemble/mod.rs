@@ -21,6 +21,7 @@ pub mod job;
 pub mod lock;
 pub mod manifest;
 pub mod observer;
+pub mod physics;
 pub mod plan;
 pub mod runners;
 pub mod status;
