@@ -303,6 +303,10 @@ fn stiffening_factor_1e3_and_1e6_get_a_sane_step() {
         c.root.stiffening_factor = fs;
         eprint!("f_s = {fs:e}: ");
         let g = runs_within_bounds(&c);
+        if fs == 1e6 {
+            // λ ≈ 2e4: the root is heavy enough that the soil's own contact sets the step.
+            assert!(g.stiffest_mode.starts_with("grain"), "{}", g.stiffest_mode);
+        }
         dts.push((g.soil.dt, g.root.inertia_scale));
     }
     // λ absorbs the 1000× stiffer mature joints: they do not shrink dt (at f_s = 1e6 it is the
