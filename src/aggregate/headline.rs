@@ -14,7 +14,7 @@ use super::{Collected, GrowthRun, LEVEL, Summary, summarize_view};
 use crate::analysis::fit::PowerLawFit;
 use crate::analysis::stats::{quantile_sorted, rng_from_seed, uniform_index};
 use crate::analysis::windows::MIN_RUNS_FOR_INTERVAL;
-use crate::ensemble::job::fnv1a;
+use crate::storage::checksum::fnv1a;
 
 /// S below which a root counts as straight, rad: 0.05 rad ≈ 2.9° of re-direction per ⟨d⟩ of
 /// growth (rms). A definition, chosen before any ensemble was run, not a fitted value: the

@@ -35,7 +35,6 @@ use crate::analysis::windows::{
     Bulk, MIN_RUNS_FOR_INTERVAL, PHASES, WindowCounts, phase_averaged_s, phased_bulk_windows,
     pooled_phase_s, pooled_phase_s_ci,
 };
-use crate::ensemble::job::fnv1a;
 use crate::ensemble::manifest::{Entry, Status, merged};
 use crate::ensemble::plan::{Plan, TaskKind};
 use crate::ensemble::{Job, exec};
@@ -43,6 +42,7 @@ use crate::error::{Error, Result};
 use crate::scenes::grow::StopReason;
 use crate::scenes::grow::file::read_stop_reason;
 use crate::scenes::penetrate::band_mean;
+use crate::storage::checksum::fnv1a;
 use crate::storage::h5util::{read_attr_f64, read_flat, read_vec2};
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -574,16 +574,6 @@ fn refuse_per_run_keys(raw: &toml::Table) -> Result<()> {
     Ok(())
 }
 
-/// 64-bit FNV-1a: a small, stable, dependency-free hash for ids and the physics hash.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

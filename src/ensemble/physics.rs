@@ -9,11 +9,11 @@
 //! and differs from a folder begun before, and a job that pins the old value keeps that folder's
 //! hash. The deposit table is always written whole.
 
-use super::job::fnv1a;
 use crate::error::{Error, Result};
 use crate::root::RootConfig;
 use crate::scenes::grow::GrowConfig;
 use crate::scenes::penetrate::PenetrateConfig;
+use crate::storage::checksum::fnv1a;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

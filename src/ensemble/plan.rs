@@ -11,9 +11,10 @@
 //! of the canonical parameter string (values with 17 significant digits). Adding a K_b value adds
 //! ids and renames none.
 
-use super::job::{Job, fnv1a, format_value};
+use super::job::{Job, format_value};
 use crate::error::{Error, Result};
 use crate::scenes::deposit::DepositEstimate;
+use crate::storage::checksum::fnv1a;
 
 /// What a run does.
 #[derive(Clone, Debug, PartialEq)]

@@ -13,6 +13,14 @@ use std::path::Path;
 /// Root attribute holding the checksum (u64).
 pub const ATTR: &str = "checksum_fnv1a64";
 
+/// 64-bit FNV-1a of `bytes`: a small, stable, dependency-free hash, also for run ids, the physics
+/// hash and bootstrap seeds.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h = Fnv::new();
+    h.bytes(bytes);
+    h.0
+}
+
 /// Streaming 64-bit FNV-1a.
 struct Fnv(u64);
 
@@ -173,4 +181,15 @@ pub fn verify(file: &hdf5::File, path: &Path) -> Result<u64> {
         ));
     }
     Ok(want)
+}
+
+#[cfg(test)]
+mod tests {
+    /// The published FNV-1a 64 test vectors (Fowler, Noll, Vo): "", "a", "foobar".
+    #[test]
+    fn fnv1a_gives_the_published_vectors() {
+        assert_eq!(super::fnv1a(b""), 0xcbf29ce484222325);
+        assert_eq!(super::fnv1a(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(super::fnv1a(b"foobar"), 0x85944171f73967e8);
+    }
 }
