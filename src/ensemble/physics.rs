@@ -3,22 +3,20 @@
 //! A folder is bound to the physics it was begun with (`job-physics.toml`, the manifest's hash):
 //! a job whose physics differs is refused, naming each differing key. Keys that restate a
 //! default are left out of the canonical text, so an explicit default is the same physics as
-//! none. "Default" there means the **baseline** (`physics_baseline.toml`): the defaults when the
-//! rule was set, not the program's current ones. A stored text keeps its meaning when a default
+//! none. "Default" there means the **baseline** ([`crate::scenes::baseline`]): the defaults when
+//! the rule was set, not the program's current ones. A stored text keeps its meaning when a default
 //! changes: a job at the changed default spells the new value (filled in by [`Physics::of_job`])
 //! and differs from a folder begun before, and a job that pins the old value keeps that folder's
 //! hash. The deposit table is always written whole.
 
 use crate::error::{Error, Result};
 use crate::root::RootConfig;
+use crate::scenes::baseline::{baseline, fill_missing};
 use crate::scenes::grow::GrowConfig;
 use crate::scenes::penetrate::PenetrateConfig;
 use crate::storage::checksum::fnv1a;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-
-/// The defaults a canonical text leaves out (see the module doc).
-const BASELINE: &str = include_str!("physics_baseline.toml");
 
 /// The keys whose program default differs from the baseline, as `table.key`: each was a
 /// deliberate change of a default, recorded in BENCHMARKS.md.
@@ -36,15 +34,6 @@ pub struct Physics {
     #[serde(default)]
     pub growth: toml::Table,
     pub penetration: toml::Table,
-}
-
-/// One table of the baseline.
-fn baseline(name: &str) -> toml::Table {
-    let all: toml::Table = toml::from_str(BASELINE).expect("physics_baseline.toml parses");
-    match all.get(name) {
-        Some(toml::Value::Table(t)) => t.clone(),
-        _ => toml::Table::new(),
-    }
 }
 
 /// `table` as the typed config reads it, written back whole; `None` if it does not parse.
@@ -76,9 +65,7 @@ where
     T: Serialize + serde::de::DeserializeOwned + Default,
 {
     let mut out = table.clone();
-    for (k, v) in changed_defaults::<T>(base) {
-        out.entry(k).or_insert(v);
-    }
+    fill_missing(&mut out, changed_defaults::<T>(base));
     out
 }
 
@@ -177,19 +164,19 @@ impl Physics {
 
 /// The baseline as dotted keys, each as the typed config writes it.
 fn baseline_flat() -> BTreeMap<String, String> {
-    let mut t = toml::Table::new();
-    let full = |name: &str, v: Option<toml::Table>| (name.to_string(), v.unwrap_or_default());
-    for (name, v) in [
-        full("root", typed_full::<RootConfig>(&baseline("root"))),
-        full("growth", typed_full::<GrowConfig>(&baseline("growth"))),
-        full(
+    let tables = [
+        ("root", typed_full::<RootConfig>(&baseline("root"))),
+        ("growth", typed_full::<GrowConfig>(&baseline("growth"))),
+        (
             "penetration",
             typed_full::<PenetrateConfig>(&baseline("penetration")),
         ),
-    ] {
-        t.insert(name, toml::Value::Table(v));
-    }
-    flatten(&t)
+    ];
+    let all: toml::Table = tables
+        .into_iter()
+        .map(|(name, t)| (name.to_string(), toml::Value::Table(t.unwrap_or_default())))
+        .collect();
+    flatten(&all)
 }
 
 fn flatten(t: &toml::Table) -> BTreeMap<String, String> {

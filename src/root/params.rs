@@ -128,19 +128,6 @@ impl JointContacts {
     /// The key under `[root]`.
     pub const KEY: &'static str = "joint_contacts";
 
-    /// The model a *stored* text (a folder's physics, a growth file's settings) means by the
-    /// value it names under [`JointContacts::KEY`]: texts written before the key existed
-    /// (session 12) do not name it and ran every element on its own, so absence is
-    /// `each_element` whatever the default (a job's own table takes the default instead).
-    /// `None` for a name that is no model.
-    pub fn stored(name: Option<&str>) -> Option<JointContacts> {
-        match name {
-            None | Some("each_element") => Some(JointContacts::EachElement),
-            Some("union") => Some(JointContacts::Union),
-            Some(_) => None,
-        }
-    }
-
     /// The name a job file and the growth files use.
     pub fn name(self) -> &'static str {
         match self {

@@ -11,7 +11,9 @@
 //! - [`size_distribution`], [`packing_fraction`]: grain sizes and Φ in a window.
 //! - [`results`]: the `/results` and `/run` attributes of result files.
 //! - [`warning`]: warnings a finished scene's results carry.
+//! - [`baseline`]: what a stored text's silence means, whatever the current defaults.
 
+pub mod baseline;
 pub mod deposit;
 pub mod driver;
 pub mod grow;

@@ -6,7 +6,7 @@ use super::{
     EnergyAccount, EnergyLog, GrainFrames, GrowConfig, Growth, RootFrame, StopReason, TipForces,
 };
 use crate::error::{Error, Result};
-use crate::root::JointContacts;
+use crate::scenes::baseline::{baseline, fill_missing};
 use crate::storage::h5util::*;
 use crate::storage::root_file::{read_root_state, root_attrs, write_root_state};
 use crate::storage::soil_file::{
@@ -285,24 +285,19 @@ fn read_frames(g: &Group) -> Result<Vec<RootFrame>> {
         .collect())
 }
 
-/// A growth file's stored settings, read as stored texts mean them: the grain-root contact model
-/// by [`JointContacts::stored`] (a file written before the key existed resumes as
-/// `each_element`, whatever the default now).
+/// A growth file's stored settings, read as stored texts mean them: a key the file lacks (it was
+/// written before the key existed) takes the baseline's value, not today's default
+/// ([`crate::scenes::baseline`]); a file from before session 12 resumes as `each_element`.
 fn stored_grow_config(cfg_text: &str) -> Result<GrowConfig> {
-    let table: toml::Table = toml::from_str(cfg_text).map_err(|e| Error::Other(e.to_string()))?;
-    let named = table
-        .get("root")
-        .and_then(|r| r.get(JointContacts::KEY))
-        .and_then(|v| v.as_str())
-        .map(str::to_string);
-    let mut config: GrowConfig = table
-        .try_into()
-        .map_err(|e: toml::de::Error| Error::Other(e.to_string()))?;
-    // A valid name reads as serde read it; only the silence of an old text changes the model.
-    if let Some(model) = JointContacts::stored(named.as_deref()) {
-        config.root.joint_contacts = model;
+    let mut table: toml::Table =
+        toml::from_str(cfg_text).map_err(|e| Error::Other(e.to_string()))?;
+    fill_missing(&mut table, baseline("growth"));
+    if let Some(toml::Value::Table(root)) = table.get_mut("root") {
+        fill_missing(root, baseline("root"));
     }
-    Ok(config)
+    table
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::Other(e.to_string()))
 }
 
 /// Reads a growth file back into a resumable run (bitwise: the state continues exactly).
@@ -390,6 +385,7 @@ pub fn read_stop_reason(run: &Group) -> Result<StopReason> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::root::JointContacts;
 
     /// A stored config written now names its model and reads back with it; the same text
     /// without the key (as written before it existed) reads back as `each_element`, whatever
