@@ -1,24 +1,37 @@
 """Opens a growth run's ParaView sidecars with ParaView's own readers and checks them.
 
-Run with pvpython (under xvfb-run on a machine without a display):
+Run with pvbatch (under xvfb-run with GLX on a machine without a display):
 
-    xvfb-run -a pvpython scripts/check_paraview.py RUN/growth.h5
+    xvfb-run -a -s "-screen 0 1024x768x24 +extension GLX" pvbatch scripts/check_paraview.py RUN/growth.h5
 
 Checks, for growth.xmf with the classic "Xdmf Reader" and growth.xdmf with Xdmf3ReaderS:
 at least 3 time steps, strictly increasing; at every step a grains block (N points with
 radius, velocity, contact_force) and a root block (2 points per element); at every step the
 grain positions equal /grain_frames/position of that frame and the root's points equal the
 root frame of the same time in the HDF5 file (read with h5py); grains move between the first
-and last steps and the root grows. Exits non-zero with the reason on the first failure.
+and last steps and the root grows.
+
+Then the picture of scripts/paraview_view.py, against the disks rasterised here from the HDF5
+file on the same pixel grid: the grains alone (last step) cover the pixels of their disks
+(intersection over union >= 0.95, covered area within 3 % of the disks'), which points or
+coarse polygons would not; with the root, the root's colour covers 2 R_r L of the image within
+25 % (L its length in that frame); the state file it writes loads in a fresh session and
+renders the same picture. Exits non-zero with the reason on the first failure.
 """
 import os
 import sys
+
+import tempfile
 
 import h5py
 import numpy as np
 from paraview import servermanager as sm
 from paraview import simple
+from vtkmodules.vtkIOImage import vtkPNGReader
 from vtk.util.numpy_support import vtk_to_numpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import paraview_view  # noqa: E402  (the script under test, beside this one)
 
 
 def fail(msg):
@@ -93,15 +106,90 @@ def check(reader_name, reader, h5):
     )
 
 
+def read_png(path):
+    """RGB in [0, 1], row 0 at the top."""
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    w, h, _ = r.GetOutput().GetDimensions()
+    rgb = vtk_to_numpy(r.GetOutput().GetPointData().GetScalars()).reshape(h, w, -1)[::-1]
+    return rgb[:, :, :3] / 255.0
+
+
+def pixel_grid(size, scale, centre):
+    """World x (1 row) and y (1 column) of the pixel centres of an image, m."""
+    cols = np.arange(size[0]) + 0.5 - 0.5 * size[0]
+    rows = np.arange(size[1]) + 0.5 - 0.5 * size[1]
+    return centre[0] + cols[None, :] / scale, centre[1] - rows[:, None] / scale
+
+
+def disk_mask(h5, t, x, y):
+    """Pixels inside a grain's disk at grain frame time t."""
+    k = int(np.argmin(np.abs(h5["grain_frames/time"][:] - t)))
+    inside = np.zeros((y.shape[0], x.shape[1]), bool)
+    for (cx, cy), r in zip(h5["grain_frames/position"][k], h5["grains/radius"][:]):
+        inside |= (x - cx) ** 2 + (y - cy) ** 2 < r * r
+    return inside, k
+
+
+def check_picture(h5_path, h5, work):
+    size = (600, 600)
+    png = os.path.join(work, "grains.png")
+    t, scale, centre = paraview_view.render_png(h5_path, png, -1, size, False, False)
+    ink = np.abs(read_png(png) - np.array(paraview_view.BACKGROUND)).max(axis=2) > 0.25
+    x, y = pixel_grid(size, scale, centre)
+    want, k = disk_mask(h5, t, x, y)
+    iou = (ink & want).sum() / max(1, (ink | want).sum())
+    ratio = ink.sum() / max(1, want.sum())
+    if iou < 0.95 or abs(ratio - 1) > 0.03:
+        fail(f"paraview_view: grains cover other pixels than their disks: IoU {iou:.3f} (>= 0.95), area ratio {ratio:.3f} (1 +- 0.03)")
+
+    png = os.path.join(work, "run.png")
+    t, scale, _ = paraview_view.render_png(h5_path, png, -1, size, True, False)
+    rgb = read_png(png)
+    green = (rgb[:, :, 0] < 0.2) & (rgb[:, :, 2] < 0.2) & (rgb[:, :, 1] > 0.3)
+    f = int(h5["grain_frames/root_frame"][k])
+    off = h5["root/frames/offset"][:]
+    seg = h5["root/frames/end"][off[f]:off[f + 1]] - h5["root/frames/base"][off[f]:off[f + 1]]
+    length = np.hypot(seg[:, 0], seg[:, 1]).sum()
+    want_px = 2 * float(h5["root"].attrs["radius_m"]) * length * scale**2
+    if abs(green.sum() / want_px - 1) > 0.25:
+        fail(f"paraview_view: root covers {green.sum()} px, 2 R_r L = {want_px:.0f} px (+- 25 %)")
+
+    print(
+        f"check_paraview: paraview_view: disks IoU {iou:.3f}, area ratio {ratio:.3f}; root "
+        f"{green.sum() / want_px:.2f} x 2 R_r L"
+    )
+
+
+def check_state(state, png):
+    """The state file of paraview_view.py renders, in a fresh session, the picture it drew."""
+    simple.LoadState(state)
+    view = simple.GetActiveView()
+    ref = read_png(png)
+    again = os.path.splitext(png)[0] + "-state.png"
+    size = [ref.shape[1], ref.shape[0]]
+    simple.SaveScreenshot(again, view, ImageResolution=size, TransparentBackground=0)
+    same = (np.abs(read_png(again) - ref).max(axis=2) < 0.1).mean()
+    if same < 0.99:
+        fail(f"paraview_view: the saved state renders another picture ({1 - same:.1%} of pixels differ)")
+    print(f"check_paraview: state file renders the same picture ({same:.1%} of pixels)")
+    print("check_paraview: OK")
+
+
 def main():
+    if len(sys.argv) == 4 and sys.argv[1] == "--state":
+        return check_state(sys.argv[2], sys.argv[3])
     if len(sys.argv) != 2:
-        fail("usage: pvpython check_paraview.py RUN/growth.h5")
+        fail("usage: pvbatch check_paraview.py RUN/growth.h5 | --state RUN.pvsm RUN.png")
     h5_path = os.path.abspath(sys.argv[1])
     stem = os.path.splitext(h5_path)[0]
     with h5py.File(h5_path, "r") as h5:
         # Absolute paths: the Xdmf3 readers resolve the HDF5 name wrongly for a bare file name.
         check("XDMFReader (growth.xmf)", simple.XDMFReader(FileNames=[stem + ".xmf"]), h5)
         check("Xdmf3ReaderS (growth.xdmf)", simple.Xdmf3ReaderS(FileName=[stem + ".xdmf"]), h5)
+        with tempfile.TemporaryDirectory() as work:
+            check_picture(h5_path, h5, work)
     print("check_paraview: OK")
 
 
