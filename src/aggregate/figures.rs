@@ -656,7 +656,7 @@ where
         .collect();
     log_log(
         root,
-        "S against K_b (error bars: bootstrap over seeds; lines: power-law fits below K_b*)",
+        "S against K_b (bars: 95 % bootstrap over seeds; lines: power-law fits below K_b*)",
         "K_b (N m/rad)",
         &curves,
         |c| format!("β = {}, {}", c.beta, c.protocol),
@@ -828,7 +828,7 @@ where
             .gamma_fit
             .map(|g| {
                 let (lo, hi) = g.gamma_ci(LEVEL);
-                format!(": γ = {:.3} [{:.2}, {:.2}]", g.gamma, lo, hi)
+                format!(": γ = {:.3}, fit 95 % t [{:.2}, {:.2}]", g.gamma, lo, hi)
             })
             .unwrap_or_default();
         ch.draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))?
@@ -851,7 +851,10 @@ where
         let g = p.gamma_fit.unwrap();
         let (lo, hi) = g.gamma_ci(LEVEL);
         ch.draw_series(LineSeries::new(l, BLACK.stroke_width(2)))?
-            .label(format!("all Φ: γ = {:.3} [{:.2}, {:.2}]", g.gamma, lo, hi))
+            .label(format!(
+                "all Φ: γ = {:.3}, fit 95 % t [{:.2}, {:.2}]",
+                g.gamma, lo, hi
+            ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
         ch.draw_series(LineSeries::new(
             vec![(1.0, y0), (1.0, y1)],
