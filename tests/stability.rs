@@ -322,7 +322,8 @@ fn stiffening_factor_1e3_and_1e6_get_a_sane_step() {
 /// jam): counted per capsule, the newborn's rounded base doubles the tip's contact with the
 /// grain it presses, elastic energy no work paid for, and the balance is off by more than
 /// `ENERGY`; counted as a union the contact passes to the newborn and the balance holds to a
-/// tenth of that bound (it is 1e-3 of the exchange without the jam).
+/// tenth of that bound (it is 1e-3 of the exchange without the jam), with the tangential
+/// histories handed over at the joints (`union_sliding`) or not.
 #[test]
 fn an_element_born_at_a_jammed_tip_keeps_the_balance_as_a_union() {
     let case = |joints| {
@@ -343,6 +344,11 @@ fn an_element_born_at_a_jammed_tip_keeps_the_balance_as_a_union() {
     let mut union = case(JointContacts::Union);
     union.energy = 0.1 * ENERGY;
     runs_within_bounds(&union);
+    // Handing tangential springs over at the joints moves their energy, dissipating none and
+    // creating none: the balance holds as tightly.
+    let mut sliding = case(JointContacts::UnionSliding);
+    sliding.energy = 0.1 * ENERGY;
+    runs_within_bounds(&sliding);
 }
 
 /// `{ auto_times = f }` scales the automatic λ: f = 2 doubles it at the soil's time step (the

@@ -23,6 +23,18 @@
 //! next element (at most μ F_n / k_t of spring, as after any re-contact). Only the outer ends
 //! of the chain keep their caps unconditionally.
 //!
+//! With the history carried ([`CapsuleContacts::carrying_history`], `joint_contacts =
+//! "union_sliding"`) the hand-over keeps the spring instead: a pair left out because a
+//! neighbour makes its contact gives its tangential displacement to that neighbour's pair, when
+//! that pair starts from none. At the hand-over both closest points sit at the shared end
+//! (the distances are equal there), so both pairs have the same normal and the scalar history
+//! means the same spring: a grain sliding along a straight chain then feels at every step what
+//! it feels sliding along one capsule of the same axis (tested), as on the union's continuous
+//! surface. The hand-overs are decided for all pairs before any force is computed, so the
+//! pair order does not matter. It also decides a tie at the joint once: with `union` a grain
+//! whose projection lies a rounding error short of the joint has both distances equal in
+//! floating point and keeps both contacts for that step (kept as it was, to reproduce its runs).
+//!
 //! Periodic sides: the capsules are not wrapped (the root's centre line is stored as grown); each
 //! pair uses the image of the grain nearest to the segment's midpoint, which is the only image
 //! within reach while R_r + R'_max + skin + ℓ/2 < W/2.
@@ -118,6 +130,8 @@ pub struct CapsuleContacts {
     pub builds: u64,
     /// The segments are a chain counted as one body (see the module docs).
     pub chain: bool,
+    /// In a chain, a pair handing its contact to a neighbour hands its tangential history too.
+    pub carry_history: bool,
     grid: CellGrid,
 }
 
@@ -160,8 +174,14 @@ impl CapsuleContacts {
         self
     }
 
-    /// For a chain: whether the contact of segment `s` with the grain at `pos` (closest point at
-    /// arc length `along`, squared distance `d2`) is made by a neighbour instead.
+    /// With a chain, hands the tangential history over at the joints too (module docs).
+    pub fn carrying_history(mut self, carry: bool) -> Self {
+        self.carry_history = carry;
+        self
+    }
+
+    /// For a chain: the neighbour of segment `s` that makes its contact with the grain at `pos`
+    /// instead (closest point at arc length `along`, squared distance `d2`), if any.
     fn made_by_neighbour(
         &self,
         segs: &[Segment],
@@ -169,15 +189,79 @@ impl CapsuleContacts {
         pos: Vec2,
         along: f64,
         d2: f64,
-    ) -> bool {
-        let neighbour_d2 = |k: usize| {
+    ) -> Option<usize> {
+        let neighbour = |k: usize| {
             let n = &segs[k];
             let p = n.image_of(pos, self.period);
-            dist2(p, closest_point(n, p).0)
+            let (q, along) = closest_point(n, p);
+            (dist2(p, q), along)
         };
         let seg = &segs[s];
-        (along >= seg.length && s + 1 < segs.len() && neighbour_d2(s + 1) <= d2)
-            || (along <= 0.0 && s > 0 && neighbour_d2(s - 1) < d2)
+        if along >= seg.length && s + 1 < segs.len() && neighbour(s + 1).0 <= d2 {
+            return Some(s + 1);
+        }
+        if along > 0.0 || s == 0 {
+            return None;
+        }
+        // The child's base yields to a parent strictly closer; with the history carried, also
+        // to one as close whose own closest point is not its (shared) tip: a grain whose
+        // projection falls a rounding error short of the joint has two distances equal in
+        // floating point, and the union above then keeps both contacts for that step.
+        let (pd2, p_along) = neighbour(s - 1);
+        let tie = self.carry_history && pd2 <= d2 && p_along < segs[s - 1].length;
+        (pd2 < d2 || tie).then_some(s - 1)
+    }
+
+    /// For a chain, per pair: the neighbour segment that makes the pair's contact this step
+    /// (None: the pair is on its own, touching or not). Empty when not a chain.
+    fn handed_over(&self, segs: &[Segment], grains: &Grains) -> Vec<Option<u32>> {
+        if !self.chain {
+            return Vec::new();
+        }
+        let reach = |k: usize| self.radius_m + grains.inner_radius[self.grain[k] as usize];
+        (0..self.seg.len())
+            .map(|k| {
+                let (s, g) = (self.seg[k] as usize, self.grain[k] as usize);
+                let seg = &segs[s];
+                let p = seg.image_of(grains.pos[g], self.period);
+                let (q, along) = closest_point(seg, p);
+                let d2 = dist2(p, q);
+                let touching = d2 < reach(k) * reach(k) && d2 != 0.0;
+                let by =
+                    touching.then(|| self.made_by_neighbour(segs, s, grains.pos[g], along, d2));
+                by.flatten().map(|n| n as u32)
+            })
+            .collect()
+    }
+
+    /// Moves the tangential history of each handed-over pair to the pair that makes its
+    /// contact (following the hand-overs along the chain), when that pair holds none.
+    fn carry_histories(&mut self, handed: &[Option<u32>]) {
+        for k in 0..handed.len() {
+            if self.shear[k] == 0.0 {
+                continue;
+            }
+            let mut at = k;
+            let mut hops = 0;
+            while let Some(n) = handed[at] {
+                match self.pair_index(n, self.grain[k]) {
+                    Some(j) if hops < handed.len() => (at, hops) = (j, hops + 1),
+                    _ => break,
+                }
+            }
+            if at != k && handed[at].is_none() && self.shear[at] == 0.0 {
+                self.shear[at] = self.shear[k];
+                self.shear[k] = 0.0;
+            }
+        }
+    }
+
+    /// Index of the candidate pair (segment, grain), if listed (pairs are sorted by both).
+    fn pair_index(&self, seg: u32, grain: u32) -> Option<usize> {
+        let lo = self.seg.partition_point(|&s| s < seg);
+        let hi = self.seg.partition_point(|&s| s <= seg);
+        let at = self.grain[lo..hi].binary_search(&grain).ok()?;
+        Some(lo + at)
     }
 
     fn needs_rebuild(&self, segs: &[Segment], grains: &Grains) -> bool {
@@ -284,6 +368,10 @@ impl CapsuleContacts {
             torque: vec![0.0; segs.len()],
             ..Default::default()
         };
+        let handed = self.handed_over(segs, grains);
+        if self.carry_history {
+            self.carry_histories(&handed);
+        }
         let rr = self.radius_m;
         for k in 0..self.seg.len() {
             let s = self.seg[k] as usize;
@@ -296,8 +384,7 @@ impl CapsuleContacts {
             let dist2 = d[0] * d[0] + d[1] * d[1];
             let rsum = rr + rg;
             let apart = dist2 >= rsum * rsum || dist2 == 0.0;
-            if apart || (self.chain && self.made_by_neighbour(segs, s, grains.pos[g], along, dist2))
-            {
+            if apart || handed.get(k).is_some_and(|h| h.is_some()) {
                 let sh = self.shear[k];
                 sums.dissipated_j += 0.5 * law.kt * sh * sh;
                 self.shear[k] = 0.0;
@@ -519,6 +606,70 @@ mod tests {
             worst_ratio > 1.9,
             "per capsule, the joint doubles: {worst_ratio}"
         );
+    }
+
+    /// Forces on a grain pressed 0.1 mm into `segs` at x = 1.1 mm and sliding along them at
+    /// 0.01 m/s between y = 0.3 and 1.7 mm (across y = 1 mm; up, or down if `down`), one per
+    /// step of 10 µs, histories advancing; `mode`: None per capsule, Some(carry) a chain.
+    fn slide(segs: &[Segment], mode: Option<bool>, down: bool) -> Vec<Vec2> {
+        let law = ContactLaw::default().coefficients();
+        let (v, dt) = (if down { -0.01 } else { 0.01 }, 1e-5);
+        let y0 = if down { 1.7e-3 } else { 0.3e-3 };
+        let mut g = grains(vec![[1.1e-3, y0]], 1.0e-3, 0.7e-3);
+        g.vel_pred[0] = [0.0, v];
+        let mut c = CapsuleContacts::new(0.5e-3, 1e-4, None)
+            .as_chain(mode.is_some())
+            .carrying_history(mode == Some(true));
+        (0..14_000)
+            .map(|k| {
+                g.pos[0][1] = y0 + k as f64 * v * dt;
+                g.force[0] = [0.0; 2];
+                c.compute(segs, &mut g, &law, dt);
+                g.force[0]
+            })
+            .collect()
+    }
+
+    /// A grain sliding along a straight chain of two capsules keeps its tangential spring
+    /// across the joint when the chain hands the history over: it feels, step by step, what it
+    /// feels sliding along one capsule of the same axis (the same surface), to round-off. The
+    /// union without the hand-over clears the spring at the joint: right after it the
+    /// tangential force falls from the Coulomb limit μ F_n to nearly 0 and builds up again.
+    #[test]
+    fn a_grain_sliding_past_a_joint_keeps_its_spring_when_the_history_is_handed_over() {
+        let one = [capsule([0.0, 0.0], [0.0, 1.0], 2e-3)];
+        let two = [
+            capsule([0.0, 0.0], [0.0, 1.0], 1e-3),
+            capsule([0.0, 1e-3], [0.0, 1.0], 1e-3),
+        ];
+        let law = ContactLaw::default().coefficients();
+        let limit = law.mu * law.kn * 0.1e-3;
+        for down in [false, true] {
+            let reference = slide(&one, None, down);
+            // The spring saturates long before the joint: the reference slides at μ F_n there.
+            let at_joint = reference[7_000 - 1];
+            assert!(
+                (at_joint[1].abs() - limit).abs() < 1e-6 * limit,
+                "{at_joint:?} vs μ F_n {limit}"
+            );
+            let worst = |forces: &[Vec2]| {
+                forces
+                    .iter()
+                    .zip(&reference)
+                    .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+                    .fold(0.0, f64::max)
+            };
+            let carried = worst(&slide(&two, Some(true), down));
+            assert!(
+                carried <= 1e-9 * limit,
+                "handed over: {carried} N off one capsule"
+            );
+            let cleared = worst(&slide(&two, Some(false), down));
+            assert!(
+                cleared > 0.9 * limit,
+                "cleared: {cleared} N off, μ F_n {limit}"
+            );
+        }
     }
 
     /// Outside a bend, a grain at the corner touches both capsules' rounded ends at the joint:

@@ -114,7 +114,8 @@ impl Root {
             joint_kb: vec![cfg.kb_n_m],
             joint_alpha0: vec![PI],
             contacts: CapsuleContacts::new(cfg.radius_m, skin_m, period)
-                .as_chain(cfg.joint_contacts == JointContacts::Union),
+                .as_chain(cfg.joint_contacts != JointContacts::EachElement)
+                .carrying_history(cfg.joint_contacts == JointContacts::UnionSliding),
             wall_shear: vec![[0.0; 4]; 2],
             contact_force: vec![[0.0; 2]; 2],
             last_max_overlap: 0.0,

@@ -103,7 +103,8 @@ pub struct RootConfig {
     pub beta: f64,
     /// Inertia scaling of root elements (number ≥ 1, "auto", or { auto_times = f }).
     pub inertia_scaling: InertiaScaling,
-    /// How a grain beside a joint touches the chain ("each_element" or "union").
+    /// How a grain beside a joint touches the chain ("each_element", "union" or
+    /// "union_sliding").
     pub joint_contacts: JointContacts,
 }
 
@@ -122,6 +123,11 @@ pub enum JointContacts {
     /// (its effect on S, +0.15 cell seed spreads over paper-quick: BENCHMARKS.md session 12).
     #[default]
     Union,
+    /// The union, with a grain's tangential history handed to the next element with its
+    /// contact, so that a grain sliding past a joint keeps its spring as on the union's
+    /// continuous surface ([`crate::root::capsule_contacts`]); the union above clears it at
+    /// each hand-over, an event whose timing a step resolves (BENCHMARKS.md session 14).
+    UnionSliding,
 }
 
 impl JointContacts {
@@ -133,6 +139,7 @@ impl JointContacts {
         match self {
             JointContacts::EachElement => "each_element",
             JointContacts::Union => "union",
+            JointContacts::UnionSliding => "union_sliding",
         }
     }
 }

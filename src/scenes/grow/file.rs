@@ -393,7 +393,11 @@ mod tests {
     #[test]
     fn stored_configs_keep_their_contact_model() {
         let mut g = GrowConfig::default();
-        for model in [JointContacts::EachElement, JointContacts::Union] {
+        for model in [
+            JointContacts::EachElement,
+            JointContacts::Union,
+            JointContacts::UnionSliding,
+        ] {
             g.root.joint_contacts = model;
             let text = toml::to_string(&g).unwrap();
             assert_eq!(
