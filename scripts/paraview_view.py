@@ -109,6 +109,8 @@ def show(h5_path, view, step=-1, show_root=True, scalar_bar=True):
     scene.AnimationTime = t
     view.ViewTime = t
     simple.Render(view)  # the first render resets the camera: fit it after
+    if scalar_bar:  # room on the right for the colour bar, off the soil
+        bounds = (bounds[0], bounds[1] + 0.25 * (bounds[1] - bounds[0]), bounds[2], bounds[3])
     scale, centre = fit_camera(view, bounds, view.ViewSize)
     simple.Render(view)
     return t, scale, centre
