@@ -35,8 +35,8 @@ import paraview_view  # noqa: E402  (the script under test, beside this one)
 
 
 def fail(msg):
-    print("check_paraview: FAIL: " + msg)
-    sys.exit(1)
+    print("check_paraview: FAIL: " + msg, flush=True)
+    os._exit(1)  # see main()
 
 
 def blocks(data):
@@ -102,7 +102,8 @@ def check(reader_name, reader, h5):
         fail(f"{reader_name}: the root does not grow ({first[1]} -> {last[1]} elements)")
     print(
         f"check_paraview: {reader_name}: {len(times)} steps t = {times[0]:.4g}..{times[-1]:.4g} s, "
-        f"{n} grains and the root ({first[1]} -> {last[1]} elements) in each"
+        f"{n} grains and the root ({first[1]} -> {last[1]} elements) in each",
+        flush=True,
     )
 
 
@@ -158,7 +159,8 @@ def check_picture(h5_path, h5, work):
 
     print(
         f"check_paraview: paraview_view: disks IoU {iou:.3f}, area ratio {ratio:.3f}; root "
-        f"{green.sum() / want_px:.2f} x 2 R_r L"
+        f"{green.sum() / want_px:.2f} x 2 R_r L",
+        flush=True,
     )
 
 
@@ -173,8 +175,8 @@ def check_state(state, png):
     same = (np.abs(read_png(again) - ref).max(axis=2) < 0.1).mean()
     if same < 0.99:
         fail(f"paraview_view: the saved state renders another picture ({1 - same:.1%} of pixels differ)")
-    print(f"check_paraview: state file renders the same picture ({same:.1%} of pixels)")
-    print("check_paraview: OK")
+    print(f"check_paraview: state file renders the same picture ({same:.1%} of pixels)", flush=True)
+    print("check_paraview: OK", flush=True)
 
 
 def main():
@@ -190,7 +192,12 @@ def main():
         check("Xdmf3ReaderS (growth.xdmf)", simple.Xdmf3ReaderS(FileName=[stem + ".xdmf"]), h5)
         with tempfile.TemporaryDirectory() as work:
             check_picture(h5_path, h5, work)
-    print("check_paraview: OK")
+    print("check_paraview: OK", flush=True)
 
 
+# Each line is flushed as it is printed, and the process ends with os._exit: pvbatch under
+# Xvfb sometimes aborts while tearing its render windows down (GLXBadContext), which must
+# neither lose the lines printed nor turn a finished check into a crash.
 main()
+sys.stdout.flush()
+os._exit(0)

@@ -149,11 +149,15 @@ def main(argv):
     t, _, _ = show(h5_path, view, int(opts["--step"]))
     if opts["--png"]:
         simple.SaveScreenshot(opts["--png"], view, ImageResolution=size, TransparentBackground=0)
-        print(f"paraview_view: t = {t:.6g} s rendered to {opts['--png']}")
+        print(f"paraview_view: t = {t:.6g} s rendered to {opts['--png']}", flush=True)
     if opts["--state"]:
         simple.SaveState(opts["--state"])
-        print(f"paraview_view: state written to {opts['--state']} (File > Load State in ParaView)")
+        print(f"paraview_view: state written to {opts['--state']} (File > Load State in ParaView)", flush=True)
 
 
 if __name__ == "__main__":
+    # Lines flushed as printed, and os._exit at the end: pvbatch under Xvfb sometimes aborts
+    # while tearing its render windows down, after the work is done.
     main(sys.argv)
+    sys.stdout.flush()
+    os._exit(0)
