@@ -134,6 +134,7 @@ def disk_mask(h5, t, x, y):
 
 
 def check_picture(h5_path, h5, work):
+    """paraview_view's picture against the disks and the root band computed from the file."""
     size = (600, 600)
     png = os.path.join(work, "grains.png")
     t, scale, centre = paraview_view.render_png(h5_path, png, -1, size, False, False)
@@ -146,7 +147,7 @@ def check_picture(h5_path, h5, work):
         fail(f"paraview_view: grains cover other pixels than their disks: IoU {iou:.3f} (>= 0.95), area ratio {ratio:.3f} (1 +- 0.03)")
 
     png = os.path.join(work, "run.png")
-    t, scale, _ = paraview_view.render_png(h5_path, png, -1, size, True, False)
+    _, scale, _ = paraview_view.render_png(h5_path, png, -1, size, True, False)
     rgb = read_png(png)
     green = (rgb[:, :, 0] < 0.2) & (rgb[:, :, 2] < 0.2) & (rgb[:, :, 1] > 0.3)
     f = int(h5["grain_frames/root_frame"][k])

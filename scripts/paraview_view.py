@@ -48,7 +48,7 @@ def fit_camera(view, bounds, size):
 
 def build(h5_path, view, show_root=True, scalar_bar=True):
     """Builds the pipeline of one growth run in `view`: grains as disks, and the root unless
-    `show_root` is false. Returns (grain reader, time steps, soil bounds in m)."""
+    `show_root` is false. Returns (time steps in s, soil bounds in m)."""
     h5_path = os.path.abspath(h5_path)
     with h5py.File(h5_path, "r") as h5:
         root_radius_m = float(h5["root"].attrs["radius_m"])
@@ -95,13 +95,13 @@ def build(h5_path, view, show_root=True, scalar_bar=True):
         view.UseColorPaletteForBackground = 0
     view.OrientationAxesVisibility = 0
     view.InteractionMode = "2D"
-    return grains, list(grains.TimestepValues or [0.0]), bounds
+    return list(grains.TimestepValues or [0.0]), bounds
 
 
 def show(h5_path, view, step=-1, show_root=True, scalar_bar=True):
     """Builds the run in `view` at time step `step`, the soil fitted to the view. Returns
     (time shown in s, px per m, image centre in m)."""
-    _, times, bounds = build(h5_path, view, show_root, scalar_bar)
+    times, bounds = build(h5_path, view, show_root, scalar_bar)
     t = times[step]
     # Through the animation scene, not the view alone: a saved state keeps the scene's time.
     scene = simple.GetAnimationScene()

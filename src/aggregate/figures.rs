@@ -752,7 +752,9 @@ where
     let refs: Vec<&Curve> = curves.iter().collect();
     log_log(
         root,
-        &format!("(b) S against K_b/(H<d>), β = {beta} (line: fit of all Φ)"),
+        &format!(
+            "(b) S against K_b/(H<d>), β = {beta} (bars: 95 % seed bootstrap; line: fit of all Φ)"
+        ),
         "K_b / (H<d>)",
         &refs,
         |c| c.protocol.clone(),

@@ -133,6 +133,21 @@ pub struct CapsuleContacts {
     /// In a chain, a pair handing its contact to a neighbour hands its tangential history too.
     pub carry_history: bool,
     grid: CellGrid,
+    /// Scratch: each pair's geometry of the last evaluation (derived, not state).
+    geometry: Vec<PairGeometry>,
+}
+
+/// One candidate pair in one evaluation: the closest point q on the axis (m) and its arc length
+/// from the base (m), the grain's offset d = p − q (m) and |d|² (m²), whether the grain's inner
+/// disk overlaps the capsule, and, in a chain, the neighbour segment that makes the contact.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairGeometry {
+    q: Vec2,
+    d: Vec2,
+    along: f64,
+    d2: f64,
+    touching: bool,
+    handed_to: Option<u32>,
 }
 
 /// Result of one force evaluation.
@@ -212,44 +227,53 @@ impl CapsuleContacts {
         (pd2 < d2 || tie).then_some(s - 1)
     }
 
-    /// For a chain, per pair: the neighbour segment that makes the pair's contact this step
-    /// (None: the pair is on its own, touching or not). Empty when not a chain.
-    fn handed_over(&self, segs: &[Segment], grains: &Grains) -> Vec<Option<u32>> {
-        if !self.chain {
-            return Vec::new();
-        }
-        let reach = |k: usize| self.radius_m + grains.inner_radius[self.grain[k] as usize];
-        (0..self.seg.len())
-            .map(|k| {
-                let (s, g) = (self.seg[k] as usize, self.grain[k] as usize);
-                let seg = &segs[s];
-                let p = seg.image_of(grains.pos[g], self.period);
-                let (q, along) = closest_point(seg, p);
-                let d2 = dist2(p, q);
-                let touching = d2 < reach(k) * reach(k) && d2 != 0.0;
-                let by =
-                    touching.then(|| self.made_by_neighbour(segs, s, grains.pos[g], along, d2));
-                by.flatten().map(|n| n as u32)
-            })
-            .collect()
+    /// Where each candidate pair stands this step (the one place its geometry is computed), into
+    /// `out`: closest point, offset, squared distance and, in a chain, the neighbour that makes
+    /// its contact instead.
+    fn locate(&self, segs: &[Segment], grains: &Grains, out: &mut Vec<PairGeometry>) {
+        out.clear();
+        out.extend((0..self.seg.len()).map(|k| {
+            let (s, g) = (self.seg[k] as usize, self.grain[k] as usize);
+            let seg = &segs[s];
+            let p = seg.image_of(grains.pos[g], self.period);
+            let (q, along) = closest_point(seg, p);
+            let d = [p[0] - q[0], p[1] - q[1]];
+            let d2 = d[0] * d[0] + d[1] * d[1];
+            let reach = self.radius_m + grains.inner_radius[g];
+            let touching = d2 < reach * reach && d2 != 0.0;
+            let handed_to = (self.chain && touching)
+                .then(|| self.made_by_neighbour(segs, s, grains.pos[g], along, d2))
+                .flatten()
+                .map(|n| n as u32);
+            PairGeometry {
+                q,
+                d,
+                along,
+                d2,
+                touching,
+                handed_to,
+            }
+        }));
     }
 
     /// Moves the tangential history of each handed-over pair to the pair that makes its
     /// contact (following the hand-overs along the chain), when that pair holds none.
-    fn carry_histories(&mut self, handed: &[Option<u32>]) {
-        for k in 0..handed.len() {
+    fn carry_histories(&mut self, geom: &[PairGeometry]) {
+        for k in 0..geom.len() {
             if self.shear[k] == 0.0 {
                 continue;
             }
             let mut at = k;
-            let mut hops = 0;
-            while let Some(n) = handed[at] {
-                match self.pair_index(n, self.grain[k]) {
-                    Some(j) if hops < handed.len() => (at, hops) = (j, hops + 1),
-                    _ => break,
-                }
+            for _ in 0..geom.len() {
+                let Some(j) = geom[at]
+                    .handed_to
+                    .and_then(|n| self.pair_index(n, self.grain[k]))
+                else {
+                    break;
+                };
+                at = j;
             }
-            if at != k && handed[at].is_none() && self.shear[at] == 0.0 {
+            if at != k && geom[at].handed_to.is_none() && self.shear[at] == 0.0 {
                 self.shear[at] = self.shear[k];
                 self.shear[k] = 0.0;
             }
@@ -368,23 +392,26 @@ impl CapsuleContacts {
             torque: vec![0.0; segs.len()],
             ..Default::default()
         };
-        let handed = self.handed_over(segs, grains);
+        let mut geom = std::mem::take(&mut self.geometry);
+        self.locate(segs, grains, &mut geom);
         if self.carry_history {
-            self.carry_histories(&handed);
+            self.carry_histories(&geom);
         }
         let rr = self.radius_m;
-        for k in 0..self.seg.len() {
+        for (k, pair) in geom.iter().enumerate() {
             let s = self.seg[k] as usize;
             let g = self.grain[k] as usize;
             let seg = &segs[s];
-            let p = seg.image_of(grains.pos[g], self.period);
             let rg = grains.inner_radius[g];
-            let (q, along) = closest_point(seg, p);
-            let d = [p[0] - q[0], p[1] - q[1]];
-            let dist2 = d[0] * d[0] + d[1] * d[1];
+            let PairGeometry {
+                q,
+                d,
+                along,
+                d2: dist2,
+                ..
+            } = *pair;
             let rsum = rr + rg;
-            let apart = dist2 >= rsum * rsum || dist2 == 0.0;
-            if apart || handed.get(k).is_some_and(|h| h.is_some()) {
+            if !pair.touching || pair.handed_to.is_some() {
                 let sh = self.shear[k];
                 sums.dissipated_j += 0.5 * law.kt * sh * sh;
                 self.shear[k] = 0.0;
@@ -429,6 +456,7 @@ impl CapsuleContacts {
             sums.force[s][1] -= f[1];
             sums.torque[s] -= arm[0] * f[1] - arm[1] * f[0];
         }
+        self.geometry = geom;
         sums
     }
 }
@@ -550,6 +578,17 @@ mod tests {
         }
     }
 
+    /// The axis x = 0 from y = 0 to 2 mm, as one capsule and as a chain of two 1 mm capsules.
+    fn straight_axis() -> ([Segment; 1], [Segment; 2]) {
+        (
+            [capsule([0.0, 0.0], [0.0, 1.0], 2e-3)],
+            [
+                capsule([0.0, 0.0], [0.0, 1.0], 1e-3),
+                capsule([0.0, 1e-3], [0.0, 1.0], 1e-3),
+            ],
+        )
+    }
+
     /// Net force on one grain at `p` from `segs` (R_r 0.5 mm, inner radius 0.7 mm), and the
     /// total force and torque about the origin the segments receive.
     fn push(segs: &[Segment], p: Vec2, chain: bool) -> (Vec2, Vec2, f64) {
@@ -571,11 +610,7 @@ mod tests {
     /// gets both rounded ends, up to twice the force.
     #[test]
     fn a_straight_chain_as_a_union_pushes_like_one_capsule() {
-        let one = [capsule([0.0, 0.0], [0.0, 1.0], 2e-3)];
-        let two = [
-            capsule([0.0, 0.0], [0.0, 1.0], 1e-3),
-            capsule([0.0, 1e-3], [0.0, 1.0], 1e-3),
-        ];
+        let (one, two) = straight_axis();
         let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-9 * scale;
         let mut worst_ratio: f64 = 0.0;
         for k in 0..41 {
@@ -637,11 +672,7 @@ mod tests {
     /// tangential force falls from the Coulomb limit μ F_n to nearly 0 and builds up again.
     #[test]
     fn a_grain_sliding_past_a_joint_keeps_its_spring_when_the_history_is_handed_over() {
-        let one = [capsule([0.0, 0.0], [0.0, 1.0], 2e-3)];
-        let two = [
-            capsule([0.0, 0.0], [0.0, 1.0], 1e-3),
-            capsule([0.0, 1e-3], [0.0, 1.0], 1e-3),
-        ];
+        let (one, two) = straight_axis();
         let law = ContactLaw::default().coefficients();
         let limit = law.mu * law.kn * 0.1e-3;
         for down in [false, true] {
