@@ -45,6 +45,10 @@ pub struct RunArgs {
     /// 1000 core-hours (`rootdem check` prints the estimate).
     #[arg(long)]
     pub allow_cost: bool,
+    /// Take over the finished packings and penetration tests of this folder whose settings
+    /// equal the job's (hard links; repeatable), instead of running them again.
+    #[arg(long, value_name = "DIR")]
+    pub reuse: Vec<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -180,6 +184,7 @@ pub fn run(a: RunArgs) -> Result<i32> {
         retry: a.retry,
         checkpoint_interval_s: a.checkpoint_interval_s,
         quiet: false,
+        reuse: a.reuse,
     };
     let mut progress = Progress::ensemble();
     let report = run_job(&job, &text, &Runners::builtin(), &opts, &mut progress)?;

@@ -34,8 +34,7 @@ use std::time::{Duration, Instant};
 pub use super::lock::{FolderLock, folder_busy, lock_folder};
 pub use super::status::{JOB_COPY, StatusRow, folder_status, folder_status_checked};
 
-/// The folder's canonical physics file.
-pub const PHYSICS_FILE: &str = "job-physics.toml";
+pub use super::physics::PHYSICS_FILE;
 /// Exit code of a run stopped by a signal.
 pub const EXIT_INTERRUPTED: i32 = 130;
 
@@ -52,6 +51,9 @@ pub struct RunOptions {
     pub checkpoint_interval_s: Option<f64>,
     /// No progress lines ([`run`] only; [`run_observed`] shows what its observer shows).
     pub quiet: bool,
+    /// Folders whose finished packings and penetration tests with the same inputs are taken
+    /// over instead of run again ([`super::reuse`]).
+    pub reuse: Vec<PathBuf>,
 }
 
 /// One line of the closing summary.
@@ -145,6 +147,7 @@ pub fn run_observed(
     // folder is touched.
     let plan = Plan::new(job)?;
     super::plan::check_geometry(job)?;
+    let sources = open_sources(out, job, &opts.reuse)?;
     let _lock = prepare_folder(out, opts.shard, job, job_text)?;
     let selected = plan.select(opts.shard);
     check_retry(&plan, &selected, &opts.retry)?;
@@ -155,6 +158,19 @@ pub fn run_observed(
         Manifest::new(&job.physics().hash())
     };
     manifest.physics_hash = job.physics().hash();
+    for src in &sources {
+        let got = super::reuse::adopt(job, &plan, &selected, &mut manifest, out, src)?;
+        obs.line(&format!(
+            "reuse {}: took over {} packings and {} penetration tests{}",
+            src.dir.display(),
+            got.packings,
+            got.penetrations,
+            match got.differing {
+                0 => String::new(),
+                n => format!("; {n} done there with other settings, run here"),
+            }
+        ));
+    }
     manifest.write(&manifest_path)?;
     let mut s = Scheduler::new(&plan, &selected, manifest, manifest_path, opts)?;
     let stop = Arc::new(AtomicBool::new(false));
@@ -239,6 +255,26 @@ fn prepare_folder(
     crate::storage::atomic::write_text(&out.join(JOB_COPY), job_text)?;
     std::fs::create_dir_all(out.join("runs"))?;
     Ok(lock)
+}
+
+/// Opens the `--reuse` folders (refusing the output folder itself) before any work starts.
+fn open_sources(out: &Path, job: &Job, dirs: &[PathBuf]) -> Result<Vec<super::reuse::Source>> {
+    let same = |d: &Path| match (d.canonicalize(), out.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    dirs.iter()
+        .map(|d| {
+            if same(d) {
+                return Err(Error::input(
+                    "--reuse",
+                    d.display(),
+                    "must be another folder than --out (a folder resumes its own runs)",
+                ));
+            }
+            super::reuse::Source::open(d, job)
+        })
+        .collect()
 }
 
 /// Refuses `--retry` ids that are not runs of the job or not in the shard.

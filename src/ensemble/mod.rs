@@ -10,6 +10,8 @@
 //! - [`manifest`]: per-runner manifest files, the source of truth for what is done.
 //! - [`verify`]: checks of a done run's result files (lost, truncated, corrupt).
 //! - [`exec`]: the scheduler: physics check, manifest, signals, the worker pool.
+//! - [`reuse`]: `run --reuse OLD`, another folder's finished packings and penetration tests
+//!   with the same inputs taken over.
 //! - [`observer`]: the [`observer::Observer`] trait through which a display follows a run.
 //! - [`lock`]: the output folder's locks (unsharded runner, shards).
 //! - [`status`]: each run's [`status::RunStatus`] for `rootdem status` and summary.csv.
@@ -23,6 +25,7 @@ pub mod manifest;
 pub mod observer;
 pub mod physics;
 pub mod plan;
+pub mod reuse;
 pub mod runners;
 pub mod status;
 pub mod verify;

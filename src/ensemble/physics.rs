@@ -18,6 +18,9 @@ use crate::storage::checksum::fnv1a;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// The folder's canonical physics file.
+pub const PHYSICS_FILE: &str = "job-physics.toml";
+
 /// The keys whose program default differs from the baseline, as `table.key`: each was a
 /// deliberate change of a default, recorded in BENCHMARKS.md.
 pub const CHANGED_SINCE_BASELINE: [&str; 1] = ["root.joint_contacts"];
