@@ -18,12 +18,14 @@ wanted (default 0.04 m/s, the root's growth rate). Three kinds of H per test:
 Model, per packing (seed, protocol, β): H(v) = H₀ + a v + b v². The error of the default speed
 v₀ is ε(v₀) = H(v₀) − H₀, given
 - at first order from the speeds up to 2 v₀ (a line through them: ε = a v₀), and
+- from every speed by Poncelet's law of granular drag, H = H₀ + c v² (ε = c v₀²), and
 - from every speed by the quadratic (ε = a v₀ + b v₀²), with b pooled to say whether the points
   curve.
+The first-order estimate bounds the error from above where H(v) is convex (as Poncelet's law).
 Each packing's ε is divided by its cell's seed spread of H at v₀ (cell = protocol, β), so a bias
 of δ sd in every cell shows as δ; issue 10's bar is half the standard error of a 10-seed cell,
 ½/√10 ≈ 0.158 sd. Printed (Markdown): the mean H per speed and cell with its 95 % Student-t
-half-width, then ε pooled over the packings with its 95 % t interval and a 95 % seed bootstrap
+half-width, the mean paired change from v₀ at each speed (% of the cell mean), then ε pooled over the packings with its 95 % t interval and a 95 % seed bootstrap
 (whole seeds resampled: a seed's four packings share nothing but their seed, yet they are
 resampled together), in sd and in % of the cell mean.
 """
@@ -123,6 +125,26 @@ def speed_table(data, speeds, kind):
         print(f"| {beta:g} | {prot} | " + " | ".join(row) + " |")
 
 
+def paired_changes(data, speeds, v0, kind):
+    """Mean paired change of H from v₀ at each other speed, % of the cell mean at v₀."""
+    print(f"\n**{kind} H: paired change from {v0:g} m/s**, % of the cell's mean H at {v0:g} m/s, "
+          "mean over the packings ± 95 % t half-width\n")
+    print("| speed (m/s) | packings | ΔH (%) |")
+    print("|---|---|---|")
+    cells = {}
+    for k, h in data[v0].items():
+        cells.setdefault(k[1:], []).append(h[kind])
+    mean = {c: statistics.fmean(h) for c, h in cells.items()}
+    for v in speeds:
+        if v == v0:
+            continue
+        d = [100 * (data[v][k][kind] - h[kind]) / mean[k[1:]] for k, h in data[v0].items()
+             if k in data[v] and math.isfinite(h[kind]) and math.isfinite(data[v][k][kind])]
+        if len(d) >= 3:
+            m, hw = interval(d)
+            print(f"| {v:g} | {len(d)} | {m:+.1f} ± {hw:.1f} |")
+
+
 def errors(data, speeds, v0, kind, draws):
     """Rows of the error table for one kind of H."""
     common = set.intersection(*(set(data[v]) for v in speeds))
@@ -133,16 +155,22 @@ def errors(data, speeds, v0, kind, draws):
     mean = {c: statistics.fmean(h) for c, h in cells.items()}
     low = [v for v in speeds if v <= 2 * v0 * (1 + 1e-9)]
     rows = []
-    for label, use, degree in (("first order, v ≤ 2 v₀", low, 1), ("quadratic, all speeds", speeds, 2)):
-        if len(use) < degree + 1:
+    models = (("first order, v ≤ 2 v₀", low, 1), ("Poncelet H₀ + c v², all speeds", speeds, "v2"),
+              ("quadratic, all speeds", speeds, 2))
+    for label, use, degree in models:
+        if len(use) < (2 if degree == "v2" else degree + 1):
             continue
         eps_sd, eps_pc, curv, per_seed = [], [], [], {}
         for k in sorted(common):
             hs = [data[v][k][kind] for v in use]
             if not all(math.isfinite(h) for h in hs) or sd.get(k[1:], 0) <= 0:
                 continue
-            c = polyfit(use, hs, degree)
-            e = c[1] * v0 + (c[2] * v0 * v0 if degree == 2 else 0.0)
+            if degree == "v2":
+                # H against v²: a line whose slope is c.
+                e = polyfit([v * v for v in use], hs, 1)[1] * v0 * v0
+            else:
+                c = polyfit(use, hs, degree)
+                e = c[1] * v0 + (c[2] * v0 * v0 if degree == 2 else 0.0)
             eps_sd.append(e / sd[k[1:]])
             eps_pc.append(100 * e / mean[k[1:]])
             per_seed.setdefault(k[0], []).append(e / sd[k[1:]])
@@ -191,6 +219,8 @@ def main(argv):
           + (f", θ bands from {bands_path}" if bands else ""))
     for kind in kinds:
         speed_table(data, speeds, kind)
+    for kind in kinds:
+        paired_changes(data, speeds, v0, kind)
     print("\n**Error of the default speed, ε(v₀) = H(v₀) − H(0)**, per packing in its cell's seed spread of H"
           f" at v₀ (bar ± {BAR:.3f} sd = ½ SE of a 10-seed cell)\n")
     print("| H | model | speeds (m/s) | packings | seeds | ε (sd) [95 % t] | [95 % seed bootstrap] | ε (% of H) | within the bar? | curvature b v₀² (sd) |")

@@ -60,27 +60,38 @@ fn sd_at_v0(c: usize) -> f64 {
     (hs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (hs.len() - 1) as f64).sqrt()
 }
 
-/// Least-squares slope of a v + b v² against v over `vs`.
-fn line_slope(a: f64, b: f64, vs: &[f64]) -> f64 {
+/// Least-squares slope of a v + b v² against x(v) over the speeds `vs`.
+fn line_slope(a: f64, b: f64, vs: &[f64], x: impl Fn(f64) -> f64) -> f64 {
     let n = vs.len() as f64;
-    let vm = vs.iter().sum::<f64>() / n;
+    let xm = vs.iter().map(|&v| x(v)).sum::<f64>() / n;
     let y = |v: f64| a * v + b * v * v;
     let ym = vs.iter().map(|&v| y(v)).sum::<f64>() / n;
-    let sxy: f64 = vs.iter().map(|&v| (v - vm) * (y(v) - ym)).sum();
-    let sxx: f64 = vs.iter().map(|&v| (v - vm).powi(2)).sum();
+    let sxy: f64 = vs.iter().map(|&v| (x(v) - xm) * (y(v) - ym)).sum();
+    let sxx: f64 = vs.iter().map(|&v| (x(v) - xm).powi(2)).sum();
     sxy / sxx
 }
 
-/// The mean of ε/sd over packings the script should print, per model.
-fn expected(first_order: bool) -> f64 {
+/// The models of the script's error table.
+#[derive(Clone, Copy)]
+enum Model {
+    /// A line through the speeds up to 2 v₀: ε = slope v₀.
+    FirstOrder,
+    /// H₀ + c v² over every speed: ε = c v₀².
+    Poncelet,
+    /// H₀ + a v + b v² over every speed (exact here): ε = a v₀ + b v₀².
+    Quadratic,
+}
+
+/// The mean of ε/sd over packings the script should print for `model`.
+fn expected(model: Model) -> f64 {
     let mut sum = 0.0;
     for (c, &(.., a, b)) in CELLS.iter().enumerate() {
         for s in 1..=SEEDS {
             let a = a * if s.is_multiple_of(2) { 1.2 } else { 0.8 };
-            let eps = if first_order {
-                line_slope(a, b, &[0.02, 0.04, 0.08]) * V0
-            } else {
-                a * V0 + b * V0 * V0
+            let eps = match model {
+                Model::FirstOrder => line_slope(a, b, &[0.02, 0.04, 0.08], |v| v) * V0,
+                Model::Poncelet => line_slope(a, b, &SPEEDS, |v| v * v) * V0 * V0,
+                Model::Quadratic => a * V0 + b * V0 * V0,
             };
             sum += eps / sd_at_v0(c);
         }
@@ -120,21 +131,33 @@ fn push_speed_recovers_a_known_speed_law() {
         assert_eq!(f[5], "10", "seeds: {row}");
         f[6].split(' ').next().unwrap().parse().unwrap()
     };
-    let (first, quad) = (expected(true), expected(false));
-    // The first-order line misses the curvature: the two differ, so each is checked for itself.
-    assert!((first - quad).abs() > 0.05, "{first} vs {quad}");
+    let models = [
+        ("first order", Model::FirstOrder),
+        ("Poncelet", Model::Poncelet),
+        ("quadratic", Model::Quadratic),
+    ];
+    let want: Vec<f64> = models.iter().map(|m| expected(m.1)).collect();
+    // The models differ on this law, so each is checked for itself.
+    assert!((want[0] - want[2]).abs() > 0.05 && (want[1] - want[2]).abs() > 0.05);
     for kind in ["window", "cap"] {
-        let got = eps(kind, "first order");
-        assert!(
-            (got - first).abs() < 1.5e-3,
-            "{kind} first order: {got} vs {first}"
-        );
-        let got = eps(kind, "quadratic");
-        assert!(
-            (got - quad).abs() < 1.5e-3,
-            "{kind} quadratic: {got} vs {quad}"
-        );
+        for ((name, _), want) in models.iter().zip(&want) {
+            let got = eps(kind, name);
+            assert!(
+                (got - want).abs() < 1.5e-3,
+                "{kind} {name}: {got} vs {want}"
+            );
+        }
     }
+    // The paired change of window H from v₀ to 0.32 m/s, % of each cell's mean at v₀.
+    let mut change = 0.0;
+    for c in 0..CELLS.len() {
+        let mean_v0 = (1..=SEEDS).map(|s| h(c, s, V0)).sum::<f64>() / SEEDS as f64;
+        for s in 1..=SEEDS {
+            change += 100.0 * (h(c, s, 0.32) - h(c, s, V0)) / mean_v0;
+        }
+    }
+    let change = format!("| 0.32 | 40 | {:+.1} ± ", change / 40.0);
+    assert!(text.contains(&change), "no `{change}` in\n{text}");
     // The mean H per speed: dense, β 0.86 at 0.32 m/s is level + a v + b v² (seed terms cancel).
     let (_, _, level, _, a, b) = CELLS[0];
     let want = format!("{:.4}", level + a * 0.32 + b * 0.32 * 0.32);
