@@ -18,7 +18,8 @@ wanted (default 0.04 m/s, the root's growth rate). Three kinds of H per test:
 Model, per packing (seed, protocol, β): H(v) = H₀ + a v + b v². The error of the default speed
 v₀ is ε(v₀) = H(v₀) − H₀, given
 - at first order from the speeds up to 2 v₀ (a line through them: ε = a v₀), and
-- from every speed by Poncelet's law of granular drag, H = H₀ + c v² (ε = c v₀²), and
+- by Poncelet's law of granular drag, H = H₀ + c v² (ε = c v₀²), from the speeds up to 2 v₀
+  and from every speed, and
 - from every speed by the quadratic (ε = a v₀ + b v₀²), with b pooled to say whether the points
   curve.
 The first-order estimate bounds the error from above where H(v) is convex (as Poncelet's law).
@@ -155,8 +156,8 @@ def errors(data, speeds, v0, kind, draws):
     mean = {c: statistics.fmean(h) for c, h in cells.items()}
     low = [v for v in speeds if v <= 2 * v0 * (1 + 1e-9)]
     rows = []
-    models = (("first order, v ≤ 2 v₀", low, 1), ("Poncelet H₀ + c v², all speeds", speeds, "v2"),
-              ("quadratic, all speeds", speeds, 2))
+    models = (("first order, v ≤ 2 v₀", low, 1), ("Poncelet H₀ + c v², v ≤ 2 v₀", low, "v2"),
+              ("Poncelet H₀ + c v², all speeds", speeds, "v2"), ("quadratic, all speeds", speeds, 2))
     for label, use, degree in models:
         if len(use) < (2 if degree == "v2" else degree + 1):
             continue

@@ -76,6 +76,8 @@ fn line_slope(a: f64, b: f64, vs: &[f64], x: impl Fn(f64) -> f64) -> f64 {
 enum Model {
     /// A line through the speeds up to 2 v₀: ε = slope v₀.
     FirstOrder,
+    /// H₀ + c v² over the speeds up to 2 v₀: ε = c v₀².
+    PonceletLow,
     /// H₀ + c v² over every speed: ε = c v₀².
     Poncelet,
     /// H₀ + a v + b v² over every speed (exact here): ε = a v₀ + b v₀².
@@ -90,6 +92,7 @@ fn expected(model: Model) -> f64 {
             let a = a * if s.is_multiple_of(2) { 1.2 } else { 0.8 };
             let eps = match model {
                 Model::FirstOrder => line_slope(a, b, &[0.02, 0.04, 0.08], |v| v) * V0,
+                Model::PonceletLow => line_slope(a, b, &[0.02, 0.04, 0.08], |v| v * v) * V0 * V0,
                 Model::Poncelet => line_slope(a, b, &SPEEDS, |v| v * v) * V0 * V0,
                 Model::Quadratic => a * V0 + b * V0 * V0,
             };
@@ -133,12 +136,17 @@ fn push_speed_recovers_a_known_speed_law() {
     };
     let models = [
         ("first order", Model::FirstOrder),
-        ("Poncelet", Model::Poncelet),
+        ("Poncelet H₀ + c v², v ≤", Model::PonceletLow),
+        ("Poncelet H₀ + c v², all", Model::Poncelet),
         ("quadratic", Model::Quadratic),
     ];
     let want: Vec<f64> = models.iter().map(|m| expected(m.1)).collect();
     // The models differ on this law, so each is checked for itself.
-    assert!((want[0] - want[2]).abs() > 0.05 && (want[1] - want[2]).abs() > 0.05);
+    for (i, a) in want.iter().enumerate() {
+        for b in &want[i + 1..] {
+            assert!((a - b).abs() > 0.01, "{want:?}");
+        }
+    }
     for kind in ["window", "cap"] {
         for ((name, _), want) in models.iter().zip(&want) {
             let got = eps(kind, name);
