@@ -38,9 +38,8 @@ import sys
 import h5py
 import numpy as np
 
-from setting_change import t975
+from setting_sequence import BAR, interval, seed_bootstrap
 
-BAR = 0.5 / math.sqrt(10)
 KINDS = ("window", "cap", "band")
 
 
@@ -91,22 +90,6 @@ def polyfit(vs, hs, degree):
     """Least-squares coefficients [H₀, a, (b)] of H = H₀ + a v (+ b v²)."""
     m = np.vander(np.asarray(vs), degree + 1, increasing=True)
     return np.linalg.lstsq(m, np.asarray(hs), rcond=None)[0]
-
-
-def interval(values):
-    n = len(values)
-    m = statistics.fmean(values)
-    return m, t975(n - 1) * statistics.stdev(values) / math.sqrt(n)
-
-
-def seed_bootstrap(per_seed, draws, rng):
-    seeds = sorted(per_seed)
-    means = []
-    for _ in range(draws):
-        flat = [v for s in (rng.choice(seeds) for _ in seeds) for v in per_seed[s]]
-        means.append(statistics.fmean(flat))
-    means.sort()
-    return means[int(0.025 * draws)], means[int(0.975 * draws) - 1]
 
 
 def speed_table(data, speeds, kind):
