@@ -111,19 +111,8 @@ fn push_speed_recovers_a_known_speed_law() {
         write_folder(&d, v);
         args.push(format!("{v}={}", d.display()));
     }
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/push_speed.py");
-    let out = common::command("python3")
-        .arg(script)
-        .args(&args)
-        .args(["--draws", "400"])
-        .output()
-        .expect("python3");
-    let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "push_speed.py failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    args.extend(["--draws".into(), "400".into()]);
+    let text = common::script("push_speed.py", &args);
     let eps = |kind: &str, model: &str| -> f64 {
         let row = text
             .lines()

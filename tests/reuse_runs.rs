@@ -8,9 +8,9 @@ mod common;
 
 use common::{BIN, folder_fingerprint, opts, tmpdir};
 use rootdem::ensemble::exec::{RunOptions, run};
-use rootdem::ensemble::manifest::merged;
+use rootdem::ensemble::manifest::{Entry, merged};
 use rootdem::ensemble::{Job, Runners};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// One packing, one penetration test, one short growth (`grains` grains, the root growing at
 /// `rate_m_s`).
@@ -56,13 +56,13 @@ fn taken(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-fn first_output(dir: &Path, prefix: &str) -> PathBuf {
-    let e = merged(dir)
+/// The folder's manifest entry of the first run whose id starts with `prefix`.
+fn entry(dir: &Path, prefix: &str) -> Entry {
+    merged(dir)
         .unwrap()
         .into_values()
         .find(|e| e.id.starts_with(prefix))
-        .unwrap();
-    dir.join(&e.outputs[0])
+        .unwrap()
 }
 
 #[test]
@@ -129,7 +129,7 @@ fn damaged_or_begun_runs_are_not_taken_and_bad_folders_are_refused() {
 
     // A penetration file whose data changed after it was written (its recorded checksum no
     // longer matches) is not taken; the packing still is.
-    let pen = first_output(&old, "pen-");
+    let pen = old.join(&entry(&old, "pen-").outputs[0]);
     let copy = std::fs::read(&pen).unwrap();
     change_one_value(&pen);
     let damaged = std::fs::read(&pen).unwrap();
@@ -143,11 +143,7 @@ fn damaged_or_begun_runs_are_not_taken_and_bad_folders_are_refused() {
 
     // A run begun in the new folder (its folder holds a file) is left to resume, not replaced.
     let begun = tmpdir("d-begun");
-    let pack_id = merged(&old)
-        .unwrap()
-        .into_keys()
-        .find(|id| id.starts_with("pack-"))
-        .unwrap();
+    let pack_id = entry(&old, "pack-").id;
     let mark = begun.join("runs").join(&pack_id).join("note.txt");
     std::fs::create_dir_all(mark.parent().unwrap()).unwrap();
     std::fs::write(&mark, "mine").unwrap();

@@ -67,19 +67,7 @@ fn run_case(name: &str, delta: f64, a: f64) -> (usize, f64, f64, f64, f64, Strin
     write_summary(&n, 1.0 + 1e-12, true, |c, seed| {
         s_ref(c, seed) + sd_ref(c) * (delta + a * sign(seed))
     });
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/setting_change.py");
-    let out = common::command("python3")
-        .arg(script)
-        .arg(&r)
-        .arg(&n)
-        .output()
-        .expect("python3");
-    let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "setting_change.py failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let text = common::script("setting_change.py", &[&r, &n]);
     assert!(text.contains("headline numbers left out"), "{text}");
     let row = text
         .lines()

@@ -149,6 +149,25 @@ pub fn command(program: impl AsRef<std::ffi::OsStr>) -> rootdem::storage::child:
     rootdem::storage::child::SafeCommand::new(program)
 }
 
+/// Runs `scripts/NAME` with python3 and `args`; returns its stdout, panicking with its stderr
+/// if it fails.
+pub fn script<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scripts")
+        .join(name);
+    let out = command("python3")
+        .arg(path)
+        .args(args)
+        .output()
+        .expect("python3");
+    assert!(
+        out.status.success(),
+        "{name} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// Runs the binary with `args` in `cwd`; returns its exit code and stderr.
 pub fn rootdem(args: &[&str], cwd: &Path) -> (i32, String) {
     let out = command(BIN).args(args).current_dir(cwd).output().unwrap();
