@@ -802,6 +802,8 @@ fn h_only_job_reports_h_groups_and_paired_protocol_separation() {
         assert!((caps[k] - 0.5 * expect).abs() < 1e-12, "{protocol} cap");
     }
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    // The plan names the job's β though no growth has one.
+    assert!(report.contains("β [1.54], K_b []"), "{report}");
     let row = |pair: &str| -> Vec<String> {
         let line = report
             .lines()

@@ -155,7 +155,10 @@ pub struct Collected {
     pub planned: usize,
     pub seeds: Vec<u64>,
     pub protocols: Vec<String>,
+    /// β of the growth cells (empty for a job without K_b).
     pub betas: Vec<f64>,
+    /// β of every planned run that has one: the job's β list, also without growths.
+    pub plan_betas: Vec<f64>,
     pub kbs: Vec<f64>,
     pub growth: Vec<GrowthRun>,
     pub packings: Vec<PackingRun>,
@@ -436,6 +439,9 @@ pub fn collect(dir: &Path) -> Result<Collected> {
         let protocol = protocol.clone();
         push_unique(&mut c.seeds, &seed);
         push_unique(&mut c.protocols, &protocol);
+        if let Some(beta) = beta {
+            push_unique(&mut c.plan_betas, &beta);
+        }
         // The cells' β and K_b: those of the growths (only a growth has a K_b).
         if let (Some(beta), Some(kb)) = (beta, kb) {
             push_unique(&mut c.betas, &beta);

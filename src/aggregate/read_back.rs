@@ -70,6 +70,8 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
         seeds: read_attr_array(&plan, "seeds")?,
         protocols: read_attr_strings(&plan, "protocols")?,
         betas: read_attr_array(&plan, "beta")?,
+        // /plan stores the growth cells' β only, so an H-only aggregate's plan line has none.
+        plan_betas: read_attr_array(&plan, "beta")?,
         kbs: read_attr_array(&plan, "kb_n_m")?,
         growth,
         packings: packings(&f.group("packings")?)?,

@@ -287,7 +287,7 @@ fn plan_section(r: &mut String, c: &Collected) {
         c.planned,
         c.seeds,
         c.protocols,
-        c.betas,
+        c.plan_betas,
         c.kbs.iter().map(|k| g(*k)).collect::<Vec<_>>()
     );
     let _ = writeln!(
