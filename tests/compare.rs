@@ -11,7 +11,7 @@ use rootdem::ensemble::{Job, Runners};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const JOB: &str = "[ensemble]\nseeds = [1, 2, 3]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-6]\n[deposit]\ngrains = 200\n[growth]\nmax_length_m = 0.02\n[penetration]\nspeed_m_s = SPEED\n[root]\ngrowth_rate_m_s = RATE\n";
+const JOB: &str = "[ensemble]\nseeds = [1, 2, 3]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-6]\n[deposit]\ngrains = 200\n[growth]\nmax_length_m = 0.02\ndt_safety = 0.1\n[penetration]\nspeed_m_s = SPEED\n[root]\ngrowth_rate_m_s = RATE\n";
 
 fn ensemble(name: &str, rate: f64, speed: f64) -> common::TestDir {
     let text = JOB

@@ -28,6 +28,7 @@ grains = 300
 growth_rate_m_s = 0.04
 
 [growth]
+dt_safety = 0.1   # half the steps of the growth default 0.05; the claims are qualitative
 
 [penetration]
 

@@ -676,7 +676,9 @@ fn wait_with_peak_memory(child: std::process::Child) -> (i32, i64) {
 #[test]
 fn check_estimates_a_huge_job_without_building_it() {
     let dir = tmpdir("huge-check");
-    let text = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense', 'loose']\nbeta = [1.54]\nkb_n_m = [1e-5]\n[deposit]\ngrains = 10000000\n";
+    // dt_safety 0.1: at the growth default 0.05 the 8.6 m deep box's growth would be 1.5e9
+    // steps, past MAX_STEPS (refused, exit 2), which is not what this test is about.
+    let text = "[ensemble]\nseeds = [1, 2]\nprotocols = ['dense', 'loose']\nbeta = [1.54]\nkb_n_m = [1e-5]\n[deposit]\ngrains = 10000000\n[growth]\ndt_safety = 0.1\n";
     std::fs::write(dir.join("job.toml"), text).unwrap();
     let child = common::command(common::BIN)
         .args(["check", "job.toml"])

@@ -4,7 +4,7 @@
 //! with sleeping resumes bit for bit and does not depend on the thread count.
 
 use rootdem::engine::sleep::SleepConfig;
-use rootdem::engine::timestep::choose_dt;
+use rootdem::engine::timestep::{Stepping, choose_dt};
 use rootdem::engine::{ContactLaw, Grains, Material, Soil, Walls};
 use rootdem::root::RootConfig;
 use rootdem::scenes::grow::file::{read_growth, write_growth};
@@ -198,6 +198,11 @@ fn growth_with_sleeping_resumes_bitwise_and_ignores_threads() {
         sleep: SleepConfig {
             root_margin_d: 2.0,
             ..sleep_on()
+        },
+        // The step the run's length (steps) was chosen at: thrown columns land and sleep.
+        stepping: Stepping {
+            dt_safety: 0.1,
+            ..Stepping::default()
         },
         ..Default::default()
     };

@@ -126,6 +126,33 @@ impl Default for Stepping {
 }
 
 impl Stepping {
+    /// A scene's `Stepping` read from its table (`#[serde(flatten, deserialize_with)]`) with
+    /// `default_safety` where the table is silent on `dt_safety`: for a scene whose measured
+    /// time-step error sets a default other than [`DEFAULT_SAFETY`] (the growth run's).
+    pub fn deserialize_with_safety<'de, D>(
+        d: D,
+        default_safety: f64,
+    ) -> std::result::Result<Self, D::Error>
+    where
+        D: serde::Deserializer<'de>,
+    {
+        #[derive(Deserialize)]
+        struct Keys {
+            #[serde(default)]
+            dt_s: Option<f64>,
+            #[serde(default)]
+            dt_safety: Option<f64>,
+            #[serde(default)]
+            monitor: Bounds,
+        }
+        let k = Keys::deserialize(d)?;
+        Ok(Stepping {
+            dt_s: k.dt_s,
+            dt_safety: k.dt_safety.unwrap_or(default_safety),
+            monitor: k.monitor,
+        })
+    }
+
     /// Checks what can be checked without the scene's springs: a user `dt_s` finite and > 0,
     /// `dt_safety` in (0, STABLE_FRACTION], the monitor bounds.
     pub fn validate(&self) -> Result<()> {

@@ -23,7 +23,7 @@ pub const PHYSICS_FILE: &str = "job-physics.toml";
 
 /// The keys whose program default differs from the baseline, as `table.key`: each was a
 /// deliberate change of a default, recorded in BENCHMARKS.md.
-pub const CHANGED_SINCE_BASELINE: [&str; 1] = ["root.joint_contacts"];
+pub const CHANGED_SINCE_BASELINE: [&str; 2] = ["root.joint_contacts", "growth.dt_safety"];
 
 /// `penetration.speed_m_s` is kept even at its default: without it the rod takes the root's
 /// growth rate.
@@ -250,5 +250,34 @@ mod tests {
         assert_eq!(canonical(&pinned), stored);
         let today: toml::Table = toml::from_str("batches = 10").unwrap();
         assert_eq!(canonical(&today), silent);
+    }
+
+    /// The growth's own `dt_safety` default (0.05, not the engine's 0.1) reaches a silent
+    /// `[growth]` table through the flattened stepping, and the real baseline keeps a stored
+    /// silent text at 0.1: a job silent on it spells 0.05, a job pinning 0.1 has the old hash.
+    #[test]
+    fn a_silent_growth_table_takes_the_growth_time_step_default() {
+        use crate::scenes::grow::GROWTH_DT_SAFETY;
+        let silent: GrowConfig = toml::from_str("").unwrap();
+        assert_eq!(silent.stepping.dt_safety, GROWTH_DT_SAFETY);
+        assert_eq!(silent, GrowConfig::default());
+        let pinned: GrowConfig = toml::from_str("dt_safety = 0.1").unwrap();
+        assert_eq!(pinned.stepping.dt_safety, 0.1);
+        assert_ne!(GROWTH_DT_SAFETY, 0.1);
+        let physics = |growth: &str| {
+            let growth: toml::Table = toml::from_str(growth).unwrap();
+            let none = toml::Table::new();
+            Physics::of_job(none.clone(), &none, &growth, &none)
+        };
+        let stored = Physics {
+            growth: toml::Table::new(),
+            ..physics("")
+        };
+        assert_eq!(
+            physics("").growth.get("dt_safety"),
+            Some(&toml::Value::from(GROWTH_DT_SAFETY))
+        );
+        assert_ne!(physics("").hash(), stored.hash());
+        assert_eq!(physics("dt_safety = 0.1").hash(), stored.hash());
     }
 }

@@ -468,8 +468,8 @@ mod tests {
         assert!("2/2".parse::<Shard>().is_err());
     }
 
-    /// Steps go as 1/dt: twice the growth's `dt_safety` halves its cost, a user `dt_s` prices
-    /// N × T / dt_s with T the modelled growth time; the penetration follows its own table.
+    /// Steps go as 1/dt: at dt_safety 0.2 a growth costs its default's × default/0.2, a user
+    /// `dt_s` prices N × T / dt_s with T the modelled growth time; the penetration follows its own table.
     #[test]
     fn growth_and_penetration_costs_follow_their_own_time_step() {
         let job = |growth: &str, pen: &str| {
@@ -488,7 +488,10 @@ mod tests {
         };
         let (g, p) = costs(&job("", ""));
         let (g2, p2) = costs(&job("dt_safety = 0.2", "dt_safety = 0.05"));
-        assert!((g2 / g - 0.5).abs() < 1e-12 && (p2 / p - 2.0).abs() < 1e-12);
+        // Silent, the growth steps at its own default and the test at the engine's 0.1.
+        let growth_default = crate::scenes::grow::GROWTH_DT_SAFETY;
+        assert!((g2 / g - growth_default / 0.2).abs() < 1e-12);
+        assert!((p2 / p - 2.0).abs() < 1e-12);
         let j = job("dt_s = 1e-6", "");
         let time_s =
             1.5 * travel_depth(&j) / j.grow_config(1e-5, 1.54).unwrap().root.growth_rate_m_s;

@@ -60,9 +60,27 @@ pub struct GrowConfig {
     /// [`crate::engine::sleep`]).
     #[serde(skip_serializing_if = "SleepConfig::is_off")]
     pub sleep: SleepConfig,
-    /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`).
-    #[serde(flatten)]
+    /// Time step and stability monitor (`dt_s`, `dt_safety`, `[monitor]`); `dt_safety`
+    /// defaults to [`GROWTH_DT_SAFETY`] (0.05), not the other scenes' 0.1.
+    #[serde(flatten, deserialize_with = "growth_stepping")]
     pub stepping: Stepping,
+}
+
+/// Default `dt_safety` of a growth run, half the other scenes'
+/// [`crate::engine::timestep::DEFAULT_SAFETY`], because S's time-step error was measured
+/// (issue 10 item 5; BENCHMARKS.md sessions 14 and 18): at union contacts, paper-quick's 8 seeds
+/// at dt_safety 0.2, 0.1 and 0.05 give S a first-order error ε(0.1) = +0.08 [−0.07, +0.23] cell
+/// sd (+0.12 [−0.06, +0.30] with the 0.1 runs' spreads as the unit), so the largest step whose
+/// 95 % interval stays within the bar (half a 10-seed cell's standard error, 0.5/√10 = 0.158
+/// sd) is 0.070 (0.053 in the second unit). 0.05 is within it in both units and is itself a
+/// measured level (0.1 − 0.05 moved S by −0.05 ± 0.20 sd). It costs twice the growth steps of 0.1.
+pub const GROWTH_DT_SAFETY: f64 = 0.05;
+
+fn growth_stepping<'de, D>(d: D) -> std::result::Result<Stepping, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    Stepping::deserialize_with_safety(d, GROWTH_DT_SAFETY)
 }
 fn is_one(v: &u64) -> bool {
     *v == 1
@@ -100,7 +118,10 @@ impl Default for GrowConfig {
             start_y_m: None,
             surface_lid: false,
             sleep: SleepConfig::default(),
-            stepping: Stepping::default(),
+            stepping: Stepping {
+                dt_safety: GROWTH_DT_SAFETY,
+                ..Stepping::default()
+            },
         }
     }
 }

@@ -19,7 +19,11 @@ const CHUNK_STEPS: u64 = 50_000;
 /// The reference and variant settings of one run.
 #[derive(Clone, Copy, Debug)]
 struct Settings {
+    /// The growth's dt_safety.
     dt_safety: f64,
+    /// The penetration test's dt_safety (the growth's but in the defaults run, where each
+    /// scene takes its own default).
+    pen_dt_safety: f64,
     growth_rate: f64,
     kn_factor: f64,
     /// λ as a multiple of the automatic λ; `None`: "auto".
@@ -151,6 +155,7 @@ fn deposit(config: &StudyConfig, log: &mut impl FnMut(&str)) -> Result<Packing> 
 fn probe(config: &StudyConfig) -> Settings {
     Settings {
         dt_safety: config.reference_dt_safety,
+        pen_dt_safety: config.reference_dt_safety,
         growth_rate: config.reference_growth_rate_m_s,
         kn_factor: 1.0,
         inertia_factor: None,
@@ -188,7 +193,8 @@ fn plan(config: &StudyConfig) -> Vec<Planned> {
         ..probe(config)
     };
     let defaults = Settings {
-        dt_safety: crate::engine::timestep::DEFAULT_SAFETY,
+        dt_safety: crate::scenes::grow::GROWTH_DT_SAFETY,
+        pen_dt_safety: crate::engine::timestep::DEFAULT_SAFETY,
         growth_rate: crate::root::RootConfig::default().growth_rate_m_s,
         kn_factor: 1.0,
         inertia_factor: None,
@@ -198,7 +204,10 @@ fn plan(config: &StudyConfig) -> Vec<Planned> {
         ("defaults".into(), 0.0, defaults),
     ];
     let vary: [(&str, &Vec<f64>, Setter); 4] = [
-        ("dt_safety", &config.dt_safety, |s, v| s.dt_safety = v),
+        ("dt_safety", &config.dt_safety, |s, v| {
+            s.dt_safety = v;
+            s.pen_dt_safety = v
+        }),
         ("growth_rate_m_s", &config.growth_rate_m_s, |s, v| {
             s.growth_rate = v
         }),
@@ -288,7 +297,7 @@ fn tip_at(track: &[[f64; 3]], l: f64) -> Option<[f64; 2]> {
 }
 
 /// The penetration test of a setting on the study packing: the growth case's rod radius,
-/// friction and β, inner radii from its gap, the setting's speed and dt_safety.
+/// friction and β, inner radii from its gap, the setting's speed and penetration dt_safety.
 fn penetration_run(
     config: &StudyConfig,
     packing: &Packing,
@@ -301,7 +310,7 @@ fn penetration_run(
     pc.friction = config.grow.root.friction;
     pc.beta = config.grow.root.beta;
     pc.speed_m_s = s.growth_rate;
-    pc.stepping.dt_safety = s.dt_safety;
+    pc.stepping.dt_safety = s.pen_dt_safety;
     pc.stepping.dt_s = None;
     let mut p = packing.prepared(s.kn_factor);
     let gap = config.grow.root.gap_m();
