@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The protocols' penetration resistance H over the seeds of one or more aggregate.h5 files.
 
-    scripts/h_separation.py AGG.h5 [AGG.h5 ...] > h.md
+    scripts/h_separation.py [--kb FROM TO] AGG.h5 [AGG.h5 ...] > h.md
 
 Merges the files' /packings and /penetrations (the runs of one job split over several output
 folders, e.g. seeds 1-8 in one and 9-14 in another) and prints, as Markdown, what report.md
@@ -13,6 +13,12 @@ prints for one folder (src/aggregate/report.rs, h_section and protocol_separatio
 * per β and pair of protocols: the mean over seeds of the difference A − B of the two tests on
   the same seed (a seed draws the same grains for every protocol, so the draw's share of H
   cancels), with its 95 % t-interval; "separated" when it excludes 0.
+
+* with `--kb FROM TO` (a job's K_b range, N m): per β and protocol, the cap force's H⟨d⟩ over the
+  tests (mean, smallest, largest) and the span of K_b/(H⟨d⟩) that range covers for every test,
+  FROM / largest … TO / smallest: how issue 10 item 7 derives a job's K_b range from measured H
+  (the cap force over the steady window stands in for the band H that normalises K_b, which
+  needs the roots' θ bands).
 
 A run that appears in two files must be identical in both (same id, bit-for-bit the same
 values): the script stops otherwise, so a merge never mixes two programs' physics silently.
@@ -97,7 +103,24 @@ def separated(m, h):
     return "yes" if abs(m) > h else "no"
 
 
-def main(paths):
+def coverage(pens, betas, protocols, kb):
+    """K_b/(H⟨d⟩) spanned by the range `kb` for every test, H the cap force over the window."""
+    lo, hi = kb
+    print(f"\n| β | protocol | tests | cap H⟨d⟩ (N m): mean | smallest | largest | "
+          f"K_b/(H⟨d⟩) covered by K_b = {fmt(lo)} … {fmt(hi)} N m |")
+    print("|---|---|---|---|---|---|---|")
+    for b in betas:
+        for p in protocols:
+            hd = [float(r["penetration_resistance_cap_n"]) * float(r["mean_diameter_m"])
+                  for r in pens if r["beta"] == b and r["protocol"] == p]
+            hd = [x for x in hd if np.isfinite(x) and x > 0]
+            if not hd:
+                continue
+            print(f"| {b} | {p} | {len(hd)} | {fmt(np.mean(hd))} | {fmt(min(hd))} | {fmt(max(hd))} | "
+                  f"{fmt(lo / max(hd))} … {fmt(hi / min(hd))} |")
+
+
+def main(paths, kb=None):
     packs = merged(paths, "packings")
     pens = merged(paths, "penetrations")
     protocols = []
@@ -143,9 +166,25 @@ def main(paths):
                     continue
                 print(f"| {b} | {pa} − {pb} | {n} | {interval(mh, hh)} | {separated(mh, hh)} | "
                       f"{interval(mc, hc)} | {separated(mc, hc)} |")
+    if kb is not None:
+        coverage(pens, betas, protocols, kb)
+
+
+def parse(argv):
+    """(paths, kb range or None); a bad --kb stops with a one-line error."""
+    kb = None
+    if argv[:1] == ["--kb"]:
+        try:
+            kb = (float(argv[1]), float(argv[2]))
+        except (IndexError, ValueError):
+            sys.exit("h_separation.py: --kb needs two numbers, FROM TO (N m)")
+        if not (0 < kb[0] < kb[1] and math.isfinite(kb[1])):
+            sys.exit(f"h_separation.py: --kb {argv[1]} {argv[2]}: need 0 < FROM < TO")
+        argv = argv[3:]
+    if not argv:
+        sys.exit(__doc__)
+    return argv, kb
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 2:
-        sys.exit(__doc__)
-    main(sys.argv[1:])
+    main(*parse(sys.argv[1:]))

@@ -152,6 +152,13 @@ pub fn command(program: impl AsRef<std::ffi::OsStr>) -> rootdem::storage::child:
 /// Runs `scripts/NAME` with python3 and `args`; returns its stdout, panicking with its stderr
 /// if it fails.
 pub fn script<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> String {
+    let (ok, stdout, stderr) = script_status(name, args);
+    assert!(ok, "{name} failed: {stderr}");
+    stdout
+}
+
+/// Runs `scripts/NAME` with python3 and `args`; returns (succeeded, stdout, stderr).
+pub fn script_status<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> (bool, String, String) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scripts")
         .join(name);
@@ -160,12 +167,11 @@ pub fn script<S: AsRef<std::ffi::OsStr>>(name: &str, args: &[S]) -> String {
         .args(args)
         .output()
         .expect("python3");
-    assert!(
+    (
         out.status.success(),
-        "{name} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// Runs the binary with `args` in `cwd`; returns its exit code and stderr.

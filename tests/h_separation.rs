@@ -1,0 +1,169 @@
+//! `scripts/h_separation.py` (the protocols' H over the seeds of several aggregate.h5 files)
+//! against files whose H is built so that the answers are known by hand: per seed, dense − loose
+//! = Δ ± e (the sign alternating with the seed, so the mean over 10 seeds is Δ and the sample sd
+//! e √(10/9)); the seed's own term cancels in the pairs. The 95 % half-width is then
+//! t(9) e √(10/9) / √10 = t(9) e / 3, with t(9) = 2.2622 from the Student-t table.
+
+mod common;
+
+use rootdem::storage::h5util::{dataset_f64, dataset_str};
+use std::path::Path;
+
+const SEEDS: u32 = 10;
+/// Student-t 0.975 quantile for 9 degrees of freedom (tables).
+const T9: f64 = 2.2622;
+const E: f64 = 0.002;
+const MEAN_D: f64 = 2.8e-3;
+/// (β, Δ of the window H dense − loose in N): at 0.86 inside the half-width, at 1.54 far out.
+const CELLS: [(f64, f64); 2] = [(0.86, 0.001), (1.54, 0.01)];
+
+/// Window H of one test, N; the cap force is half of it.
+fn window_h(beta_cell: usize, protocol: &str, seed: u32) -> f64 {
+    let (_, delta) = CELLS[beta_cell];
+    let base = 0.05 + 0.02 * beta_cell as f64 + 0.004 * (seed as f64 - 5.5);
+    let e = if seed.is_multiple_of(2) { E } else { -E };
+    if protocol == "dense" {
+        base + delta + e
+    } else {
+        base
+    }
+}
+
+/// An aggregate.h5 with /packings and /penetrations of `seeds`; `tamper` adds 1e-9 N to the
+/// dense β 0.86 window H of that seed.
+fn write(path: &Path, seeds: std::ops::RangeInclusive<u32>, tamper: Option<u32>) {
+    let f = hdf5::File::create(path).unwrap();
+    let (mut pid, mut pseed, mut pprot, mut phi) = (vec![], vec![], vec![], vec![]);
+    let (mut id, mut seed, mut prot, mut beta, mut win, mut cap, mut d) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for s in seeds {
+        for p in ["dense", "loose"] {
+            pid.push(format!("pack-s{s}-{p}"));
+            pseed.push(s as f64);
+            pprot.push(p.to_string());
+            phi.push(if p == "dense" { 0.845 } else { 0.806 });
+            for (c, &(b, _)) in CELLS.iter().enumerate() {
+                let mut h = window_h(c, p, s);
+                if tamper == Some(s) && p == "dense" && c == 0 {
+                    h += 1e-9;
+                }
+                id.push(format!("pen-s{s}-{p}-b{b}"));
+                seed.push(s as f64);
+                prot.push(p.to_string());
+                beta.push(b);
+                win.push(h);
+                cap.push(0.5 * h);
+                d.push(MEAN_D);
+            }
+        }
+    }
+    let g = f.create_group("packings").unwrap();
+    dataset_str(&g, "id", &pid, "run id").unwrap();
+    dataset_f64(&g, "seed", &pseed, "1", "seed").unwrap();
+    dataset_str(&g, "protocol", &pprot, "protocol").unwrap();
+    dataset_f64(&g, "packing_fraction", &phi, "1", "Φ").unwrap();
+    let g = f.create_group("penetrations").unwrap();
+    dataset_str(&g, "id", &id, "run id").unwrap();
+    dataset_f64(&g, "seed", &seed, "1", "seed").unwrap();
+    dataset_str(&g, "protocol", &prot, "protocol").unwrap();
+    dataset_f64(&g, "beta", &beta, "1", "β").unwrap();
+    dataset_f64(&g, "penetration_resistance_n", &win, "N", "window H").unwrap();
+    dataset_f64(&g, "penetration_resistance_cap_n", &cap, "N", "cap H").unwrap();
+    let nan = vec![f64::NAN; win.len()];
+    dataset_f64(&g, "force_depth_slope_n_per_m", &nan, "N/m", "slope").unwrap();
+    dataset_f64(&g, "mean_diameter_m", &d, "m", "⟨d⟩").unwrap();
+}
+
+/// The numbers of the first table row that starts with `prefix` and contains `mark` (4
+/// significant digits as printed).
+fn row(out: &str, prefix: &str, mark: &str) -> (Vec<f64>, String) {
+    let line = out
+        .lines()
+        .find(|l| l.starts_with(prefix) && l.contains(mark))
+        .unwrap_or_else(|| panic!("no row {prefix} … {mark} in\n{out}"));
+    let nums = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
+        .filter_map(|t| t.parse::<f64>().ok())
+        .collect();
+    (nums, line.to_string())
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-3 * b.abs()
+}
+
+#[test]
+fn merged_files_give_the_paired_separation_and_the_kb_coverage_known_by_hand() {
+    let dir = common::tmpdir("h_separation");
+    let (a, b) = (dir.join("a.h5"), dir.join("b.h5"));
+    // Seed 5 in both files, identical: a merge takes it once.
+    write(&a, 1..=5, None);
+    write(&b, 5..=SEEDS, None);
+    let out = common::script(
+        "h_separation.py",
+        &[
+            "--kb",
+            "1e-6",
+            "1e-2",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+        ],
+    );
+    let half = T9 * E / 3.0;
+    for (c, &(beta, delta)) in CELLS.iter().enumerate() {
+        let (nums, line) = row(&out, &format!("| {beta} | dense − loose | 10 |"), "[");
+        // β, 10, then window mean, lo, hi, cap mean, lo, hi ("−" of "dense − loose" is not ASCII).
+        let want = [
+            delta,
+            delta - half,
+            delta + half,
+            delta / 2.0,
+            (delta - half) / 2.0,
+            (delta + half) / 2.0,
+        ];
+        for (k, w) in want.iter().enumerate() {
+            assert!(close(nums[2 + k], *w), "{line}: value {k} should be {w}");
+        }
+        let sep = if delta > half { "yes" } else { "no" };
+        assert_eq!(line.matches(&format!("| {sep} |")).count(), 2, "{line}");
+        // Coverage: K_b from 1e-6 over the largest cap H⟨d⟩, to 1e-2 over the smallest.
+        for p in ["dense", "loose"] {
+            let hd: Vec<f64> = (1..=SEEDS)
+                .map(|s| 0.5 * window_h(c, p, s) * MEAN_D)
+                .collect();
+            let (lo, hi) = hd
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+            // The coverage table's row (the H table's row of the cell has no "…").
+            let (nums, line) = row(&out, &format!("| {beta} | {p} | 10 |"), "…");
+            let n = nums.len();
+            assert_eq!(n, 7, "{line}");
+            assert!(close(nums[n - 2], 1e-6 / hi), "{line}: lower end");
+            assert!(close(nums[n - 1], 1e-2 / lo), "{line}: upper end");
+        }
+    }
+}
+
+#[test]
+fn a_run_that_differs_between_files_or_a_bad_range_stops_the_script() {
+    let dir = common::tmpdir("h_separation_bad");
+    let (a, b) = (dir.join("a.h5"), dir.join("b.h5"));
+    write(&a, 1..=5, None);
+    write(&b, 5..=SEEDS, Some(5));
+    let (ok, _, err) = common::script_status(
+        "h_separation.py",
+        &[a.to_str().unwrap(), b.to_str().unwrap()],
+    );
+    assert!(
+        !ok && err.contains("pen-s5-dense-b0.86") && err.contains("differs"),
+        "{err}"
+    );
+    let (ok, _, err) = common::script_status(
+        "h_separation.py",
+        &["--kb", "1e-2", "1e-6", a.to_str().unwrap()],
+    );
+    assert!(
+        !ok && err.contains("--kb") && err.lines().count() == 1,
+        "{err}"
+    );
+}
