@@ -48,6 +48,18 @@ fn check_uses_the_stored_speed_of_this_host() {
     assert!(measured.contains("measured"), "{measured}");
     let ratio = rate(&measured) / rate(&default);
     assert!((ratio - 2.0).abs() < 0.02, "{default}\n{measured}");
+    // With the all-cores figure stored (half the one-thread one here), that one prices.
+    let loaded = format!(
+        "{{\"dense_particle_steps_per_s\": {}, \"loaded_per_core_particle_steps_per_s\": {}, \"cores\": 2, \"host\": \"{}\", \"measured_unix_s\": 0, \"version\": \"t\"}}",
+        2.0 * 3.0e7 * 1.29,
+        3.0e7 * 1.29,
+        host.trim()
+    );
+    std::fs::write(&file, loaded).unwrap();
+    let busy = estimate_line(&file, &dir);
+    assert!(busy.contains("2 cores busy"), "{busy}");
+    let ratio = rate(&busy) / rate(&default);
+    assert!((ratio - 1.0).abs() < 0.01, "{default}\n{busy}");
     // Another host's figure is not this machine's.
     std::fs::write(&file, stored_for_other_host()).unwrap();
     assert!(estimate_line(&file, &dir).contains("default"));
@@ -103,8 +115,18 @@ fn bench_stores_the_speed_only_with_store() {
     };
     assert!(bench(&[]).contains("not stored"));
     assert!(!file.exists(), "bench without --store wrote the speed file");
-    assert!(bench(&["--store"]).contains("stored for `rootdem check`"));
-    let stored = std::fs::read_to_string(&file).unwrap();
-    assert!(stored.contains("dense_particle_steps_per_s"), "{stored}");
+    let said = bench(&["--store"]);
+    assert!(said.contains("stored for `rootdem check`"), "{said}");
+    assert!(said.contains("cores busy"), "{said}");
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let cores = std::thread::available_parallelism().unwrap().get() as u64;
+    assert_eq!(stored["cores"].as_u64(), Some(cores), "{stored}");
+    for k in [
+        "dense_particle_steps_per_s",
+        "loaded_per_core_particle_steps_per_s",
+    ] {
+        assert!(stored[k].as_f64().is_some_and(|r| r > 0.0), "{k}: {stored}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

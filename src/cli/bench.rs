@@ -4,9 +4,10 @@
 //! and how the time per particle-step changes with the number of grains: `--packing FILE`
 //! measures a deposited packing (or `--copies K` of a periodic one side by side), in repeats
 //! alternating with the dense deck's; `--scaling` tiles the LAMMPS deck (seams included).
-//! Figures are medians over repeats. With `--store` the dense deck's figure is stored for
-//! `rootdem check` (see `speed`); without it nothing is written, so a benchmark on a loaded
-//! machine cannot make later estimates too long.
+//! Figures are medians over repeats. With `--store` the dense deck is also measured with every
+//! core stepping a copy at once, and both figures are stored for `rootdem check` (see `speed`);
+//! without it nothing is written, so a benchmark on a loaded machine cannot make later
+//! estimates too long.
 
 use crate::engine::{ContactLaw, MassModel, PeriodicX, Soil};
 use crate::error::{Error, Result};
@@ -57,8 +58,9 @@ pub struct BenchArgs {
     /// Threads of the force loop in the packing measurement (1: the one-thread figure).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
-    /// Store the dense deck's figure as this machine's speed for `rootdem check` (only on a quiet
-    /// machine: a figure measured under load makes every later estimate too long).
+    /// Also measure the dense deck with every core stepping a copy at once, and store both
+    /// figures as this machine's speed for `rootdem check`, which prices at the all-cores one
+    /// (only on a quiet machine: a figure measured under load makes every later estimate too long).
     #[arg(long)]
     pub store: bool,
 }
@@ -128,7 +130,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
         soil.neighbors.builds
     );
     if a.store {
-        match super::speed::store(rate) {
+        let loaded = loaded_per_core(&soil, a.steps, a.repeats);
+        println!(
+            "dense {} grains, all {} cores busy: {:.3e} particle-steps/s per core ({:.2} × one thread alone)",
+            soil.grains.len(),
+            loaded.1,
+            loaded.0,
+            loaded.0 / rate
+        );
+        match super::speed::store(rate, Some(loaded)) {
             Ok(p) => println!(
                 "stored for `rootdem check` cost estimates in {}",
                 p.display()
@@ -164,6 +174,30 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Median over the cores of each core's median particle-steps/s, every core stepping its own
+/// copy of `soil` at once (what an ensemble's runs see of each other: shared caches, memory
+/// bandwidth, clock); returns (rate, cores).
+fn loaded_per_core(soil: &Soil, steps: u64, repeats: usize) -> (f64, usize) {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut rates: Vec<f64> = std::thread::scope(|scope| {
+        let runs: Vec<_> = (0..cores)
+            .map(|_| {
+                let mut s = soil.clone();
+                scope.spawn(move || measure(&mut s, steps, repeats, steps.min(2000)).0)
+            })
+            .collect();
+        runs.into_iter()
+            .map(|r| r.join().unwrap_or(f64::NAN))
+            .collect()
+    });
+    rates.retain(|r| r.is_finite());
+    rates.sort_by(f64::total_cmp);
+    (
+        rates.get(rates.len() / 2).copied().unwrap_or(f64::NAN),
+        cores,
+    )
 }
 
 /// Median time per step of `step` over `repeats` runs of `steps` steps, s.

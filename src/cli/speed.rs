@@ -1,10 +1,12 @@
 //! The speed of this machine for cost estimates: the last `rootdem bench` result stored in a
 //! small cache file, or a stated default.
 //!
-//! `rootdem bench` stores its dense-deck figure (one thread, soil only) with the host name;
-//! `rootdem check` and the cost guard read it back for the same host and scale it by the cost
-//! of a root (a growth step costs [`ROOT_STEP_COST`] soil steps, BENCHMARKS.md "Cost of a
-//! root"). The file is `$ROOTDEM_SPEED_FILE`, else `$XDG_CACHE_HOME/rootdem/speed.json`, else
+//! `rootdem bench --store` stores its dense-deck figures (soil only: one thread alone, and per
+//! core with every core running a copy at once) with the host name; `rootdem check` and the
+//! cost guard read them back for the same host and price at the all-cores figure, since an
+//! ensemble keeps every core busy and cores sharing caches and memory run slower than one alone
+//! (≈ 1.2× on the 2-core VM of BENCHMARKS.md session 19). The figure is scaled by the cost of a
+//! root (a growth step costs [`ROOT_STEP_COST`] soil steps, BENCHMARKS.md "Cost of a root"). The file is `$ROOTDEM_SPEED_FILE`, else `$XDG_CACHE_HOME/rootdem/speed.json`, else
 //! `~/.cache/rootdem/speed.json`.
 
 use crate::error::{Error, Result};
@@ -25,6 +27,12 @@ pub const ROOT_STEP_COST: f64 = 1.29;
 struct Stored {
     /// Soil-only particle-steps/s of one thread on the dense 1500-grain deck.
     dense_particle_steps_per_s: f64,
+    /// The same per core with all `cores` cores running a copy at once (absent in files
+    /// written before session 19: the one-thread figure is used then).
+    #[serde(default)]
+    loaded_per_core_particle_steps_per_s: Option<f64>,
+    #[serde(default)]
+    cores: Option<usize>,
     host: String,
     measured_unix_s: u64,
     version: String,
@@ -68,14 +76,19 @@ pub fn machine_speed() -> Speed {
         .and_then(|t| serde_json::from_str::<Stored>(&t).ok())
         .filter(|s| s.host == host() && s.dense_particle_steps_per_s > 0.0);
     match stored {
-        Some(s) => Speed {
-            rate: s.dense_particle_steps_per_s / ROOT_STEP_COST,
-            source: format!(
-                "measured: `rootdem bench` {:.2e} soil-only / {ROOT_STEP_COST} for a root, {:.1} days ago",
-                s.dense_particle_steps_per_s,
-                now_unix_s().saturating_sub(s.measured_unix_s) as f64 / 86400.0
-            ),
-        },
+        Some(s) => {
+            let age_days = now_unix_s().saturating_sub(s.measured_unix_s) as f64 / 86400.0;
+            let (soil, how) = match (s.loaded_per_core_particle_steps_per_s, s.cores) {
+                (Some(r), Some(n)) if r > 0.0 => (r, format!("per core with {n} cores busy")),
+                _ => (s.dense_particle_steps_per_s, "one thread alone".to_string()),
+            };
+            Speed {
+                rate: soil / ROOT_STEP_COST,
+                source: format!(
+                    "measured: `rootdem bench` {soil:.2e} soil-only {how} / {ROOT_STEP_COST} for a root, {age_days:.1} days ago"
+                ),
+            }
+        }
         None => Speed {
             rate: DEFAULT_RATE,
             source: "default: no `rootdem bench` result stored for this machine".into(),
@@ -83,14 +96,17 @@ pub fn machine_speed() -> Speed {
     }
 }
 
-/// Stores a dense-deck figure for this host; returns the file written.
-pub fn store(dense_particle_steps_per_s: f64) -> Result<PathBuf> {
+/// Stores the dense-deck figures for this host (one thread alone; per core with `cores` busy);
+/// returns the file written.
+pub fn store(dense_particle_steps_per_s: f64, loaded: Option<(f64, usize)>) -> Result<PathBuf> {
     let p = path().ok_or_else(|| Error::Other("no HOME for the speed cache".into()))?;
     if let Some(dir) = p.parent() {
         std::fs::create_dir_all(dir)?;
     }
     let s = Stored {
         dense_particle_steps_per_s,
+        loaded_per_core_particle_steps_per_s: loaded.map(|l| l.0),
+        cores: loaded.map(|l| l.1),
         host: host(),
         measured_unix_s: now_unix_s(),
         version: env!("CARGO_PKG_VERSION").into(),
