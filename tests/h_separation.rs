@@ -34,8 +34,7 @@ fn window_h(beta_cell: usize, protocol: &str, seed: u32) -> f64 {
 fn write(path: &Path, seeds: std::ops::RangeInclusive<u32>, tamper: Option<u32>) {
     let f = hdf5::File::create(path).unwrap();
     let (mut pid, mut pseed, mut pprot, mut phi) = (vec![], vec![], vec![], vec![]);
-    let (mut id, mut seed, mut prot, mut beta, mut win, mut cap, mut d) =
-        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut pens = common::PenetrationRows::default();
     for s in seeds {
         for p in ["dense", "loose"] {
             pid.push(format!("pack-s{s}-{p}"));
@@ -47,13 +46,7 @@ fn write(path: &Path, seeds: std::ops::RangeInclusive<u32>, tamper: Option<u32>)
                 if tamper == Some(s) && p == "dense" && c == 0 {
                     h += 1e-9;
                 }
-                id.push(format!("pen-s{s}-{p}-b{b}"));
-                seed.push(s as f64);
-                prot.push(p.to_string());
-                beta.push(b);
-                win.push(h);
-                cap.push(0.5 * h);
-                d.push(MEAN_D);
+                pens.push(format!("pen-s{s}-{p}-b{b}"), s, p, b, h, 0.5 * h);
             }
         }
     }
@@ -63,15 +56,17 @@ fn write(path: &Path, seeds: std::ops::RangeInclusive<u32>, tamper: Option<u32>)
     dataset_str(&g, "protocol", &pprot, "protocol").unwrap();
     dataset_f64(&g, "packing_fraction", &phi, "1", "Φ").unwrap();
     let g = f.create_group("penetrations").unwrap();
-    dataset_str(&g, "id", &id, "run id").unwrap();
-    dataset_f64(&g, "seed", &seed, "1", "seed").unwrap();
-    dataset_str(&g, "protocol", &prot, "protocol").unwrap();
-    dataset_f64(&g, "beta", &beta, "1", "β").unwrap();
-    dataset_f64(&g, "penetration_resistance_n", &win, "N", "window H").unwrap();
-    dataset_f64(&g, "penetration_resistance_cap_n", &cap, "N", "cap H").unwrap();
-    let nan = vec![f64::NAN; win.len()];
-    dataset_f64(&g, "force_depth_slope_n_per_m", &nan, "N/m", "slope").unwrap();
-    dataset_f64(&g, "mean_diameter_m", &d, "m", "⟨d⟩").unwrap();
+    pens.write(&g);
+    let n = pens.id.len();
+    dataset_f64(
+        &g,
+        "force_depth_slope_n_per_m",
+        &vec![f64::NAN; n],
+        "N/m",
+        "slope",
+    )
+    .unwrap();
+    dataset_f64(&g, "mean_diameter_m", &vec![MEAN_D; n], "m", "⟨d⟩").unwrap();
 }
 
 /// The numbers of the first table row that starts with `prefix` and contains `mark` (4

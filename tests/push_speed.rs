@@ -5,7 +5,6 @@
 
 mod common;
 
-use rootdem::storage::h5util::{dataset_f64, dataset_str};
 use std::path::Path;
 
 const SEEDS: u32 = 10;
@@ -31,25 +30,20 @@ fn h(cell: usize, seed: u32, v: f64) -> f64 {
 fn write_folder(dir: &Path, v: f64) {
     std::fs::create_dir_all(dir).unwrap();
     let f = hdf5::File::create(dir.join("aggregate.h5")).unwrap();
-    let g = f.create_group("penetrations").unwrap();
-    let (mut id, mut seed, mut prot, mut beta, mut win, mut cap) =
-        (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut rows = common::PenetrationRows::default();
     for (c, &(p, b, ..)) in CELLS.iter().enumerate() {
         for s in 1..=SEEDS {
-            id.push(format!("pen-s{s}-{p}-b{b}"));
-            seed.push(s as f64);
-            prot.push(p.to_string());
-            beta.push(b);
-            win.push(h(c, s, v));
-            cap.push(0.6 * h(c, s, v));
+            rows.push(
+                format!("pen-s{s}-{p}-b{b}"),
+                s,
+                p,
+                b,
+                h(c, s, v),
+                0.6 * h(c, s, v),
+            );
         }
     }
-    dataset_str(&g, "id", &id, "run id").unwrap();
-    dataset_f64(&g, "seed", &seed, "1", "seed").unwrap();
-    dataset_str(&g, "protocol", &prot, "protocol").unwrap();
-    dataset_f64(&g, "beta", &beta, "1", "β").unwrap();
-    dataset_f64(&g, "penetration_resistance_n", &win, "N", "window H").unwrap();
-    dataset_f64(&g, "penetration_resistance_cap_n", &cap, "N", "cap H").unwrap();
+    rows.write(&f.create_group("penetrations").unwrap());
 }
 
 /// The seed spread of H at v₀ in cell c: σ √(82.5/9) from the seed term, the wobble's

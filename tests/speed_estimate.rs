@@ -37,37 +37,35 @@ fn check_uses_the_stored_speed_of_this_host() {
     let default = estimate_line(&file, &dir);
     assert!(default.contains("default"), "{default}");
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let host = host.trim();
     // Twice the default's soil-only figure (3e7 × 1.29 for a root): twice the rate.
-    let stored = format!(
-        "{{\"dense_particle_steps_per_s\": {}, \"host\": \"{}\", \"measured_unix_s\": 0, \"version\": \"t\"}}",
-        2.0 * 3.0e7 * 1.29,
-        host.trim()
-    );
-    std::fs::write(&file, stored).unwrap();
+    std::fs::write(&file, stored(2.0 * 3.0e7 * 1.29, None, host)).unwrap();
     let measured = estimate_line(&file, &dir);
     assert!(measured.contains("measured"), "{measured}");
     let ratio = rate(&measured) / rate(&default);
     assert!((ratio - 2.0).abs() < 0.02, "{default}\n{measured}");
     // With the all-cores figure stored (half the one-thread one here), that one prices.
-    let loaded = format!(
-        "{{\"dense_particle_steps_per_s\": {}, \"loaded_per_core_particle_steps_per_s\": {}, \"cores\": 2, \"host\": \"{}\", \"measured_unix_s\": 0, \"version\": \"t\"}}",
-        2.0 * 3.0e7 * 1.29,
-        3.0e7 * 1.29,
-        host.trim()
-    );
+    let loaded = stored(2.0 * 3.0e7 * 1.29, Some((3.0e7 * 1.29, 2)), host);
     std::fs::write(&file, loaded).unwrap();
     let busy = estimate_line(&file, &dir);
     assert!(busy.contains("2 cores busy"), "{busy}");
     let ratio = rate(&busy) / rate(&default);
     assert!((ratio - 1.0).abs() < 0.01, "{default}\n{busy}");
     // Another host's figure is not this machine's.
-    std::fs::write(&file, stored_for_other_host()).unwrap();
+    std::fs::write(&file, stored(1e9, None, "elsewhere-0")).unwrap();
     assert!(estimate_line(&file, &dir).contains("default"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn stored_for_other_host() -> String {
-    "{\"dense_particle_steps_per_s\": 1e9, \"host\": \"elsewhere-0\", \"measured_unix_s\": 0, \"version\": \"t\"}".into()
+/// A speed file as `rootdem bench --store` writes it: the one-thread figure and, if given, the
+/// per-core figure with that many cores busy.
+fn stored(one_thread: f64, loaded: Option<(f64, usize)>, host: &str) -> String {
+    let loaded = loaded.map_or(String::new(), |(r, n)| {
+        format!("\"loaded_per_core_particle_steps_per_s\": {r}, \"cores\": {n}, ")
+    });
+    format!(
+        "{{\"dense_particle_steps_per_s\": {one_thread}, {loaded}\"host\": \"{host}\", \"measured_unix_s\": 0, \"version\": \"t\"}}"
+    )
 }
 
 /// `rootdem bench` stores this machine's speed only when asked (`--store`): a figure measured

@@ -241,3 +241,54 @@ pub fn root_into_grains(
 pub fn finish(g: &mut rootdem::scenes::grow::Growth) {
     while !g.advance(50_000).unwrap() {}
 }
+
+/// Rows of an aggregate.h5 `/penetrations` table for the script tests (the columns the
+/// scripts read; data_schema.md has the whole table).
+#[derive(Default)]
+pub struct PenetrationRows {
+    pub id: Vec<String>,
+    pub seed: Vec<f64>,
+    pub protocol: Vec<String>,
+    pub beta: Vec<f64>,
+    /// Window H, N.
+    pub window_n: Vec<f64>,
+    /// Cap force over the window, N.
+    pub cap_n: Vec<f64>,
+}
+
+impl PenetrationRows {
+    pub fn push(
+        &mut self,
+        id: String,
+        seed: u32,
+        protocol: &str,
+        beta: f64,
+        window_n: f64,
+        cap_n: f64,
+    ) {
+        self.id.push(id);
+        self.seed.push(seed as f64);
+        self.protocol.push(protocol.to_string());
+        self.beta.push(beta);
+        self.window_n.push(window_n);
+        self.cap_n.push(cap_n);
+    }
+
+    /// Writes the columns into group `g` with their units.
+    pub fn write(&self, g: &hdf5::Group) {
+        use rootdem::storage::h5util::{dataset_f64, dataset_str};
+        dataset_str(g, "id", &self.id, "run id").unwrap();
+        dataset_f64(g, "seed", &self.seed, "1", "seed").unwrap();
+        dataset_str(g, "protocol", &self.protocol, "protocol").unwrap();
+        dataset_f64(g, "beta", &self.beta, "1", "β").unwrap();
+        dataset_f64(
+            g,
+            "penetration_resistance_n",
+            &self.window_n,
+            "N",
+            "window H",
+        )
+        .unwrap();
+        dataset_f64(g, "penetration_resistance_cap_n", &self.cap_n, "N", "cap H").unwrap();
+    }
+}
