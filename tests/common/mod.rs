@@ -145,8 +145,16 @@ pub fn opts(out: &Path, threads: usize) -> RunOptions {
 /// A command for `program` whose child inherits none of this process's open files: tests run
 /// in parallel threads, and a child holding a copy of another test's HDF5 descriptor would keep
 /// its file locked ([`rootdem::storage::child`]).
+/// It also points `ROOTDEM_SPEED_FILE` at a file that does not exist, so a speed stored by the
+/// developer's `rootdem bench --store` never changes what a test reads of `check` (a test that
+/// wants one sets its own).
 pub fn command(program: impl AsRef<std::ffi::OsStr>) -> rootdem::storage::child::SafeCommand {
-    rootdem::storage::child::SafeCommand::new(program)
+    let mut c = rootdem::storage::child::SafeCommand::new(program);
+    c.env(
+        "ROOTDEM_SPEED_FILE",
+        "/nonexistent/rootdem-tests/speed.json",
+    );
+    c
 }
 
 /// Runs `scripts/NAME` with python3 and `args`; returns its stdout, panicking with its stderr
