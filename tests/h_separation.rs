@@ -1,5 +1,6 @@
-//! `scripts/h_separation.py` (the protocols' H over the seeds of several aggregate.h5 files)
-//! against files whose H is built so that the answers are known by hand: per seed, dense − loose
+//! `scripts/h_separation.py` (the protocols' H over the seeds of several aggregate.h5 files) and
+//! `scripts/h_change.py` (one setting's change of H, paired run by run) against files whose H is
+//! built so that the answers are known by hand. For the separation: per seed, dense − loose
 //! = Δ ± e (the sign alternating with the seed, so the mean over 10 seeds is Δ and the sample sd
 //! e √(10/9)); the seed's own term cancels in the pairs. The 95 % half-width is then
 //! t(9) e √(10/9) / √10 = t(9) e / 3, with t(9) = 2.2622 from the Student-t table.
@@ -32,6 +33,17 @@ fn window_h(beta_cell: usize, protocol: &str, seed: u32) -> f64 {
 /// An aggregate.h5 with /packings and /penetrations of `seeds`; `tamper` adds 1e-9 N to the
 /// dense β 0.86 window H of that seed.
 fn write(path: &Path, seeds: std::ops::RangeInclusive<u32>, tamper: Option<u32>) {
+    write_scaled(path, seeds, tamper, |_| (1.0, 0.0));
+}
+
+/// [`write`] with every H of seed s multiplied by `change(s).0` and every Φ raised by
+/// `change(s).1`.
+fn write_scaled(
+    path: &Path,
+    seeds: std::ops::RangeInclusive<u32>,
+    tamper: Option<u32>,
+    change: impl Fn(u32) -> (f64, f64),
+) {
     let f = hdf5::File::create(path).unwrap();
     let (mut pid, mut pseed, mut pprot, mut phi) = (vec![], vec![], vec![], vec![]);
     let mut pens = common::PenetrationRows::default();
@@ -40,9 +52,10 @@ fn write(path: &Path, seeds: std::ops::RangeInclusive<u32>, tamper: Option<u32>)
             pid.push(format!("pack-s{s}-{p}"));
             pseed.push(s as f64);
             pprot.push(p.to_string());
-            phi.push(if p == "dense" { 0.845 } else { 0.806 });
+            let (scale, dphi) = change(s);
+            phi.push(if p == "dense" { 0.845 } else { 0.806 } + dphi);
             for (c, &(b, _)) in CELLS.iter().enumerate() {
-                let mut h = window_h(c, p, s);
+                let mut h = scale * window_h(c, p, s);
                 if tamper == Some(s) && p == "dense" && c == 0 {
                     h += 1e-9;
                 }
@@ -161,4 +174,36 @@ fn a_run_that_differs_between_files_or_a_bad_range_stops_the_script() {
         !ok && err.contains("--kb") && err.lines().count() == 1,
         "{err}"
     );
+}
+
+/// NEW = OLD × (1.05 ± 0.01), the sign alternating with the seed, Φ + 0.001: over the 40 paired
+/// tests the change is +5 % with sd 1 % × √(40/39), so the 95 % half-width is t(39) × 1 % / √39
+/// (t(39) = 2.0227 from the table); Φ moves by exactly +0.001.
+#[test]
+fn h_change_gives_the_paired_relative_change_known_by_hand() {
+    let dir = common::tmpdir("h_change");
+    let (old, new) = (dir.join("old.h5"), dir.join("new.h5"));
+    write(&old, 1..=SEEDS, None);
+    let wobble = |s: u32| if s.is_multiple_of(2) { 0.01 } else { -0.01 };
+    write_scaled(&new, 1..=SEEDS, None, |s| (1.05 + wobble(s), 0.001));
+    let out = common::script(
+        "h_change.py",
+        &[old.to_str().unwrap(), new.to_str().unwrap()],
+    );
+    let half = 2.0227 * 1.0 / 39f64.sqrt();
+    for name in ["| window H (%) | 40 |", "| cap force (%) | 40 |"] {
+        let (nums, line) = row(&out, name, "[");
+        let n = nums.len();
+        for (got, want) in nums[n - 3..].iter().zip([5.0, 5.0 - half, 5.0 + half]) {
+            assert!(close(*got, want), "{line}: {got} should be {want}");
+        }
+    }
+    let (nums, line) = row(&out, "| Φ | 20 |", "[");
+    assert!(
+        nums[nums.len() - 3..].iter().all(|x| close(*x, 0.001)),
+        "{line}"
+    );
+    // Per β: 20 pairs each, the same mean.
+    let (nums, line) = row(&out, "| window H (%), β = 1.54 | 20 |", "[");
+    assert!(close(nums[nums.len() - 3], 5.0), "{line}");
 }
