@@ -15,10 +15,11 @@ prints for one folder (src/aggregate/report.rs, h_section and protocol_separatio
   cancels), with its 95 % t-interval; "separated" when it excludes 0.
 
 * with `--kb FROM TO` (a job's K_b range, N m): per β and protocol, the cap force's H⟨d⟩ over the
-  tests (mean, smallest, largest) and the span of K_b/(H⟨d⟩) that range covers for every test,
-  FROM / largest … TO / smallest: how issue 10 item 7 derives a job's K_b range from measured H
-  (the cap force over the steady window stands in for the band H that normalises K_b, which
-  needs the roots' θ bands).
+  tests (mean, smallest, largest) and the span of K_b/(H⟨d⟩) that range covers, with the cell's
+  mean H⟨d⟩ (FROM / mean … TO / mean: the x a cell of the collapse gets) and for every test
+  (FROM / smallest … TO / largest: the span each test's own H⟨d⟩ covers): how issue 10 item 7
+  derives a job's K_b range from measured H (the cap force over the steady window stands in for
+  the band H that normalises K_b, which needs the roots' θ bands).
 
 A run that appears in two files must be identical in both (same id, bit-for-bit the same
 values): the script stops otherwise, so a merge never mixes two programs' physics silently.
@@ -107,8 +108,8 @@ def coverage(pens, betas, protocols, kb):
     """K_b/(H⟨d⟩) spanned by the range `kb` for every test, H the cap force over the window."""
     lo, hi = kb
     print(f"\n| β | protocol | tests | cap H⟨d⟩ (N m): mean | smallest | largest | "
-          f"K_b/(H⟨d⟩) covered by K_b = {fmt(lo)} … {fmt(hi)} N m |")
-    print("|---|---|---|---|---|---|---|")
+          f"K_b/(H⟨d⟩) of K_b = {fmt(lo)} … {fmt(hi)} N m, mean H⟨d⟩ | the same, every test |")
+    print("|---|---|---|---|---|---|---|---|")
     for b in betas:
         for p in protocols:
             hd = [float(r["penetration_resistance_cap_n"]) * float(r["mean_diameter_m"])
@@ -116,8 +117,9 @@ def coverage(pens, betas, protocols, kb):
             hd = [x for x in hd if np.isfinite(x) and x > 0]
             if not hd:
                 continue
-            print(f"| {b} | {p} | {len(hd)} | {fmt(np.mean(hd))} | {fmt(min(hd))} | {fmt(max(hd))} | "
-                  f"{fmt(lo / max(hd))} … {fmt(hi / min(hd))} |")
+            m = float(np.mean(hd))
+            print(f"| {b} | {p} | {len(hd)} | {fmt(m)} | {fmt(min(hd))} | {fmt(max(hd))} | "
+                  f"{fmt(lo / m)} … {fmt(hi / m)} | {fmt(lo / min(hd))} … {fmt(hi / max(hd))} |")
 
 
 def main(paths, kb=None):

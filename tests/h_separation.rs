@@ -134,7 +134,8 @@ fn merged_files_give_the_paired_separation_and_the_kb_coverage_known_by_hand() {
         }
         let sep = if delta > half { "yes" } else { "no" };
         assert_eq!(line.matches(&format!("| {sep} |")).count(), 2, "{line}");
-        // Coverage: K_b from 1e-6 over the largest cap H⟨d⟩, to 1e-2 over the smallest.
+        // Coverage: K_b = 1e-6 … 1e-2 over the mean cap H⟨d⟩, and over the smallest … largest
+        // (the span every test covers).
         for p in ["dense", "loose"] {
             let hd: Vec<f64> = (1..=SEEDS)
                 .map(|s| 0.5 * window_h(c, p, s) * MEAN_D)
@@ -142,12 +143,14 @@ fn merged_files_give_the_paired_separation_and_the_kb_coverage_known_by_hand() {
             let (lo, hi) = hd
                 .iter()
                 .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+            let mean = hd.iter().sum::<f64>() / hd.len() as f64;
             // The coverage table's row (the H table's row of the cell has no "…").
             let (nums, line) = row(&out, &format!("| {beta} | {p} | 10 |"), "…");
-            let n = nums.len();
-            assert_eq!(n, 7, "{line}");
-            assert!(close(nums[n - 2], 1e-6 / hi), "{line}: lower end");
-            assert!(close(nums[n - 1], 1e-2 / lo), "{line}: upper end");
+            let want = [mean, lo, hi, 1e-6 / mean, 1e-2 / mean, 1e-6 / lo, 1e-2 / hi];
+            assert_eq!(nums.len(), 2 + want.len(), "{line}");
+            for (k, w) in want.iter().enumerate() {
+                assert!(close(nums[2 + k], *w), "{line}: value {k} should be {w}");
+            }
         }
     }
 }
