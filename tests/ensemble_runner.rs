@@ -333,8 +333,8 @@ fn bad_job_files_are_refused_with_exit_code_2() {
         .output()
         .unwrap();
     let s = String::from_utf8_lossy(&o.stdout);
-    // jobs/paper.toml: 14 seeds × 3 protocols packings, × 2 β penetration tests, × 13 K_b growths.
-    let (pk, pe, gr) = (14 * 3, 14 * 3 * 2, 14 * 3 * 2 * 13);
+    // jobs/paper.toml: 14 seeds × 3 protocols packings, × 2 β penetration tests, × 14 K_b growths.
+    let (pk, pe, gr) = (14 * 3, 14 * 3 * 2, 14 * 3 * 2 * 14);
     let plan = format!(
         "{} runs: {pk} packings, {pe} penetrations, {gr} growths",
         pk + pe + gr

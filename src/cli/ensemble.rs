@@ -11,8 +11,8 @@ use clap::Args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Estimated core-hours above which `run` refuses to start without `--allow-cost`: about 10
-/// times the paper's job (`jobs/paper.toml`, 91 core-hours at 4.4e7 particle-steps/s per core),
+/// Estimated core-hours above which `run` refuses to start without `--allow-cost`: about 5
+/// times the paper's job (`jobs/paper.toml`, 191 core-hours at 4.4e7 particle-steps/s per core),
 /// a day of a 40-core node. A job
 /// above it is most often a slip (a seed count or a stiffness off by powers of ten).
 pub const COST_GUARD_CORE_HOURS: f64 = 1000.0;
