@@ -804,6 +804,11 @@ fn h_only_job_reports_h_groups_and_paired_protocol_separation() {
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     // The plan names the job's β though no growth has one.
     assert!(report.contains("β [1.54], K_b []"), "{report}");
+    // Nothing said of roots that do not exist, and no empty kind's time printed as −0.
+    for absent in ["0 of 0 growth runs", "-0.0"] {
+        assert!(!report.contains(absent), "{absent}: {report}");
+    }
+    assert!(report.contains("| growth | 0 | 0.0 | 0.0 |"), "{report}");
     let row = |pair: &str| -> Vec<String> {
         let line = report
             .lines()

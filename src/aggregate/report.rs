@@ -305,6 +305,9 @@ fn plan_section(r: &mut String, c: &Collected) {
         }
         r.push('\n');
     }
+    if c.growth.is_empty() {
+        return; // An H-only job: nothing to say of roots.
+    }
     let emerged = c.growth.iter().filter(|g| g.emerged).count();
     let _ = writeln!(
         r,
@@ -389,17 +392,24 @@ fn fits_section(r: &mut String, s: &Summary) {
 fn h_section(r: &mut String, c: &Collected, s: &Summary) {
     let disc_h = s.discretisation.h_relative_error();
     let band = c.growth.iter().filter(|g| g.h_definition == H_BAND).count();
+    let used = if c.growth.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " {band} of {} growth runs use it; the others fall back to the window H (no cap \
+             profile or no sample in the band).",
+            c.growth.len()
+        )
+    };
     let _ = writeln!(
         r,
         "## Penetration resistance H (per β and protocol, over seeds)\n\n\
          Which H normalises K_b: the rod's **cap** force (the part a tip-growing root feels; the shaft \
          adds friction) averaged over the depth band of each root's counted θ windows, from the penetration \
          test of the same packing and β, because the force grows with depth and the window H depends on the \
-         box height. {band} of {} growth runs use it; the others fall back to the window H (no cap profile or \
-         no sample in the band). The table below is the window H (total force over the steady window); \
+         box height.{used} The table below is the window H (total force over the steady window); \
          aggregate.h5 has both (/runs/penetration_resistance_n, /runs/penetration_resistance_window_n) and the \
-         force-depth slope (/penetrations/force_depth_slope_n_per_m).\n",
-        c.growth.len()
+         force-depth slope (/penetrations/force_depth_slope_n_per_m).\n"
     );
     r.push_str("| β | protocol | tests | H (N) [95 % t-interval over seeds] | mean batch-means SE of one test (N) | ± disc. (study, N) | dominates | cap force over the window (N) [95 %] |\n|---|---|---|---|---|---|---|---|\n");
     let groups = h_groups(c);
@@ -539,7 +549,11 @@ fn cells_section(r: &mut String, c: &Collected, s: &Summary) {
 
 /// Wall times of the runs, from the manifests.
 fn run_times_section(r: &mut String, c: &Collected) {
-    let tot = |v: Vec<f64>| (v.len(), v.iter().filter(|x| x.is_finite()).sum::<f64>());
+    // A fold from +0: an empty `sum` of f64 is −0, which printed as "-0.0".
+    let tot = |v: Vec<f64>| {
+        let finite = v.iter().filter(|x| x.is_finite());
+        (v.len(), finite.fold(0.0, |a, x| a + x))
+    };
     let (np, tp) = tot(c.packings.iter().map(|p| p.wall_time_s).collect());
     let (nq, tq) = tot(c.penetrations.iter().map(|p| p.wall_time_s).collect());
     let (ng, tg) = tot(c.growth.iter().map(|p| p.wall_time_s).collect());

@@ -6,7 +6,8 @@
 //! cost guard read them back for the same host and price at the all-cores figure, since an
 //! ensemble keeps every core busy and cores sharing caches and memory run slower than one alone
 //! (≈ 1.2× on the 2-core VM of BENCHMARKS.md session 19). The figure is scaled by the cost of a
-//! root (a growth step costs [`ROOT_STEP_COST`] soil steps, BENCHMARKS.md "Cost of a root"). The file is `$ROOTDEM_SPEED_FILE`, else `$XDG_CACHE_HOME/rootdem/speed.json`, else
+//! root (a growth step costs [`ROOT_STEP_COST`] soil steps, BENCHMARKS.md "Cost of a root").
+//! The file is `$ROOTDEM_SPEED_FILE`, else `$XDG_CACHE_HOME/rootdem/speed.json`, else
 //! `~/.cache/rootdem/speed.json`.
 
 use crate::error::{Error, Result};

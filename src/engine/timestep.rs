@@ -136,6 +136,9 @@ impl Stepping {
     where
         D: serde::Deserializer<'de>,
     {
+        // Stepping's keys once more, with dt_safety optional: a `#[serde(flatten)] Stepping`
+        // inside this (itself flattened into a deny_unknown_fields table) is not supported by
+        // serde (it rejects `dt_safety` as unknown), so a key added to Stepping is added here.
         #[derive(Deserialize)]
         struct Keys {
             #[serde(default)]
@@ -151,6 +154,14 @@ impl Stepping {
             dt_safety: k.dt_safety.unwrap_or(default_safety),
             monitor: k.monitor,
         })
+    }
+
+    /// The default stepping with `dt_safety` in place of [`DEFAULT_SAFETY`].
+    pub fn with_safety(dt_safety: f64) -> Self {
+        Stepping {
+            dt_safety,
+            ..Stepping::default()
+        }
     }
 
     /// Checks what can be checked without the scene's springs: a user `dt_s` finite and > 0,

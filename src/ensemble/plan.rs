@@ -469,7 +469,8 @@ mod tests {
     }
 
     /// Steps go as 1/dt: at dt_safety 0.2 a growth costs its default's × default/0.2, a user
-    /// `dt_s` prices N × T / dt_s with T the modelled growth time; the penetration follows its own table.
+    /// `dt_s` prices N × T / dt_s with T the modelled growth time; the penetration follows its
+    /// own table.
     #[test]
     fn growth_and_penetration_costs_follow_their_own_time_step() {
         let job = |growth: &str, pen: &str| {

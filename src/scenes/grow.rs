@@ -118,10 +118,7 @@ impl Default for GrowConfig {
             start_y_m: None,
             surface_lid: false,
             sleep: SleepConfig::default(),
-            stepping: Stepping {
-                dt_safety: GROWTH_DT_SAFETY,
-                ..Stepping::default()
-            },
+            stepping: Stepping::with_safety(GROWTH_DT_SAFETY),
         }
     }
 }

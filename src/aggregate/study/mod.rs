@@ -24,8 +24,8 @@
 //!   dt ∝ sqrt(λ); above 1 buys nothing once the soil sets dt, and measures λ's effect).
 //!
 //! One more run uses the code's defaults (dt_safety 0.05 growing and 0.1 pushing, v_g
-//! 0.02 m/s, k_n as deposited, λ auto): its errors are the discretisation error of the default settings, the number to quote beside
-//! the statistical error over seeds.
+//! 0.02 m/s, k_n as deposited, λ auto): its errors are the discretisation error of the default
+//! settings, the number to quote beside the statistical error over seeds.
 //!
 //! Errors against the reference: tip deviation = max over the reference's tip samples of
 //! |tip − tip_ref| at the same grown length (linear interpolation in grown length), in ⟨d⟩;
