@@ -235,10 +235,10 @@ fn check_prints_human_durations() {
         !line.contains("0.00 h") && !line.contains("0.0 core-hours"),
         "{line}"
     );
-    // The cost over the assumed rate, as seconds with one decimal.
+    // The cost (packings only) over the assumed soil-only rate, as seconds with one decimal.
     let total: f64 = check_costs(&dir).iter().map(|c| c.1).sum();
     let rate: f64 = line
-        .split(" of core time at ")
+        .split(" per core for growths, ")
         .nth(1)
         .and_then(|s| s.split_whitespace().next())
         .unwrap()

@@ -827,14 +827,14 @@ fn run_refuses_a_job_above_the_cost_guard() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Prices this host at `rate` growth particle-steps/s per core in a speed file (what `rootdem
-/// bench` stores: the soil-only figure, `ROOT_STEP_COST` = 1.29 times the growth rate).
+/// Prices this host's packings and penetration tests at `rate` particle-steps/s per core in a
+/// speed file (what `rootdem bench` stores: the soil-only figure; growths at it / 1.29).
 fn speed_file(dir: &Path, rate: f64) -> PathBuf {
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
     let file = dir.join("speed.json");
     let stored = format!(
         "{{\"dense_particle_steps_per_s\": {:e}, \"host\": \"{}\", \"measured_unix_s\": 0, \"version\": \"t\"}}",
-        rate * 1.29,
+        rate,
         host.trim()
     );
     std::fs::write(&file, stored).unwrap();

@@ -57,6 +57,61 @@ fn check_uses_the_stored_speed_of_this_host() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Packings and penetration tests are priced at the stored soil-only figure, growths at it over
+/// the cost of a root (1.29 soil steps per growth step): the estimate's core time is the listed
+/// runs' particle-steps summed that way (an H-only job was priced 1.29× long when every run
+/// counted as a growth).
+#[test]
+fn check_prices_each_kind_of_run_at_its_own_rate() {
+    let dir = tmpdir("speed-kinds");
+    std::fs::write(
+        dir.join("job.toml"),
+        "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-4]\n[deposit]\ngrains = 300\n",
+    )
+    .unwrap();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let file = dir.join("speed.json");
+    // A slow soil figure, so the job's core-hours print with three or more digits.
+    let soil = 1.0e3;
+    std::fs::write(&file, stored(soil, None, host.trim())).unwrap();
+    let out = common::command(common::BIN)
+        .args(["check", "job.toml"])
+        .env("ROOTDEM_SPEED_FILE", &file)
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let (mut growth, mut other) = (0.0, 0.0);
+    for l in text
+        .lines()
+        .filter(|l| l.contains(" particle-steps") && l.starts_with("  "))
+    {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        let cost: f64 = w[2].parse().unwrap();
+        if w[1] == "growth" {
+            growth += cost
+        } else {
+            other += cost
+        }
+    }
+    assert!(growth > 0.0 && other > 0.0, "{text}");
+    let expected_h = (growth * 1.29 / soil + other / soil) / 3600.0;
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("estimated cost"))
+        .unwrap();
+    let at = line.find(" core-hours)").unwrap();
+    let hours: f64 = line[..at].rsplit('(').next().unwrap().parse().unwrap();
+    // The listing's costs carry 3 digits: within 1 %, while all-growth pricing is off by more.
+    let all_growth_h = (growth + other) * 1.29 / soil / 3600.0;
+    assert!((all_growth_h / expected_h - 1.0).abs() > 0.02, "{text}");
+    assert!(
+        (hours / expected_h - 1.0).abs() < 0.01,
+        "{hours} vs {expected_h}: {line}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A speed file as `rootdem bench --store` writes it: the one-thread figure and, if given, the
 /// per-core figure with that many cores busy.
 fn stored(one_thread: f64, loaded: Option<(f64, usize)>, host: &str) -> String {

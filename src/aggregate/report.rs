@@ -279,16 +279,20 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
 
 /// The plan, what ran and what is missing, emerged and self-crossing roots.
 fn plan_section(r: &mut String, c: &Collected) {
+    let kbs = if c.kbs.is_empty() {
+        "no K_b (no growth runs: packings and penetration tests only)".to_string()
+    } else {
+        format!(
+            "K_b {:?} N m/rad",
+            c.kbs.iter().map(|k| g(*k)).collect::<Vec<_>>()
+        )
+    };
     let _ = writeln!(
         r,
-        "## Plan\n\n{} runs planned: seeds {:?}, protocols {:?}, β {:?}, K_b {:?} N m/rad \
-         (one packing per seed × protocol, one penetration test per packing × β, one growth per \
-         packing × β × K_b).\n",
-        c.planned,
-        c.seeds,
-        c.protocols,
-        c.plan_betas,
-        c.kbs.iter().map(|k| g(*k)).collect::<Vec<_>>()
+        "## Plan\n\n{} runs planned: seeds {:?}, protocols {:?}, β {:?}, {kbs} (one packing per \
+         seed × protocol, one penetration test per packing × β, one growth per packing × β × \
+         K_b).\n",
+        c.planned, c.seeds, c.protocols, c.plan_betas,
     );
     let _ = writeln!(
         r,

@@ -17,11 +17,6 @@ use std::path::{Path, PathBuf};
 /// above it is most often a slip (a seed count or a stiffness off by powers of ten).
 pub const COST_GUARD_CORE_HOURS: f64 = 1000.0;
 
-/// Core-hours of `particle_steps` at `rate` particle-steps/s per core.
-fn core_hours(particle_steps: f64, rate: f64) -> f64 {
-    particle_steps / rate / 3600.0
-}
-
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// Job file (TOML); without it, the built-in demo job.
@@ -104,16 +99,22 @@ pub fn check(job: &Path) -> Result<()> {
         .map(|n| n.get())
         .unwrap_or(1);
     let speed = super::speed::machine_speed();
-    let (hours, rate) = (core_hours(total, speed.rate), speed.rate);
-    let core_s = total / rate;
+    let core_s: f64 = plan
+        .tasks
+        .iter()
+        .map(|t| speed.core_s(t.is_growth(), t.cost))
+        .sum();
+    let hours = core_s / 3600.0;
     println!(
-        "estimated cost: {total:.2e} particle-steps = {}{} of core time at {rate:.2e} particle-steps/s per core ({}), about {} on {threads} cores{}",
+        "estimated cost: {total:.2e} particle-steps = {}{} of core time at {:.2e} particle-steps/s per core for growths, {:.2e} for packings and penetration tests ({}), about {} on {threads} cores{}",
         human_duration(core_s),
         if hours >= 0.1 {
             format!(" ({hours:.1} core-hours)")
         } else {
             String::new()
         },
+        speed.rate,
+        speed.soil_rate,
         speed.source,
         human_duration(core_s / threads as f64),
         if hours > COST_GUARD_CORE_HOURS {
@@ -136,15 +137,15 @@ fn guard_cost(job: &crate::ensemble::Job, out: &Path, shard: Option<Shard>) -> R
     use crate::ensemble::manifest::{Status, merged};
     let plan = Plan::new(job)?;
     let done = merged(out)?;
-    let todo: f64 = plan
+    let speed = super::speed::machine_speed();
+    let core_s: f64 = plan
         .select(shard)
         .into_iter()
         .map(|i| &plan.tasks[i])
         .filter(|t| done.get(&t.id).is_none_or(|e| e.status != Status::Done))
-        .map(|t| t.cost)
+        .map(|t| speed.core_s(t.is_growth(), t.cost))
         .sum();
-    let rate = super::speed::machine_speed().rate;
-    let hours = core_hours(todo, rate);
+    let hours = core_s / 3600.0;
     if hours <= COST_GUARD_CORE_HOURS {
         return Ok(());
     }
@@ -152,7 +153,8 @@ fn guard_cost(job: &crate::ensemble::Job, out: &Path, shard: Option<Shard>) -> R
         "estimated cost",
         format!("{hours:.3e} core-hours"),
         format!(
-            "exceeds the guard of {COST_GUARD_CORE_HOURS} core-hours (at {rate:.2e} particle-steps/s per core; `rootdem check` lists the runs): pass --allow-cost to run it"
+            "exceeds the guard of {COST_GUARD_CORE_HOURS} core-hours (at {:.2e} particle-steps/s per core for growths, {:.2e} for the rest; `rootdem check` lists the runs): pass --allow-cost to run it",
+            speed.rate, speed.soil_rate
         ),
     ))
 }
@@ -249,15 +251,21 @@ pub fn status(a: StatusArgs) -> Result<()> {
         .map(|&st| (st, rows.iter().filter(|r| r.status == st).count()))
         .collect();
     let left: f64 = rows.iter().map(|r| r.remaining_cost).sum();
-    let rate = super::speed::machine_speed().rate;
+    let speed = super::speed::machine_speed();
+    let left_core_s: f64 = rows
+        .iter()
+        .map(|r| speed.core_s(r.growth, r.remaining_cost))
+        .sum();
+    let rate = speed.rate;
     if a.json {
         let json = serde_json::json!({
             "dir": a.dir.display().to_string(),
             "runs": rows,
             "counts": counts.iter().map(|(st, n)| (st.name(), n)).collect::<std::collections::BTreeMap<_, _>>(),
             "remaining_particle_steps": left,
-            "remaining_core_s": left / rate,
+            "remaining_core_s": left_core_s,
             "particle_steps_per_core_s": rate,
+            "soil_particle_steps_per_core_s": speed.soil_rate,
         });
         println!("{json:#}");
         return Ok(());
@@ -266,8 +274,9 @@ pub fn status(a: StatusArgs) -> Result<()> {
     let counts: Vec<String> = counts.iter().map(|(st, n)| format!("{n} {st}")).collect();
     println!("{} runs: {}", rows.len(), counts.join(", "));
     println!(
-        "left to do: {left:.2e} particle-steps, about {} of core time at {rate:.2e} particle-steps/s per core (failed and blocked runs not counted)",
-        human_duration(left / rate)
+        "left to do: {left:.2e} particle-steps, about {} of core time at {rate:.2e} particle-steps/s per core for growths, {:.2e} for the rest (failed and blocked runs not counted)",
+        human_duration(left_core_s),
+        speed.soil_rate
     );
     Ok(())
 }

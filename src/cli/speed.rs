@@ -5,8 +5,9 @@
 //! core with every core running a copy at once) with the host name; `rootdem check` and the
 //! cost guard read them back for the same host and price at the all-cores figure, since an
 //! ensemble keeps every core busy and cores sharing caches and memory run slower than one alone
-//! (≈ 1.2× on the 2-core VM of BENCHMARKS.md session 19). The figure is scaled by the cost of a
-//! root (a growth step costs [`ROOT_STEP_COST`] soil steps, BENCHMARKS.md "Cost of a root").
+//! (≈ 1.2× on the 2-core VM of BENCHMARKS.md session 19). Packings and penetration tests are
+//! priced at that soil figure, growths at it over the cost of a root (a growth step costs
+//! [`ROOT_STEP_COST`] soil steps, BENCHMARKS.md "Cost of a root").
 //! The file is `$ROOTDEM_SPEED_FILE`, else `$XDG_CACHE_HOME/rootdem/speed.json`, else
 //! `~/.cache/rootdem/speed.json`.
 
@@ -39,11 +40,14 @@ struct Stored {
     version: String,
 }
 
-/// The rate cost estimates use and where it comes from.
+/// The rates cost estimates use and where they come from.
 #[derive(Clone, Debug)]
 pub struct Speed {
     /// Growth-run particle-steps per second of one core.
     pub rate: f64,
+    /// Soil-only (packing, penetration test) particle-steps per second of one core: the rod of
+    /// a penetration test is one body more among the grains, not a chain of elements.
+    pub soil_rate: f64,
     /// "measured by `rootdem bench` …" or "default …", for messages.
     pub source: String,
 }
@@ -85,6 +89,7 @@ pub fn machine_speed() -> Speed {
             };
             Speed {
                 rate: soil / ROOT_STEP_COST,
+                soil_rate: soil,
                 source: format!(
                     "measured: `rootdem bench` {soil:.2e} soil-only {how} / {ROOT_STEP_COST} for a root, {age_days:.1} days ago"
                 ),
@@ -92,8 +97,16 @@ pub fn machine_speed() -> Speed {
         }
         None => Speed {
             rate: DEFAULT_RATE,
+            soil_rate: DEFAULT_RATE * ROOT_STEP_COST,
             source: "default: no `rootdem bench` result stored for this machine".into(),
         },
+    }
+}
+
+impl Speed {
+    /// Core seconds of `particle_steps` of a run, a growth or not.
+    pub fn core_s(&self, growth: bool, particle_steps: f64) -> f64 {
+        particle_steps / if growth { self.rate } else { self.soil_rate }
     }
 }
 
@@ -115,4 +128,21 @@ pub fn store(dense_particle_steps_per_s: f64, loaded: Option<(f64, usize)>) -> R
     let text = serde_json::to_string_pretty(&s).map_err(|e| Error::Other(e.to_string()))?;
     crate::storage::atomic::write_text(&p, &text)?;
     Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn growths_price_at_the_root_cost_the_rest_at_the_soil_rate() {
+        let s = Speed {
+            rate: 1e7 / ROOT_STEP_COST,
+            soil_rate: 1e7,
+            source: String::new(),
+        };
+        // 1e9 particle-steps: 100 s of soil, 100 s × 1.29 of growth.
+        assert!((s.core_s(false, 1e9) - 100.0).abs() < 1e-9);
+        assert!((s.core_s(true, 1e9) - 129.0).abs() < 1e-9);
+    }
 }

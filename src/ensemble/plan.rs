@@ -72,6 +72,11 @@ pub struct Task {
 
 impl Task {
     /// `packing`, `penetration` or `growth`.
+    /// Whether this run grows a root (the kind priced at the root's cost).
+    pub fn is_growth(&self) -> bool {
+        matches!(self.kind, TaskKind::Growth { .. })
+    }
+
     pub fn kind_name(&self) -> &'static str {
         match self.kind {
             TaskKind::Packing { .. } => "packing",

@@ -97,6 +97,9 @@ impl PartialEq<&str> for RunStatus {
 pub struct StatusRow {
     pub id: String,
     pub kind: String,
+    /// A growth run (priced at the root's cost).
+    #[serde(skip)]
+    pub growth: bool,
     pub status: RunStatus,
     pub wall_s: f64,
     pub attempts: u32,
@@ -169,6 +172,7 @@ pub fn folder_status_checked(
         rows.push(StatusRow {
             id: t.id.clone(),
             kind: t.kind_name().into(),
+            growth: t.is_growth(),
             status,
             wall_s: e.map(|e| e.wall_time_s).unwrap_or(0.0),
             attempts: e.map(|e| e.attempts).unwrap_or(0),
