@@ -803,7 +803,10 @@ fn h_only_job_reports_h_groups_and_paired_protocol_separation() {
     }
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     // The plan names the job's β though no growth has one, and says there is no K_b.
-    assert!(report.contains("β [1.54], no K_b (no growth runs"), "{report}");
+    assert!(
+        report.contains("β [1.54], no K_b (no growth runs"),
+        "{report}"
+    );
     assert!(!report.contains("K_b []"), "{report}");
     // Nothing said of roots that do not exist, and no empty kind's time printed as −0.
     for absent in ["0 of 0 growth runs", "-0.0"] {

@@ -183,3 +183,60 @@ fn bench_stores_the_speed_only_with_store() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The plan prices a growth at the step its root sets: with a fixed λ below the automatic one
+/// the joints' modes shorten the step, and the estimate grows by the same factor as the steps a
+/// growth actually takes (its `dt` from the scene's own choice of the stiffest mode). Equal
+/// disks, so the plan's lightest grain (a d_min one) is the scene's.
+#[test]
+fn growth_cost_follows_the_step_the_root_sets() {
+    use rootdem::ensemble::Job;
+    use rootdem::ensemble::plan::{growth_cost, packing_cost};
+    use rootdem::scenes::grow::Growth;
+    use rootdem::scenes::soil_setup::PreparedSoil;
+    let r = 1.5e-3;
+    let kb = 1e-4;
+    let mut priced = Vec::new();
+    for lambda in ["'auto'", "1.0", "8.0", "64.0", "1e6"] {
+        let job = Job::parse(&format!(
+            "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [{kb}]\n\
+             [deposit]\ngrains = 300\nd_min_m = 0.003\nd_max_m = 0.003\n\
+             [root]\ninertia_scaling = {lambda}\n"
+        ))
+        .unwrap();
+        let (pc, pt) = packing_cost(&job, 1, "dense").unwrap();
+        let cost = growth_cost(&job, 1.54, kb, pc, pt).unwrap();
+        let pos: Vec<[f64; 2]> = (0..9)
+            .map(|i| {
+                [
+                    2.0 * r * (i % 3) as f64 - 2.0 * r,
+                    -4.0 * r - 2.0 * r * (i / 3) as f64,
+                ]
+            })
+            .collect();
+        let prep = PreparedSoil {
+            soil: common::resting_soil(pos, r, None),
+            surface_y_m: 0.0,
+            floor_y_m: -1.0,
+            d_max_m: 2.0 * r,
+            mean_diameter_m: 2.0 * r,
+        };
+        let mut cfg = job.grow_config(kb, 1.54).unwrap();
+        cfg.start_x_m = Some(0.0);
+        cfg.start_y_m = Some(-1.0e-3);
+        cfg.target_depth_m = Some(10.0);
+        cfg.max_length_m = Some(0.01);
+        let g = Growth::from_prepared(prep, cfg).unwrap();
+        priced.push((lambda, cost, g.soil.dt));
+    }
+    // steps ∝ 1/dt: cost × dt is the same for every λ.
+    let (_, c0, dt0) = priced[0];
+    for &(lambda, c, dt) in &priced {
+        assert!(
+            ((c * dt) / (c0 * dt0) - 1.0).abs() < 1e-9,
+            "λ = {lambda}: cost {c:.4e} at dt {dt:.4e} against auto {c0:.4e} at {dt0:.4e}"
+        );
+    }
+    // λ = 1 (the unremedied model) takes many times the steps of λ auto.
+    assert!(priced[1].1 > 5.0 * c0, "{priced:?}");
+}

@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Estimated core-hours above which `run` refuses to start without `--allow-cost`: about 5
-/// times the paper's job (`jobs/paper.toml`, 191 core-hours at 4.4e7 particle-steps/s per core),
+/// times the paper's job (`jobs/paper.toml`, 202 core-hours at 4.4e7 particle-steps/s per core for growths),
 /// a day of a 40-core node. A job
 /// above it is most often a slip (a seed count or a stiffness off by powers of ten).
 pub const COST_GUARD_CORE_HOURS: f64 = 1000.0;
@@ -126,7 +126,7 @@ pub fn check(job: &Path) -> Result<()> {
         }
     );
     println!(
-        "cost model: N × T / dt with T = t_fall + 2 min_phase_time + 0.25 s (packing), travel depth / speed (penetration), 1.5 × travel depth / v_g (growth); travel depth = settled height − 3 d_max"
+        "cost model: N × T / dt with T = t_fall + 2 min_phase_time + 0.25 s (packing), travel depth / speed (penetration), 1.5 × travel depth / v_g (growth, at the step its root allows: a fixed inertia_scaling below the automatic one shortens it); travel depth = settled height − 3 d_max"
     );
     Ok(())
 }

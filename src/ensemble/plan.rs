@@ -263,9 +263,9 @@ fn check_steps(job: &Job, cost: f64, field: &str, speed_m_s: f64) -> Result<()> 
 }
 
 /// Cost model of a growth run, particle-steps: N × (1.5 × travel depth / v_g) / dt (a root's
-/// length runs from the depth, straight, to twice it, tortuous), at the packing's dt (the
-/// inertia scaling keeps the root's modes no faster than the soil's) scaled to the growth's own
-/// `dt_safety` or `dt_s` ([`at_own_step`]).
+/// length runs from the depth, straight, to twice it, tortuous), at the packing's dt scaled to
+/// the growth's own `dt_safety` or `dt_s` ([`at_own_step`]) and shortened by the root's
+/// stiffest mode where it is faster than the soil's ([`root_step_factor`]).
 pub fn growth_cost(
     job: &Job,
     beta: f64,
@@ -275,13 +275,44 @@ pub fn growth_cost(
 ) -> Result<f64> {
     let g = job.grow_config(kb, beta)?;
     let time_s = 1.5 * travel_depth(job) / g.root.growth_rate_m_s;
-    let cost = at_own_step(
+    let own_step = at_own_step(
         packing_cost * time_s / packing_time_s,
         &g.stepping,
         job.deposit.grains as f64 * time_s,
     );
+    let cost = match g.stepping.dt_s {
+        Some(_) => own_step,
+        None => own_step * root_step_factor(job, &g.root),
+    };
     check_steps(job, cost, "root.growth_rate_m_s", g.root.growth_rate_m_s)?;
     Ok(cost)
+}
+
+/// How many times shorter a growth's step is than its soil's alone, ≥ 1: the soil's stiffest
+/// mode (grains as light as a d_min one) against the root's at the run's λ, as
+/// [`crate::scenes::grow`] picks the step. λ auto brings the joints' modes down to the soil's,
+/// so only the grain-root contact mode may stay faster (≈ 1.1 at k_n = 2e5 N/m); a fixed λ below
+/// the automatic one makes the joints set the step, √(λ_auto / λ) times shorter.
+fn root_step_factor(job: &Job, root: &crate::root::RootConfig) -> f64 {
+    use crate::engine::timestep::stiffest;
+    let d = &job.deposit;
+    let m_min = d.material.mass(0.5 * d.d_min_m);
+    let soil = crate::engine::world::grain_modes(&d.contact, &d.material, m_min, d.grains);
+    let Some(soil_crit) = stiffest(&soil).map(|m| m.dt_crit_s) else {
+        return 1.0;
+    };
+    let chain = crate::root::Root::new(
+        root.clone(),
+        &d.contact,
+        [0.0, 0.0],
+        0.0,
+        soil_crit,
+        m_min,
+        None,
+    );
+    let modes = chain.modes(m_min);
+    let root_crit = stiffest(&modes).map_or(f64::INFINITY, |m| m.dt_crit_s);
+    (soil_crit / root_crit).max(1.0)
 }
 
 /// Checks of the whole job that need the cost model's estimated geometry: every growth's root
