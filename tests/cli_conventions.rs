@@ -153,8 +153,8 @@ fn run_logs_are_stamped_in_iso_8601_utc() {
 }
 
 /// A run interrupted by SIGINT after it showed progress: `status` shows its progress (strictly
-/// between 0 and 100 %) and the cost left, (1 − progress) × the plan's cost; `--json` says the
-/// same as data.
+/// between 0 and 100 %, while it runs and after) and the cost left, (1 − progress) × the plan's
+/// cost; `--json` says the same as data.
 #[test]
 fn status_shows_progress_and_cost_left_of_an_interrupted_run() {
     let dir = tmpdir("status");
@@ -182,6 +182,14 @@ fn status_shows_progress_and_cost_left_of_an_interrupted_run() {
         line.clear();
     }
     std::thread::sleep(std::time::Duration::from_millis(1500));
+    // While it runs, `status` shows how far it is (saved every checkpoint interval, at least
+    // once a second), not 0 %.
+    let (code, out, e) = rootdem(&["status", "o", "--json"], &dir);
+    assert_eq!(code, 0, "{e}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["runs"][0]["status"], "running", "{out}");
+    let running = v["runs"][0]["progress"].as_f64().unwrap();
+    assert!(running > 0.0 && running < 1.0, "running progress {running}");
     let st = common::command("kill")
         .args(["-INT", &child.id().to_string()])
         .status()

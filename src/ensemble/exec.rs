@@ -386,8 +386,11 @@ struct Scheduler<'p> {
     manifest_path: PathBuf,
     report: RunReport,
     active: usize,
-    /// Latest progress fraction of each active run (recorded when it is interrupted).
+    /// Latest progress fraction of each active run (recorded when it is interrupted, and in
+    /// the running entries every checkpoint interval: [`Scheduler::save_progress`]).
     progress: HashMap<usize, f64>,
+    /// When the running entries' progress was last written to the manifest.
+    progress_saved: Instant,
     first_error: Option<Error>,
     /// Run locks held for the active runs (released once the manifest records the outcome).
     run_locks: HashMap<usize, std::fs::File>,
@@ -418,6 +421,7 @@ impl<'p> Scheduler<'p> {
             report: RunReport::default(),
             active: 0,
             progress: HashMap::new(),
+            progress_saved: Instant::now(),
             first_error: None,
             run_locks: HashMap::new(),
             elsewhere: Default::default(),
@@ -523,6 +527,7 @@ impl<'p> Scheduler<'p> {
                     msg,
                 }) => {
                     self.progress.insert(index, fraction);
+                    self.save_progress(shared.interval);
                     obs.progress(index, &self.plan.tasks[index].id, fraction, &msg)
                 }
                 Ok(Event::Finished {
@@ -695,6 +700,25 @@ impl<'p> Scheduler<'p> {
                 outputs: self.outputs.get(&d).cloned().unwrap_or_default(),
             })
             .collect()
+    }
+
+    /// Writes the active runs' latest progress into their running entries, at most once per
+    /// checkpoint interval (and once a second), so that `rootdem status` shows how far a run
+    /// is while it runs. Between saves a run may have checkpointed less far; the figure is for
+    /// display and cost-left estimates, a resumed run goes on from its checkpoint regardless.
+    fn save_progress(&mut self, interval_s: f64) {
+        if self.progress_saved.elapsed().as_secs_f64() < interval_s.max(1.0) {
+            return;
+        }
+        self.progress_saved = Instant::now();
+        for (&index, &fraction) in &self.progress {
+            if let Some(e) = self.manifest.entries.get_mut(&self.plan.tasks[index].id) {
+                e.progress = fraction;
+            }
+        }
+        if let Err(e) = self.manifest.write(&self.manifest_path) {
+            self.first_error.get_or_insert(e);
+        }
     }
 
     /// Records a finished run in the manifest, the states and the report.

@@ -60,7 +60,8 @@ pub struct Entry {
     /// Unix time of the last change, s.
     #[serde(default)]
     pub updated_unix_s: f64,
-    /// Fraction of the run done at its last checkpoint, when it was interrupted (1 when done).
+    /// Fraction of the run done: at its last checkpoint when it was interrupted, as last
+    /// reported while it runs (saved every checkpoint interval), 1 when done.
     #[serde(default)]
     pub progress: f64,
 }

@@ -104,7 +104,8 @@ pub struct StatusRow {
     pub wall_s: f64,
     pub attempts: u32,
     pub reason: String,
-    /// Fraction done: 1 when done, the last checkpoint's for an interrupted run, else 0.
+    /// Fraction done: 1 when done, the last checkpoint's for an interrupted run, the last saved
+    /// for a running one ([`crate::ensemble::manifest::Entry::progress`]), else 0.
     pub progress: f64,
     /// Estimated cost still to do (the plan's cost model × (1 − progress)), particle-steps;
     /// 0 for done runs and for failed and blocked ones (they wait for `--retry`).
