@@ -457,6 +457,17 @@ fn partial_folder_aggregates_and_reports_missing() {
     assert!(report.contains("No study.h5 in this folder"), "{report}");
     assert!(report.contains("rootdem study --out DIR/study.h5"));
     assert!(report.contains("## Penetration resistance H"));
+    // The model the runs used, from the demo job (v_g 0.04 m/s, growth dt_safety 0.1) and the
+    // code defaults it leaves alone (λ auto, union contacts, no lid).
+    for row in [
+        "| growth rate v_g (m/s) | 0.04 |",
+        "| growth time step | 0.1 × the critical step |",
+        "| root inertia scaling | auto (",
+        "| grain-root contacts | union |",
+        "| surface lid | off |",
+    ] {
+        assert!(report.contains(row), "{row}: {report}");
+    }
     {
         let d = f.group("discretisation").unwrap();
         let st: hdf5::types::VarLenUnicode = d.attr("status").unwrap().read_scalar().unwrap();

@@ -22,6 +22,7 @@ pub mod headline;
 pub mod movie;
 pub mod read_back;
 pub mod report;
+pub mod settings;
 pub mod study;
 pub mod summary;
 pub mod tables;
@@ -164,6 +165,8 @@ pub struct Collected {
     pub packings: Vec<PackingRun>,
     pub penetrations: Vec<PenetrationRun>,
     pub missing: Vec<MissingRun>,
+    /// The model settings of the job's runs, defaults filled in (for the report).
+    pub settings: Vec<settings::SettingRow>,
 }
 
 /// Statistics of one (β, protocol, K_b) cell over its seeds.
@@ -427,10 +430,12 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             "must be an output folder of rootdem run (no job.toml in it)",
         ));
     }
-    let plan = Plan::new(&Job::load(&job_path)?)?;
+    let job = Job::load(&job_path)?;
+    let plan = Plan::new(&job)?;
     let entries: BTreeMap<String, Entry> = merged(dir)?;
     let mut c = Collected {
         planned: plan.tasks.len(),
+        settings: settings::model_settings(&job)?,
         ..Default::default()
     };
     for t in &plan.tasks {

@@ -77,6 +77,8 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
         packings: packings(&f.group("packings")?)?,
         penetrations: penetrations(&f.group("penetrations")?)?,
         missing: missing(&f.group("missing")?)?,
+        // Not in aggregate.h5 (the folder's job.toml has them); no report is made from here.
+        settings: Vec::new(),
     })
 }
 

@@ -259,6 +259,7 @@ fn cells_intro(r: &mut String, c: &Collected, s: &Summary) {
 pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     let mut r = String::from("# rootdem ensemble report\n\n");
     plan_section(&mut r, c);
+    settings_section(&mut r, c);
     // A job of packings and penetration tests alone: no S, so no fits, headline or cells.
     let roots = !c.growth.is_empty();
     if roots {
@@ -275,6 +276,18 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
     run_times_section(&mut r, c);
     figures_section(&mut r, figs);
     r
+}
+
+/// The model the runs used: the job's settings with the code defaults filled in.
+fn settings_section(r: &mut String, c: &Collected) {
+    if c.settings.is_empty() {
+        return;
+    }
+    r.push_str("## Model settings (the job's, code defaults filled in)\n\n| setting | value | job key |\n|---|---|---|\n");
+    for s in &c.settings {
+        let _ = writeln!(r, "| {} | {} | `{}` |", s.name, s.value, s.key);
+    }
+    r.push('\n');
 }
 
 /// The plan, what ran and what is missing, emerged and self-crossing roots.
