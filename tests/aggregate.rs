@@ -264,6 +264,21 @@ fn partial_folder_aggregates_and_reports_missing() {
     rootdem::aggregate::aggregate(&dir).unwrap();
 
     let f = hdf5::File::open(dir.join("aggregate.h5")).unwrap();
+    // The job as it ran travels with the file, and the settings read back from it are the
+    // folder's.
+    let kept: hdf5::types::VarLenUnicode = f
+        .group("plan")
+        .unwrap()
+        .attr("job_toml")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert_eq!(kept.as_str(), job);
+    let back =
+        rootdem::aggregate::read_back::from_aggregate("A", &dir.join("aggregate.h5")).unwrap();
+    let here = rootdem::aggregate::collect(&dir).unwrap();
+    assert!(!here.settings.is_empty());
+    assert_eq!(back.settings, here.settings);
     let mut missing = strings(&f, "missing/id");
     missing.sort();
     expect_missing.sort();

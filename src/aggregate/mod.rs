@@ -165,6 +165,9 @@ pub struct Collected {
     pub packings: Vec<PackingRun>,
     pub penetrations: Vec<PenetrationRun>,
     pub missing: Vec<MissingRun>,
+    /// The folder's job file as it ran (kept in aggregate.h5's `/plan`); empty when read
+    /// from an aggregate.h5 written before session 20.
+    pub job_toml: String,
     /// The model settings of the job's runs, defaults filled in (for the report).
     pub settings: Vec<settings::SettingRow>,
 }
@@ -430,12 +433,14 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             "must be an output folder of rootdem run (no job.toml in it)",
         ));
     }
-    let job = Job::load(&job_path)?;
+    let job_toml = std::fs::read_to_string(&job_path)?;
+    let job = Job::parse(&job_toml)?;
     let plan = Plan::new(&job)?;
     let entries: BTreeMap<String, Entry> = merged(dir)?;
     let mut c = Collected {
         planned: plan.tasks.len(),
         settings: settings::model_settings(&job)?,
+        job_toml,
         ..Default::default()
     };
     for t in &plan.tasks {

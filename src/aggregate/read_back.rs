@@ -11,11 +11,11 @@
 
 use super::{Collected, GrowthRun, MissingRun, PackingRun, PenetrationRun, collect};
 use crate::analysis::windows::WindowCounts;
-use crate::ensemble::exec;
+use crate::ensemble::{Job, exec};
 use crate::error::{Error, Result};
 use crate::scenes::grow::StopReason;
 use crate::storage::h5util::{
-    read_attr_array, read_attr_strings, read_attr_u64, read_flat, read_strings,
+    read_attr_array, read_attr_str, read_attr_strings, read_attr_u64, read_flat, read_strings,
 };
 use hdf5::Group;
 use std::path::Path;
@@ -63,6 +63,11 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
     let phases = f
         .group("theta_phases")
         .map_err(|_| older("/theta_phases"))?;
+    // The job file (files written before session 20 have none).
+    let job_toml = match plan.attr_names()?.iter().any(|n| n == "job_toml") {
+        true => read_attr_str(&plan, "job_toml")?,
+        false => String::new(),
+    };
     let mut growth = growth_runs(&f.group("runs")?)?;
     add_phase_theta(&phases, &mut growth)?;
     Ok(Collected {
@@ -77,8 +82,11 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
         packings: packings(&f.group("packings")?)?,
         penetrations: penetrations(&f.group("penetrations")?)?,
         missing: missing(&f.group("missing")?)?,
-        // Not in aggregate.h5 (the folder's job.toml has them); no report is made from here.
-        settings: Vec::new(),
+        settings: match job_toml.is_empty() {
+            true => Vec::new(),
+            false => crate::aggregate::settings::model_settings(&Job::parse(&job_toml)?)?,
+        },
+        job_toml,
     })
 }
 

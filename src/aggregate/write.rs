@@ -90,7 +90,8 @@ fn write_plan(g: &Group, c: &Collected) -> Result<()> {
     attr_array(g, "seeds", &c.seeds)?;
     attr_strings(g, "protocols", &c.protocols)?;
     attr_array(g, "beta", &c.betas)?;
-    attr_array(g, "kb_n_m", &c.kbs)
+    attr_array(g, "kb_n_m", &c.kbs)?;
+    crate::storage::h5util::attr_str(g, "job_toml", &c.job_toml)
 }
 
 /// `/discretisation`: the study's errors at the default settings (attributes, NaN without a
