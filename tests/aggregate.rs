@@ -277,8 +277,8 @@ fn partial_folder_aggregates_and_reports_missing() {
     let back =
         rootdem::aggregate::read_back::from_aggregate("A", &dir.join("aggregate.h5")).unwrap();
     let here = rootdem::aggregate::collect(&dir).unwrap();
-    assert!(!here.settings.is_empty());
-    assert_eq!(back.settings, here.settings);
+    assert!(!here.settings().unwrap().is_empty());
+    assert_eq!(back.settings().unwrap(), here.settings().unwrap());
     let mut missing = strings(&f, "missing/id");
     missing.sort();
     expect_missing.sort();

@@ -168,8 +168,16 @@ pub struct Collected {
     /// The folder's job file as it ran (kept in aggregate.h5's `/plan`); empty when read
     /// from an aggregate.h5 written before session 20.
     pub job_toml: String,
-    /// The model settings of the job's runs, defaults filled in (for the report).
-    pub settings: Vec<settings::SettingRow>,
+}
+
+impl Collected {
+    /// The model settings of the job's runs, defaults filled in (none without a job file).
+    pub fn settings(&self) -> Result<Vec<settings::SettingRow>> {
+        if self.job_toml.is_empty() {
+            return Ok(Vec::new());
+        }
+        settings::model_settings(&Job::parse(&self.job_toml)?)
+    }
 }
 
 /// Statistics of one (β, protocol, K_b) cell over its seeds.
@@ -439,7 +447,6 @@ pub fn collect(dir: &Path) -> Result<Collected> {
     let entries: BTreeMap<String, Entry> = merged(dir)?;
     let mut c = Collected {
         planned: plan.tasks.len(),
-        settings: settings::model_settings(&job)?,
         job_toml,
         ..Default::default()
     };

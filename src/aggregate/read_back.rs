@@ -11,7 +11,7 @@
 
 use super::{Collected, GrowthRun, MissingRun, PackingRun, PenetrationRun, collect};
 use crate::analysis::windows::WindowCounts;
-use crate::ensemble::{Job, exec};
+use crate::ensemble::exec;
 use crate::error::{Error, Result};
 use crate::scenes::grow::StopReason;
 use crate::storage::h5util::{
@@ -64,9 +64,10 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
         .group("theta_phases")
         .map_err(|_| older("/theta_phases"))?;
     // The job file (files written before session 20 have none).
-    let job_toml = match plan.attr_names()?.iter().any(|n| n == "job_toml") {
-        true => read_attr_str(&plan, "job_toml")?,
-        false => String::new(),
+    let job_toml = if plan.attr_names()?.iter().any(|n| n == "job_toml") {
+        read_attr_str(&plan, "job_toml")?
+    } else {
+        String::new()
     };
     let mut growth = growth_runs(&f.group("runs")?)?;
     add_phase_theta(&phases, &mut growth)?;
@@ -82,10 +83,6 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
         packings: packings(&f.group("packings")?)?,
         penetrations: penetrations(&f.group("penetrations")?)?,
         missing: missing(&f.group("missing")?)?,
-        settings: match job_toml.is_empty() {
-            true => Vec::new(),
-            false => crate::aggregate::settings::model_settings(&Job::parse(&job_toml)?)?,
-        },
         job_toml,
     })
 }

@@ -280,11 +280,13 @@ pub fn report_text(c: &Collected, s: &Summary, figs: &[String]) -> String {
 
 /// The model the runs used: the job's settings with the code defaults filled in.
 fn settings_section(r: &mut String, c: &Collected) {
-    if c.settings.is_empty() {
+    // A job file this program cannot read (only from another version's aggregate.h5): no table.
+    let rows = c.settings().unwrap_or_default();
+    if rows.is_empty() {
         return;
     }
     r.push_str("## Model settings (the job's, code defaults filled in)\n\n| setting | value | job key |\n|---|---|---|\n");
-    for s in &c.settings {
+    for s in &rows {
         let _ = writeln!(r, "| {} | {} | `{}` |", s.name, s.value, s.key);
     }
     r.push('\n');

@@ -12,9 +12,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Estimated core-hours above which `run` refuses to start without `--allow-cost`: about 5
-/// times the paper's job (`jobs/paper.toml`, 202 core-hours at 4.4e7 particle-steps/s per core for growths),
-/// a day of a 40-core node. A job
-/// above it is most often a slip (a seed count or a stiffness off by powers of ten).
+/// times the paper's job (`jobs/paper.toml`, 202 core-hours with its growths at 4.4e7
+/// particle-steps/s per core), a day of a 40-core node. A job above it is most often a slip (a
+/// seed count or a stiffness off by powers of ten).
 pub const COST_GUARD_CORE_HOURS: f64 = 1000.0;
 
 #[derive(Args, Debug)]
@@ -113,7 +113,7 @@ pub fn check(job: &Path) -> Result<()> {
         } else {
             String::new()
         },
-        speed.rate,
+        speed.growth_rate(),
         speed.soil_rate,
         speed.source,
         human_duration(core_s / threads as f64),
@@ -154,7 +154,8 @@ fn guard_cost(job: &crate::ensemble::Job, out: &Path, shard: Option<Shard>) -> R
         format!("{hours:.3e} core-hours"),
         format!(
             "exceeds the guard of {COST_GUARD_CORE_HOURS} core-hours (at {:.2e} particle-steps/s per core for growths, {:.2e} for the rest; `rootdem check` lists the runs): pass --allow-cost to run it",
-            speed.rate, speed.soil_rate
+            speed.growth_rate(),
+            speed.soil_rate
         ),
     ))
 }
@@ -256,7 +257,7 @@ pub fn status(a: StatusArgs) -> Result<()> {
         .iter()
         .map(|r| speed.core_s(r.growth, r.remaining_cost))
         .sum();
-    let rate = speed.rate;
+    let rate = speed.growth_rate();
     if a.json {
         let json = serde_json::json!({
             "dir": a.dir.display().to_string(),

@@ -40,11 +40,9 @@ struct Stored {
     version: String,
 }
 
-/// The rates cost estimates use and where they come from.
+/// The rate cost estimates use and where it comes from.
 #[derive(Clone, Debug)]
 pub struct Speed {
-    /// Growth-run particle-steps per second of one core.
-    pub rate: f64,
     /// Soil-only (packing, penetration test) particle-steps per second of one core: the rod of
     /// a penetration test is one body more among the grains, not a chain of elements.
     pub soil_rate: f64,
@@ -88,7 +86,6 @@ pub fn machine_speed() -> Speed {
                 _ => (s.dense_particle_steps_per_s, "one thread alone".to_string()),
             };
             Speed {
-                rate: soil / ROOT_STEP_COST,
                 soil_rate: soil,
                 source: format!(
                     "measured: `rootdem bench` {soil:.2e} soil-only {how} / {ROOT_STEP_COST} for a root, {age_days:.1} days ago"
@@ -96,7 +93,6 @@ pub fn machine_speed() -> Speed {
             }
         }
         None => Speed {
-            rate: DEFAULT_RATE,
             soil_rate: DEFAULT_RATE * ROOT_STEP_COST,
             source: "default: no `rootdem bench` result stored for this machine".into(),
         },
@@ -104,9 +100,19 @@ pub fn machine_speed() -> Speed {
 }
 
 impl Speed {
+    /// Growth-run particle-steps per second of one core: the soil's over the cost of a root.
+    pub fn growth_rate(&self) -> f64 {
+        self.soil_rate / ROOT_STEP_COST
+    }
+
     /// Core seconds of `particle_steps` of a run, a growth or not.
     pub fn core_s(&self, growth: bool, particle_steps: f64) -> f64 {
-        particle_steps / if growth { self.rate } else { self.soil_rate }
+        let rate = if growth {
+            self.growth_rate()
+        } else {
+            self.soil_rate
+        };
+        particle_steps / rate
     }
 }
 
@@ -137,7 +143,6 @@ mod tests {
     #[test]
     fn growths_price_at_the_root_cost_the_rest_at_the_soil_rate() {
         let s = Speed {
-            rate: 1e7 / ROOT_STEP_COST,
             soil_rate: 1e7,
             source: String::new(),
         };

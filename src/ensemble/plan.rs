@@ -291,8 +291,9 @@ pub fn growth_cost(
 /// How many times shorter a growth's step is than its soil's alone, ≥ 1: the soil's stiffest
 /// mode (grains as light as a d_min one) against the root's at the run's λ, as
 /// [`crate::scenes::grow`] picks the step. λ auto brings the joints' modes down to the soil's,
-/// so only the grain-root contact mode may stay faster (≈ 1.15× for soft roots at k_n = 2e5 N/m); a fixed λ below
-/// the automatic one makes the joints set the step, √(λ_auto / λ) times shorter.
+/// so only the grain-root contact mode may stay faster (≈ 1.15× for soft roots at k_n = 2e5
+/// N/m); a fixed λ below the automatic one makes the joints set the step, √(λ_auto / λ) times
+/// shorter.
 fn root_step_factor(job: &Job, root: &crate::root::RootConfig) -> f64 {
     use crate::engine::timestep::stiffest;
     let d = &job.deposit;
