@@ -225,37 +225,61 @@ fn prefetching_kernel_equals_brute_force_bitwise() {
     }
 }
 
+/// The split force loop and grain updates (2 and 3 shares, plain steps and fused ones) give the
+/// one-thread run's bits.
 #[test]
 fn parallel_force_loop_is_bitwise_the_serial_one() {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
     let mut serial = lattice_soil(60, 50, 11);
-    let mut parallel = serial.clone();
-    parallel.force_threads = 2;
     serial.account_energy = true;
-    parallel.account_energy = true;
     assert!(serial.neighbors.len() > 2 * rootdem::engine::contacts::PAIR_CHUNK);
+    let start = serial.clone();
     for _ in 0..300 {
         serial.step();
     }
-    pool.install(|| {
-        for _ in 0..300 {
-            parallel.step();
+    for threads in [2, 3] {
+        for fused in [false, true] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut parallel = start.clone();
+            parallel.force_threads = threads;
+            pool.install(|| match fused {
+                true => parallel.steps(300),
+                false => (0..300).for_each(|_| parallel.step()),
+            });
+            let what = format!("{threads} threads, fused {fused}");
+            assert_eq!(
+                bits2(&serial.grains.pos),
+                bits2(&parallel.grains.pos),
+                "{what}"
+            );
+            assert_eq!(
+                bits2(&serial.grains.vel),
+                bits2(&parallel.grains.vel),
+                "{what}"
+            );
+            assert_eq!(
+                bits(&serial.grains.omega),
+                bits(&parallel.grains.omega),
+                "{what}"
+            );
+            assert_eq!(
+                bits(&serial.neighbors.shear),
+                bits(&parallel.neighbors.shear),
+                "{what}"
+            );
+            assert_eq!(
+                serial.last_dissipated_j.to_bits(),
+                parallel.last_dissipated_j.to_bits(),
+                "{what}"
+            );
+            // Split every step (who ran each share depends on the scheduler, the bits do not;
+            // that helpers do run shares is engine::crew's unit test).
+            let (passes, _) = parallel.crew_counts().expect("split");
+            assert!(passes >= 300, "{what}: {passes} passes");
         }
-    });
-    assert_eq!(bits2(&serial.grains.pos), bits2(&parallel.grains.pos));
-    assert_eq!(bits2(&serial.grains.vel), bits2(&parallel.grains.vel));
-    assert_eq!(bits(&serial.grains.omega), bits(&parallel.grains.omega));
-    assert_eq!(
-        bits(&serial.neighbors.shear),
-        bits(&parallel.neighbors.shear)
-    );
-    assert_eq!(
-        serial.last_dissipated_j.to_bits(),
-        parallel.last_dissipated_j.to_bits()
-    );
+    }
     assert!(serial.neighbors.builds > 1);
 }
 

@@ -324,6 +324,9 @@ fn packing_cost(dense: &mut Soil, path: &Path, a: &BenchArgs, budget: f64) -> Re
         v[v.len() / 2]
     };
     let phases = pool.install(|| phase_costs(&mut soil, steps));
+    if let Some((passes, helped)) = soil.crew_counts() {
+        eprintln!("bench: split passes {passes}, shares run by helpers {helped}");
+    }
     let p = median(rows.iter().map(|r| r.0).collect());
     let ratio = median(rows.iter().map(|r| r.1).collect());
     let z = 2.0 * soil.contact_count() as f64 / n as f64;

@@ -1,28 +1,20 @@
-//! The grain-grain contact kernel: two passes over plain arrays in neighbour-list order.
+//! The grain-grain contact kernel: one pass over plain arrays in neighbour-list order.
 //!
-//! 1. [`pair_pass`]: each pair's force (normal + tangential, lab frame) and the update of its
-//!    tangential history, written to per-pair buffers. A pair reads only its two grains' state
-//!    and writes only its own slots; the hot loop has no data-dependent branch (contact or not,
-//!    sticking or sliding are selects).
-//! 2. [`grain_pass`]: each grain adds its pairs' forces in increasing pair order: first the
-//!    pairs where it is the second grain (they come earlier in the (i, j)-sorted list), then the
-//!    contiguous run of pairs where it is the first.
-//!
-//! Every grain therefore adds the same terms in the same order as one loop that scatters each
-//! pair's force to its two grains, and each pass may be split over threads in any partition
-//! without changing a bit: the parallel force loop is bitwise the single-threaded one. On one
-//! thread pass 2 is folded into pass 1: each block's forces go to its two grains right after the
-//! block is computed ([`Scatter`], the same order), while the block is still in cache; without
-//! sleeping they never reach the table's force buffers.
+//! [`pair_pass`] computes each pair's force (normal + tangential, lab frame) and advances its
+//! tangential history, a block of pairs at a time; the hot loop has no data-dependent branch
+//! (contact or not, sticking or sliding are selects). Right after a block is computed its forces
+//! go to its two grains ([`Scatter`]), in pair order, while the block is still in cache; without
+//! sleeping they never reach the table's force buffers. Each grain thus adds its pairs' forces
+//! in list order; [`super::split`] keeps that order when the pass is split over threads.
 //!
 //! [`PairTable`] holds what the passes need beyond the list: per-pair sqrt(m_eff) (constant
 //! between two list builds), the force buffers, and the grain → pair index. The radii are read
 //! from the grains in the gather (beside their positions, in cache), not streamed per pair.
 
-use super::Vec2;
 use super::contact_law::LawCoefficients;
 use super::neighbors::NeighborList;
 use super::periodic::PeriodicX;
+use super::{Vec2, cut, cut_mut};
 use std::cell::RefCell;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering::SeqCst};
@@ -94,32 +86,40 @@ impl Drop for Helped {
     }
 }
 
-/// Enters a split loop if the calling thread's pool offers help now. Entering before looking
-/// (both sequentially consistent) means that [`Helpers::withdraw`] either sees this evaluation
-/// inside or this evaluation sees the help withdrawn.
+/// Enters a split loop if the calling thread's pool offers help now (see [`Helpers::enter`]).
 pub(crate) fn enter_helped() -> Option<Helped> {
-    POOL_HELPERS.with(|h| {
-        let h = h.borrow();
-        let h = h.as_ref().filter(|h| h.idle.load(SeqCst) > 0)?;
-        h.inside.fetch_add(1, SeqCst);
-        if h.idle.load(SeqCst) == 0 {
-            h.inside.fetch_sub(1, SeqCst);
+    POOL_HELPERS.with(|h| h.borrow().as_ref().and_then(|h| h.enter()))
+}
+
+/// The helpers of the calling thread's pool, if any.
+pub(crate) fn pool_helpers() -> Option<Arc<Helpers>> {
+    POOL_HELPERS.with(|h| h.borrow().clone())
+}
+
+impl Helpers {
+    /// Enters a split loop, or a helper's service of one soil, if help is offered now.
+    /// Entering before looking (both sequentially consistent) means that
+    /// [`Helpers::withdraw`] either sees this one inside or this one sees the help withdrawn.
+    pub(crate) fn enter(self: &Arc<Self>) -> Option<Helped> {
+        if self.idle.load(SeqCst) == 0 {
             return None;
         }
-        Some(Helped(h.clone()))
-    })
+        self.inside.fetch_add(1, SeqCst);
+        if self.idle.load(SeqCst) == 0 {
+            self.inside.fetch_sub(1, SeqCst);
+            return None;
+        }
+        Some(Helped(self.clone()))
+    }
+
+    /// Whether help is offered now.
+    pub(crate) fn offered(&self) -> bool {
+        self.idle.load(SeqCst) > 0
+    }
 }
 
-/// Fewest pairs per parallel task: below this, scheduling costs more than the work.
+/// Fewest pairs for the contact pass to be split over threads (see [`super::split`]).
 pub const PAIR_CHUNK: usize = 256;
-/// Fewest grains per parallel task in the grain pass.
-pub const GRAIN_CHUNK: usize = 256;
-
-/// Task size for `items` split over `threads`: about four tasks per thread (so a busy worker
-/// does not hold the others up), never fewer than `min` items. Any size gives the same result.
-pub fn task_size(items: usize, threads: usize, min: usize) -> usize {
-    items.div_ceil(4 * threads.max(1)).max(min)
-}
 
 /// Per-pair constants and force buffers in neighbour-list order, plus the grain → pair index.
 /// Rebuilt whenever the list is (see [`PairTable::sync`]).
@@ -230,12 +230,45 @@ impl PairTable {
         )
     }
 
+    /// The pairs cut at `cuts` (increasing pair indices from 0 to the number of pairs): slice s
+    /// holds pairs `cuts[s]..cuts[s + 1]`.
+    pub(crate) fn slices_at<'a>(
+        &'a mut self,
+        nl: &'a mut NeighborList,
+        cuts: &[usize],
+    ) -> Vec<PairSlice<'a>> {
+        let mut first = cut(&nl.first[..], cuts).into_iter();
+        let mut second = cut(&nl.second[..], cuts).into_iter();
+        let mut sqrt_meff = cut(&self.sqrt_meff[..], cuts).into_iter();
+        let mut frozen = cut(&self.frozen[..], cuts).into_iter();
+        let mut shear = cut_mut(&mut nl.shear[..], cuts).into_iter();
+        let mut fx = cut_mut(&mut self.fx[..], cuts).into_iter();
+        let mut fy = cut_mut(&mut self.fy[..], cuts).into_iter();
+        let mut ft = cut_mut(&mut self.ft[..], cuts).into_iter();
+        let mut de = cut_mut(&mut self.de[..], cuts).into_iter();
+        (1..cuts.len())
+            .filter_map(|_| {
+                Some(PairSlice {
+                    first: first.next()?,
+                    second: second.next()?,
+                    sqrt_meff: sqrt_meff.next()?,
+                    frozen: frozen.next()?,
+                    shear: shear.next()?,
+                    fx: fx.next()?,
+                    fy: fy.next()?,
+                    ft: ft.next()?,
+                    de: de.next()?,
+                })
+            })
+            .collect()
+    }
+
     /// Number of pairs.
     pub fn len(&self) -> usize {
         self.sqrt_meff.len()
     }
 
-    /// The pairs of grain `i` in increasing pair order (the order of [`grain_pass`]), each as
+    /// The pairs of grain `i` in increasing pair order (the order in which the scatter adds them), each as
     /// (pair index, whether `i` is the pair's first grain).
     pub(crate) fn pairs_of(&self, i: usize) -> impl Iterator<Item = (usize, bool)> + '_ {
         let seconds = self.second_start[i] as usize..self.second_start[i + 1] as usize;
@@ -284,6 +317,9 @@ pub struct PairInputs<'a> {
     /// Prefetch the second grains' state (see [`prefetch_second_grains`]): worth it from
     /// [`PREFETCH_FROM_GRAINS`] grains on.
     pub prefetch: bool,
+    /// Write each pair's forces and dissipated energy to the table even while scattering them
+    /// (the split loop sums the energies in pair order after its shares, see [`super::split`]).
+    pub keep_pair_forces: bool,
 }
 
 /// Fewest grains for which [`prefetch_second_grains`] pays: below, the state stays in the
@@ -335,29 +371,77 @@ pub fn pair_pass<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool>(
     pair_pass_blocks::<ACCOUNT, PERIODIC, SLEEP>(inp, s, scatter)
 }
 
-/// Where a one-thread pass 1 adds each block's forces right away (in pair order, so exactly as
-/// [`grain_pass`] would): the grains' force and torque accumulators, and (with accounting) the
-/// sum of the pairs' dissipated energies, J, in pair order from 0 — the sum over the whole
-/// table the soil would otherwise make after the pass (a frozen pair's entry is 0, and adding
-/// 0 changes no sum that starts at +0), made here where its chain of additions overlaps the
-/// scatter's memory traffic instead of running alone.
+/// Where a pass 1 adds each block's forces right away (in pair order, so exactly as one loop
+/// over the whole list would): the grains' force and torque accumulators, and (with
+/// accounting) the sum of the pairs' dissipated energies, J, in pair order from 0 — the sum over
+/// the whole table the soil would otherwise make after the pass (a frozen pair's entry is 0, and
+/// adding 0 changes no sum that starts at +0), made here where its chain of additions overlaps
+/// the scatter's memory traffic instead of running alone.
+///
+/// A scatter adds only to the grains it owns (`own`, all of them for [`Scatter::new`]): the
+/// split loop ([`super::split`]) runs one scatter per share of the grains at once, over the same
+/// arrays, so they are held as pointers, not as one `&mut` each.
 pub struct Scatter<'a> {
-    pub force: &'a mut [Vec2],
-    pub torque: &'a mut [f64],
+    force: *mut Vec2,
+    torque: *mut f64,
+    /// Grains in both arrays.
+    len: usize,
+    /// Owned grains: `own.0..own.1`.
+    own: (usize, usize),
     pub dissipated_j: f64,
+    _arrays: std::marker::PhantomData<&'a mut [Vec2]>,
 }
 
-impl Scatter<'_> {
-    /// Adds the forces of the pairs of `s` to both grains of each pair (if `SLEEP`, of the
-    /// pairs not frozen), and if `ACCOUNT` their dissipated energy to the sum.
+impl<'a> Scatter<'a> {
+    /// A scatter owning every grain of `force` and `torque`.
+    pub fn new(force: &'a mut [Vec2], torque: &'a mut [f64]) -> Self {
+        Scatter {
+            len: force.len().min(torque.len()),
+            force: force.as_mut_ptr(),
+            torque: torque.as_mut_ptr(),
+            own: (0, usize::MAX),
+            dissipated_j: 0.0,
+            _arrays: std::marker::PhantomData,
+        }
+    }
+
+    /// A scatter over `acc` adding only to grains `own.0..own.1`.
     ///
     /// # Safety
-    /// Every grain index of `s.first` and `s.second` is below `self.force.len()` and
-    /// `self.torque.len()` ([`pair_pass_blocks`] checks it once per block): the grains are
-    /// indexed without a bounds check each, which cost 10 % of the kernel (the checks sit
-    /// between the loads and stores of the accumulation chain).
+    /// While it lives, the accumulators of its grains are touched by nothing else: scatters
+    /// made at once from the same `acc` own disjoint ranges.
+    pub(crate) unsafe fn owning(acc: &SharedAccumulators, own: (usize, usize)) -> Self {
+        Scatter {
+            force: acc.force,
+            torque: acc.torque,
+            len: acc.len,
+            own,
+            dissipated_j: 0.0,
+            _arrays: std::marker::PhantomData,
+        }
+    }
+
+    /// Whether this scatter owns every grain (then it adds with no per-grain test).
+    fn owns_all(&self) -> bool {
+        self.own.0 == 0 && self.own.1 >= self.len
+    }
+
+    /// Adds the forces of the pairs of `s` to both grains of each pair (if `SLEEP`, of the
+    /// pairs not frozen; if `OWNED`, to those of its grains it owns), and if `ACCOUNT` their
+    /// dissipated energy to the sum.
+    ///
+    /// # Safety
+    /// Every grain index of `s.first` and `s.second` is below `self.len` ([`pair_pass_blocks`]
+    /// checks it once per block): the grains are indexed without a bounds check each, which
+    /// cost 10 % of the kernel (the checks sit between the loads and stores of the
+    /// accumulation chain).
     #[inline(always)]
-    unsafe fn add<const ACCOUNT: bool, const SLEEP: bool>(&mut self, s: &PairSlice, g: &Gathered) {
+    unsafe fn add<const ACCOUNT: bool, const SLEEP: bool, const OWNED: bool>(
+        &mut self,
+        s: &PairSlice,
+        g: &Gathered,
+    ) {
+        let (lo, hi) = self.own;
         for k in 0..s.first.len() {
             if SLEEP && s.frozen[k] != 0 {
                 continue;
@@ -368,20 +452,48 @@ impl Scatter<'_> {
             let (i, j) = (s.first[k] as usize, s.second[k] as usize);
             let (fx, fy, ft) = (s.fx[k], s.fy[k], s.ft[k]);
             let (r1, r2) = (g.r1[k], g.r2[k]);
-            // SAFETY: i, j < force.len(), torque.len() (this function's contract).
+            // SAFETY: i, j < len (this function's contract); an owned grain is touched by no
+            // other scatter (`owning`'s contract).
             unsafe {
-                let fj = self.force.get_unchecked_mut(j);
-                fj[0] += fx;
-                fj[1] += fy;
-                let fi = self.force.get_unchecked_mut(i);
-                fi[0] -= fx;
-                fi[1] -= fy;
-                *self.torque.get_unchecked_mut(i) -= r1 * ft;
-                *self.torque.get_unchecked_mut(j) -= r2 * ft;
+                if !OWNED || (lo..hi).contains(&j) {
+                    let fj = &mut *self.force.add(j);
+                    fj[0] += fx;
+                    fj[1] += fy;
+                    *self.torque.add(j) -= r2 * ft;
+                }
+                if !OWNED || (lo..hi).contains(&i) {
+                    let fi = &mut *self.force.add(i);
+                    fi[0] -= fx;
+                    fi[1] -= fy;
+                    *self.torque.add(i) -= r1 * ft;
+                }
             }
         }
     }
 }
+
+/// The grains' force and torque accumulators as pointers, for scatters that each own a share of
+/// the grains ([`Scatter::owning`]). Made from `&mut` slices, which it borrows for its life.
+pub(crate) struct SharedAccumulators<'a> {
+    force: *mut Vec2,
+    torque: *mut f64,
+    len: usize,
+    _arrays: std::marker::PhantomData<&'a mut [Vec2]>,
+}
+
+impl<'a> SharedAccumulators<'a> {
+    pub(crate) fn new(force: &'a mut [Vec2], torque: &'a mut [f64]) -> Self {
+        SharedAccumulators {
+            len: force.len().min(torque.len()),
+            force: force.as_mut_ptr(),
+            torque: torque.as_mut_ptr(),
+            _arrays: std::marker::PhantomData,
+        }
+    }
+}
+
+// SAFETY: shared only to make scatters over disjoint grains (`Scatter::owning`'s contract).
+unsafe impl Sync for SharedAccumulators<'_> {}
 
 /// The largest grain index of `idx` (0 if empty), in one pass that vectorizes (a few hundredths
 /// of a cycle per pair): with it in range, the gather and scatter index grains unchecked.
@@ -456,14 +568,14 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
     // of the gather and scatter (per block rather than per pass: the block's indices are then
     // in cache for the gather, where a pass of its own streamed them from memory).
     let grains = (inp.pos.len().min(inp.vel.len())).min(inp.omega.len().min(inp.radius.len()));
-    let limit = scatter.as_ref().map_or(grains, |out| {
-        grains.min(out.force.len().min(out.torque.len()))
-    });
+    let limit = scatter.as_ref().map_or(grains, |out| grains.min(out.len));
+    let owns_all = scatter.as_ref().is_none_or(|out| out.owns_all());
     assert_eq!(s.second.len(), n, "pair slice: second indices");
     // Forces added right away and read by nobody later (no sleeping: no frozen pair keeps its
     // force) stay in a block buffer in L1, so the table's force columns are neither written nor
     // read back (48 B per pair less to move; no change measured beyond noise on its own).
-    let local = scatter.is_some() && !SLEEP;
+    // The split loop with accounting keeps them: it sums the energies after the shares.
+    let local = scatter.is_some() && !SLEEP && !inp.keep_pair_forces;
     let mut buf = BlockForces {
         fx: [0.0; BLOCK],
         fy: [0.0; BLOCK],
@@ -520,7 +632,13 @@ fn pair_pass_blocks<const ACCOUNT: bool, const PERIODIC: bool, const SLEEP: bool
         max_overlap = max_of(max_overlap, &g.overlap[..len]);
         if let Some(out) = scatter.as_mut() {
             // SAFETY: every index of the block is below the accumulators' lengths (checked).
-            unsafe { out.add::<ACCOUNT, SLEEP>(&block, &g) };
+            unsafe {
+                if owns_all {
+                    out.add::<ACCOUNT, SLEEP, false>(&block, &g)
+                } else {
+                    out.add::<ACCOUNT, SLEEP, true>(&block, &g)
+                }
+            };
         }
         lo = hi;
     }
@@ -553,8 +671,8 @@ fn prefetch_second_grains(
                 _mm_prefetch(at(inp.omega.as_ptr(), j), _MM_HINT_T0);
                 _mm_prefetch(at(inp.radius.as_ptr(), j), _MM_HINT_T0);
                 if let Some(o) = out {
-                    _mm_prefetch(at(o.force.as_ptr().cast(), j2), _MM_HINT_T0);
-                    _mm_prefetch(at(o.torque.as_ptr(), j), _MM_HINT_T0);
+                    _mm_prefetch(at(o.force.cast_const().cast(), j2), _MM_HINT_T0);
+                    _mm_prefetch(at(o.torque.cast_const(), j), _MM_HINT_T0);
                 }
             }
         }
@@ -703,46 +821,6 @@ fn max_of(m: f64, x: &[f64]) -> f64 {
     acc.iter().fold(tail, |a, &b| a.max(b))
 }
 
-/// The grain → pair index and per-pair forces pass 2 reads.
-#[derive(Clone, Copy)]
-pub struct GrainInputs<'a> {
-    pub table: &'a PairTable,
-    pub radius: &'a [f64],
-    /// Leave out frozen pairs (sleeping on).
-    pub sleep: bool,
-}
-
-/// Pass 2 over grains `offset..offset + force.len()`: adds each grain's pair forces and
-/// torques, in increasing pair order, to what `force` and `torque` already hold.
-pub fn grain_pass(inp: &GrainInputs, offset: usize, force: &mut [Vec2], torque: &mut [f64]) {
-    let t = inp.table;
-    for (a, (f, tq)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
-        let i = offset + a;
-        let r = inp.radius[i];
-        let (mut fx, mut fy, mut tz) = (f[0], f[1], *tq);
-        let seconds = t.second_start[i] as usize..t.second_start[i + 1] as usize;
-        for &k in &t.second_pairs[seconds] {
-            let k = k as usize;
-            if inp.sleep && t.frozen[k] != 0 {
-                continue;
-            }
-            fx += t.fx[k];
-            fy += t.fy[k];
-            tz -= r * t.ft[k];
-        }
-        for k in t.first_start[i] as usize..t.first_start[i + 1] as usize {
-            if inp.sleep && t.frozen[k] != 0 {
-                continue;
-            }
-            fx -= t.fx[k];
-            fy -= t.fy[k];
-            tz -= r * t.ft[k];
-        }
-        *f = [fx, fy];
-        *tq = tz;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -820,17 +898,14 @@ mod tests {
             dt: 1e-6,
             recompute_frozen: false,
             prefetch: true,
+            keep_pair_forces: false,
         };
         let p = sc.first.len();
         let (mut shear, frozen) = (sc.shear.clone(), vec![0u8; p]);
         let (mut fx, mut fy, mut ft, mut de) =
             (vec![0.0; p], vec![0.0; p], vec![0.0; p], vec![0.0; p]);
         let (mut force, mut torque) = (vec![[0.0; 2]; sc.pos.len()], vec![0.0; sc.pos.len()]);
-        let mut out = Scatter {
-            force: &mut force,
-            torque: &mut torque,
-            dissipated_j: 0.0,
-        };
+        let mut out = Scatter::new(&mut force, &mut torque);
         let s = PairSlice {
             first: &sc.first,
             second: &sc.second,

@@ -10,13 +10,16 @@
 pub mod cells;
 pub mod contact_law;
 pub mod contacts;
+pub mod crew;
 pub mod grains;
 pub mod material;
 pub mod monitor;
 pub mod neighbors;
 pub mod periodic;
 pub mod sleep;
+pub mod split;
 pub mod timestep;
+pub mod verlet;
 pub mod walls;
 pub mod world;
 
@@ -35,4 +38,26 @@ pub type Vec2 = [f64; 2];
 #[inline(always)]
 pub(crate) fn larger(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
+}
+
+/// `v` cut at `cuts` (increasing, from 0 to `v.len()`): pieces `cuts[s]..cuts[s + 1]`.
+pub(crate) fn cut<'a, T>(mut v: &'a [T], cuts: &[usize]) -> Vec<&'a [T]> {
+    let mut out = Vec::with_capacity(cuts.len());
+    for w in cuts.windows(2) {
+        let (piece, rest) = v.split_at(w[1] - w[0]);
+        out.push(piece);
+        v = rest;
+    }
+    out
+}
+
+/// [`cut`] for mutable slices.
+pub(crate) fn cut_mut<'a, T>(mut v: &'a mut [T], cuts: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(cuts.len());
+    for w in cuts.windows(2) {
+        let (piece, rest) = std::mem::take(&mut v).split_at_mut(w[1] - w[0]);
+        out.push(piece);
+        v = rest;
+    }
+    out
 }

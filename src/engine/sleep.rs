@@ -345,7 +345,7 @@ impl SleepState {
 }
 
 /// Σ over grain `i`'s frozen pairs of their forces on `i` (N) and torques (N m), in the order
-/// of [`super::contacts::grain_pass`].
+/// of the list (the order in which the scatter adds forces).
 fn frozen_sum(table: &PairTable, i: usize, radius_m: f64) -> (Vec2, f64) {
     let (mut fx, mut fy, mut tz) = (0.0, 0.0, 0.0);
     for (k, i_first) in table.pairs_of(i) {

@@ -14,17 +14,20 @@
 
 use super::contact_law::LawCoefficients;
 use super::contacts::{
-    GRAIN_CHUNK, GrainInputs, PAIR_CHUNK, PREFETCH_FROM_GRAINS, PairInputs, PairSlice, PairTable,
-    Scatter, enter_helped, grain_pass, pair_pass, task_size,
+    PAIR_CHUNK, PREFETCH_FROM_GRAINS, PairInputs, PairSlice, PairTable, Scatter, enter_helped,
+    pair_pass, pool_helpers,
 };
+use super::crew::CrewSlot;
 use super::monitor::Bounds;
 use super::neighbors::NeighborList;
 use super::periodic::{PeriodicX, displacement};
 use super::sleep::{SleepConfig, SleepState};
+use super::split::{MIN_SHARE_GRAINS, Shares, split_contacts};
 use super::timestep::Mode;
+use super::verlet::{Drive, Motion, body_force};
 use super::{ContactLaw, Grains, Material, Vec2, Walls};
 use crate::error::{Error, Result};
-use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// Grains with their contacts, walls and gravity.
 #[derive(Clone, Debug)]
@@ -62,6 +65,10 @@ pub struct Soil {
     pub force_threads: usize,
     /// Per-pair constants and force buffers, in neighbour-list order.
     pairs: PairTable,
+    /// The grains' shares when the contact pass is split (see [`super::split`]), and the
+    /// helpers that run them.
+    shares: Shares,
+    crew: CrewSlot,
     /// Per wall, the grains that can reach it before the next list build.
     wall_near: WallNear,
     /// Sleeping grains, if on (see [`super::sleep`]); None: every grain is integrated.
@@ -194,6 +201,8 @@ impl Soil {
             drag_per_s: 0.0,
             force_threads: 1,
             pairs: PairTable::default(),
+            shares: Shares::default(),
+            crew: CrewSlot::default(),
             wall_near: WallNear::default(),
             sleep: None,
             split: SplitChoice::default(),
@@ -314,7 +323,7 @@ impl Soil {
     }
 
     /// Phase 1 of a step: half kick with the current forces, then drift; then (the forces'
-    /// last use) the accumulators reset to the body forces of [`Soil::body_force`] and zero
+    /// last use) the accumulators reset to the body forces of [`body_force`] and zero
     /// torque, and each grain's displacement since the last list build measured for the list
     /// check, in the same pass: at 10⁶ grains each separate pass over the grains cost a tenth
     /// of the step in memory traffic. Nothing reads the grain forces or moves a grain between
@@ -327,92 +336,47 @@ impl Soil {
     }
 
     /// [`Soil::kick_drift`] without sleeping; with `CLOSE`, the previous step's closing kick
-    /// ([`Soil::kick`], same forces, same operations) first, in the same pass.
+    /// ([`Soil::kick`], same forces, same operations) first, in the same pass. Split over the
+    /// crew by the contact pass's shares while that pass is split.
     fn kick_drift_fused<const CLOSE: bool>(&mut self) {
-        let (dt, h) = (self.dt, 0.5 * self.dt);
-        let body = (self.gravity, self.drag_per_s);
+        let drive = Drive {
+            dt: self.dt,
+            gravity: self.gravity,
+            drag_per_s: self.drag_per_s,
+            period: self.neighbors.period,
+        };
         let refs = self.neighbors.ref_positions();
-        let g = &mut self.grains;
-        let period = self.neighbors.period;
+        let refs = if refs.len() == self.grains.len() {
+            refs
+        } else {
+            &[]
+        };
+        let n = self.grains.len();
+        let all = Motion::whole(&mut self.grains, refs);
         // The list check's displacements, from the positions as they are written (none before
         // the first build).
-        let worst_move_d2 = if refs.len() == g.pos.len() {
-            Some(Self::kick_drift_linear::<true, CLOSE>(
-                g, refs, dt, body, period,
-            ))
-        } else {
-            Self::kick_drift_linear::<false, CLOSE>(g, &[], dt, body, period);
-            None
+        let worst_move_d2 = match self.crew.split_with(self.shares.bounds(), n) {
+            None => all.kick_drift::<CLOSE>(drive),
+            Some((crew, bounds)) => {
+                let parts = all.cut(bounds);
+                let worst: Vec<Mutex<Option<f64>>> =
+                    parts.iter().map(|_| Mutex::new(None)).collect();
+                let parts: Vec<_> = parts.into_iter().map(|p| Mutex::new(Some(p))).collect();
+                crew.run(parts.len(), &|s| {
+                    if let Some(p) = parts[s].lock().ok().and_then(|mut p| p.take()) {
+                        let w = p.kick_drift::<CLOSE>(drive);
+                        if let Ok(mut slot) = worst[s].lock() {
+                            *slot = w;
+                        }
+                    }
+                });
+                let worst = worst
+                    .into_iter()
+                    .filter_map(|w| w.into_inner().ok().flatten());
+                (!refs.is_empty()).then(|| worst.fold(0.0, super::larger))
+            }
         };
-        let angular = (g.omega.iter_mut().zip(g.omega_pred.iter_mut()))
-            .zip(g.torque.iter_mut().zip(&g.inv_inertia));
-        for ((w, wp), (t, &ii)) in angular {
-            if CLOSE {
-                *w += h * *t * ii;
-            }
-            *w += h * *t * ii;
-            *wp = *w + h * *t * ii;
-            *t = 0.0;
-        }
         self.drifted = Some(Drifted { worst_move_d2 });
-    }
-
-    /// The translation part of [`Soil::kick_drift`]; with `CHECK`, returns the largest squared
-    /// displacement from `refs` (m², NaNs skipped), else 0; with `CLOSE`, the closing kick of
-    /// the previous step first. `body`: gravity and drag rate.
-    #[inline(always)]
-    fn kick_drift_linear<const CHECK: bool, const CLOSE: bool>(
-        g: &mut Grains,
-        refs: &[Vec2],
-        dt: f64,
-        (gravity, drag): (Option<Vec2>, f64),
-        period: Option<PeriodicX>,
-    ) -> f64 {
-        let h = 0.5 * dt;
-        let n = g.pos.len();
-        let (pos, vel, vel_pred) = (&mut g.pos[..n], &mut g.vel[..n], &mut g.vel_pred[..n]);
-        let (force, inv_mass, mass) = (&mut g.force[..n], &g.inv_mass[..n], &g.mass[..n]);
-        let refs = if CHECK { &refs[..n] } else { &[][..] };
-        let mut worst_d2: f64 = 0.0;
-        for i in 0..n {
-            // Whole-vector loads and stores: written per component, the compiler stored each
-            // half on its own and the next grain's 16-byte load stalled on them (store-forward).
-            let (x, v, f, im) = (pos[i], vel[i], force[i], inv_mass[i]);
-            let dv = [h * f[0] * im, h * f[1] * im];
-            let v = if CLOSE {
-                [v[0] + dv[0], v[1] + dv[1]]
-            } else {
-                v
-            };
-            let v1 = [v[0] + dv[0], v[1] + dv[1]];
-            vel[i] = v1;
-            let x1 = [x[0] + dt * v1[0], x[1] + dt * v1[1]];
-            let x1 = [period.map_or(x1[0], |p| p.wrap(x1[0])), x1[1]];
-            pos[i] = x1;
-            if CHECK {
-                let [dx, dy] = displacement(period, refs[i], x1);
-                // A NaN position is skipped here and fails the soil's checks anyway.
-                worst_d2 = super::larger(worst_d2, dx * dx + dy * dy);
-            }
-            let vp1 = [v1[0] + dv[0], v1[1] + dv[1]];
-            vel_pred[i] = vp1;
-            force[i] = Self::body_force(gravity, drag, mass[i], vp1);
-        }
-        worst_d2
-    }
-
-    /// The force on a grain of mass `m` (kg) before contacts, N: gravity m g, and with a drag
-    /// rate γ > 0 (a deposition fluid, 1/s) the viscous drag −m γ v_pred, so grains rain down
-    /// at g/γ at most.
-    #[inline(always)]
-    fn body_force(gravity: Option<Vec2>, drag_per_s: f64, m: f64, vel_pred: Vec2) -> Vec2 {
-        let mut f = gravity.map_or([0.0; 2], |[gx, gy]| [m * gx, m * gy]);
-        if drag_per_s > 0.0 {
-            let c = m * drag_per_s;
-            f[0] -= c * vel_pred[0];
-            f[1] -= c * vel_pred[1];
-        }
-        f
     }
 
     /// [`Soil::kick_drift`] of the awake grains only (the same operations per grain).
@@ -447,30 +411,46 @@ impl Soil {
     pub fn kick(&mut self) {
         let h = 0.5 * self.dt;
         let g = &mut self.grains;
+        let Some(sleep) = self.sleep.as_ref() else {
+            let n = g.len();
+            match self.crew.split_with(self.shares.bounds(), n) {
+                None => Motion::whole(g, &[]).kick(self.dt),
+                Some((crew, bounds)) => {
+                    let parts: Vec<_> = (Motion::whole(g, &[]).cut(bounds).into_iter())
+                        .map(|p| Mutex::new(Some(p)))
+                        .collect();
+                    crew.run(parts.len(), &|s| {
+                        if let Some(p) = parts[s].lock().ok().and_then(|mut p| p.take()) {
+                            p.kick(self.dt);
+                        }
+                    });
+                }
+            }
+            self.time += self.dt;
+            self.step += 1;
+            return;
+        };
         let kick =
             |v: &mut Vec2, f: &Vec2, im: f64| *v = [v[0] + h * f[0] * im, v[1] + h * f[1] * im];
         let linear = g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass);
+        for (((v, f), &im), _) in linear.zip(&sleep.asleep).filter(|(_, a)| !**a) {
+            kick(v, f, im);
+        }
         let spins = g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia);
-        // Without sleeping, loops with no per-grain test, which the compiler vectorizes.
-        match self.sleep.as_ref().map(|s| &s.asleep[..]) {
-            None => {
-                linear.for_each(|((v, f), &im)| kick(v, f, im));
-                spins.for_each(|((w, t), &ii)| *w += h * t * ii);
-            }
-            Some(asleep) => {
-                for (((v, f), &im), _) in linear.zip(asleep).filter(|(_, a)| !**a) {
-                    kick(v, f, im);
-                }
-                for (((w, t), &ii), _) in spins.zip(asleep).filter(|(_, a)| !**a) {
-                    *w += h * t * ii;
-                }
-            }
+        for (((w, t), &ii), _) in spins.zip(&sleep.asleep).filter(|(_, a)| !**a) {
+            *w += h * t * ii;
         }
         self.time += self.dt;
         self.step += 1;
         if let Some(s) = self.sleep.as_mut() {
             let g_m_s2 = self.gravity.map_or(0.0, |[gx, gy]| gx.hypot(gy));
-            let taken = s.after_kick(g, &self.neighbors, &mut self.pairs, g_m_s2, self.step);
+            let taken = s.after_kick(
+                &mut self.grains,
+                &self.neighbors,
+                &mut self.pairs,
+                g_m_s2,
+                self.step,
+            );
             self.last_dissipated_j += taken;
         }
     }
@@ -485,7 +465,7 @@ impl Soil {
             let (gravity, drag) = (self.gravity, self.drag_per_s);
             let per_grain = g.force.iter_mut().zip(g.mass.iter().zip(&g.vel_pred));
             for (f, (&m, &vp)) in per_grain {
-                *f = Self::body_force(gravity, drag, m, vp);
+                *f = body_force(gravity, drag, m, vp);
             }
             g.torque.iter_mut().for_each(|t| *t = 0.0);
         }
@@ -525,6 +505,7 @@ impl Soil {
             dt,
             recompute_frozen: self.sleep.as_ref().is_some_and(|s| s.recompute),
             prefetch: g.pos.len() >= PREFETCH_FROM_GRAINS,
+            keep_pair_forces: false,
         };
         let sleep = self.sleep.is_some();
         let pass = match (self.account_energy, nl.period.is_some(), sleep) {
@@ -537,8 +518,8 @@ impl Soil {
             (true, true, true) => pair_pass::<true, true, true>,
             (false, true, true) => pair_pass::<false, true, true>,
         };
-        let threads = rayon::current_num_threads();
-        let worth = threads > 1 && nl.len() >= 2 * PAIR_CHUNK;
+        let shares = rayon::current_num_threads().min(g.len() / MIN_SHARE_GRAINS);
+        let worth = shares > 1 && nl.len() >= 2 * PAIR_CHUNK;
         // Held until the split loop ends (see Helpers::withdraw).
         let helped = if worth && self.force_threads <= 1 {
             enter_helped()
@@ -550,16 +531,18 @@ impl Soil {
             None => (worth && self.force_threads > 1, false),
         };
         let t0 = timed.then(std::time::Instant::now);
-        let acc = Accumulators {
-            force: &mut g.force,
-            torque: &mut g.torque,
-            radius: &g.radius,
-        };
+        let acc = (&mut g.force[..], &mut g.torque[..]);
         let (max_overlap, dissipated_j) = if split {
-            split_contacts(acc, nl, table, &inp, pass, sleep, self.account_energy)
+            let how = (sleep, self.account_energy);
+            let crew = self.crew.crew.get_or_insert_with(Default::default).clone();
+            let help = (self.force_threads <= 1).then(pool_helpers).flatten();
+            crew.recruit(shares - 1, help);
+            let parts = (&mut self.shares, shares, &*crew);
+            split_contacts(acc, nl, table, parts, &inp, pass, how)
         } else {
             one_loop_contacts(acc, nl, table, &inp, pass)
         };
+        self.crew.active = split && !sleep;
         if let Some(h) = &helped {
             if split {
                 h.split();
@@ -627,6 +610,11 @@ impl Soil {
             self.compute_forces();
         }
         self.kick();
+    }
+
+    /// The crew's (passes run, shares run by helpers) so far, if the soil has a crew.
+    pub fn crew_counts(&self) -> Option<(u64, u64)> {
+        self.crew.crew.as_ref().map(|c| c.counts())
     }
 
     /// Checks the state against `bounds`; returns an error naming the cause if it is out.
@@ -837,18 +825,11 @@ impl Soil {
     }
 }
 
-/// The grains' force and torque accumulators, and their radii (for the torques).
-struct Accumulators<'a> {
-    force: &'a mut [Vec2],
-    torque: &'a mut [f64],
-    radius: &'a [f64],
-}
-
 /// Grain-grain forces in one loop: each block's forces are added to the grains as soon as
 /// computed. Returns the largest overlap, m, and the pairs' dissipated energy, J (0 without
 /// accounting).
 fn one_loop_contacts<P>(
-    acc: Accumulators,
+    (force, torque): (&mut [Vec2], &mut [f64]),
     nl: &mut NeighborList,
     table: &mut PairTable,
     inp: &PairInputs,
@@ -857,55 +838,10 @@ fn one_loop_contacts<P>(
 where
     P: Fn(&PairInputs, PairSlice, Option<&mut Scatter>) -> f64,
 {
-    let mut scatter = Scatter {
-        force: acc.force,
-        torque: acc.torque,
-        dissipated_j: 0.0,
-    };
+    let mut scatter = Scatter::new(force, torque);
     let all = table.slices(nl, usize::MAX).next();
     let max_overlap = all.map_or(0.0, |s| pass(inp, s, Some(&mut scatter)));
     (max_overlap, scatter.dissipated_j)
-}
-
-/// Grain-grain forces split over the current rayon pool: pass 1 in slices of pairs, then pass
-/// 2 in chunks of grains (bitwise the one loop). Returns the largest overlap, m, and (if
-/// `account`) the pairs' dissipated energy, J, summed in pair order as the one loop sums it.
-fn split_contacts<P>(
-    acc: Accumulators,
-    nl: &mut NeighborList,
-    table: &mut PairTable,
-    inp: &PairInputs,
-    pass: P,
-    sleep: bool,
-    account: bool,
-) -> (f64, f64)
-where
-    P: Fn(&PairInputs, PairSlice, Option<&mut Scatter>) -> f64 + Sync,
-{
-    let threads = rayon::current_num_threads();
-    let pair_task = task_size(nl.len(), threads, PAIR_CHUNK);
-    let slices: Vec<PairSlice> = table.slices(nl, pair_task).collect();
-    let max_overlap = slices
-        .into_par_iter()
-        .map(|s| pass(inp, s, None))
-        .reduce(|| 0.0, f64::max);
-    let ginp = GrainInputs {
-        table,
-        radius: acc.radius,
-        sleep,
-    };
-    let grain_task = task_size(acc.force.len(), threads, GRAIN_CHUNK);
-    acc.force
-        .par_chunks_mut(grain_task)
-        .zip(acc.torque.par_chunks_mut(grain_task))
-        .enumerate()
-        .for_each(|(c, (f, t))| grain_pass(&ginp, c * grain_task, f, t));
-    let dissipated_j = if account {
-        table.de.iter().fold(0.0, |acc, de| acc + de)
-    } else {
-        0.0
-    };
-    (max_overlap, dissipated_j)
 }
 
 /// The stiffest modes (normal and rolling-tangential) of `count` grains whose lightest weighs
