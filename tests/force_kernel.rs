@@ -363,3 +363,26 @@ fn fused_steps_equal_plain_steps_bitwise() {
         assert!(plain.neighbors.builds > 1, "the run must rebuild its list");
     }
 }
+
+/// A job with fewer runs than threads keeps its threads while the tail help is on: one
+/// 300-grain deposit on 2 threads is helped from its start (at least the 8 timed split probes of
+/// the first cycle), with the one-thread run's bits.
+#[test]
+fn a_single_run_on_two_threads_is_helped() {
+    const JOB: &str = "[ensemble]\nseeds = [1]\nprotocols = [\"dense\"]\n[deposit]\ngrains = 300\n";
+    let job = Job::parse(JOB).unwrap();
+    let (one, two) = (common::tmpdir("single-one"), common::tmpdir("single-two"));
+    let r1 = run(&job, JOB, &Runners::builtin(), &common::opts(&one, 1)).unwrap();
+    let r2 = run(&job, JOB, &Runners::builtin(), &common::opts(&two, 2)).unwrap();
+    assert_eq!((r1.done, r2.done), (1, 1));
+    assert_eq!(r1.helped_force_evaluations, 0);
+    assert!(
+        r2.helped_force_evaluations >= 8,
+        "helped {} force evaluations",
+        r2.helped_force_evaluations
+    );
+    assert_eq!(
+        common::folder_fingerprint(&one),
+        common::folder_fingerprint(&two)
+    );
+}

@@ -215,6 +215,12 @@ pub fn run(a: RunArgs) -> Result<i32> {
         runs.skipped,
         out.display()
     );
+    if runs.helped_force_evaluations > 0 {
+        println!(
+            "rootdem run: idle workers helped {} force evaluations (the tail help, [run] tail_help)",
+            runs.helped_force_evaluations
+        );
+    }
     Ok(0)
 }
 

@@ -17,8 +17,11 @@
 //! (two fork-joins, the grains touched by whichever thread stole them) ran slower on 2 threads
 //! than the one loop (BENCHMARKS.md, sessions 7 and 21).
 //!
-//! With accounting, each share writes its pairs' dissipated energies to the table and they are
-//! summed in pair order after the shares: the one loop's sum from 0.
+//! With accounting, each share writes its pairs' dissipated energies to the table; the first
+//! share sums its own as it goes (the one loop's sum over the list's first pairs, from 0), and
+//! the sum continues over the later shares' pairs in pair order after them: a serial chain of
+//! about half the pairs on 2 shares (a dependent addition per pair, ≈ a third of a pair's
+//! work), which the one loop hides in its scatter.
 
 use super::contacts::{PairInputs, PairSlice, PairTable, Scatter, SharedAccumulators};
 use super::crew::Crew;
@@ -146,12 +149,6 @@ impl Shares {
     pub fn bounds(&self) -> &[usize] {
         &self.bounds
     }
-
-    /// Cross pairs over all pairs, for statistics.
-    pub fn cross_fraction(&self) -> f64 {
-        let cross: usize = self.cross.iter().map(|c| c.pair.len()).sum();
-        cross as f64 / self.cuts.last().copied().unwrap_or(0).max(1) as f64
-    }
 }
 
 /// Grain-grain forces with the pass split into `count` shares run by `crew` (bitwise the one
@@ -185,7 +182,8 @@ where
     let jobs: Vec<_> = (owned.zip(own_pairs).zip(shares.cross.iter_mut()))
         .map(|job| Mutex::new(Some(job)))
         .collect();
-    let largest: Vec<Mutex<f64>> = jobs.iter().map(|_| Mutex::new(0.0)).collect();
+    // Per share: the largest overlap, m, and the pairs' energy summed by its scatter, J.
+    let results: Vec<Mutex<(f64, f64)>> = jobs.iter().map(|_| Mutex::new((0.0, 0.0))).collect();
     crew.run(jobs.len(), &|s| {
         let taken = jobs[s].lock().map(|mut j| j.take());
         let Ok(Some(((range, own), cross))) = taken else {
@@ -196,18 +194,23 @@ where
         let mut scatter = unsafe { Scatter::owning(&acc, range) };
         let before = pass(&inp, cross.slice(), Some(&mut scatter));
         let m = larger(before, pass(&inp, own, Some(&mut scatter)));
-        if let Ok(mut l) = largest[s].lock() {
-            *l = m;
+        if let Ok(mut r) = results[s].lock() {
+            *r = (m, scatter.dissipated_j);
         }
     });
-    let max_overlap = (largest.into_iter())
-        .filter_map(|l| l.into_inner().ok())
-        .fold(0.0, larger);
+    let results: Vec<(f64, f64)> = (results.into_iter())
+        .filter_map(|r| r.into_inner().ok())
+        .collect();
     drop(jobs);
-    let dissipated_j = if account {
-        table.de.iter().fold(0.0, |sum, de| sum + de)
-    } else {
-        0.0
+    let max_overlap = results.iter().fold(0.0, |m, r| larger(m, r.0));
+    // Share 0 has no cross pairs, so its scatter summed the list's first pairs from 0 in
+    // order, as the one loop does (and overlapped with its work); the rest of the sum continues
+    // from there over the later shares' pairs, in order.
+    let dissipated_j = match (account, results.first()) {
+        (true, Some(&(_, first))) => {
+            (table.de[shares.cuts[1]..].iter()).fold(first, |sum, de| sum + de)
+        }
+        _ => 0.0,
     };
     (max_overlap, dissipated_j)
 }

@@ -61,7 +61,8 @@ pub struct Soil {
     pub drag_per_s: f64,
     /// Threads the contact passes may split over (1: one loop, unless the ensemble pool the soil
     /// runs on has idle workers, see [`super::contacts::Helpers`]). The passes give bitwise the same
-    /// forces either way; split, they run on the current rayon pool.
+    /// forces either way; split, they run on the soil's crew, helpers from the current rayon
+    /// pool (see [`super::crew`]).
     pub force_threads: usize,
     /// Per-pair constants and force buffers, in neighbour-list order.
     pairs: PairTable,
@@ -92,9 +93,9 @@ struct Drifted {
 /// the cycle uses the faster. A cycle is [`SplitChoice::FIRST`] evaluations long and doubles
 /// (up to [`SplitChoice::LONGEST`]) each time splitting loses, because on a loaded machine a
 /// split can wait a whole scheduler slice for its helper and even the probes cost. A split
-/// costs two fork-joins per step and pays only for large soils on idle cores (on the loaded
-/// 2-core VM neither a 300- nor a 10k-grain soil gained: BENCHMARKS.md). Split or not, the
-/// forces are the same bits, so this choice never changes a result.
+/// costs a hand-over between cores per phase (≈ 1-3 µs on the 2-core VMs) and pays from about
+/// a thousand grains on idle cores (BENCHMARKS.md session 21). Split or not, the forces are
+/// the same bits, so this choice never changes a result.
 #[derive(Clone, Debug)]
 struct SplitChoice {
     /// Helped evaluations so far in this cycle, and the cycle's length.
@@ -486,11 +487,11 @@ impl Soil {
         self.last_dissipated_j = dissipated;
     }
 
-    /// Grain-grain forces over the neighbour list, in the two passes of [`super::contacts`]:
-    /// split over the rayon pool when there is enough work and `force_threads` > 1, or when
-    /// the pool offers help and [`SplitChoice`] finds splitting faster. Returns the largest
-    /// overlap, m, and the energy the pairs dissipated, J (0 without accounting): their sum in
-    /// pair order either way.
+    /// Grain-grain forces over the neighbour list ([`super::contacts`]): split into shares
+    /// ([`super::split`]) run by the soil's crew when there is enough work and more than one
+    /// `force_threads`, or when the pool offers help and [`SplitChoice`] finds splitting
+    /// faster. Returns the largest overlap, m, and the energy the pairs dissipated, J (0
+    /// without accounting): their sum in pair order either way.
     fn grain_contacts(&mut self, dt: f64) -> (f64, f64) {
         let g = &mut self.grains;
         let nl = &mut self.neighbors;
@@ -530,14 +531,19 @@ impl Soil {
             Some(_) => self.split.plan(),
             None => (worth && self.force_threads > 1, false),
         };
-        let t0 = timed.then(std::time::Instant::now);
-        let acc = (&mut g.force[..], &mut g.torque[..]);
-        let (max_overlap, dissipated_j) = if split {
-            let how = (sleep, self.account_energy);
-            let crew = self.crew.crew.get_or_insert_with(Default::default).clone();
+        // Helpers are recruited as soon as help is offered, so that they are serving by the
+        // time the first split is timed against the one loop.
+        let crew = (helped.is_some() || split)
+            .then(|| self.crew.crew.get_or_insert_with(Default::default).clone());
+        if let Some(crew) = &crew {
             let help = (self.force_threads <= 1).then(pool_helpers).flatten();
             crew.recruit(shares - 1, help);
-            let parts = (&mut self.shares, shares, &*crew);
+        }
+        let t0 = timed.then(std::time::Instant::now);
+        let acc = (&mut g.force[..], &mut g.torque[..]);
+        let (max_overlap, dissipated_j) = if let (true, Some(crew)) = (split, &crew) {
+            let how = (sleep, self.account_energy);
+            let parts = (&mut self.shares, shares, &**crew);
             split_contacts(acc, nl, table, parts, &inp, pass, how)
         } else {
             one_loop_contacts(acc, nl, table, &inp, pass)

@@ -177,8 +177,12 @@ pub fn run_observed(
     let signals = Signals::register(&stop)?;
     let (io, io_thread) = Io::start();
     let todo: Vec<PlannedRun> = s.todo(&selected);
-    // No idle workers: at most one per run to do.
-    let threads = threads.min(todo.len().max(1));
+    // At most one worker per run to do, unless the idle ones help the running runs (then a
+    // single run on 2 threads is split over both from the start).
+    let threads = match job.run.tail_help {
+        true => threads,
+        false => threads.min(todo.len().max(1)),
+    };
     let helpers = Arc::new(Helpers::default());
     let attach = helpers.clone();
     let pool = rayon::ThreadPoolBuilder::new()
