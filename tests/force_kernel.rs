@@ -291,23 +291,9 @@ fn parallel_force_loop_is_bitwise_the_serial_one() {
 fn idle_workers_help_at_the_tail_with_bitwise_the_same_results() {
     const JOB: &str =
         "[ensemble]\nseeds = [1]\nprotocols = [\"dense\", \"loose\"]\n[deposit]\ngrains = 300\n";
-    let job = Job::parse(JOB).unwrap();
-    let (one, two) = (common::tmpdir("tail-one"), common::tmpdir("tail-two"));
-    let r1 = run(&job, JOB, &Runners::builtin(), &common::opts(&one, 1)).unwrap();
-    let r2 = run(&job, JOB, &Runners::builtin(), &common::opts(&two, 2)).unwrap();
-    assert_eq!((r1.done, r2.done), (2, 2));
-    assert_eq!(r1.helped_force_evaluations, 0);
     // The loose deposit's tail (~10^5 steps) was split at least in the first timing probe (8
     // evaluations; all of them where splitting is faster).
-    assert!(
-        r2.helped_force_evaluations >= 8,
-        "helped {} force evaluations",
-        r2.helped_force_evaluations
-    );
-    assert_eq!(
-        common::folder_fingerprint(&one),
-        common::folder_fingerprint(&two)
-    );
+    let (one, _) = helped_on_two_threads(JOB, "tail", 2);
     // `[run] tail_help = false` (for timing the help) offers none, with the same results.
     let off_text = format!("{JOB}[run]\ntail_help = false\n");
     let off_job = Job::parse(&off_text).unwrap();
@@ -370,11 +356,23 @@ fn fused_steps_equal_plain_steps_bitwise() {
 #[test]
 fn a_single_run_on_two_threads_is_helped() {
     const JOB: &str = "[ensemble]\nseeds = [1]\nprotocols = [\"dense\"]\n[deposit]\ngrains = 300\n";
-    let job = Job::parse(JOB).unwrap();
-    let (one, two) = (common::tmpdir("single-one"), common::tmpdir("single-two"));
-    let r1 = run(&job, JOB, &Runners::builtin(), &common::opts(&one, 1)).unwrap();
-    let r2 = run(&job, JOB, &Runners::builtin(), &common::opts(&two, 2)).unwrap();
-    assert_eq!((r1.done, r2.done), (1, 1));
+    helped_on_two_threads(JOB, "single", 1);
+}
+
+/// Runs `job_text` on 1 and on 2 threads: both do its `runs`, the 2-thread run is helped in at
+/// least 8 force evaluations (the first cycle's timed split probes), the 1-thread one in none,
+/// and every result file is the same. Returns the two folders.
+fn helped_on_two_threads(
+    job_text: &str,
+    tag: &str,
+    runs: usize,
+) -> (common::TestDir, common::TestDir) {
+    let job = Job::parse(job_text).unwrap();
+    let one = common::tmpdir(&format!("{tag}-one"));
+    let two = common::tmpdir(&format!("{tag}-two"));
+    let r1 = run(&job, job_text, &Runners::builtin(), &common::opts(&one, 1)).unwrap();
+    let r2 = run(&job, job_text, &Runners::builtin(), &common::opts(&two, 2)).unwrap();
+    assert_eq!((r1.done, r2.done), (runs, runs));
     assert_eq!(r1.helped_force_evaluations, 0);
     assert!(
         r2.helped_force_evaluations >= 8,
@@ -385,4 +383,5 @@ fn a_single_run_on_two_threads_is_helped() {
         common::folder_fingerprint(&one),
         common::folder_fingerprint(&two)
     );
+    (one, two)
 }
