@@ -237,15 +237,15 @@ impl PairTable {
         nl: &'a mut NeighborList,
         cuts: &[usize],
     ) -> Vec<PairSlice<'a>> {
-        let mut first = cut(&nl.first[..], cuts).into_iter();
-        let mut second = cut(&nl.second[..], cuts).into_iter();
-        let mut sqrt_meff = cut(&self.sqrt_meff[..], cuts).into_iter();
-        let mut frozen = cut(&self.frozen[..], cuts).into_iter();
-        let mut shear = cut_mut(&mut nl.shear[..], cuts).into_iter();
-        let mut fx = cut_mut(&mut self.fx[..], cuts).into_iter();
-        let mut fy = cut_mut(&mut self.fy[..], cuts).into_iter();
-        let mut ft = cut_mut(&mut self.ft[..], cuts).into_iter();
-        let mut de = cut_mut(&mut self.de[..], cuts).into_iter();
+        let mut first = cut(&nl.first[..], cuts);
+        let mut second = cut(&nl.second[..], cuts);
+        let mut sqrt_meff = cut(&self.sqrt_meff[..], cuts);
+        let mut frozen = cut(&self.frozen[..], cuts);
+        let mut shear = cut_mut(&mut nl.shear[..], cuts);
+        let mut fx = cut_mut(&mut self.fx[..], cuts);
+        let mut fy = cut_mut(&mut self.fy[..], cuts);
+        let mut ft = cut_mut(&mut self.ft[..], cuts);
+        let mut de = cut_mut(&mut self.de[..], cuts);
         (1..cuts.len())
             .filter_map(|_| {
                 Some(PairSlice {

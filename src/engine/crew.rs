@@ -10,14 +10,13 @@
 //! split, and results never depend on who ran a share.
 //!
 //! The job word packs the epoch (one per posted pass), its share count and the next unclaimed
-//! share; a helper
-//! claims by compare-and-swap on it, so it can never take a share of a pass other than the one
-//! whose function it read. The leader returns only when every share of its pass is done, so the
+//! share; a helper claims by compare-and-swap on it, so it can never take a share of a pass
+//! other than the one whose function it read. The leader returns only when every share of its pass is done, so the
 //! function a helper calls outlives the call.
 
 use super::contacts::Helpers;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// Helpers serving one soil (see the module doc). Shared by the soil and its helpers.
 #[derive(Debug, Default)]
@@ -61,7 +60,7 @@ impl Crew {
         self.job
             .store(epoch << 32 | (shares as u64) << 16, Ordering::Release);
         self.passes.fetch_add(1, Ordering::Relaxed);
-        self.take_shares();
+        self.take_shares(false);
         // A helper that claimed a share may have lost its core (more threads than cores).
         let mut rounds = 0u32;
         while self.done.load(Ordering::Acquire) < shares {
@@ -74,8 +73,29 @@ impl Crew {
         }
     }
 
-    /// Claims and runs shares of the posted pass until none is left; returns how many it ran.
-    fn take_shares(&self) -> usize {
+    /// `f` of each of `items`, item s run as share s; the results in the items' order.
+    pub fn map<T: Send, R: Send>(&self, items: Vec<T>, f: &(impl Fn(T) -> R + Sync)) -> Vec<R> {
+        let slots: Vec<Mutex<(Option<T>, Option<R>)>> = items
+            .into_iter()
+            .map(|t| Mutex::new((Some(t), None)))
+            .collect();
+        self.run(slots.len(), &|s| {
+            if let Ok(mut slot) = slots[s].lock()
+                && let Some(t) = slot.0.take()
+            {
+                slot.1 = Some(f(t));
+            }
+        });
+        // Every share ran once (`run`), so every slot holds its result.
+        (slots.into_iter())
+            .filter_map(|slot| slot.into_inner().ok().and_then(|(_, r)| r))
+            .collect()
+    }
+
+    /// Claims and runs shares of the posted pass until none is left (counting those a helper
+    /// ran before it marks them done, so that the count is complete when `run` returns);
+    /// returns how many it ran.
+    fn take_shares(&self, helper: bool) -> usize {
         let mut ran = 0;
         loop {
             let job = self.job.load(Ordering::Acquire);
@@ -100,6 +120,9 @@ impl Crew {
             unsafe {
                 let call: unsafe fn(*const (), usize) = std::mem::transmute(call);
                 call(data, s);
+            }
+            if helper {
+                self.helped_shares.fetch_add(1, Ordering::Relaxed);
             }
             self.done.fetch_add(1, Ordering::Release);
             ran += 1;
@@ -132,8 +155,7 @@ impl Crew {
             if self.quit.load(Ordering::Acquire) || help.is_some_and(|h| !h.offered()) {
                 return;
             }
-            if let n @ 1.. = self.take_shares() {
-                self.helped_shares.fetch_add(n as u64, Ordering::Relaxed);
+            if self.take_shares(true) > 0 {
                 idle_rounds = 0;
             } else {
                 idle_rounds = idle_rounds.wrapping_add(1);
@@ -178,7 +200,9 @@ impl CrewSlot {
         grains: usize,
     ) -> Option<(&'a Crew, &'a [usize])> {
         let fits = bounds.len() > 2 && bounds.last() == Some(&grains);
-        (self.active && fits).then_some(())?;
+        if !(self.active && fits) {
+            return None;
+        }
         Some((self.crew.as_deref()?, bounds))
     }
 }

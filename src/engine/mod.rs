@@ -40,24 +40,21 @@ pub(crate) fn larger(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
 }
 
-/// `v` cut at `cuts` (increasing, from 0 to `v.len()`): pieces `cuts[s]..cuts[s + 1]`.
-pub(crate) fn cut<'a, T>(mut v: &'a [T], cuts: &[usize]) -> Vec<&'a [T]> {
-    let mut out = Vec::with_capacity(cuts.len());
-    for w in cuts.windows(2) {
-        let (piece, rest) = v.split_at(w[1] - w[0]);
-        out.push(piece);
-        v = rest;
-    }
-    out
+/// `v` cut at `cuts` (increasing, from 0 to `v.len()`): pieces `cuts[s]..cuts[s + 1]`, lazily
+/// (no allocation: the split step cuts its arrays several times a step).
+pub(crate) fn cut<'a, T>(v: &'a [T], cuts: &[usize]) -> impl Iterator<Item = &'a [T]> {
+    cuts.windows(2).scan(v, |rest, w| {
+        let (piece, tail) = rest.split_at(w[1] - w[0]);
+        *rest = tail;
+        Some(piece)
+    })
 }
 
 /// [`cut`] for mutable slices.
-pub(crate) fn cut_mut<'a, T>(mut v: &'a mut [T], cuts: &[usize]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(cuts.len());
-    for w in cuts.windows(2) {
-        let (piece, rest) = std::mem::take(&mut v).split_at_mut(w[1] - w[0]);
-        out.push(piece);
-        v = rest;
-    }
-    out
+pub(crate) fn cut_mut<'a, T>(v: &'a mut [T], cuts: &[usize]) -> impl Iterator<Item = &'a mut [T]> {
+    cuts.windows(2).scan(v, |rest, w| {
+        let (piece, tail) = std::mem::take(rest).split_at_mut(w[1] - w[0]);
+        *rest = tail;
+        Some(piece)
+    })
 }

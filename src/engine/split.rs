@@ -27,7 +27,6 @@ use super::contacts::{PairInputs, PairSlice, PairTable, Scatter, SharedAccumulat
 use super::crew::Crew;
 use super::neighbors::NeighborList;
 use super::{Vec2, larger};
-use std::sync::Mutex;
 
 /// Fewest grains per share: below, the fork-join costs more than a share's work.
 pub const MIN_SHARE_GRAINS: usize = 128;
@@ -179,29 +178,16 @@ where
     let acc = SharedAccumulators::new(force, torque);
     let owned = shares.bounds.windows(2).map(|w| (w[0], w[1]));
     let own_pairs = table.slices_at(nl, &shares.cuts);
-    let jobs: Vec<_> = (owned.zip(own_pairs).zip(shares.cross.iter_mut()))
-        .map(|job| Mutex::new(Some(job)))
-        .collect();
+    let jobs: Vec<_> = (owned.zip(own_pairs).zip(shares.cross.iter_mut())).collect();
     // Per share: the largest overlap, m, and the pairs' energy summed by its scatter, J.
-    let results: Vec<Mutex<(f64, f64)>> = jobs.iter().map(|_| Mutex::new((0.0, 0.0))).collect();
-    crew.run(jobs.len(), &|s| {
-        let taken = jobs[s].lock().map(|mut j| j.take());
-        let Ok(Some(((range, own), cross))) = taken else {
-            return;
-        };
+    let results = crew.map(jobs, &|((range, own), cross)| {
         // SAFETY: the shares' grain ranges are disjoint, and the accumulators are touched by
         // nothing but these scatters until the crew's run returns.
         let mut scatter = unsafe { Scatter::owning(&acc, range) };
         let before = pass(&inp, cross.slice(), Some(&mut scatter));
         let m = larger(before, pass(&inp, own, Some(&mut scatter)));
-        if let Ok(mut r) = results[s].lock() {
-            *r = (m, scatter.dissipated_j);
-        }
+        (m, scatter.dissipated_j)
     });
-    let results: Vec<(f64, f64)> = (results.into_iter())
-        .filter_map(|r| r.into_inner().ok())
-        .collect();
-    drop(jobs);
     let max_overlap = results.iter().fold(0.0, |m, r| larger(m, r.0));
     // Share 0 has no cross pairs, so its scatter summed the list's first pairs from 0 in
     // order, as the one loop does (and overlapped with its work); the rest of the sum continues

@@ -53,19 +53,18 @@ impl<'a> Motion<'a> {
 
     /// The ranges `bounds[s]..bounds[s + 1]` (increasing, from 0 to the grain count).
     pub fn cut(self, bounds: &[usize]) -> Vec<Motion<'a>> {
-        let mut pos = cut_mut(self.pos, bounds).into_iter();
-        let mut vel = cut_mut(self.vel, bounds).into_iter();
-        let mut vel_pred = cut_mut(self.vel_pred, bounds).into_iter();
-        let mut force = cut_mut(self.force, bounds).into_iter();
-        let mut omega = cut_mut(self.omega, bounds).into_iter();
-        let mut omega_pred = cut_mut(self.omega_pred, bounds).into_iter();
-        let mut torque = cut_mut(self.torque, bounds).into_iter();
-        let mut mass = cut(self.mass, bounds).into_iter();
-        let mut inv_mass = cut(self.inv_mass, bounds).into_iter();
-        let mut inv_inertia = cut(self.inv_inertia, bounds).into_iter();
-        let none = vec![0; bounds.len()];
-        let refs_at = if self.refs.is_empty() { &none } else { bounds };
-        let mut refs = cut(self.refs, refs_at).into_iter();
+        let mut pos = cut_mut(self.pos, bounds);
+        let mut vel = cut_mut(self.vel, bounds);
+        let mut vel_pred = cut_mut(self.vel_pred, bounds);
+        let mut force = cut_mut(self.force, bounds);
+        let mut omega = cut_mut(self.omega, bounds);
+        let mut omega_pred = cut_mut(self.omega_pred, bounds);
+        let mut torque = cut_mut(self.torque, bounds);
+        let mut mass = cut(self.mass, bounds);
+        let mut inv_mass = cut(self.inv_mass, bounds);
+        let mut inv_inertia = cut(self.inv_inertia, bounds);
+        // Before the first list build there are no reference positions to cut.
+        let mut refs = (!self.refs.is_empty()).then(|| cut(self.refs, bounds));
         (1..bounds.len())
             .filter_map(|_| {
                 Some(Motion {
@@ -79,7 +78,10 @@ impl<'a> Motion<'a> {
                     mass: mass.next()?,
                     inv_mass: inv_mass.next()?,
                     inv_inertia: inv_inertia.next()?,
-                    refs: refs.next()?,
+                    refs: match refs.as_mut() {
+                        Some(r) => r.next()?,
+                        None => &[],
+                    },
                 })
             })
             .collect()
@@ -117,7 +119,8 @@ impl<'a> Motion<'a> {
         }
     }
 
-    /// The closing kick of these grains without sleeping (see `Soil::kick`).
+    /// The closing kick of these grains without sleeping (see `Soil::kick`): loops with no
+    /// per-grain test, which the compiler vectorizes.
     pub fn kick(self, dt: f64) {
         let h = 0.5 * dt;
         let kick =

@@ -27,7 +27,6 @@ use super::timestep::Mode;
 use super::verlet::{Drive, Motion, body_force};
 use super::{ContactLaw, Grains, Material, Vec2, Walls};
 use crate::error::{Error, Result};
-use std::sync::Mutex;
 
 /// Grains with their contacts, walls and gravity.
 #[derive(Clone, Debug)]
@@ -359,21 +358,8 @@ impl Soil {
         let worst_move_d2 = match self.crew.split_with(self.shares.bounds(), n) {
             None => all.kick_drift::<CLOSE>(drive),
             Some((crew, bounds)) => {
-                let parts = all.cut(bounds);
-                let worst: Vec<Mutex<Option<f64>>> =
-                    parts.iter().map(|_| Mutex::new(None)).collect();
-                let parts: Vec<_> = parts.into_iter().map(|p| Mutex::new(Some(p))).collect();
-                crew.run(parts.len(), &|s| {
-                    if let Some(p) = parts[s].lock().ok().and_then(|mut p| p.take()) {
-                        let w = p.kick_drift::<CLOSE>(drive);
-                        if let Ok(mut slot) = worst[s].lock() {
-                            *slot = w;
-                        }
-                    }
-                });
-                let worst = worst
-                    .into_iter()
-                    .filter_map(|w| w.into_inner().ok().flatten());
+                let worst = crew.map(all.cut(bounds), &|p| p.kick_drift::<CLOSE>(drive));
+                let worst = worst.into_iter().flatten();
                 (!refs.is_empty()).then(|| worst.fold(0.0, super::larger))
             }
         };
@@ -410,36 +396,16 @@ impl Soil {
     /// Phase 3 of a step: second half kick (then, with sleeping, the wakes and sleeps of
     /// [`SleepState`]; the kinetic energy of grains falling asleep joins `last_dissipated_j`).
     pub fn kick(&mut self) {
-        let h = 0.5 * self.dt;
-        let g = &mut self.grains;
-        let Some(sleep) = self.sleep.as_ref() else {
-            let n = g.len();
-            match self.crew.split_with(self.shares.bounds(), n) {
-                None => Motion::whole(g, &[]).kick(self.dt),
-                Some((crew, bounds)) => {
-                    let parts: Vec<_> = (Motion::whole(g, &[]).cut(bounds).into_iter())
-                        .map(|p| Mutex::new(Some(p)))
-                        .collect();
-                    crew.run(parts.len(), &|s| {
-                        if let Some(p) = parts[s].lock().ok().and_then(|mut p| p.take()) {
-                            p.kick(self.dt);
-                        }
-                    });
-                }
+        let (g, dt) = (&mut self.grains, self.dt);
+        match (
+            self.sleep.as_ref(),
+            self.crew.split_with(self.shares.bounds(), g.len()),
+        ) {
+            (Some(sleep), _) => Self::kick_awake(g, &sleep.asleep, dt),
+            (None, None) => Motion::whole(g, &[]).kick(dt),
+            (None, Some((crew, bounds))) => {
+                crew.map(Motion::whole(g, &[]).cut(bounds), &|p| p.kick(dt));
             }
-            self.time += self.dt;
-            self.step += 1;
-            return;
-        };
-        let kick =
-            |v: &mut Vec2, f: &Vec2, im: f64| *v = [v[0] + h * f[0] * im, v[1] + h * f[1] * im];
-        let linear = g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass);
-        for (((v, f), &im), _) in linear.zip(&sleep.asleep).filter(|(_, a)| !**a) {
-            kick(v, f, im);
-        }
-        let spins = g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia);
-        for (((w, t), &ii), _) in spins.zip(&sleep.asleep).filter(|(_, a)| !**a) {
-            *w += h * t * ii;
         }
         self.time += self.dt;
         self.step += 1;
@@ -453,6 +419,21 @@ impl Soil {
                 self.step,
             );
             self.last_dissipated_j += taken;
+        }
+    }
+
+    /// [`Soil::kick`]'s kick of the grains not `asleep` (the same operations per grain).
+    fn kick_awake(g: &mut Grains, asleep: &[bool], dt: f64) {
+        let h = 0.5 * dt;
+        let kick =
+            |v: &mut Vec2, f: &Vec2, im: f64| *v = [v[0] + h * f[0] * im, v[1] + h * f[1] * im];
+        let linear = g.vel.iter_mut().zip(&g.force).zip(&g.inv_mass);
+        for (((v, f), &im), _) in linear.zip(asleep).filter(|(_, a)| !**a) {
+            kick(v, f, im);
+        }
+        let spins = g.omega.iter_mut().zip(&g.torque).zip(&g.inv_inertia);
+        for (((w, t), &ii), _) in spins.zip(asleep).filter(|(_, a)| !**a) {
+            *w += h * t * ii;
         }
     }
 
