@@ -101,7 +101,8 @@ fn step(s: &mut Soil, rod: &mut Rod) {
     s.kick_drift();
     rod.drift(s.dt);
     s.compute_forces();
-    rod.compute_forces(&mut s.grains, s.dt);
+    let moves = s.list_moves();
+    rod.compute_forces(&mut s.grains, s.dt, moves);
     s.kick();
 }
 

@@ -10,6 +10,13 @@
 //! grains and kept until a grain or a segment end has moved more than skin/2; they are sorted by
 //! (segment, grain), and the tangential history of each pair moves across rebuilds by a merge, so
 //! it survives the creation of new elements (indices of existing elements never change).
+//! The grains' displacements are bounded from the soil list's check of the same step when it is
+//! given ([`ListMoves`]): with g an upper bound of |q_soil − q_here| over the grains (the two
+//! lists' reference positions) and w the soil's largest displacement |p − q_soil|, no grain
+//! moved more than g + w since this list's build. g is 0 or w when both lists or only this one
+//! rebuild, the bound itself when only the soil's does. So no step passes over every grain; the
+//! bound only rebuilds earlier, which adds candidates that do not touch and changes no force
+//! (a touching pair is listed either way, in the same order).
 //!
 //! A chain of capsules ([`CapsuleContacts::as_chain`], the root with `joint_contacts =
 //! "union"`) is treated as their union: a pair whose closest point is clamped to an end that
@@ -41,6 +48,7 @@
 
 use crate::engine::cells::CellGrid;
 use crate::engine::contact_law::LawCoefficients;
+use crate::engine::neighbors::ListMoves;
 use crate::engine::periodic::{PeriodicX, displacement};
 use crate::engine::{Grains, Vec2};
 
@@ -135,6 +143,16 @@ pub struct CapsuleContacts {
     grid: CellGrid,
     /// Scratch: each pair's geometry of the last evaluation (derived, not state).
     geometry: Vec<PairGeometry>,
+    /// The soil list followed, if any (derived, not state: without it a step checks every grain).
+    following: Option<Following>,
+}
+
+/// The soil list's build whose reference positions lie within `gap_m` (m) of this list's, for
+/// every grain (see the module docs).
+#[derive(Clone, Copy, Debug)]
+struct Following {
+    soil_build: u64,
+    gap_m: f64,
 }
 
 /// One candidate pair in one evaluation: the closest point q on the axis (m) and its arc length
@@ -288,7 +306,9 @@ impl CapsuleContacts {
         Some(lo + at)
     }
 
-    fn needs_rebuild(&self, segs: &[Segment], grains: &Grains) -> bool {
+    /// Whether the list was built for other segments or grains, or a segment end moved more
+    /// than skin/2.
+    fn segments_moved(&self, segs: &[Segment], grains: &Grains) -> bool {
         if self.ref_seg.len() != segs.len() || self.ref_grain.len() != grains.len() {
             return true;
         }
@@ -296,17 +316,54 @@ impl CapsuleContacts {
         segs.iter()
             .zip(&self.ref_seg)
             .any(|(s, r)| dist2(s.base, r[0]) > lim || dist2(s.end(), r[1]) > lim)
-            || grains.pos.iter().zip(&self.ref_grain).any(|(p, q)| {
-                let [dx, dy] = displacement(self.period, *q, *p);
-                dx * dx + dy * dy > lim
-            })
     }
 
-    /// Rebuilds the candidate list if needed, carrying histories over.
-    pub fn update(&mut self, segs: &[Segment], grains: &Grains) {
-        if !self.needs_rebuild(segs, grains) {
-            return;
+    /// The largest grain displacement since the build, m (NaNs skipped), by a pass over the
+    /// grains; infinite if the list was built for other grains.
+    fn grain_moves_m(&self, grains: &Grains) -> f64 {
+        if self.ref_grain.len() != grains.len() {
+            return f64::INFINITY;
         }
+        let d2 = grains.pos.iter().zip(&self.ref_grain).map(|(p, q)| {
+            let [dx, dy] = displacement(self.period, *q, *p);
+            dx * dx + dy * dy
+        });
+        d2.fold(0.0, f64::max).sqrt()
+    }
+
+    /// Rebuilds the candidate list if needed, carrying histories over. `soil`: the soil list's
+    /// check of this step, which bounds the grains' displacements (module docs); without it,
+    /// or when it does not follow the build seen last, every grain is checked.
+    pub fn update(&mut self, segs: &[Segment], grains: &Grains, soil: Option<ListMoves>) {
+        // Relative margin over the round-off of the bound's sums and square roots.
+        const MARGIN: f64 = 1.0 + 1e-9;
+        let followed = (self.following.take().zip(soil))
+            .filter(|(f, m)| f.soil_build == m.measured_on)
+            .map(|(f, _)| f.gap_m);
+        let moved_m = match (followed, soil) {
+            (Some(gap_m), Some(m)) => (gap_m + m.worst_m) * MARGIN,
+            _ => self.grain_moves_m(grains),
+        };
+        let rebuild = self.segments_moved(segs, grains) || moved_m > 0.5 * self.skin_m;
+        if rebuild {
+            self.rebuild(segs, grains);
+        }
+        self.following = soil.map(|m| {
+            let gap_m = match (rebuild, m.now != m.measured_on) {
+                (true, true) => 0.0,
+                (true, false) => m.worst_m,
+                (false, true) => moved_m,
+                (false, false) => followed.unwrap_or(moved_m + m.worst_m),
+            };
+            Following {
+                soil_build: m.now,
+                gap_m: gap_m * MARGIN,
+            }
+        });
+    }
+
+    /// Finds the candidates again, carrying the histories of the pairs that stay.
+    fn rebuild(&mut self, segs: &[Segment], grains: &Grains) {
         let (new_seg, new_grain) = self.find_candidates(segs, grains);
         let key = |s: u32, g: u32| ((s as u64) << 32) | g as u64;
         let mut shear = vec![0.0; new_seg.len()];
@@ -342,6 +399,7 @@ impl CapsuleContacts {
     /// Forgets the candidate list (forces a rebuild on the next update).
     pub fn invalidate(&mut self) {
         self.ref_seg.clear();
+        self.following = None;
     }
 
     /// Candidate pairs via a cell grid of grain centres: each segment's bounding box, grown by
@@ -378,15 +436,16 @@ impl CapsuleContacts {
     }
 
     /// Contact forces: adds to the grains' forces and torques and returns the sums on each segment.
-    /// `dt` = 0 evaluates without advancing histories.
+    /// `dt` = 0 evaluates without advancing histories. `soil`: as for [`CapsuleContacts::update`].
     pub fn compute(
         &mut self,
         segs: &[Segment],
         grains: &mut Grains,
         law: &LawCoefficients,
         dt: f64,
+        soil: Option<ListMoves>,
     ) -> ContactSums {
-        self.update(segs, grains);
+        self.update(segs, grains, soil);
         let mut sums = ContactSums {
             force: vec![[0.0; 2]; segs.len()],
             torque: vec![0.0; segs.len()],
@@ -539,7 +598,7 @@ mod tests {
         let mut g = grains(vec![[1.1e-3, 4.0e-3]], 1.0e-3, 0.7e-3);
         let mut c = CapsuleContacts::new(0.5e-3, 1e-4, None);
         let law = ContactLaw::default().coefficients();
-        let sums = c.compute(&[seg], &mut g, &law, 0.0);
+        let sums = c.compute(&[seg], &mut g, &law, 0.0, None);
         let expect = law.kn * 1.0e-4;
         assert!(
             (g.force[0][0] - expect).abs() < 1e-9 * expect,
@@ -559,7 +618,7 @@ mod tests {
         // Beyond the end cap the closest point is the end: a grain straight below the base.
         let mut g2 = grains(vec![[0.0, -1.1e-3]], 1.0e-3, 0.7e-3);
         c.invalidate();
-        c.compute(&[seg], &mut g2, &law, 0.0);
+        c.compute(&[seg], &mut g2, &law, 0.0, None);
         assert!((g2.force[0][1] + expect).abs() < 1e-9 * expect);
     }
 
@@ -594,7 +653,13 @@ mod tests {
     fn push(segs: &[Segment], p: Vec2, chain: bool) -> (Vec2, Vec2, f64) {
         let mut g = grains(vec![p], 1.0e-3, 0.7e-3);
         let mut c = CapsuleContacts::new(0.5e-3, 1e-4, None).as_chain(chain);
-        let sums = c.compute(segs, &mut g, &ContactLaw::default().coefficients(), 0.0);
+        let sums = c.compute(
+            segs,
+            &mut g,
+            &ContactLaw::default().coefficients(),
+            0.0,
+            None,
+        );
         let mut total = ([0.0; 2], 0.0);
         for (k, s) in segs.iter().enumerate() {
             let f = sums.force[k];
@@ -659,7 +724,7 @@ mod tests {
             .map(|k| {
                 g.pos[0][1] = y0 + k as f64 * v * dt;
                 g.force[0] = [0.0; 2];
-                c.compute(segs, &mut g, &law, dt);
+                c.compute(segs, &mut g, &law, dt, None);
                 g.force[0]
             })
             .collect()
@@ -759,7 +824,7 @@ mod tests {
             })
             .collect();
         let mut c = CapsuleContacts::new(0.5e-3, 2e-4, None);
-        c.update(&segs, &g);
+        c.update(&segs, &g, None);
         let mut brute = Vec::new();
         for (s, seg) in segs.iter().enumerate() {
             for (i, p) in g.pos.iter().enumerate() {
@@ -772,5 +837,103 @@ mod tests {
         let got: Vec<(u32, u32)> = c.seg.iter().cloned().zip(c.grain.iter().cloned()).collect();
         assert_eq!(got, brute);
         assert!(!brute.is_empty());
+    }
+
+    /// The bound remembers where the soil list's reference positions lie from this list's: a
+    /// grain that moved 0.4 skin before this list rebuilt alone (its capsule moved) and then
+    /// 0.8 skin back has moved only 0.4 from the soil's references, but 0.8 from this list's,
+    /// and must trigger a rebuild; so must a grain whose earlier move rebuilt the soil list
+    /// alone (this list's skin twice the soil's) when it moves on.
+    #[test]
+    fn the_bound_keeps_the_gap_between_the_two_lists_references() {
+        use crate::engine::neighbors::NeighborList;
+        let s = 2e-4;
+        // (soil skin factor of this list, the grain's x moves and the capsule's, in soil skins)
+        let cases = [
+            (1.0, [0.0, 0.4, 0.0, -0.8], [0.0, 0.0, 0.6, 0.0]),
+            (2.0, [0.0, 0.6, 0.45, 0.0], [0.0; 4]),
+        ];
+        for (widen, grain_dx, seg_dx) in cases {
+            let mut g = grains(vec![[0.02, 0.02], [0.05, 0.05]], 1e-3, 0.8e-3);
+            let mut soil = NeighborList::new(s);
+            let mut c = CapsuleContacts::new(0.5e-3, widen * s, None);
+            let law = ContactLaw::default().coefficients();
+            let mut x_seg = 0.0185;
+            for k in 0..4 {
+                g.pos[0][0] += grain_dx[k] * s;
+                x_seg += seg_dx[k] * s;
+                soil.update(&g.pos, &g.radius, None);
+                let seg = capsule([x_seg, 0.03], [0.0, -1.0], 0.02);
+                c.compute(&[seg], &mut g, &law, 0.0, soil.last_moves());
+                let moved = c.grain_moves_m(&g);
+                assert!(
+                    moved <= 0.5 * c.skin_m,
+                    "case ×{widen} step {k}: {moved} unseen"
+                );
+            }
+            assert!(c.following.is_some());
+        }
+    }
+
+    /// A list that bounds the grains' displacements from the soil list's check gives the forces
+    /// of one that checks every grain, bit for bit, and keeps the Verlet invariant (no grain
+    /// farther than skin/2 from where it was at the list's build), while grains random-walk
+    /// (some jumping up to a skin at once) past a drifting chain, with and without a period,
+    /// with the soil's skin and with a wider one (then the soil list rebuilds alone too).
+    #[test]
+    fn following_the_soil_list_changes_no_force() {
+        use crate::engine::neighbors::NeighborList;
+        use rand_xoshiro::Xoshiro256PlusPlus;
+        use rand_xoshiro::rand_core::{Rng, SeedableRng};
+        let periodic = Some(PeriodicX { width_m: 0.03 });
+        for (period, widen) in [(None, 1.0), (periodic, 1.0), (None, 2.5), (periodic, 2.5)] {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+            let mut u = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            let (skin, dt) = (2e-4, 1e-4);
+            let pos = (0..300).map(|_| [0.03 * u(), 0.03 * u()]).collect();
+            let mut g = grains(pos, 1e-3, 0.8e-3);
+            let law = ContactLaw::default().coefficients();
+            let (mut soil, mut followed) = (NeighborList::new(skin), 0);
+            soil.period = period;
+            let mut follow = CapsuleContacts::new(0.5e-3, widen * skin, period).as_chain(true);
+            let mut scan = follow.clone();
+            for step in 0..600 {
+                for (x, v) in g.pos.iter_mut().zip(g.vel_pred.iter_mut()) {
+                    let reach = if u() < 0.002 { 1.5 * skin } else { 0.04 * skin };
+                    *v = [reach * (u() - 0.5) / dt, reach * (u() - 0.5) / dt];
+                    x[0] = period.map_or(x[0] + v[0] * dt, |p| p.wrap(x[0] + v[0] * dt));
+                    x[1] += v[1] * dt;
+                }
+                let drift = 2e-5 / widen * step as f64;
+                let segs: Vec<Segment> = (0..8)
+                    .map(|k| capsule([0.01 + drift, 0.028 - 2e-3 * k as f64], [0.0, -1.0], 2e-3))
+                    .collect();
+                soil.update(&g.pos, &g.radius, None);
+                let mut g_scan = g.clone();
+                let a = follow.compute(&segs, &mut g, &law, dt, soil.last_moves());
+                let b = scan.compute(&segs, &mut g_scan, &law, dt, None);
+                assert_eq!((a.force, a.torque), (b.force, b.torque), "step {step}");
+                assert_eq!(g.force, g_scan.force, "step {step}");
+                assert_eq!(a.dissipated_j.to_bits(), b.dissipated_j.to_bits());
+                assert!(
+                    follow.grain_moves_m(&g) <= 0.5 * follow.skin_m,
+                    "step {step}: a grain moved more than skin/2 unseen"
+                );
+                followed += follow.following.is_some() as u32;
+                g.force.iter_mut().for_each(|f| *f = [0.0; 2]);
+                g.torque.iter_mut().for_each(|t| *t = 0.0);
+            }
+            assert!(followed >= 599, "the bound was used in {followed} steps");
+            assert!(
+                scan.builds > 5,
+                "the scene must rebuild the list: {}",
+                scan.builds
+            );
+            assert!(
+                follow.builds < 300,
+                "rebuilt {} times in 600 steps",
+                follow.builds
+            );
+        }
     }
 }

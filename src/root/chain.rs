@@ -19,6 +19,7 @@
 use super::capsule_contacts::{CapsuleContacts, ContactSums, Segment};
 use super::params::{InertiaScaling, JointContacts, RootConfig};
 use crate::engine::contact_law::LawCoefficients;
+use crate::engine::neighbors::ListMoves;
 use crate::engine::timestep::Mode;
 use crate::engine::{ContactLaw, Grains, PeriodicX, Vec2, Walls};
 use crate::error::{Error, Result};
@@ -368,8 +369,16 @@ impl Root {
     }
 
     /// Joint forces, grain contacts (added to `grains`) and wall contacts. `dt` advances the
-    /// contact histories (0 to evaluate without advancing).
-    pub fn compute_forces(&mut self, grains: &mut Grains, walls: Option<&Walls>, dt: f64) {
+    /// contact histories (0 to evaluate without advancing). `soil_list`: the soil list's check
+    /// of this step ([`crate::engine::Soil::list_moves`]), which spares the contact list a pass
+    /// over the grains.
+    pub fn compute_forces(
+        &mut self,
+        grains: &mut Grains,
+        walls: Option<&Walls>,
+        dt: f64,
+        soil_list: Option<ListMoves>,
+    ) {
         let n = self.len();
         // Velocities predicted at t + dt, v + ½ dt F(t)/m, for the dashpots and tangential
         // springs (as for the grains; see `Grains::vel_pred`). The fixed element stays at rest.
@@ -403,7 +412,9 @@ impl Root {
             dissipated_j,
             elastic_j,
             growth_power_w,
-        } = self.contacts.compute(&segs, grains, &self.law, dt);
+        } = self
+            .contacts
+            .compute(&segs, grains, &self.law, dt, soil_list);
         self.last_dissipated_j += dissipated_j;
         self.last_contact_elastic_j = elastic_j;
         self.last_growth_power_w = growth_power_w;

@@ -4,6 +4,7 @@
 
 use super::capsule_contacts::{CapsuleContacts, Segment};
 use crate::engine::contact_law::LawCoefficients;
+use crate::engine::neighbors::ListMoves;
 use crate::engine::{Grains, PeriodicX, Vec2};
 
 /// The rod's state.
@@ -60,7 +61,7 @@ impl Rod {
     /// Builds the contact candidates for the current position (before restoring histories).
     pub fn prepare_contacts(&mut self, grains: &Grains) {
         let segs = [self.segment()];
-        self.contacts.update(&segs, grains);
+        self.contacts.update(&segs, grains, None);
     }
 
     /// Moves the rod by one step.
@@ -68,10 +69,13 @@ impl Rod {
         self.tip[1] -= self.speed_m_s * dt;
     }
 
-    /// Contact forces on the grains; the rod's own force is kept in `force`.
-    pub fn compute_forces(&mut self, grains: &mut Grains, dt: f64) {
+    /// Contact forces on the grains; the rod's own force is kept in `force`. `soil_list`: as
+    /// for [`super::chain::Root::compute_forces`].
+    pub fn compute_forces(&mut self, grains: &mut Grains, dt: f64, soil_list: Option<ListMoves>) {
         let segs = [self.segment()];
-        let sums = self.contacts.compute(&segs, grains, &self.law, dt);
+        let sums = self
+            .contacts
+            .compute(&segs, grains, &self.law, dt, soil_list);
         self.force = sums.force[0];
         self.last_max_overlap = sums.max_overlap;
     }

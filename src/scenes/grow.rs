@@ -572,7 +572,7 @@ impl Growth {
         g.soil.prime();
         let walls = g.root_walls();
         g.root
-            .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0);
+            .compute_forces(&mut g.soil.grains, walls.as_ref(), 0.0, None);
         g.soil.set_sleep(g.config.sleep);
         g.pin_near_root();
         g.push_frame(false);
@@ -779,8 +779,9 @@ impl Growth {
         self.root.kick_drift(dt);
         self.soil.compute_forces();
         let walls = self.root_walls();
+        let soil_list = self.soil.list_moves();
         self.root
-            .compute_forces(&mut self.soil.grains, walls.as_ref(), dt);
+            .compute_forces(&mut self.soil.grains, walls.as_ref(), dt, soil_list);
         if self.soil.sleep_due() {
             self.pin_near_root();
         }

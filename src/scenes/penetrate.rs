@@ -248,7 +248,7 @@ impl Penetration {
             done: false,
             force_before: Vec::new(),
         };
-        p.rod.compute_forces(&mut p.soil.grains, 0.0);
+        p.rod.compute_forces(&mut p.soil.grains, 0.0, None);
         Ok(p)
     }
 
@@ -293,7 +293,9 @@ impl Penetration {
         self.rod.drift(dt);
         self.soil.compute_forces();
         self.force_before.clone_from(&self.soil.grains.force);
-        self.rod.compute_forces(&mut self.soil.grains, dt);
+        let soil_list = self.soil.list_moves();
+        self.rod
+            .compute_forces(&mut self.soil.grains, dt, soil_list);
         let cap = self.cap_axial_force();
         self.soil.kick();
         self.accumulator[0] += self.rod.axial_force();

@@ -210,7 +210,7 @@ pub fn read_root_state(
     let pairs: Vec<u32> = read_flat(g, "contact_pairs", &[usize::MAX, 2])?;
     let shear: Vec<f64> = read_flat(g, "contact_tangential_displacement", &[pairs.len() / 2])?;
     let segs = root.segments();
-    root.contacts.update(&segs, &soil.grains);
+    root.contacts.update(&segs, &soil.grains, None);
     for k in 0..shear.len() {
         if !root
             .contacts
