@@ -101,8 +101,7 @@ fn step(s: &mut Soil, rod: &mut Rod) {
     s.kick_drift();
     rod.drift(s.dt);
     s.compute_forces();
-    let moves = s.list_moves();
-    rod.compute_forces(&mut s.grains, s.dt, moves);
+    rod.compute_forces(&mut s.grains, s.dt, Some(s.neighbors.view()));
     s.kick();
 }
 

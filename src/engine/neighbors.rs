@@ -34,23 +34,19 @@ pub struct NeighborList {
     /// Identifies this build among all lists of the process, so that tables derived from the
     /// pairs (see [`super::contacts::PairTable`]) know when to rebuild.
     generation: u64,
-    /// What the last [`NeighborList::update`] measured.
-    moves: Option<ListMoves>,
 }
 
-/// How far the grains had moved from a build's reference positions when the list was last
-/// checked ([`NeighborList::update`]). Another list over the same grains (the root's
-/// candidates) bounds its own grains' displacements from this by the triangle inequality,
-/// without a pass over the grains of its own.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ListMoves {
-    /// The build ([`NeighborList::generation`]) the displacements were measured from.
-    pub measured_on: u64,
-    /// The largest displacement from that build's reference positions, m (NaNs skipped).
-    pub worst_m: f64,
-    /// The build after the check: `measured_on`, or a new one when the list was rebuilt (its
-    /// reference positions are then the positions measured).
-    pub now: u64,
+/// A built list as another list over the same grains (the root's candidates) follows it: until
+/// the list is rebuilt (its generation changes), every grain stays within skin/2 of `ref_pos`,
+/// so candidates found around these positions with a skin at least this one stay valid.
+#[derive(Clone, Copy, Debug)]
+pub struct ListView<'a> {
+    /// The build ([`NeighborList::generation`]).
+    pub generation: u64,
+    /// The list's skin, m.
+    pub skin_m: f64,
+    /// The grains' positions at the build, m.
+    pub ref_pos: &'a [Vec2],
 }
 
 /// Source of list generations (unique per build in the process; no effect on results).
@@ -90,16 +86,9 @@ impl NeighborList {
 
     /// True when a grain moved more than skin/2 since the last build (or never built).
     pub fn needs_rebuild(&self, pos: &[Vec2]) -> bool {
-        self.worst_move_d2(pos)
-            .is_none_or(|d2| self.moved_too_far(d2))
-    }
-
-    /// The largest squared displacement since the last build, m² (NaNs skipped); None if the
-    /// list was never built for these grains.
-    fn worst_move_d2(&self, pos: &[Vec2]) -> Option<f64> {
         let period = self.period;
         if self.ref_pos.len() != pos.len() {
-            return None;
+            return true;
         }
         // The largest squared displacement, without an early exit: a loop that vectorizes
         // (the list almost never needs rebuilding).
@@ -117,7 +106,7 @@ impl NeighborList {
         }
         let n4 = pos.len() / 4 * 4;
         let tail = pos[n4..].iter().zip(&self.ref_pos[n4..]).map(d2);
-        Some(tail.chain(worst).fold(0.0, f64::max))
+        self.moved_too_far(tail.chain(worst).fold(0.0, f64::max))
     }
 
     /// Whether a largest squared displacement `worst_d2` (m²) since the build exceeds (skin/2)².
@@ -130,32 +119,31 @@ impl NeighborList {
         &self.ref_pos
     }
 
+    /// What another list over the same grains needs to follow this one's checks (see
+    /// [`ListView`]); valid after this step's [`NeighborList::update`], until the grains move.
+    pub fn view(&self) -> ListView<'_> {
+        ListView {
+            generation: self.generation,
+            skin_m: self.skin_m,
+            ref_pos: &self.ref_pos,
+        }
+    }
+
     /// Rebuilds the list if needed. Returns true if it did. `worst_d2`: the largest squared
     /// displacement from [`NeighborList::ref_positions`] (m², NaNs skipped, every grain of
     /// `pos` counted) if the caller already has it, as [`NeighborList::needs_rebuild`] would
     /// find it; otherwise it is computed here.
-    /// What it measured is kept for [`NeighborList::last_moves`].
     pub fn update(&mut self, pos: &[Vec2], radius: &[f64], worst_d2: Option<f64>) -> bool {
-        let worst_d2 = match worst_d2 {
-            Some(d2) if self.ref_pos.len() == pos.len() => Some(d2),
-            _ => self.worst_move_d2(pos),
+        let rebuild = match worst_d2 {
+            Some(d2) if self.ref_pos.len() == pos.len() => self.moved_too_far(d2),
+            _ => self.needs_rebuild(pos),
         };
-        let measured_on = self.generation;
-        let rebuild = worst_d2.is_none_or(|d2| self.moved_too_far(d2));
         if rebuild {
             self.build(pos, radius);
+            true
+        } else {
+            false
         }
-        self.moves = worst_d2.map(|d2| ListMoves {
-            measured_on,
-            worst_m: d2.sqrt(),
-            now: self.generation,
-        });
-        rebuild
-    }
-
-    /// What the last [`NeighborList::update`] measured, if the list had been built before it.
-    pub fn last_moves(&self) -> Option<ListMoves> {
-        self.moves
     }
 
     /// Builds the list from scratch, carrying over the histories of pairs that remain.

@@ -19,7 +19,7 @@ use super::contacts::{
 };
 use super::crew::CrewSlot;
 use super::monitor::Bounds;
-use super::neighbors::{ListMoves, NeighborList};
+use super::neighbors::NeighborList;
 use super::periodic::{PeriodicX, displacement};
 use super::sleep::{SleepConfig, SleepState};
 use super::split::{MIN_SHARE_GRAINS, Shares, split_contacts};
@@ -560,12 +560,6 @@ impl Soil {
     /// Phase 2 with history advancing (the normal case).
     pub fn compute_forces(&mut self) {
         self.compute_forces_with(true);
-    }
-
-    /// The neighbour list's check in the last force evaluation: how far the grains had moved
-    /// from its reference positions (for the root's contact list; valid until the grains move).
-    pub fn list_moves(&self) -> Option<ListMoves> {
-        self.neighbors.last_moves()
     }
 
     /// Evaluates forces on a fresh state without advancing histories, so the first kick is valid.

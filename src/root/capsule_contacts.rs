@@ -10,13 +10,13 @@
 //! grains and kept until a grain or a segment end has moved more than skin/2; they are sorted by
 //! (segment, grain), and the tangential history of each pair moves across rebuilds by a merge, so
 //! it survives the creation of new elements (indices of existing elements never change).
-//! The grains' displacements are bounded from the soil list's check of the same step when it is
-//! given ([`ListMoves`]): with g an upper bound of |q_soil − q_here| over the grains (the two
-//! lists' reference positions) and w the soil's largest displacement |p − q_soil|, no grain
-//! moved more than g + w since this list's build. g is 0 or w when both lists or only this one
-//! rebuild, the bound itself when only the soil's does. So no step passes over every grain; the
-//! bound only rebuilds earlier, which adds candidates that do not touch and changes no force
-//! (a touching pair is listed either way, in the same order).
+//! Given the soil's neighbour list ([`ListView`]), the list follows it instead of checking
+//! the grains itself: candidates are found around the soil list's reference positions, within
+//! which every grain stays by skin/2 until that list rebuilds, and found again when it does (or
+//! a segment end moves skin/2). With a skin at least the soil's, a grain and a segment together
+//! close at most one skin on a pair not listed, as above; no step passes over every grain. The
+//! rebuilds then come at other steps, which adds or drops only pairs that do not touch and
+//! changes no force (a touching pair is listed either way, in the same order).
 //!
 //! A chain of capsules ([`CapsuleContacts::as_chain`], the root with `joint_contacts =
 //! "union"`) is treated as their union: a pair whose closest point is clamped to an end that
@@ -48,7 +48,7 @@
 
 use crate::engine::cells::CellGrid;
 use crate::engine::contact_law::LawCoefficients;
-use crate::engine::neighbors::ListMoves;
+use crate::engine::neighbors::ListView;
 use crate::engine::periodic::{PeriodicX, displacement};
 use crate::engine::{Grains, Vec2};
 
@@ -143,16 +143,9 @@ pub struct CapsuleContacts {
     grid: CellGrid,
     /// Scratch: each pair's geometry of the last evaluation (derived, not state).
     geometry: Vec<PairGeometry>,
-    /// The soil list followed, if any (derived, not state: without it a step checks every grain).
-    following: Option<Following>,
-}
-
-/// The soil list's build whose reference positions lie within `gap_m` (m) of this list's, for
-/// every grain (see the module docs).
-#[derive(Clone, Copy, Debug)]
-struct Following {
-    soil_build: u64,
-    gap_m: f64,
+    /// The build of the soil list whose reference positions the candidates were found around,
+    /// if they were (derived, not state: without it a step checks every grain).
+    following: Option<u64>,
 }
 
 /// One candidate pair in one evaluation: the closest point q on the axis (m) and its arc length
@@ -318,53 +311,38 @@ impl CapsuleContacts {
             .any(|(s, r)| dist2(s.base, r[0]) > lim || dist2(s.end(), r[1]) > lim)
     }
 
-    /// The largest grain displacement since the build, m (NaNs skipped), by a pass over the
-    /// grains; infinite if the list was built for other grains.
-    fn grain_moves_m(&self, grains: &Grains) -> f64 {
-        if self.ref_grain.len() != grains.len() {
-            return f64::INFINITY;
-        }
-        let d2 = grains.pos.iter().zip(&self.ref_grain).map(|(p, q)| {
+    /// Whether a grain moved more than skin/2 since the build, by a pass over the grains.
+    fn grains_moved(&self, grains: &Grains) -> bool {
+        let lim = 0.25 * self.skin_m * self.skin_m;
+        grains.pos.iter().zip(&self.ref_grain).any(|(p, q)| {
             let [dx, dy] = displacement(self.period, *q, *p);
-            dx * dx + dy * dy
-        });
-        d2.fold(0.0, f64::max).sqrt()
+            dx * dx + dy * dy > lim
+        })
     }
 
-    /// Rebuilds the candidate list if needed, carrying histories over. `soil`: the soil list's
-    /// check of this step, which bounds the grains' displacements (module docs); without it,
-    /// or when it does not follow the build seen last, every grain is checked.
-    pub fn update(&mut self, segs: &[Segment], grains: &Grains, soil: Option<ListMoves>) {
-        // Relative margin over the round-off of the bound's sums and square roots.
-        const MARGIN: f64 = 1.0 + 1e-9;
-        let followed = (self.following.take().zip(soil))
-            .filter(|(f, m)| f.soil_build == m.measured_on)
-            .map(|(f, _)| f.gap_m);
-        let moved_m = match (followed, soil) {
-            (Some(gap_m), Some(m)) => (gap_m + m.worst_m) * MARGIN,
-            _ => self.grain_moves_m(grains),
-        };
-        let rebuild = self.segments_moved(segs, grains) || moved_m > 0.5 * self.skin_m;
-        if rebuild {
-            self.rebuild(segs, grains);
-        }
-        self.following = soil.map(|m| {
-            let gap_m = match (rebuild, m.now != m.measured_on) {
-                (true, true) => 0.0,
-                (true, false) => m.worst_m,
-                (false, true) => moved_m,
-                (false, false) => followed.unwrap_or(moved_m + m.worst_m),
+    /// Rebuilds the candidate list if needed, carrying histories over. `soil`: the soil's
+    /// list after this step's check, to follow (module docs); without it, or with a wider skin
+    /// than this list's, every grain is checked.
+    pub fn update(&mut self, segs: &[Segment], grains: &Grains, soil: Option<ListView>) {
+        let soil = soil.filter(|v| v.skin_m <= self.skin_m && v.ref_pos.len() == grains.len());
+        let rebuild = self.segments_moved(segs, grains)
+            || match soil {
+                Some(v) => self.following != Some(v.generation),
+                // The reference positions are those the candidates were found around, whoever
+                // chose them.
+                None => self.grains_moved(grains),
             };
-            Following {
-                soil_build: m.now,
-                gap_m: gap_m * MARGIN,
-            }
-        });
+        if rebuild {
+            let around = soil.map_or(&grains.pos[..], |v| v.ref_pos);
+            self.rebuild(segs, around, &grains.inner_radius);
+            self.following = soil.map(|v| v.generation);
+        }
     }
 
-    /// Finds the candidates again, carrying the histories of the pairs that stay.
-    fn rebuild(&mut self, segs: &[Segment], grains: &Grains) {
-        let (new_seg, new_grain) = self.find_candidates(segs, grains);
+    /// Finds the candidates around grain positions `pos` (inner radii `r_in`) again, carrying
+    /// the histories of the pairs that stay.
+    fn rebuild(&mut self, segs: &[Segment], pos: &[Vec2], r_in: &[f64]) {
+        let (new_seg, new_grain) = self.find_candidates(segs, pos, r_in);
         let key = |s: u32, g: u32| ((s as u64) << 32) | g as u64;
         let mut shear = vec![0.0; new_seg.len()];
         let mut k_old = 0;
@@ -381,7 +359,8 @@ impl CapsuleContacts {
         self.grain = new_grain;
         self.shear = shear;
         self.ref_seg = segs.iter().map(|s| [s.base, s.end()]).collect();
-        self.ref_grain = grains.pos.clone();
+        self.ref_grain.clear();
+        self.ref_grain.extend_from_slice(pos);
         self.builds += 1;
     }
 
@@ -404,13 +383,18 @@ impl CapsuleContacts {
 
     /// Candidate pairs via a cell grid of grain centres: each segment's bounding box, grown by
     /// R_r + R'_max + skin, selects the cells to look in.
-    fn find_candidates(&mut self, segs: &[Segment], grains: &Grains) -> (Vec<u32>, Vec<u32>) {
-        if grains.is_empty() || segs.is_empty() {
+    fn find_candidates(
+        &mut self,
+        segs: &[Segment],
+        pos: &[Vec2],
+        r_in: &[f64],
+    ) -> (Vec<u32>, Vec<u32>) {
+        if pos.is_empty() || segs.is_empty() {
             return (Vec::new(), Vec::new());
         }
-        let r_in_max = grains.inner_radius.iter().cloned().fold(0.0, f64::max);
+        let r_in_max = r_in.iter().cloned().fold(0.0, f64::max);
         let reach = self.radius_m + r_in_max + self.skin_m;
-        self.grid.build(&grains.pos, reach, self.period);
+        self.grid.build(pos, reach, self.period);
         let mut out_s = Vec::new();
         let mut out_g = Vec::new();
         let mut row = Vec::new();
@@ -420,8 +404,8 @@ impl CapsuleContacts {
             let hi = [seg.base[0].max(e[0]) + reach, seg.base[1].max(e[1]) + reach];
             row.clear();
             self.grid.for_each_in_box(lo, hi, |g| {
-                let p = seg.image_of(grains.pos[g as usize], self.period);
-                let range = self.radius_m + grains.inner_radius[g as usize] + self.skin_m;
+                let p = seg.image_of(pos[g as usize], self.period);
+                let range = self.radius_m + r_in[g as usize] + self.skin_m;
                 if dist2(p, closest_point(seg, p).0) < range * range {
                     row.push(g);
                 }
@@ -443,7 +427,7 @@ impl CapsuleContacts {
         grains: &mut Grains,
         law: &LawCoefficients,
         dt: f64,
-        soil: Option<ListMoves>,
+        soil: Option<ListView>,
     ) -> ContactSums {
         self.update(segs, grains, soil);
         let mut sums = ContactSums {
@@ -839,61 +823,64 @@ mod tests {
         assert!(!brute.is_empty());
     }
 
-    /// The bound remembers where the soil list's reference positions lie from this list's: a
-    /// grain that moved 0.4 skin before this list rebuilt alone (its capsule moved) and then
-    /// 0.8 skin back has moved only 0.4 from the soil's references, but 0.8 from this list's,
-    /// and must trigger a rebuild; so must a grain whose earlier move rebuilt the soil list
-    /// alone (this list's skin twice the soil's) when it moves on.
+    /// Candidates found again for a moved segment are found around the soil list's reference
+    /// positions, not the grains' current ones: a grain that moved 0.4 skin, then (after the
+    /// segment's rebuild) 0.7 skin back, is 0.3 skin from those (the soil list does not
+    /// rebuild) but 0.7 from where it stood at the segment's rebuild.
     #[test]
-    fn the_bound_keeps_the_gap_between_the_two_lists_references() {
+    fn a_segment_rebuild_keeps_the_soil_lists_reference_positions() {
         use crate::engine::neighbors::NeighborList;
         let s = 2e-4;
-        // (soil skin factor of this list, the grain's x moves and the capsule's, in soil skins)
-        let cases = [
-            (1.0, [0.0, 0.4, 0.0, -0.8], [0.0, 0.0, 0.6, 0.0]),
-            (2.0, [0.0, 0.6, 0.45, 0.0], [0.0; 4]),
-        ];
-        for (widen, grain_dx, seg_dx) in cases {
-            let mut g = grains(vec![[0.02, 0.02], [0.05, 0.05]], 1e-3, 0.8e-3);
-            let mut soil = NeighborList::new(s);
-            let mut c = CapsuleContacts::new(0.5e-3, widen * s, None);
-            let law = ContactLaw::default().coefficients();
-            let mut x_seg = 0.0185;
-            for k in 0..4 {
-                g.pos[0][0] += grain_dx[k] * s;
-                x_seg += seg_dx[k] * s;
-                soil.update(&g.pos, &g.radius, None);
-                let seg = capsule([x_seg, 0.03], [0.0, -1.0], 0.02);
-                c.compute(&[seg], &mut g, &law, 0.0, soil.last_moves());
-                let moved = c.grain_moves_m(&g);
-                assert!(
-                    moved <= 0.5 * c.skin_m,
-                    "case ×{widen} step {k}: {moved} unseen"
-                );
-            }
-            assert!(c.following.is_some());
+        let mut g = grains(vec![[0.02, 0.02], [0.05, 0.05]], 1e-3, 0.8e-3);
+        let (mut soil, mut c) = (NeighborList::new(s), CapsuleContacts::new(0.5e-3, s, None));
+        let law = ContactLaw::default().coefficients();
+        let mut x_seg = 0.0185;
+        for (k, (grain_dx, seg_dx)) in [(0.0, 0.0), (0.4, 0.0), (0.0, 0.6), (-0.7, 0.0)]
+            .into_iter()
+            .enumerate()
+        {
+            g.pos[0][0] += grain_dx * s;
+            x_seg += seg_dx * s;
+            assert!(
+                !soil.update(&g.pos, &g.radius, None) || k == 0,
+                "soil rebuilt"
+            );
+            let seg = capsule([x_seg, 0.03], [0.0, -1.0], 0.02);
+            c.compute(&[seg], &mut g, &law, 0.0, Some(soil.view()));
+            assert!(
+                !c.grains_moved(&g),
+                "step {k}: a grain moved more than skin/2 unseen"
+            );
         }
+        assert_eq!(c.builds, 2, "built at the start and for the segment");
     }
 
-    /// A list that bounds the grains' displacements from the soil list's check gives the forces
-    /// of one that checks every grain, bit for bit, and keeps the Verlet invariant (no grain
-    /// farther than skin/2 from where it was at the list's build), while grains random-walk
-    /// (some jumping up to a skin at once) past a drifting chain, with and without a period,
-    /// with the soil's skin and with a wider one (then the soil list rebuilds alone too).
+    /// A list that follows the soil's list gives the forces of one that checks every grain,
+    /// bit for bit, and keeps the Verlet invariant (no grain or segment end farther than skin/2
+    /// from where its candidates were found), while grains random-walk (some jumping up to a
+    /// skin at once) past a drifting chain, with and without a period, with the soil's skin, a
+    /// wider one, and a narrower one (which cannot follow and checks every grain).
     #[test]
     fn following_the_soil_list_changes_no_force() {
         use crate::engine::neighbors::NeighborList;
         use rand_xoshiro::Xoshiro256PlusPlus;
         use rand_xoshiro::rand_core::{Rng, SeedableRng};
         let periodic = Some(PeriodicX { width_m: 0.03 });
-        for (period, widen) in [(None, 1.0), (periodic, 1.0), (None, 2.5), (periodic, 2.5)] {
+        let cases = [
+            (None, 1.0),
+            (periodic, 1.0),
+            (None, 2.5),
+            (periodic, 2.5),
+            (None, 0.5),
+        ];
+        for (period, widen) in cases {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
             let mut u = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
             let (skin, dt) = (2e-4, 1e-4);
             let pos = (0..300).map(|_| [0.03 * u(), 0.03 * u()]).collect();
             let mut g = grains(pos, 1e-3, 0.8e-3);
             let law = ContactLaw::default().coefficients();
-            let (mut soil, mut followed) = (NeighborList::new(skin), 0);
+            let (mut soil, mut followed, mut touched) = (NeighborList::new(skin), 0, 0);
             soil.period = period;
             let mut follow = CapsuleContacts::new(0.5e-3, widen * skin, period).as_chain(true);
             let mut scan = follow.clone();
@@ -910,30 +897,30 @@ mod tests {
                     .collect();
                 soil.update(&g.pos, &g.radius, None);
                 let mut g_scan = g.clone();
-                let a = follow.compute(&segs, &mut g, &law, dt, soil.last_moves());
+                let a = follow.compute(&segs, &mut g, &law, dt, Some(soil.view()));
                 let b = scan.compute(&segs, &mut g_scan, &law, dt, None);
                 assert_eq!((a.force, a.torque), (b.force, b.torque), "step {step}");
                 assert_eq!(g.force, g_scan.force, "step {step}");
                 assert_eq!(a.dissipated_j.to_bits(), b.dissipated_j.to_bits());
-                assert!(
-                    follow.grain_moves_m(&g) <= 0.5 * follow.skin_m,
-                    "step {step}: a grain moved more than skin/2 unseen"
-                );
+                touched += (a.touching > 0) as u32;
+                let unseen = follow.grains_moved(&g) || follow.segments_moved(&segs, &g);
+                assert!(!unseen, "step {step}: moved more than skin/2 unseen");
                 followed += follow.following.is_some() as u32;
                 g.force.iter_mut().for_each(|f| *f = [0.0; 2]);
                 g.torque.iter_mut().for_each(|t| *t = 0.0);
             }
-            assert!(followed >= 599, "the bound was used in {followed} steps");
+            let expect = if widen >= 1.0 { 600 } else { 0 };
+            assert_eq!(
+                followed, expect,
+                "×{widen}: followed the soil list in {followed} steps"
+            );
+            assert!(touched > 300, "contacts in {touched} steps of 600");
             assert!(
                 scan.builds > 5,
                 "the scene must rebuild the list: {}",
                 scan.builds
             );
-            assert!(
-                follow.builds < 300,
-                "rebuilt {} times in 600 steps",
-                follow.builds
-            );
+            assert!(follow.builds > 5, "×{widen}: {} rebuilds", follow.builds);
         }
     }
 }

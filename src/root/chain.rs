@@ -19,7 +19,7 @@
 use super::capsule_contacts::{CapsuleContacts, ContactSums, Segment};
 use super::params::{InertiaScaling, JointContacts, RootConfig};
 use crate::engine::contact_law::LawCoefficients;
-use crate::engine::neighbors::ListMoves;
+use crate::engine::neighbors::ListView;
 use crate::engine::timestep::Mode;
 use crate::engine::{ContactLaw, Grains, PeriodicX, Vec2, Walls};
 use crate::error::{Error, Result};
@@ -369,15 +369,15 @@ impl Root {
     }
 
     /// Joint forces, grain contacts (added to `grains`) and wall contacts. `dt` advances the
-    /// contact histories (0 to evaluate without advancing). `soil_list`: the soil list's check
-    /// of this step ([`crate::engine::Soil::list_moves`]), which spares the contact list a pass
-    /// over the grains.
+    /// contact histories (0 to evaluate without advancing). `soil_list`: the soil's neighbour
+    /// list after this step's check, which the contact list follows instead of checking every
+    /// grain itself ([`super::capsule_contacts`]).
     pub fn compute_forces(
         &mut self,
         grains: &mut Grains,
         walls: Option<&Walls>,
         dt: f64,
-        soil_list: Option<ListMoves>,
+        soil_list: Option<ListView>,
     ) {
         let n = self.len();
         // Velocities predicted at t + dt, v + ½ dt F(t)/m, for the dashpots and tangential

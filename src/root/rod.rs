@@ -4,7 +4,7 @@
 
 use super::capsule_contacts::{CapsuleContacts, Segment};
 use crate::engine::contact_law::LawCoefficients;
-use crate::engine::neighbors::ListMoves;
+use crate::engine::neighbors::ListView;
 use crate::engine::{Grains, PeriodicX, Vec2};
 
 /// The rod's state.
@@ -71,7 +71,7 @@ impl Rod {
 
     /// Contact forces on the grains; the rod's own force is kept in `force`. `soil_list`: as
     /// for [`super::chain::Root::compute_forces`].
-    pub fn compute_forces(&mut self, grains: &mut Grains, dt: f64, soil_list: Option<ListMoves>) {
+    pub fn compute_forces(&mut self, grains: &mut Grains, dt: f64, soil_list: Option<ListView>) {
         let segs = [self.segment()];
         let sums = self
             .contacts

@@ -779,7 +779,7 @@ impl Growth {
         self.root.kick_drift(dt);
         self.soil.compute_forces();
         let walls = self.root_walls();
-        let soil_list = self.soil.list_moves();
+        let soil_list = Some(self.soil.neighbors.view());
         self.root
             .compute_forces(&mut self.soil.grains, walls.as_ref(), dt, soil_list);
         if self.soil.sleep_due() {

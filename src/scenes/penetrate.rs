@@ -293,7 +293,7 @@ impl Penetration {
         self.rod.drift(dt);
         self.soil.compute_forces();
         self.force_before.clone_from(&self.soil.grains.force);
-        let soil_list = self.soil.list_moves();
+        let soil_list = Some(self.soil.neighbors.view());
         self.rod
             .compute_forces(&mut self.soil.grains, dt, soil_list);
         let cap = self.cap_axial_force();
