@@ -18,6 +18,7 @@ pub mod neighbors;
 pub mod periodic;
 pub mod sleep;
 pub mod split;
+mod split_choice;
 pub mod timestep;
 pub mod verlet;
 pub mod walls;

@@ -23,6 +23,7 @@ use super::neighbors::NeighborList;
 use super::periodic::{PeriodicX, displacement};
 use super::sleep::{SleepConfig, SleepState};
 use super::split::{MIN_SHARE_GRAINS, Shares, split_contacts};
+use super::split_choice::SplitChoice;
 use super::timestep::Mode;
 use super::verlet::{Drive, Motion, body_force};
 use super::{ContactLaw, Grains, Material, Vec2, Walls};
@@ -85,75 +86,6 @@ pub struct Soil {
 #[derive(Clone, Copy, Debug)]
 struct Drifted {
     worst_move_d2: Option<f64>,
-}
-
-/// Whether a soil takes the help its pool offers: each cycle of helped evaluations starts
-/// with [`SplitChoice::PROBE`] run as one loop and as many split, both timed, and the rest of
-/// the cycle uses the faster. A cycle is [`SplitChoice::FIRST`] evaluations long and doubles
-/// (up to [`SplitChoice::LONGEST`]) each time splitting loses, because on a loaded machine a
-/// split can wait a whole scheduler slice for its helper and even the probes cost. A split
-/// costs a hand-over between cores per phase (≈ 1-3 µs on the 2-core VMs) and pays from about
-/// a thousand grains on idle cores (BENCHMARKS.md session 21). Split or not, the forces are
-/// the same bits, so this choice never changes a result.
-#[derive(Clone, Debug)]
-struct SplitChoice {
-    /// Helped evaluations so far in this cycle, and the cycle's length.
-    phase: u64,
-    cycle: u64,
-    /// Time of this cycle's timed evaluations, one loop and split, s.
-    one_loop_s: f64,
-    split_s: f64,
-    use_split: bool,
-}
-
-impl Default for SplitChoice {
-    fn default() -> Self {
-        SplitChoice {
-            phase: 0,
-            cycle: Self::FIRST,
-            one_loop_s: 0.0,
-            split_s: 0.0,
-            use_split: false,
-        }
-    }
-}
-
-impl SplitChoice {
-    const FIRST: u64 = 1024;
-    const LONGEST: u64 = 1 << 20;
-    const PROBE: u64 = 8;
-
-    /// (split, timed) for the next helped evaluation.
-    fn plan(&self) -> (bool, bool) {
-        match self.phase {
-            p if p < Self::PROBE => (false, true),
-            p if p < 2 * Self::PROBE => (true, true),
-            _ => (self.use_split, false),
-        }
-    }
-
-    /// Records a helped evaluation (its duration if timed).
-    fn record(&mut self, split: bool, took_s: Option<f64>) {
-        if let Some(t) = took_s {
-            *(if split {
-                &mut self.split_s
-            } else {
-                &mut self.one_loop_s
-            }) += t;
-            if self.phase == 2 * Self::PROBE - 1 {
-                self.use_split = self.split_s < self.one_loop_s;
-                self.cycle = if self.use_split {
-                    Self::FIRST
-                } else {
-                    (2 * self.cycle).min(Self::LONGEST)
-                };
-            }
-        }
-        self.phase += 1;
-        if self.phase >= self.cycle {
-            (self.phase, self.one_loop_s, self.split_s) = (0, 0.0, 0.0);
-        }
-    }
 }
 
 /// The grains that can touch each wall before the next neighbour-list build: those within their
@@ -508,9 +440,12 @@ impl Soil {
         } else {
             None
         };
-        let (split, timed) = match &helped {
-            Some(_) => self.split.plan(),
-            None => (worth && self.force_threads > 1, false),
+        let split = match &helped {
+            Some(_) => self.split.next(std::time::Instant::now()),
+            None => {
+                self.split.interrupt();
+                worth && self.force_threads > 1
+            }
         };
         // Helpers are recruited as soon as help is offered, so that they are serving by the
         // time the first split is timed against the one loop.
@@ -520,7 +455,6 @@ impl Soil {
             let help = (self.force_threads <= 1).then(pool_helpers).flatten();
             crew.recruit(shares - 1, help);
         }
-        let t0 = timed.then(std::time::Instant::now);
         let acc = (&mut g.force[..], &mut g.torque[..]);
         let (max_overlap, dissipated_j) = if let (true, Some(crew)) = (split, &crew) {
             let how = (sleep, self.account_energy);
@@ -530,12 +464,8 @@ impl Soil {
             one_loop_contacts(acc, nl, table, &inp, pass)
         };
         self.crew.active = split && !sleep;
-        if let Some(h) = &helped {
-            if split {
-                h.split();
-            }
-            self.split
-                .record(split, t0.map(|t| t.elapsed().as_secs_f64()));
+        if let (Some(h), true) = (&helped, split) {
+            h.split();
         }
         (max_overlap, dissipated_j)
     }
