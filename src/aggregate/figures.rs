@@ -1,5 +1,5 @@
 //! Figures of the aggregate (PNG and SVG, plotters): analogues of the paper's figures 2, 4, 5
-//! and 6 (labels write ⟨d⟩ as <d>: the font has no ⟨⟩ glyphs). PNG text uses the DejaVu Sans font embedded from assets/fonts (Bitstream Vera
+//! and 6 (labels write ⟨d⟩ as `<d>`: the font has no ⟨⟩ glyphs). PNG text uses the DejaVu Sans font embedded from assets/fonts (Bitstream Vera
 //! licence, redistribution allowed; see assets/fonts/LICENSE-DejaVu.txt), so no system font is
 //! needed.
 

@@ -235,7 +235,7 @@ pub struct Thumbnail {
 /// Width of the report's movie thumbnails, pixels.
 pub const THUMBNAIL_WIDTH_PX: u32 = 200;
 
-/// Writes DIR/figures/movie_<id>.gif (small) for the lowest-seed growth run of every cell
+/// Writes `DIR/figures/movie_<id>.gif` (small) for the lowest-seed growth run of every cell
 /// (β, protocol, K_b), in the order of the collected runs.
 pub fn cell_thumbnails(dir: &Path, c: &super::Collected) -> Result<Vec<Thumbnail>> {
     let mut firsts: Vec<&super::GrowthRun> = Vec::new();

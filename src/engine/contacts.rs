@@ -314,7 +314,7 @@ pub struct PairInputs<'a> {
     /// With sleeping: also recompute the frozen pairs' rest forces (they are still not added
     /// to the grains, and their histories stay).
     pub recompute_frozen: bool,
-    /// Prefetch the second grains' state (see [`prefetch_second_grains`]): worth it from
+    /// Prefetch the second grains' state (see `prefetch_second_grains`): worth it from
     /// [`PREFETCH_FROM_GRAINS`] grains on.
     pub prefetch: bool,
     /// Write each pair's forces and dissipated energy to the table even while scattering them
@@ -322,7 +322,7 @@ pub struct PairInputs<'a> {
     pub keep_pair_forces: bool,
 }
 
-/// Fewest grains for which [`prefetch_second_grains`] pays: below, the state stays in the
+/// Fewest grains for which `prefetch_second_grains` pays: below, the state stays in the
 /// last-level cache and the hints cost a tenth of the kernel (measured at 1 500 grains, no gain
 /// at 10⁴); at 10⁵ and 10⁶ grains they saved an eighth to a fifth of the step. 2¹⁵ grains hold
 /// about 15 MB of state, half the 32 MB last-level cache of the machine measured.

@@ -3,7 +3,7 @@
 //!
 //! The coordinator (the calling thread) owns the manifest and the display; runs execute on a
 //! rayon pool of `threads` workers, at most `threads` at a time, started in plan order as their
-//! dependencies finish; HDF5 goes through the one I/O thread (see [`super::runner`]). Each run is
+//! dependencies finish; HDF5 goes through the one I/O thread (see [`super::runners`]). Each run is
 //! deterministic and its force loop gives the same bits on one thread or split; while fewer runs
 //! are active than threads, the idle workers help the active runs' force loops
 //! ([`crate::engine::contacts::Helpers`]). Results do not depend on the thread count.

@@ -187,7 +187,7 @@ impl Seeds {
         }
     }
 
-    /// The seeds; call [`Seeds::validate`] first (a range is expanded as given).
+    /// The seeds; call `Seeds::validate` first (a range is expanded as given).
     pub fn expand(&self) -> Vec<u64> {
         match self {
             Seeds::List(v) => v.clone(),

@@ -220,7 +220,7 @@ fn at_own_step(
 
 /// Cost model of a penetration test, particle-steps: N × (travel depth / speed) / dt, with the
 /// packing's dt (the rod adds no faster mode) scaled to the test's own `dt_safety` or `dt_s`
-/// ([`at_own_step`]).
+/// (`at_own_step`).
 pub fn penetration_cost(
     job: &Job,
     beta: f64,
@@ -264,8 +264,8 @@ fn check_steps(job: &Job, cost: f64, field: &str, speed_m_s: f64) -> Result<()> 
 
 /// Cost model of a growth run, particle-steps: N × (1.5 × travel depth / v_g) / dt (a root's
 /// length runs from the depth, straight, to twice it, tortuous), at the packing's dt scaled to
-/// the growth's own `dt_safety` or `dt_s` ([`at_own_step`]) and shortened by the root's
-/// stiffest mode where it is faster than the soil's ([`root_step_factor`]).
+/// the growth's own `dt_safety` or `dt_s` (`at_own_step`) and shortened by the root's
+/// stiffest mode where it is faster than the soil's (`root_step_factor`).
 pub fn growth_cost(
     job: &Job,
     beta: f64,
@@ -317,7 +317,7 @@ fn root_step_factor(job: &Job, root: &crate::root::RootConfig) -> f64 {
 }
 
 /// Checks of the whole job that need the cost model's estimated geometry: every growth's root
-/// can start above the depth where it stops ([`check_start_depth`]; it depends on β through the
+/// can start above the depth where it stops (`check_start_depth`; it depends on β through the
 /// root's radius, not on K_b). `check` and `run` make them before any work; [`Plan::new`] does
 /// not, so `status` and `aggregate` still read a folder whose job an older rootdem accepted.
 pub fn check_geometry(job: &Job) -> Result<()> {

@@ -9,7 +9,7 @@
 //! Protocol: n diameters from [`SizeDistribution`] (seeded Xoshiro256++ stream), placed without
 //! overlap on a jittered square lattice of pitch 1.1 d_max above the floor, given small random
 //! velocities (with periodic sides, less their mean horizontal velocity: see
-//! [`remove_horizontal_drift`]), and let fall with the protocol's deposit friction μ_dep (and,
+//! `remove_horizontal_drift`), and let fall with the protocol's deposit friction μ_dep (and,
 //! for `loose`, through a viscous drag) until settled; then the friction is reset to the working μ, the drag removed,
 //! and the packing relaxed until settled again. Lower μ_dep and harder impacts give denser
 //! packings.
