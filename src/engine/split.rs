@@ -17,9 +17,10 @@
 //! (two fork-joins, the grains touched by whichever thread stole them) ran slower on 2 threads
 //! than the one loop (BENCHMARKS.md, sessions 7 and 21).
 //!
-//! With accounting, each share writes its pairs' dissipated energies to the table; the first
-//! share sums its own as it goes (the one loop's sum over the list's first pairs, from 0), and
-//! the sum continues over the later shares' pairs in pair order after them: a serial chain of
+//! With accounting, each later share writes its pairs' dissipated energies to the table; the
+//! first sums its own as it goes (the one loop's sum over the list's first pairs, from 0) and
+//! keeps them in its block buffers, and the sum continues over the later shares' pairs in pair
+//! order after them: a serial chain of
 //! about half the pairs on 2 shares (a dependent addition per pair, ≈ a third of a pair's
 //! work), which the one loop hides in its scatter.
 
@@ -171,21 +172,24 @@ where
     for c in &mut shares.cross {
         c.refresh(nl, table, sleep);
     }
-    let inp = PairInputs {
-        keep_pair_forces: account,
+    // Share 0's energies are summed by its own scatter; only the later shares' are read after.
+    let keeping = |keep_pair_forces| PairInputs {
+        keep_pair_forces,
         ..*inp
     };
+    let (first, later) = (keeping(false), keeping(account));
     let acc = SharedAccumulators::new(force, torque);
     let owned = shares.bounds.windows(2).map(|w| (w[0], w[1]));
     let own_pairs = table.slices_at(nl, &shares.cuts);
     let jobs: Vec<_> = (owned.zip(own_pairs).zip(shares.cross.iter_mut())).collect();
     // Per share: the largest overlap, m, and the pairs' energy summed by its scatter, J.
     let results = crew.map(jobs, &|((range, own), cross)| {
+        let inp = if range.0 == 0 { &first } else { &later };
         // SAFETY: the shares' grain ranges are disjoint, and the accumulators are touched by
         // nothing but these scatters until the crew's run returns.
         let mut scatter = unsafe { Scatter::owning(&acc, range) };
-        let before = pass(&inp, cross.slice(), Some(&mut scatter));
-        let m = larger(before, pass(&inp, own, Some(&mut scatter)));
+        let before = pass(inp, cross.slice(), Some(&mut scatter));
+        let m = larger(before, pass(inp, own, Some(&mut scatter)));
         (m, scatter.dissipated_j)
     });
     let max_overlap = results.iter().fold(0.0, |m, r| larger(m, r.0));
