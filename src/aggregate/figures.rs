@@ -184,6 +184,18 @@ struct PanelStyle {
     annotated: bool,
 }
 
+impl PanelStyle {
+    /// Width over height, in pixels, of the plotting area of a panel `dim` pixels large.
+    fn plot_aspect(&self, (w, h): (u32, u32)) -> f64 {
+        let w = w
+            .saturating_sub(2 * self.margin_px + self.y_label_px)
+            .max(1);
+        let h =
+            (h.saturating_sub(2 * self.margin_px + self.x_label_px + 2 * self.caption_px)).max(1);
+        w as f64 / h as f64
+    }
+}
+
 const SINGLE_PANEL: PanelStyle = PanelStyle {
     caption_px: 22,
     margin_px: 15,
@@ -237,12 +249,13 @@ where
         .iter()
         .map(|r| r.iter().map(|g| normalized(g)).collect())
         .collect();
-    let window = square_window(lines.iter().flatten().flatten());
+    let points = || lines.iter().flatten().flatten();
     if !per_seed {
         let title = format!(
             "Root trajectories, β = {beta}, {protocol}, seed {}",
             seeds[0]
         );
+        let window = equal_scale_window(points(), SINGLE_PANEL.plot_aspect(root.dim_in_pixel()));
         return trajectory_panel(root, &title, &SINGLE_PANEL, &runs[0], &lines[0], window);
     }
     let cols = (seeds.len() as f64).sqrt().ceil().max(1.0) as usize;
@@ -253,6 +266,8 @@ where
     let (top, body) = root.split_vertically(30);
     top.titled(&title, ("sans-serif", 16))?;
     let panels = body.split_evenly((rows, cols));
+    let aspect = SEED_PANEL.plot_aspect(panels[0].dim_in_pixel());
+    let window = equal_scale_window(points(), aspect);
     for (panel, (seed, (r, l))) in panels.iter().zip(seeds.iter().zip(runs.iter().zip(&lines))) {
         let title = format!("seed {seed}");
         trajectory_panel(panel, &title, &SEED_PANEL, r, l, window.clone())?;
@@ -260,15 +275,23 @@ where
     Ok(())
 }
 
-/// A square window (equal scales) around all points, top-aligned: x and y ranges in ⟨d⟩.
-fn square_window<'a>(
+/// A window around all points whose x and y spans are in the ratio `aspect` of the plotting
+/// area's pixels, so that a ⟨d⟩ is as long across as down (a root's bends keep their angles);
+/// top-aligned, centred across: x and y ranges in ⟨d⟩.
+fn equal_scale_window<'a>(
     points: impl Iterator<Item = &'a (f64, f64)> + Clone,
+    aspect: f64,
 ) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     let (x0, x1) = lin_range(points.clone().map(|p| p.0)).unwrap_or((-1.0, 1.0));
     let (y0, y1) = lin_range(points.map(|p| p.1)).unwrap_or((-1.0, 0.0));
-    let half = (x1 - x0).max(y1 - y0) * 0.5;
+    let (dx, dy) = ((x1 - x0).max(1.0), (y1 - y0).max(1.0));
+    let (w, h) = if dx > dy * aspect {
+        (dx, dx / aspect)
+    } else {
+        (dy * aspect, dy)
+    };
     let xm = 0.5 * (x0 + x1);
-    (xm - half..xm + half, y1 - 2.0 * half..y1)
+    (xm - 0.5 * w..xm + 0.5 * w, y1 - h..y1)
 }
 
 /// One panel: the lines of one seed's runs (by increasing K_b) in the window.
