@@ -258,12 +258,11 @@ where
         let window = equal_scale_window(points(), SINGLE_PANEL.plot_aspect(root.dim_in_pixel()));
         return trajectory_panel(root, &title, &SINGLE_PANEL, &runs[0], &lines[0], window);
     }
-    let cols = (seeds.len() as f64).sqrt().ceil().max(1.0) as usize;
-    let rows = seeds.len().div_ceil(cols).max(1);
+    let (top, body) = root.split_vertically(30);
+    let (cols, rows) = grid_shape(seeds.len(), body.dim_in_pixel(), points());
     let title = format!(
         "Root trajectories, β = {beta}, {protocol}: one panel per seed, colours = K_b as in fig2_trajectories"
     );
-    let (top, body) = root.split_vertically(30);
     top.titled(&title, ("sans-serif", 16))?;
     let panels = body.split_evenly((rows, cols));
     let aspect = SEED_PANEL.plot_aspect(panels[0].dim_in_pixel());
@@ -273,6 +272,31 @@ where
         trajectory_panel(panel, &title, &SEED_PANEL, r, l, window.clone())?;
     }
     Ok(())
+}
+
+/// Columns and rows for `n` panels in an area `dim` pixels large: the shape that draws the
+/// points' extent (in ⟨d⟩, at equal scales) largest.
+fn grid_shape<'a>(
+    n: usize,
+    (w, h): (u32, u32),
+    points: impl Iterator<Item = &'a (f64, f64)> + Clone,
+) -> (usize, usize) {
+    let (x0, x1) = lin_range(points.clone().map(|p| p.0)).unwrap_or((-1.0, 1.0));
+    let (y0, y1) = lin_range(points.map(|p| p.1)).unwrap_or((-1.0, 0.0));
+    let (dx, dy) = ((x1 - x0).max(1.0), (y1 - y0).max(1.0));
+    let scale = |cols: usize| {
+        let rows = n.div_ceil(cols);
+        let cell = (w as usize / cols, h as usize / rows);
+        let (pw, ph) = (cell.0 as u32, cell.1 as u32);
+        let aspect = SEED_PANEL.plot_aspect((pw, ph));
+        let plot_w = pw.saturating_sub(2 * SEED_PANEL.margin_px + SEED_PANEL.y_label_px);
+        // Pixels per ⟨d⟩ of the window equal_scale_window picks for this aspect.
+        plot_w as f64 / dx.max(dy * aspect)
+    };
+    let cols = (1..=n.max(1))
+        .max_by(|&a, &b| scale(a).total_cmp(&scale(b)))
+        .unwrap_or(1);
+    (cols, n.max(1).div_ceil(cols))
 }
 
 /// A window around all points whose x and y spans are in the ratio `aspect` of the plotting
