@@ -20,9 +20,8 @@
 //! With accounting, each later share writes its pairs' dissipated energies to the table; the
 //! first sums its own as it goes (the one loop's sum over the list's first pairs, from 0) and
 //! keeps them in its block buffers, and the sum continues over the later shares' pairs in pair
-//! order after them: a serial chain of
-//! about half the pairs on 2 shares (a dependent addition per pair, ≈ a third of a pair's
-//! work), which the one loop hides in its scatter.
+//! order after them: a serial chain of about half the pairs on 2 shares (a dependent addition
+//! per pair, ≈ a third of a pair's work), which the one loop hides in its scatter.
 
 use super::contacts::{PairInputs, PairSlice, PairTable, Scatter, SharedAccumulators};
 use super::crew::Crew;
