@@ -186,13 +186,17 @@ struct PanelStyle {
 
 impl PanelStyle {
     /// Width over height, in pixels, of the plotting area of a panel `dim` pixels large.
-    fn plot_aspect(&self, (w, h): (u32, u32)) -> f64 {
-        let w = w
-            .saturating_sub(2 * self.margin_px + self.y_label_px)
-            .max(1);
-        let h =
-            (h.saturating_sub(2 * self.margin_px + self.x_label_px + 2 * self.caption_px)).max(1);
+    fn plot_aspect(&self, dim: (u32, u32)) -> f64 {
+        let (w, h) = self.plot_px(dim);
         w as f64 / h as f64
+    }
+
+    /// Width and height, in pixels, of the plotting area of a panel `dim` pixels large (less
+    /// the margins, the tick labels and about two caption heights).
+    fn plot_px(&self, (w, h): (u32, u32)) -> (u32, u32) {
+        let w = w.saturating_sub(2 * self.margin_px + self.y_label_px);
+        let h = h.saturating_sub(2 * self.margin_px + self.x_label_px + 2 * self.caption_px);
+        (w.max(1), h.max(1))
     }
 }
 
@@ -281,17 +285,11 @@ fn grid_shape<'a>(
     (w, h): (u32, u32),
     points: impl Iterator<Item = &'a (f64, f64)> + Clone,
 ) -> (usize, usize) {
-    let (x0, x1) = lin_range(points.clone().map(|p| p.0)).unwrap_or((-1.0, 1.0));
-    let (y0, y1) = lin_range(points.map(|p| p.1)).unwrap_or((-1.0, 0.0));
-    let (dx, dy) = ((x1 - x0).max(1.0), (y1 - y0).max(1.0));
+    // Pixels per ⟨d⟩ of the window `equal_scale_window` picks for a panel of the shape.
     let scale = |cols: usize| {
-        let rows = n.div_ceil(cols);
-        let cell = (w as usize / cols, h as usize / rows);
-        let (pw, ph) = (cell.0 as u32, cell.1 as u32);
-        let aspect = SEED_PANEL.plot_aspect((pw, ph));
-        let plot_w = pw.saturating_sub(2 * SEED_PANEL.margin_px + SEED_PANEL.y_label_px);
-        // Pixels per ⟨d⟩ of the window equal_scale_window picks for this aspect.
-        plot_w as f64 / dx.max(dy * aspect)
+        let panel = (w / cols as u32, h / n.div_ceil(cols) as u32);
+        let (xs, _) = equal_scale_window(points.clone(), SEED_PANEL.plot_aspect(panel));
+        SEED_PANEL.plot_px(panel).0 as f64 / (xs.end - xs.start)
     };
     let cols = (1..=n.max(1))
         .max_by(|&a, &b| scale(a).total_cmp(&scale(b)))
