@@ -143,8 +143,13 @@ def check_picture(h5_path, h5, work):
     want, k = disk_mask(h5, t, x, y)
     iou = (ink & want).sum() / max(1, (ink | want).sum())
     ratio = ink.sum() / max(1, want.sum())
-    if iou < 0.95 or abs(ratio - 1) > 0.03:
-        fail(f"paraview_view: grains cover other pixels than their disks: IoU {iou:.3f} (>= 0.95), area ratio {ratio:.3f} (1 +- 0.03)")
+    # A pixel counts as ink from about a quarter of coverage, so each disk's edge may add up to
+    # a quarter pixel of ink along its perimeter: small disks in pixels (a 1500-grain box at 600
+    # px has radii of ~7 px) get a wider band than the demo's ~12 px disks.
+    r_px = h5["grains/radius"][:] * scale
+    tol = max(0.03, 0.25 * (2 * np.pi * r_px).sum() / (np.pi * r_px**2).sum())
+    if iou < 0.95 or abs(ratio - 1) > tol:
+        fail(f"paraview_view: grains cover other pixels than their disks: IoU {iou:.3f} (>= 0.95), area ratio {ratio:.3f} (1 +- {tol:.3f})")
 
     png = os.path.join(work, "run.png")
     _, scale, _ = paraview_view.render_png(h5_path, png, -1, size, True, False)
@@ -159,7 +164,7 @@ def check_picture(h5_path, h5, work):
         fail(f"paraview_view: root covers {green.sum()} px, 2 R_r L = {want_px:.0f} px (+- 25 %)")
 
     print(
-        f"check_paraview: paraview_view: disks IoU {iou:.3f}, area ratio {ratio:.3f}; root "
+        f"check_paraview: paraview_view: disks IoU {iou:.3f}, area ratio {ratio:.3f} (1 +- {tol:.3f}); root "
         f"{green.sum() / want_px:.2f} x 2 R_r L",
         flush=True,
     )

@@ -298,13 +298,19 @@ for _ in $(seq 1 $((TIMEOUT_S * 4))); do
 done
 grep -q "rootdem exited with 130" "$LOG" || fail "rootdem in $VICTIM did not stop with 130: $(tail -n 5 "$LOG")"
 grep -q "stopped by a signal" "$LOG" || fail "the log of $VICTIM does not say rootdem was stopped by a signal: $(tail -n 5 "$LOG")"
+# The runs the signal interrupted are those the task's log says it checkpointed: a run seen
+# in progress may have finished between the watch and the signal (its checkpoint is then
+# removed), while the runs started after it were checkpointed instead.
 INTERRUPTED=""
-for id in $VICTIM_RUNS; do
-  if [ -f "$OUT/runs/$id/checkpoint.h5" ]; then
-    cp "$OUT/runs/$id/checkpoint.h5" "$WORK/interrupted-$id.h5" && INTERRUPTED="$INTERRUPTED $id"
-  fi
+for id in $(sed -n 's/^interrupted \([^ ]*\) .*checkpointed$/\1/p' "$LOG"); do
+  [ -f "$OUT/runs/$id/checkpoint.h5" ] || fail "the log of $VICTIM says $id was checkpointed, but runs/$id/checkpoint.h5 is missing"
+  cp "$OUT/runs/$id/checkpoint.h5" "$WORK/interrupted-$id.h5" && INTERRUPTED="$INTERRUPTED $id"
 done
-[ -n "$INTERRUPTED" ] || fail "no checkpoint left by the runs of $VICTIM:$VICTIM_RUNS"
+for id in $VICTIM_RUNS; do
+  case " $INTERRUPTED " in *" $id "*) continue ;; esac
+  grep -q "^done $id " "$LOG" || fail "run $id of $VICTIM was neither done nor checkpointed at the signal: $(tail -n 5 "$LOG")"
+done
+[ -n "$INTERRUPTED" ] || fail "no run of $VICTIM was checkpointed at the signal (watched:$VICTIM_RUNS): $(tail -n 5 "$LOG")"
 say "rootdem in $VICTIM stopped with 130 and left checkpoints of:$INTERRUPTED"
 if [ "$CANCEL" = usr1 ]; then
   for _ in $(seq 1 $((TIMEOUT_S * 4))); do

@@ -870,6 +870,41 @@ pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     Ok((c, s))
 }
 
+/// How many missing runs the console lists one by one; report.md and aggregate.h5's /missing
+/// list them all (a partial paper job misses over a thousand).
+const MISSING_LISTED: usize = 10;
+
+/// The missing runs counted by kind and status, then the first few one by one.
+fn missing_lines(missing: &[MissingRun]) -> Vec<String> {
+    if missing.is_empty() {
+        return Vec::new();
+    }
+    let mut counts = std::collections::BTreeMap::<(&str, &str), usize>::new();
+    for m in missing {
+        *counts
+            .entry((m.kind.as_str(), m.status.as_str()))
+            .or_default() += 1;
+    }
+    let by: Vec<String> = counts
+        .iter()
+        .map(|((kind, status), n)| format!("{n} {kind} {status}"))
+        .collect();
+    let mut lines = vec![format!("  missing: {}", by.join(", "))];
+    for m in missing.iter().take(MISSING_LISTED) {
+        lines.push(format!(
+            "  missing {} ({}): {} {}",
+            m.id, m.kind, m.status, m.reason
+        ));
+    }
+    if missing.len() > MISSING_LISTED {
+        lines.push(format!(
+            "  ... and {} more (all listed in report.md and aggregate.h5 /missing)",
+            missing.len() - MISSING_LISTED
+        ));
+    }
+    lines
+}
+
 /// What an aggregation tells the user: how many runs it used, what is missing, whether the
 /// discretisation error is in the report.
 pub fn outcome_lines(dir: &Path, c: &Collected, s: &Summary) -> Vec<String> {
@@ -880,12 +915,7 @@ pub fn outcome_lines(dir: &Path, c: &Collected, s: &Summary) -> Vec<String> {
         c.planned,
         c.missing.len()
     )];
-    for m in &c.missing {
-        lines.push(format!(
-            "  missing {} ({}): {} {}",
-            m.id, m.kind, m.status, m.reason
-        ));
-    }
+    lines.extend(missing_lines(&c.missing));
     lines.push(match &s.discretisation {
         study::Discretisation::Present(e) => format!(
             "discretisation error at the default settings from {}: |ΔS| = {:.3e} rad, |ΔH|/H = {:.3e} (in report.md)",
@@ -950,6 +980,38 @@ pub(crate) mod testutil {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// 25 missing runs of two kinds and statuses: one count line per (kind, status) that adds
+    /// up to 25, the first MISSING_LISTED one by one, and a line for the rest.
+    #[test]
+    fn missing_runs_are_counted_and_only_the_first_listed() {
+        let run = |i: usize| MissingRun {
+            id: format!("r{i}"),
+            kind: if i.is_multiple_of(5) { "packing" } else { "growth" }.into(),
+            status: if i < 3 { "failed" } else { "pending" }.into(),
+            reason: String::new(),
+        };
+        let missing: Vec<MissingRun> = (0..25).map(run).collect();
+        let lines = missing_lines(&missing);
+        assert_eq!(lines.len(), 1 + MISSING_LISTED + 1, "{lines:?}");
+        let counted: usize = lines[0]
+            .trim_start_matches("  missing: ")
+            .split(", ")
+            .map(|part| part.split(' ').next().unwrap().parse::<usize>().unwrap())
+            .sum();
+        assert_eq!(counted, 25, "{}", lines[0]);
+        assert!(lines[0].contains("1 packing failed") && lines[0].contains("4 packing pending"));
+        assert!(lines[0].contains("2 growth failed") && lines[0].contains("18 growth pending"));
+        assert!(lines[1].starts_with("  missing r0 (packing)"));
+        assert!(
+            lines
+                .last()
+                .unwrap()
+                .contains(&format!("and {} more", 25 - MISSING_LISTED))
+        );
+        assert_eq!(missing_lines(&missing[..2]).len(), 1 + 2);
+        assert!(missing_lines(&[]).is_empty());
+    }
 
     #[test]
     fn in_soil_cut_at_surface() {

@@ -90,23 +90,7 @@ impl NeighborList {
         if self.ref_pos.len() != pos.len() {
             return true;
         }
-        // The largest squared displacement, without an early exit: a loop that vectorizes
-        // (the list almost never needs rebuilding).
-        let d2 = |(p, q): (&Vec2, &Vec2)| {
-            let [dx, dy] = displacement(period, *q, *p);
-            dx * dx + dy * dy
-        };
-        let mut worst = [0.0f64; 4];
-        let mut chunks = pos.chunks_exact(4).zip(self.ref_pos.chunks_exact(4));
-        for (p, q) in &mut chunks {
-            for l in 0..4 {
-                // A NaN position is skipped here and fails the soil's checks anyway.
-                worst[l] = super::larger(worst[l], d2((&p[l], &q[l])));
-            }
-        }
-        let n4 = pos.len() / 4 * 4;
-        let tail = pos[n4..].iter().zip(&self.ref_pos[n4..]).map(d2);
-        self.moved_too_far(tail.chain(worst).fold(0.0, f64::max))
+        self.moved_too_far(largest_move_d2(period, &self.ref_pos, pos))
     }
 
     /// Whether a largest squared displacement `worst_d2` (m²) since the build exceeds (skin/2)².
@@ -257,4 +241,25 @@ pub fn brute_force_contacts_in(
         }
     }
     out
+}
+
+/// The largest squared displacement from `refs` to `pos` (m², the same grains in the same
+/// order; periodic along x if `period`), NaNs skipped (a NaN position fails the soil's checks
+/// anyway). Without an early exit: a loop that vectorizes, for lists that almost never need
+/// rebuilding.
+pub fn largest_move_d2(period: Option<PeriodicX>, refs: &[Vec2], pos: &[Vec2]) -> f64 {
+    let d2 = |(p, q): (&Vec2, &Vec2)| {
+        let [dx, dy] = displacement(period, *q, *p);
+        dx * dx + dy * dy
+    };
+    let mut worst = [0.0f64; 4];
+    let mut chunks = pos.chunks_exact(4).zip(refs.chunks_exact(4));
+    for (p, q) in &mut chunks {
+        for l in 0..4 {
+            worst[l] = super::larger(worst[l], d2((&p[l], &q[l])));
+        }
+    }
+    let n4 = pos.len().min(refs.len()) / 4 * 4;
+    let tail = pos[n4..].iter().zip(&refs[n4..]).map(d2);
+    tail.chain(worst).fold(0.0, f64::max)
 }

@@ -48,8 +48,8 @@
 
 use crate::engine::cells::CellGrid;
 use crate::engine::contact_law::LawCoefficients;
-use crate::engine::neighbors::ListView;
-use crate::engine::periodic::{PeriodicX, displacement};
+use crate::engine::neighbors::{ListView, largest_move_d2};
+use crate::engine::periodic::PeriodicX;
 use crate::engine::{Grains, Vec2};
 
 /// The kinematic state of one capsule, as the contact routine needs it.
@@ -314,10 +314,7 @@ impl CapsuleContacts {
     /// Whether a grain moved more than skin/2 since the build, by a pass over the grains.
     fn grains_moved(&self, grains: &Grains) -> bool {
         let lim = 0.25 * self.skin_m * self.skin_m;
-        grains.pos.iter().zip(&self.ref_grain).any(|(p, q)| {
-            let [dx, dy] = displacement(self.period, *q, *p);
-            dx * dx + dy * dy > lim
-        })
+        largest_move_d2(self.period, &self.ref_grain, &grains.pos) > lim
     }
 
     /// Rebuilds the candidate list if needed, carrying histories over. `soil`: the soil's
