@@ -7,6 +7,9 @@ can only bound.
 
 Usage: scripts/setting_change.py REF NEW
 
+REF may be several folders joined by "+" (REF1+REF2: a reference run in pieces, say two sets of
+K_b); their growth rows are pooled, and the headline part is left out.
+
 REF and NEW are aggregated folders of the same job but for one setting (say `[growth]
 dt_safety`), on the same seeds (NEW may have fewer). Prints markdown:
 
@@ -15,7 +18,10 @@ dt_safety`), on the same seeds (NEW may have fewer). Prints markdown:
    by its cell's seed spread of S in REF (a bias of δ sd in every cell shows as δ), judged
    against half the standard error of a 10-seed cell, ½/√10 sd, as issue 10 asks: "resolved
    below the bar" when the whole interval lies inside ± that bound. The same statistics as
-   `rootdem compare` (its S and S_std rows).
+   `rootdem compare` (its S and S_std rows). Then the same standardized change by subset: each
+   β, each third of the K_b values (soft, middle, stiff) within each β, each protocol, judged
+   against ½ SE and against the statistical error of a 10-seed cell itself, 1/√10 sd (issue 11
+   item 3's criterion).
 2. Every headline number of NEW beside REF with NEW − REF and a conservative 95 % interval: the
    two folders' seed-bootstrap intervals combined in quadrature, side by side (lower end of
    NEW with upper end of REF and the other way round). The two folders share their packings, so
@@ -41,7 +47,17 @@ def t975(dof):
     return z + (z**3 + z) / (4 * dof) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * dof**2)
 
 
-def growth_rows(folder):
+def growth_rows(folders):
+    """{(seed, protocol, β): [(K_b, S)]} of the done growths of one folder or several joined by
+    "+"."""
+    rows = {}
+    for folder in folders.split("+"):
+        for key, runs in folder_rows(folder).items():
+            rows.setdefault(key, []).extend(runs)
+    return rows
+
+
+def folder_rows(folder):
     rows = {}
     with open(f"{folder}/summary.csv") as f:
         for r in csv.DictReader(f):
@@ -72,18 +88,27 @@ def mean_interval(d):
     return m, hw
 
 
-def s_table(p):
-    diffs = [b - a for _, a, b in p]
-    m, hw = mean_interval(diffs)
+def standardized(p, keep=lambda cell: True):
+    """Each pair's change divided by its cell's seed spread of S in REF, for the cells `keep`
+    accepts (cells of fewer than 2 pairs or no spread are left out)."""
     cells = {}
     for c, a, b in p:
-        cells.setdefault(c, []).append((a, b))
+        if keep(c):
+            cells.setdefault(c, []).append((a, b))
     std = []
     for v in cells.values():
         if len(v) >= 2:
             sd = statistics.stdev([a for a, _ in v])
             if sd > 0:
                 std.extend((b - a) / sd for a, b in v)
+    return std
+
+
+def s_table(p):
+    diffs = [b - a for _, a, b in p]
+    m, hw = mean_interval(diffs)
+    cells = {c for c, _, _ in p}
+    std = standardized(p)
     ms, hws = mean_interval(std)
     bar = 0.5 / math.sqrt(10)
     verdict = (
@@ -97,6 +122,42 @@ def s_table(p):
         f"| {len(diffs)} | {len(cells)} | {m:+.4f} ± {hw:.4f} | {ms:+.3f} ± {hws:.3f} "
         f"({len(std)} pairs) | ± {bar:.3f} | {verdict} |"
     )
+
+
+def within(m, hw, bar):
+    """yes: the whole interval inside ± bar; estimate: only the estimate; no."""
+    return "yes" if abs(m) + hw <= bar else ("estimate only" if abs(m) <= bar else "no")
+
+
+def subsets(p):
+    """(name, cell filter) for each β, each third of its K_b values, each protocol."""
+    out = []
+    for beta in sorted({c[0] for c, _, _ in p}):
+        out.append((f"β = {beta:g}", lambda c, b=beta: c[0] == b))
+        kbs = sorted({c[2] for c, _, _ in p if c[0] == beta})
+        thirds = [kbs[i * len(kbs) // 3 : (i + 1) * len(kbs) // 3] for i in range(3)]
+        for name, ks in zip(["soft", "middle", "stiff"], thirds):
+            if ks:
+                label = f"β = {beta:g}, {name} K_b {ks[0]:.3g} … {ks[-1]:.3g} N m"
+                out.append((label, lambda c, b=beta, ks=set(ks): c[0] == b and c[2] in ks))
+    for protocol in sorted({c[1] for c, _, _ in p}):
+        out.append((protocol, lambda c, q=protocol: c[1] == q))
+    return out
+
+
+def subset_table(p):
+    half, one = 0.5 / math.sqrt(10), 1 / math.sqrt(10)
+    print(f"| pairs of | pairs | ΔS (sd) [95 %] | within ½ SE (± {half:.3f}) | within 1 SE (± {one:.3f}) |")
+    print("|---|---|---|---|---|")
+    for name, keep in [("all", lambda c: True)] + subsets(p):
+        std = standardized(p, keep)
+        if len(std) < 3:
+            continue
+        m, hw = mean_interval(std)
+        print(
+            f"| {name} | {len(std)} | {m:+.3f} [{m - hw:+.3f}, {m + hw:+.3f}] | "
+            f"{within(m, hw, half)} | {within(m, hw, one)} |"
+        )
 
 
 def headline_rows(folder):
@@ -146,8 +207,14 @@ def headline_table(ref, new):
 def main():
     ref, new = sys.argv[1], sys.argv[2]
     print(f"**{new} against {ref}**\n")
-    s_table(pairs(growth_rows(ref), growth_rows(new)))
+    p = pairs(growth_rows(ref), growth_rows(new))
+    s_table(p)
     print()
+    subset_table(p)
+    print()
+    if "+" in ref or "+" in new:
+        print("(a reference in pieces: headline numbers left out)")
+        return
     missing = [d for d in (ref, new) if not os.path.exists(f"{d}/aggregate.h5")]
     if missing:
         print(f"(no aggregate.h5 in {', '.join(missing)}: headline numbers left out)")

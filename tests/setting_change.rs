@@ -18,11 +18,25 @@ const T975_59: f64 = 2.0010;
 /// A summary.csv with the growth rows of 2 protocols × 3 K_b × 10 seeds, S from `s_of`, plus a
 /// packing row, a growth row with S = NaN and (if `extra`) a K_b of no other folder.
 fn write_summary(dir: &Path, kb_scale: f64, extra: bool, s_of: impl Fn(usize, u32) -> f64) {
+    write_protocols(dir, kb_scale, extra, &PROTOCOLS, s_of);
+}
+
+/// [`write_summary`] with the growth rows of `protocols` only (cells numbered as in all).
+fn write_protocols(
+    dir: &Path,
+    kb_scale: f64,
+    extra: bool,
+    protocols: &[&str],
+    s_of: impl Fn(usize, u32) -> f64,
+) {
     let mut csv = String::from(
         "id,kind,seed,protocol,beta,kb_n_m,status,wall_time_s,packing_fraction,contacts_per_grain,penetration_resistance_n,shape_parameter_rad,theta_count,stop_reason,output\n",
     );
     csv.push_str("pack-s1-dense-0,packing,1,dense,,,done,1.0,0.84,3.9,,,,,runs/p/packing.h5\n");
     for (p, protocol) in PROTOCOLS.iter().enumerate() {
+        if !protocols.contains(protocol) {
+            continue;
+        }
         for (k, kb) in KB.iter().enumerate() {
             let cell = 3 * p + k;
             for seed in 1..=SEEDS {
@@ -114,5 +128,93 @@ fn setting_change_measures_a_known_bias_in_cell_spreads() {
             "{name}: {std_hw} vs {hw}"
         );
         assert_eq!(v, verdict, "{name}");
+    }
+}
+
+/// The rows of the subset table: name → (pairs, mean, lower, upper, within ½ SE, within 1 SE).
+fn subset_rows(
+    text: &str,
+) -> std::collections::HashMap<String, (usize, f64, f64, f64, String, String)> {
+    let start = text.find("| pairs of |").expect("subset table");
+    text[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            let f: Vec<&str> = l.split('|').map(str::trim).collect();
+            let (m, ci) = f[3].split_once(" [").unwrap();
+            let (lo, hi) = ci.trim_end_matches(']').split_once(", ").unwrap();
+            let num = |x: &str| x.parse::<f64>().unwrap();
+            let row = (
+                f[2].parse().unwrap(),
+                num(m),
+                num(lo),
+                num(hi),
+                f[4].into(),
+                f[5].into(),
+            );
+            (f[1].to_string(), row)
+        })
+        .collect()
+}
+
+/// A bias of δ_dense = 0.05 and δ_loose = 0.25 cell sd (± a = 0.05 by seed): each protocol's
+/// row has its δ with half-width t(29) a / √29, the whole set (δ_d + δ_l)/2 with half-width
+/// t(59) √((a² + (δ_l − δ_d)²/4) / 59); the one β and each K_b third hold both protocols, so they
+/// equal the whole set. The verdicts follow: dense inside ½ SE; loose outside it but inside 1 SE;
+/// all inside ½ SE as an estimate only. The reference split by protocol into two folders joined
+/// by "+" gives the same table.
+#[test]
+fn setting_change_breaks_a_bias_down_by_subset_and_pools_a_reference_in_pieces() {
+    let (dd, dl, a) = (0.05, 0.25, 0.05);
+    let dir = common::tmpdir("sc-subsets");
+    let (r, n) = (dir.join("ref"), dir.join("new"));
+    write_summary(&r, 1.0, false, s_ref);
+    let (rd, rl) = (dir.join("ref-dense"), dir.join("ref-loose"));
+    write_protocols(&rd, 1.0, false, &["dense"], s_ref);
+    write_protocols(&rl, 1.0, false, &["loose"], s_ref);
+    let sign = |seed: u32| if seed.is_multiple_of(2) { 1.0 } else { -1.0 };
+    // Cells 0-2 are dense, 3-5 loose (write_protocols' numbering).
+    write_summary(&n, 1.0, false, |c, seed| {
+        let d = if c < 3 { dd } else { dl };
+        s_ref(c, seed) + sd_ref(c) * (d + a * sign(seed))
+    });
+    let whole = common::script("setting_change.py", &[&r, &n]);
+    let pieces = format!("{}+{}", rd.display(), rl.display());
+    let split = common::script("setting_change.py", &[pieces.as_str(), n.to_str().unwrap()]);
+    assert!(split.contains("a reference in pieces"), "{split}");
+    let (rows, split_rows) = (subset_rows(&whole), subset_rows(&split));
+    assert_eq!(
+        rows, split_rows,
+        "a reference in pieces pools to the same pairs"
+    );
+    const T975_29: f64 = 2.0452;
+    let check = |name: &str, pairs: usize, mean: f64, hw: f64, half: &str, one: &str| {
+        let (p, m, lo, hi, h, o) = rows
+            .get(name)
+            .unwrap_or_else(|| panic!("no {name} in\n{whole}"));
+        assert_eq!(*p, pairs, "{name}");
+        assert!((m - mean).abs() < 6e-4, "{name}: {m} vs {mean}");
+        let got = 0.5 * (hi - lo);
+        assert!(
+            (got - hw).abs() < 1.5e-3 + 1e-3 * hw,
+            "{name}: half-width {got} vs {hw}"
+        );
+        assert_eq!((h.as_str(), o.as_str()), (half, one), "{name}");
+    };
+    check("dense", 30, dd, T975_29 * a / 29f64.sqrt(), "yes", "yes");
+    check("loose", 30, dl, T975_29 * a / 29f64.sqrt(), "no", "yes");
+    let all_hw = T975_59 * ((a * a + 0.25 * (dl - dd) * (dl - dd)) / 59.0).sqrt();
+    let mid = 0.5 * (dd + dl);
+    check("all", 60, mid, all_hw, "estimate only", "yes");
+    check("β = 1.54", 60, mid, all_hw, "estimate only", "yes");
+    for third in [
+        "soft K_b 1e-05 … 1e-05",
+        "middle K_b 0.0001 … 0.0001",
+        "stiff K_b 0.001 … 0.001",
+    ] {
+        let name = format!("β = 1.54, {third} N m");
+        let hw = 2.0930 * ((a * a + 0.25 * (dl - dd) * (dl - dd)) / 19.0).sqrt();
+        check(&name, 20, mid, hw, "estimate only", "yes");
     }
 }

@@ -987,7 +987,12 @@ mod tests {
     fn missing_runs_are_counted_and_only_the_first_listed() {
         let run = |i: usize| MissingRun {
             id: format!("r{i}"),
-            kind: if i.is_multiple_of(5) { "packing" } else { "growth" }.into(),
+            kind: if i.is_multiple_of(5) {
+                "packing"
+            } else {
+                "growth"
+            }
+            .into(),
             status: if i < 3 { "failed" } else { "pending" }.into(),
             reason: String::new(),
         };
