@@ -8,7 +8,8 @@ can only bound.
 Usage: scripts/setting_change.py REF NEW
 
 REF may be several folders joined by "+" (REF1+REF2: a reference run in pieces, say two sets of
-K_b); their growth rows are pooled, and the headline part is left out.
+K_b; an argument naming an existing folder is taken whole, "+" in its path or not); their growth
+rows are pooled, and the headline part is left out.
 
 REF and NEW are aggregated folders of the same job but for one setting (say `[growth]
 dt_safety`), on the same seeds (NEW may have fewer). Prints markdown:
@@ -47,11 +48,15 @@ def t975(dof):
     return z + (z**3 + z) / (4 * dof) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * dof**2)
 
 
-def growth_rows(folders):
-    """{(seed, protocol, β): [(K_b, S)]} of the done growths of one folder or several joined by
-    "+"."""
+def pieces(arg):
+    """The folders an argument names: itself if it is one, else its parts between "+"."""
+    return [arg] if os.path.isdir(arg) else arg.split("+")
+
+
+def growth_rows(arg):
+    """{(seed, protocol, β): [(K_b, S)]} of the done growths of the folders `arg` names."""
     rows = {}
-    for folder in folders.split("+"):
+    for folder in pieces(arg):
         for key, runs in folder_rows(folder).items():
             rows.setdefault(key, []).extend(runs)
     return rows
@@ -125,7 +130,7 @@ def s_table(p):
 
 
 def within(m, hw, bar):
-    """yes: the whole interval inside ± bar; estimate: only the estimate; no."""
+    """"yes": the whole interval inside ± bar; "estimate only": the estimate alone; else "no"."""
     return "yes" if abs(m) + hw <= bar else ("estimate only" if abs(m) <= bar else "no")
 
 
@@ -212,7 +217,7 @@ def main():
     print()
     subset_table(p)
     print()
-    if "+" in ref or "+" in new:
+    if len(pieces(ref)) > 1 or len(pieces(new)) > 1:
         print("(a reference in pieces: headline numbers left out)")
         return
     missing = [d for d in (ref, new) if not os.path.exists(f"{d}/aggregate.h5")]

@@ -12,8 +12,10 @@ const SEEDS: u32 = 10;
 const KB: [f64; 3] = [1e-5, 1e-4, 1e-3];
 const PROTOCOLS: [&str; 2] = ["dense", "loose"];
 
-/// Student-t 97.5 % quantile for 59 degrees of freedom (tables: 2.0010).
+/// Student-t 97.5 % quantiles for 59, 29 and 19 degrees of freedom (tables).
 const T975_59: f64 = 2.0010;
+const T975_29: f64 = 2.0452;
+const T975_19: f64 = 2.0930;
 
 /// A summary.csv with the growth rows of 2 protocols × 3 K_b × 10 seeds, S from `s_of`, plus a
 /// packing row, a growth row with S = NaN and (if `extra`) a K_b of no other folder.
@@ -188,7 +190,6 @@ fn setting_change_breaks_a_bias_down_by_subset_and_pools_a_reference_in_pieces()
         rows, split_rows,
         "a reference in pieces pools to the same pairs"
     );
-    const T975_29: f64 = 2.0452;
     let check = |name: &str, pairs: usize, mean: f64, hw: f64, half: &str, one: &str| {
         let (p, m, lo, hi, h, o) = rows
             .get(name)
@@ -214,7 +215,7 @@ fn setting_change_breaks_a_bias_down_by_subset_and_pools_a_reference_in_pieces()
         "stiff K_b 0.001 … 0.001",
     ] {
         let name = format!("β = 1.54, {third} N m");
-        let hw = 2.0930 * ((a * a + 0.25 * (dl - dd) * (dl - dd)) / 19.0).sqrt();
+        let hw = T975_19 * ((a * a + 0.25 * (dl - dd) * (dl - dd)) / 19.0).sqrt();
         check(&name, 20, mid, hw, "estimate only", "yes");
     }
 }
