@@ -52,8 +52,20 @@ pub fn run_job(
 /// `rootdem aggregate DIR`: summary.csv, then aggregate.h5, figures, report.md and the XDMF
 /// sidecars; returns the lines that say what was written and what is missing.
 pub fn aggregate_folder(dir: &Path) -> Result<Vec<String>> {
-    let mut lines = vec![summary_csv(dir)?];
-    let (c, s) = crate::aggregate::aggregate(dir)?;
+    aggregate_folder_from(dir, &[])
+}
+
+/// `rootdem aggregate DIR --from FILE...`: [`aggregate_folder`], with the runs the folder lacks
+/// taken from those aggregates ([`crate::aggregate::take_over`]); every source is read and
+/// checked before anything is written.
+pub fn aggregate_folder_from(dir: &Path, from: &[std::path::PathBuf]) -> Result<Vec<String>> {
+    let mut sources = crate::aggregate::take_over::open_sources(dir, from)?;
+    let mut lines = vec![summary_csv(dir, None)?];
+    let (c, s) = crate::aggregate::aggregate_with(dir, &mut sources)?;
+    if !c.taken_over.is_empty() {
+        lines[0] = summary_csv(dir, Some(&c))?;
+    }
+    lines.extend(sources.iter().map(|s| s.outcome()));
     lines.extend(crate::aggregate::outcome_lines(dir, &c, &s));
     Ok(lines)
 }

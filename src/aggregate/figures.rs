@@ -272,10 +272,23 @@ where
     let aspect = SEED_PANEL.plot_aspect(panels[0].dim_in_pixel());
     let window = equal_scale_window(points(), aspect);
     for (panel, (seed, (r, l))) in panels.iter().zip(seeds.iter().zip(runs.iter().zip(&lines))) {
-        let title = format!("seed {seed}");
+        let title = seed_title(c, beta, protocol, *seed, r.len());
         trajectory_panel(panel, &title, &SEED_PANEL, r, l, window.clone())?;
     }
     Ok(())
+}
+
+/// A seed panel's title: the seed, and how many of its runs' lines are drawn when some were
+/// not kept (runs taken over from an aggregate older than session 24).
+fn seed_title(c: &Collected, beta: f64, protocol: &str, seed: u64, drawn: usize) -> String {
+    let runs = (c.growth.iter())
+        .filter(|g| g.beta == beta && g.protocol == protocol && g.seed == seed)
+        .count();
+    if drawn < runs {
+        format!("seed {seed}: {drawn} of {runs} lines kept")
+    } else {
+        format!("seed {seed}")
+    }
 }
 
 /// Columns and rows for `n` panels in an area `dim` pixels large: the shape that draws the
@@ -423,22 +436,27 @@ fn first_protocol(c: &Collected, beta: f64) -> Option<&String> {
         .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p))
 }
 
-/// The lowest seed with growth runs at (β, protocol): the one seed both Fig. 2 variants draw.
+/// The seed both Fig. 2 variants draw at (β, protocol): of the seeds with the most drawable
+/// runs ([`runs_of`]), the lowest. In a complete ensemble that is the lowest seed; in a partial
+/// one, a seed with its whole K_b series rather than a seed with a few.
 fn lowest_seed(c: &Collected, beta: f64, protocol: &str) -> u64 {
-    c.growth
-        .iter()
-        .filter(|g| g.beta == beta && g.protocol == protocol)
-        .map(|g| g.seed)
+    let drawable = |s: u64| runs_of(c, beta, protocol, s).len();
+    let seeds = || c.growth.iter().map(|g| g.seed);
+    let most = seeds().map(drawable).max().unwrap_or(0);
+    seeds()
+        .filter(|&s| most > 0 && drawable(s) == most)
         .min()
         .unwrap_or(0)
 }
 
-/// The runs of (β, protocol, seed), by increasing K_b.
+/// The runs of (β, protocol, seed) that have a centre line, by increasing K_b (a run taken over
+/// from an aggregate older than session 24 has none: [`super::take_over`]).
 fn runs_of<'a>(c: &'a Collected, beta: f64, protocol: &str, seed: u64) -> Vec<&'a GrowthRun> {
     let mut runs: Vec<&GrowthRun> = c
         .growth
         .iter()
         .filter(|g| g.beta == beta && g.protocol == protocol && g.seed == seed)
+        .filter(|g| !g.line.is_empty())
         .collect();
     runs.sort_by(|a, b| a.kb_n_m.total_cmp(&b.kb_n_m));
     runs
@@ -1128,6 +1146,35 @@ mod tests {
             }
         }
         assert_eq!(ordered_color(0, 1), RGBColor(68, 1, 84));
+    }
+
+    /// Fig. 2 draws only runs with a centre line, and the lowest seed of those with the most:
+    /// a seed whose lines were not kept (taken over from an old aggregate) gives way to one
+    /// whose whole series is drawable.
+    #[test]
+    fn fig2_draws_the_seed_with_the_most_lines() {
+        let mut c = roots(&[6.0; 4]);
+        let mut second = roots(&[7.0; 4]);
+        for g in second.growth.iter_mut() {
+            g.seed = 2;
+        }
+        c.growth.extend(second.growth);
+        assert_eq!(side_by_side_layout(&c, 1.54).unwrap().seed, 1);
+        c.growth[1].line.clear();
+        let f = side_by_side_layout(&c, 1.54).unwrap();
+        assert_eq!((f.seed, f.runs.len()), (2, 4));
+        for g in c.growth.iter_mut().filter(|g| g.seed == 2).take(2) {
+            g.line.clear();
+        }
+        let f = side_by_side_layout(&c, 1.54).unwrap();
+        assert_eq!((f.seed, f.runs.len()), (1, 3));
+        assert!(f.runs.iter().all(|g| !g.line.is_empty()));
+        // The grid's panels say when lines are missing.
+        assert_eq!(
+            seed_title(&c, 1.54, "dense", 1, 3),
+            "seed 1: 3 of 4 lines kept"
+        );
+        assert_eq!(seed_title(&c, 1.54, "dense", 1, 4), "seed 1");
     }
 
     /// Every K_b is in the key, each key line at most [`SBS_KEY_PER_LINE`] of them.

@@ -26,6 +26,7 @@ pub mod settings;
 pub mod study;
 pub mod summary;
 pub mod tables;
+pub mod take_over;
 pub mod write;
 pub mod xdmf;
 
@@ -150,6 +151,17 @@ pub struct MissingRun {
     pub reason: String,
 }
 
+/// A run of the plan the folder has not done, taken from another aggregate
+/// ([`take_over`]): a row of `/taken_over`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TakenOver {
+    pub id: String,
+    /// packing, penetration or growth.
+    pub kind: String,
+    /// The `--from` argument it came from.
+    pub source: String,
+}
+
 /// Everything read from a folder.
 #[derive(Clone, Debug, Default)]
 pub struct Collected {
@@ -168,9 +180,21 @@ pub struct Collected {
     /// The folder's job file as it ran (kept in aggregate.h5's `/plan`); empty when read
     /// from an aggregate.h5 written before session 20.
     pub job_toml: String,
+    /// The folder's canonical physics (its job-physics.toml, kept in `/plan`); empty when read
+    /// from an aggregate.h5 written before session 24.
+    pub physics_toml: String,
+    /// Runs of the plan this folder has not done, taken from another aggregate
+    /// (`rootdem aggregate DIR --from FILE`): their run files are not in the folder.
+    pub taken_over: Vec<TakenOver>,
 }
 
 impl Collected {
+    /// The growth runs whose files are in the folder (not taken over from another aggregate).
+    pub fn local_growth(&self) -> impl Iterator<Item = &GrowthRun> {
+        let taken = |id: &str| self.taken_over.iter().any(|t| t.id == id);
+        self.growth.iter().filter(move |g| !taken(&g.id))
+    }
+
     /// The model settings of the job's runs, defaults filled in (none without a job file).
     pub fn settings(&self) -> Result<Vec<settings::SettingRow>> {
         if self.job_toml.is_empty() {
@@ -433,6 +457,12 @@ fn push_unique<T: PartialEq + Clone>(v: &mut Vec<T>, x: &T) {
 
 /// Reads every planned run of the folder (its job.toml and merged manifests).
 pub fn collect(dir: &Path) -> Result<Collected> {
+    collect_with(dir, &mut [])
+}
+
+/// [`collect`], with the runs the folder has not done taken from `sources` where one has them,
+/// and every run both hold checked to be the same ([`take_over`]).
+pub fn collect_with(dir: &Path, sources: &mut [take_over::Source]) -> Result<Collected> {
     let job_path = dir.join(exec::JOB_COPY);
     if !job_path.exists() {
         return Err(Error::input(
@@ -448,6 +478,7 @@ pub fn collect(dir: &Path) -> Result<Collected> {
     let mut c = Collected {
         planned: plan.tasks.len(),
         job_toml,
+        physics_toml: take_over::folder_physics(dir, &job)?.canonical(),
         ..Default::default()
     };
     for t in &plan.tasks {
@@ -471,6 +502,9 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             reason,
         };
         let Some(e) = e.filter(|e| e.status == Status::Done) else {
+            if take_over::take(&mut c, sources, &t.id, t.kind_name()) {
+                continue;
+            }
             let (s, r) = e
                 .map(|e| (e.status.name(), e.reason.clone()))
                 .unwrap_or(("pending", "not started".into()));
@@ -509,8 +543,9 @@ pub fn collect(dir: &Path) -> Result<Collected> {
             }
             Ok(())
         })();
-        if let Err(err) = read {
-            c.missing.push(missing("unreadable", err.to_string()));
+        match read {
+            Ok(()) => take_over::check_same(&c, sources, &t.id)?,
+            Err(err) => c.missing.push(missing("unreadable", err.to_string())),
         }
     }
     attach_h(&mut c);
@@ -561,9 +596,12 @@ fn read_penetration_run(
 }
 
 /// Each growth's H from the penetration test of the same (seed, protocol, β) when it is there:
-/// the cap force over the run's θ band, else the window H.
+/// the cap force over the run's θ band, else the window H. A run taken over keeps the H its
+/// own aggregation gave it.
 fn attach_h(c: &mut Collected) {
-    for g in c.growth.iter_mut() {
+    let taken = |id: &str| c.taken_over.iter().any(|t| t.id == id);
+    let local: Vec<bool> = c.growth.iter().map(|g| !taken(&g.id)).collect();
+    for (g, _) in c.growth.iter_mut().zip(local).filter(|(_, l)| *l) {
         if let Some(p) = c
             .penetrations
             .iter()
@@ -846,7 +884,15 @@ fn curves_at(sum: &mut Summary, c: &RunsView, beta: f64) {
 /// Reads the folder, writes aggregate.h5, figures, report.md and the XDMF sidecars (not
 /// summary.csv: [`summary::summary_csv`]).
 pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
-    let c = collect(dir)?;
+    aggregate_with(dir, &mut [])
+}
+
+/// [`aggregate`], with the runs the folder lacks taken from `sources` ([`take_over`]).
+pub fn aggregate_with(
+    dir: &Path,
+    sources: &mut [take_over::Source],
+) -> Result<(Collected, Summary)> {
+    let c = collect_with(dir, sources)?;
     // Temporaries of killed writers: all of them if no runner holds the folder.
     use crate::storage::atomic::{Cleaning, clean_temporaries};
     let lock = exec::lock_folder(dir, None).ok();
@@ -862,7 +908,7 @@ pub fn aggregate(dir: &Path) -> Result<(Collected, Summary)> {
     s.discretisation = study::Discretisation::load(dir);
     write::write_aggregate(&dir.join(read_back::AGGREGATE_FILE), &c, &s)?;
     let figs = figures::write_figures(&dir.join("figures"), &c, &s)?;
-    for g in &c.growth {
+    for g in c.local_growth() {
         xdmf::write_growth_xdmf(&dir.join("runs").join(&g.id))?;
     }
     let thumbs = movie::cell_thumbnails(dir, &c)?;

@@ -239,7 +239,7 @@ pub const THUMBNAIL_WIDTH_PX: u32 = 200;
 /// (β, protocol, K_b), in the order of the collected runs.
 pub fn cell_thumbnails(dir: &Path, c: &super::Collected) -> Result<Vec<Thumbnail>> {
     let mut firsts: Vec<&super::GrowthRun> = Vec::new();
-    for g in &c.growth {
+    for g in c.local_growth() {
         let same = |f: &&mut &super::GrowthRun| {
             f.beta == g.beta && f.protocol == g.protocol && f.kb_n_m == g.kb_n_m
         };

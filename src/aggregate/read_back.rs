@@ -5,17 +5,20 @@
 //! lists in plan order (`/plan`'s attributes), which is all the summary reads of a run; the same
 //! folder read either way gives the same summary, bit for bit (tests/compare.rs).
 //!
-//! Not kept in the file, and so empty in what this returns: each run's centre line
-//! (`GrowthRun::line`, for figures; the growth files have it) and each penetration test's force
-//! profile (`PenetrationRun::depth_m`, `cap_axial_n`; the band H it gave is in `/runs`).
+//! Since session 24 the file also keeps each run's centre line (`/lines`, for the figures), each
+//! penetration test's cap-force profile (`/penetration_profiles`, from which a growth's band H
+//! is taken) and the folder's canonical physics (`/plan` `physics_toml`), so that another
+//! folder's aggregation can take its runs over ([`super::take_over`]). In older files these are
+//! absent and come back empty (lines, profiles, physics) or NaN (`surface_y_m`).
 
-use super::{Collected, GrowthRun, MissingRun, PackingRun, PenetrationRun, collect};
+use super::{Collected, GrowthRun, MissingRun, PackingRun, PenetrationRun, TakenOver, collect};
 use crate::analysis::windows::WindowCounts;
 use crate::ensemble::exec;
 use crate::error::{Error, Result};
 use crate::scenes::grow::StopReason;
 use crate::storage::h5util::{
-    read_attr_array, read_attr_str, read_attr_strings, read_attr_u64, read_flat, read_strings,
+    has_attr, read_attr_array, read_attr_str, read_attr_strings, read_attr_u64, read_flat,
+    read_strings,
 };
 use hdf5::Group;
 use std::path::Path;
@@ -64,13 +67,22 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
         .group("theta_phases")
         .map_err(|_| older("/theta_phases"))?;
     // The job file (files written before session 20 have none).
-    let job_toml = if plan.attr_names()?.iter().any(|n| n == "job_toml") {
-        read_attr_str(&plan, "job_toml")?
-    } else {
-        String::new()
+    let text_attr = |name: &str| -> Result<String> {
+        if has_attr(&plan, name) {
+            read_attr_str(&plan, name)
+        } else {
+            Ok(String::new())
+        }
     };
     let mut growth = growth_runs(&f.group("runs")?)?;
     add_phase_theta(&phases, &mut growth)?;
+    let mut tests = penetrations(&f.group("penetrations")?)?;
+    if let Ok(g) = f.group("lines") {
+        add_lines(&g, &mut growth)?;
+    }
+    if let Ok(g) = f.group("penetration_profiles") {
+        add_profiles(&g, &mut tests)?;
+    }
     Ok(Collected {
         planned: read_attr_u64(&f, "runs_planned")? as usize,
         seeds: read_attr_array(&plan, "seeds")?,
@@ -81,9 +93,14 @@ pub fn from_aggregate(field: &str, path: &Path) -> Result<Collected> {
         kbs: read_attr_array(&plan, "kb_n_m")?,
         growth,
         packings: packings(&f.group("packings")?)?,
-        penetrations: penetrations(&f.group("penetrations")?)?,
+        penetrations: tests,
         missing: missing(&f.group("missing")?)?,
-        job_toml,
+        job_toml: text_attr("job_toml")?,
+        physics_toml: text_attr("physics_toml")?,
+        taken_over: match f.group("taken_over") {
+            Ok(g) => taken_over(&g)?,
+            Err(_) => Vec::new(),
+        },
     })
 }
 
@@ -117,6 +134,17 @@ impl<'a> Columns<'a> {
         self.checked(name, v)
     }
 
+    /// A column added after the table's first layout: NaN in files without it.
+    fn f64_or_nan(&mut self, name: &str) -> Result<Vec<f64>> {
+        if self.g.link_exists(name) {
+            return self.f64(name);
+        }
+        let rows = self.rows.ok_or_else(|| {
+            Error::Other(format!("{}: {name} read before any column", self.g.name()))
+        })?;
+        Ok(vec![f64::NAN; rows])
+    }
+
     fn u64(&mut self, name: &str) -> Result<Vec<u64>> {
         let v = read_flat(self.g, name, &[usize::MAX])?;
         self.checked(name, v)
@@ -128,7 +156,7 @@ impl<'a> Columns<'a> {
     }
 }
 
-/// `/runs`, without the θ (added by [`add_phase_theta`]) and the centre lines (not kept).
+/// `/runs`, without the θ (added by [`add_phase_theta`]) and the centre lines ([`add_lines`]).
 fn growth_runs(g: &Group) -> Result<Vec<GrowthRun>> {
     let mut c = Columns::new(g);
     let (id, seed, protocol) = (c.str("id")?, c.u64("seed")?, c.str("protocol")?);
@@ -171,6 +199,7 @@ fn growth_runs(g: &Group) -> Result<Vec<GrowthRun>> {
         c.f64("kinetic_energy_root_share")?,
         c.f64("wall_time_s")?,
     );
+    let surface = c.f64_or_nan("surface_y_m")?;
     (0..id.len())
         .map(|k| {
             let stop_reason = StopReason::from_name(&stop[k]).ok_or_else(|| {
@@ -187,7 +216,7 @@ fn growth_runs(g: &Group) -> Result<Vec<GrowthRun>> {
                 self_crossings: crossings[k] as usize,
                 lid: lid[k] != 0,
                 line: Vec::new(),
-                surface_y_m: f64::NAN,
+                surface_y_m: surface[k],
                 mean_diameter_m: d[k],
                 theta_rad: Vec::new(),
                 phase_theta_rad: Vec::new(),
@@ -240,6 +269,57 @@ fn add_phase_theta(g: &Group, runs: &mut [GrowthRun]) -> Result<()> {
         r.theta_rad = r.phase_theta_rad[0].clone();
     }
     Ok(())
+}
+
+/// The row index of `what` in a table of `len` rows, or an error naming the long table's row.
+fn row_of(g: &Group, k: usize, i: u64, len: usize, what: &str) -> Result<usize> {
+    let i = i as usize;
+    if i < len {
+        return Ok(i);
+    }
+    Err(Error::Other(format!(
+        "{}: row {k} names {what} {i}, the file has {len}",
+        g.name()
+    )))
+}
+
+/// Fills each run's centre line from `/lines` (rows by run, points from the top).
+fn add_lines(g: &Group, runs: &mut [GrowthRun]) -> Result<()> {
+    let mut c = Columns::new(g);
+    let (run, x, y) = (c.u64("run")?, c.f64("x_m")?, c.f64("y_m")?);
+    for k in 0..run.len() {
+        let i = row_of(g, k, run[k], runs.len(), "run")?;
+        runs[i].line.push([x[k], y[k]]);
+    }
+    Ok(())
+}
+
+/// Fills each test's cap-force profile from `/penetration_profiles` (rows by test).
+fn add_profiles(g: &Group, tests: &mut [PenetrationRun]) -> Result<()> {
+    let mut c = Columns::new(g);
+    let (test, depth, cap) = (
+        c.u64("test")?,
+        c.f64("depth_m")?,
+        c.f64("cap_axial_force_n")?,
+    );
+    for k in 0..test.len() {
+        let i = row_of(g, k, test[k], tests.len(), "test")?;
+        tests[i].depth_m.push(depth[k]);
+        tests[i].cap_axial_n.push(cap[k]);
+    }
+    Ok(())
+}
+
+fn taken_over(g: &Group) -> Result<Vec<TakenOver>> {
+    let mut c = Columns::new(g);
+    let (id, kind, source) = (c.str("id")?, c.str("kind")?, c.str("source")?);
+    Ok((0..id.len())
+        .map(|k| TakenOver {
+            id: id[k].clone(),
+            kind: kind[k].clone(),
+            source: source[k].clone(),
+        })
+        .collect())
 }
 
 fn packings(g: &Group) -> Result<Vec<PackingRun>> {

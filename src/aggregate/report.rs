@@ -292,6 +292,25 @@ fn settings_section(r: &mut String, c: &Collected) {
     r.push('\n');
 }
 
+/// How many runs were taken over from other aggregates, by source and kind.
+fn taken_over_lines(r: &mut String, c: &Collected) {
+    let mut by = BTreeMap::<(&str, &str), usize>::new();
+    for t in &c.taken_over {
+        *by.entry((t.source.as_str(), t.kind.as_str())).or_default() += 1;
+    }
+    for ((source, kind), n) in by {
+        let _ = writeln!(
+            r,
+            "- {n} {kind} runs taken over from `{source}` (`rootdem aggregate --from`: their \
+             records in that aggregate, not run files in this folder; listed in aggregate.h5 \
+             `/taken_over`)."
+        );
+    }
+    if !c.taken_over.is_empty() {
+        r.push('\n');
+    }
+}
+
 /// The plan, what ran and what is missing, emerged and self-crossing roots.
 fn plan_section(r: &mut String, c: &Collected) {
     let kbs = if c.kbs.is_empty() {
@@ -317,6 +336,7 @@ fn plan_section(r: &mut String, c: &Collected) {
         c.growth.len(),
         c.missing.len()
     );
+    taken_over_lines(r, c);
     if !c.missing.is_empty() {
         r.push_str("| missing run | kind | status | reason |\n|---|---|---|---|\n");
         for m in &c.missing {

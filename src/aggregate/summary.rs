@@ -1,6 +1,7 @@
 //! DIR/summary.csv: one line per planned run with its status, wall time and headline results,
 //! for a spreadsheet (the full results are in aggregate.h5 and the run files).
 
+use super::Collected;
 use crate::ensemble::exec::{self, folder_status};
 use crate::ensemble::plan::Plan;
 use crate::ensemble::{Job, RunStatus};
@@ -61,10 +62,51 @@ fn summary_results(path: &Path) -> Result<[String; 6]> {
     ])
 }
 
+/// The result columns of a run taken over from another aggregate ([`super::take_over`]), from
+/// its record there: as [`summary_results`] but z and the θ count, which an aggregate does not
+/// keep, are empty.
+fn taken_results(c: &Collected, id: &str) -> (f64, [String; 6]) {
+    let num = |x: f64| x.to_string();
+    let none = String::new;
+    if let Some(p) = c.packings.iter().find(|p| p.id == id) {
+        let r = [
+            num(p.packing_fraction),
+            none(),
+            none(),
+            none(),
+            none(),
+            none(),
+        ];
+        return (p.wall_time_s, r);
+    }
+    if let Some(p) = c.penetrations.iter().find(|p| p.id == id) {
+        return (
+            p.wall_time_s,
+            [none(), none(), num(p.h_n), none(), none(), none()],
+        );
+    }
+    match c.growth.iter().find(|g| g.id == id) {
+        Some(g) => (
+            g.wall_time_s,
+            [
+                none(),
+                none(),
+                num(g.h_window_n),
+                num(g.shape_parameter_file_rad),
+                none(),
+                g.stop_reason.name().to_string(),
+            ],
+        ),
+        None => (f64::NAN, Default::default()),
+    }
+}
+
 /// Writes DIR/summary.csv (the `csv` crate: RFC 4180 quoting): one line per run with its
 /// status, wall time and, when done, Φ and z (packings), H (penetrations and growths), S, θ
-/// count and stop reason (growths), read from its result file. Returns a line saying so.
-pub fn summary_csv(dir: &Path) -> Result<String> {
+/// count and stop reason (growths), read from its result file. A run `taken` holds as taken
+/// over from another aggregate gets status `taken_over`, its results from the record and, as
+/// output, its source. Returns a line saying so.
+pub fn summary_csv(dir: &Path, taken: Option<&Collected>) -> Result<String> {
     let rows = folder_status(dir, None)?;
     let job = Job::load(&dir.join(exec::JOB_COPY))?;
     let plan = Plan::new(&job)?;
@@ -82,6 +124,24 @@ pub fn summary_csv(dir: &Path) -> Result<String> {
             None => Default::default(),
         };
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+        let from = taken.and_then(|c| c.taken_over.iter().find(|x| x.id == t.id).map(|x| (c, x)));
+        if let Some((c, x)) = from {
+            let (wall, results) = taken_results(c, &t.id);
+            let mut rec = vec![
+                t.id.clone(),
+                t.kind_name().to_string(),
+                seed.to_string(),
+                protocol.clone(),
+                opt(beta),
+                opt(kb),
+                "taken_over".to_string(),
+                format!("{wall:.3}"),
+            ];
+            rec.extend(results);
+            rec.push(x.source.clone());
+            records.push(rec);
+            continue;
+        }
         let mut rec = vec![
             t.id.clone(),
             t.kind_name().to_string(),
@@ -100,8 +160,14 @@ pub fn summary_csv(dir: &Path) -> Result<String> {
     let path = dir.join(SUMMARY_FILE);
     crate::storage::atomic::write_text(&path, &text)?;
     let done = rows.iter().filter(|r| r.status == RunStatus::Done).count();
+    let taken = taken.map_or(0, |c| c.taken_over.len());
+    let taken = if taken > 0 {
+        format!(", {taken} taken over")
+    } else {
+        String::new()
+    };
     Ok(format!(
-        "{}: {} runs, {done} done",
+        "{}: {} runs, {done} done{taken}",
         path.display(),
         rows.len()
     ))

@@ -236,6 +236,12 @@ impl Table for GrowthRun {
             Column::f64("mean_diameter_m", "m", "⟨d⟩ = θ window", |x: &Self| {
                 x.mean_diameter_m
             }),
+            Column::f64(
+                "surface_y_m",
+                "m",
+                "free-surface height of the run's packing (growth file /run): the depth origin of /lines",
+                |x: &Self| x.surface_y_m,
+            ),
             Column::f64("kb_over_h_d", "1", "K_b/(H⟨d⟩)", |x: &Self| {
                 x.kb_n_m / (x.h_n * x.mean_diameter_m)
             }),
@@ -303,6 +309,98 @@ impl Table for PhaseThetaRow {
             Column::f64("theta_rad", "rad", "re-direction angle θ_i", |x: &Self| {
                 x.theta_rad
             }),
+        ]
+    }
+}
+
+/// One point of a run's in-soil centre line: a row of `/lines` (long format), so that the
+/// trajectory figures can be drawn from aggregate.h5 alone.
+pub struct LineRow {
+    /// Row of /runs.
+    pub run: usize,
+    pub x_m: f64,
+    pub y_m: f64,
+}
+
+impl LineRow {
+    /// Every point of every run's line, runs in order, then from the top.
+    pub fn all(runs: &[GrowthRun]) -> Vec<LineRow> {
+        let rows = runs.iter().enumerate().flat_map(|(run, g)| {
+            g.line.iter().map(move |p| LineRow {
+                run,
+                x_m: p[0],
+                y_m: p[1],
+            })
+        });
+        rows.collect()
+    }
+}
+
+impl Table for LineRow {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::u64("run", "row of /runs", |x: &Self| x.run as u64),
+            Column::f64("x_m", "m", "centre-line point, x", |x: &Self| x.x_m),
+            Column::f64("y_m", "m", "centre-line point, y (up)", |x: &Self| x.y_m),
+        ]
+    }
+}
+
+/// One sample of a penetration test's cap-force profile: a row of `/penetration_profiles`,
+/// from which each growth's H over its own θ band is taken.
+pub struct ProfileRow {
+    /// Row of /penetrations.
+    pub test: usize,
+    pub depth_m: f64,
+    pub cap_axial_n: f64,
+}
+
+impl ProfileRow {
+    /// Every sample of every test, tests in order, then by depth as recorded.
+    pub fn all(tests: &[PenetrationRun]) -> Vec<ProfileRow> {
+        let rows = tests.iter().enumerate().flat_map(|(test, p)| {
+            p.depth_m
+                .iter()
+                .zip(&p.cap_axial_n)
+                .map(move |(&depth_m, &cap_axial_n)| ProfileRow {
+                    test,
+                    depth_m,
+                    cap_axial_n,
+                })
+        });
+        rows.collect()
+    }
+}
+
+impl Table for ProfileRow {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::u64("test", "row of /penetrations", |x: &Self| x.test as u64),
+            Column::f64("depth_m", "m", "cap depth below the surface", |x: &Self| {
+                x.depth_m
+            }),
+            Column::f64(
+                "cap_axial_force_n",
+                "N",
+                "axial force on the rod's cap at that depth",
+                |x: &Self| x.cap_axial_n,
+            ),
+        ]
+    }
+}
+
+impl Table for TakenOver {
+    fn columns() -> Vec<Column<Self>> {
+        vec![
+            Column::str("id", "run id", |x: &Self| x.id.clone()),
+            Column::str("kind", "packing, penetration or growth", |x: &Self| {
+                x.kind.clone()
+            }),
+            Column::str(
+                "source",
+                "the aggregate file (or folder) it was taken from, as given to --from",
+                |x: &Self| x.source.clone(),
+            ),
         ]
     }
 }

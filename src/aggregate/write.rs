@@ -2,7 +2,7 @@
 //! directly; each group is a record type's column table ([`super::tables`]). Layout in
 //! data_schema.md ("Aggregate file").
 
-use super::tables::{PThetaRow, PhaseThetaRow, ThetaRow};
+use super::tables::{LineRow, PThetaRow, PhaseThetaRow, ProfileRow, ThetaRow};
 use super::*;
 use crate::storage::h5util::{attr_array, attr_f64, attr_str, attr_strings, attr_u64, dataset_f64};
 use crate::storage::soil_file::write_header;
@@ -20,6 +20,9 @@ pub fn write_aggregate(path: &Path, c: &Collected, s: &Summary) -> Result<()> {
         table(f, "runs", &c.growth)?;
         table(f, "theta", &ThetaRow::all(&c.growth))?;
         table(f, "theta_phases", &PhaseThetaRow::all(&c.growth))?;
+        table(f, "lines", &LineRow::all(&c.growth))?;
+        table(f, "penetration_profiles", &ProfileRow::all(&c.penetrations))?;
+        table(f, "taken_over", &c.taken_over)?;
         table(f, "cells", &s.cells)?;
         table(f, "p_theta", &PThetaRow::all(s))?;
         table(f, "curves", &s.curves)?;
@@ -91,7 +94,8 @@ fn write_plan(g: &Group, c: &Collected) -> Result<()> {
     attr_strings(g, "protocols", &c.protocols)?;
     attr_array(g, "beta", &c.betas)?;
     attr_array(g, "kb_n_m", &c.kbs)?;
-    crate::storage::h5util::attr_str(g, "job_toml", &c.job_toml)
+    attr_str(g, "job_toml", &c.job_toml)?;
+    attr_str(g, "physics_toml", &c.physics_toml)
 }
 
 /// `/discretisation`: the study's errors at the default settings (attributes, NaN without a

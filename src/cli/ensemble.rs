@@ -6,7 +6,7 @@ use crate::ensemble::observer::human_duration;
 use crate::ensemble::plan::{Plan, Shard};
 use crate::ensemble::{RunStatus, Runners};
 use crate::error::{Error, Result};
-use crate::pipeline::{aggregate_folder, load_job, run_job};
+use crate::pipeline::{load_job, run_job};
 use clap::Args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -310,9 +310,10 @@ fn print_status_table(rows: &[crate::ensemble::status::StatusRow]) {
     }
 }
 
-/// `rootdem aggregate DIR`: summary.csv, aggregate.h5, figures, report.md, XDMF sidecars.
-pub fn aggregate(dir: &Path) -> Result<()> {
-    for line in aggregate_folder(dir)? {
+/// `rootdem aggregate DIR [--from AGGREGATE]...`: summary.csv, aggregate.h5, figures,
+/// report.md, XDMF sidecars.
+pub fn aggregate(dir: &Path, from: &[std::path::PathBuf]) -> Result<()> {
+    for line in crate::pipeline::aggregate_folder_from(dir, from)? {
         println!("{line}");
     }
     Ok(())

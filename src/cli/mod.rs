@@ -83,6 +83,12 @@ pub enum Command {
     Aggregate {
         /// Output folder of `rootdem run`.
         dir: PathBuf,
+        /// Take the runs DIR's plan lists but DIR has not done from this aggregate (an
+        /// aggregate.h5, a folder holding one, or an output folder) of the same physics: a shard
+        /// aggregated elsewhere, or run files lost after their aggregate was kept. A run both
+        /// hold must be equal to the last bit. Repeatable; the first that has a run gives it.
+        #[arg(long = "from", value_name = "AGGREGATE")]
+        from: Vec<PathBuf>,
     },
     /// Compare two ensembles (folders or aggregate.h5 files) that differ in one setting, run
     /// against run on the same packings: mean paired ΔS per cell with its 95 % interval and
@@ -133,7 +139,7 @@ pub fn main() -> i32 {
         Command::Run(a) => ensemble::run(a),
         Command::Check { job } => ensemble::check(&job).map(|()| 0),
         Command::Status(a) => ensemble::status(a).map(|()| 0),
-        Command::Aggregate { dir } => ensemble::aggregate(&dir).map(|()| 0),
+        Command::Aggregate { dir, from } => ensemble::aggregate(&dir, &from).map(|()| 0),
         Command::Study(a) => study::run(a).map(|()| 0),
         Command::Compare {
             a,
