@@ -118,30 +118,20 @@ pub fn summary_csv(dir: &Path, taken: Option<&Collected>) -> Result<String> {
             .get(&t.id)
             .and_then(|e| e.outputs.first())
             .filter(|_| r.status == RunStatus::Done);
-        let results = match out {
-            // An unreadable file is reported by `status` and `aggregate`; its cells stay empty.
-            Some(o) => summary_results(&dir.join(o)).unwrap_or_default(),
-            None => Default::default(),
-        };
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         let from = taken.and_then(|c| c.taken_over.iter().find(|x| x.id == t.id).map(|x| (c, x)));
-        if let Some((c, x)) = from {
-            let (wall, results) = taken_results(c, &t.id);
-            let mut rec = vec![
-                t.id.clone(),
-                t.kind_name().to_string(),
-                seed.to_string(),
-                protocol.clone(),
-                opt(beta),
-                opt(kb),
-                "taken_over".to_string(),
-                format!("{wall:.3}"),
-            ];
-            rec.extend(results);
-            rec.push(x.source.clone());
-            records.push(rec);
-            continue;
-        }
+        let (status, wall, results, output) = match (from, out) {
+            (Some((c, x)), _) => {
+                let (wall, results) = taken_results(c, &t.id);
+                ("taken_over", wall, results, x.source.clone())
+            }
+            // An unreadable file is reported by `status` and `aggregate`; its cells stay empty.
+            (None, Some(o)) => {
+                let results = summary_results(&dir.join(o)).unwrap_or_default();
+                (r.status.name(), r.wall_s, results, o.clone())
+            }
+            (None, None) => (r.status.name(), r.wall_s, Default::default(), String::new()),
+        };
         let mut rec = vec![
             t.id.clone(),
             t.kind_name().to_string(),
@@ -149,11 +139,11 @@ pub fn summary_csv(dir: &Path, taken: Option<&Collected>) -> Result<String> {
             protocol.clone(),
             opt(beta),
             opt(kb),
-            r.status.name().to_string(),
-            format!("{:.3}", r.wall_s),
+            status.to_string(),
+            format!("{wall:.3}"),
         ];
         rec.extend(results);
-        rec.push(out.cloned().unwrap_or_default());
+        rec.push(output);
         records.push(rec);
     }
     let text = csv_text("summary.csv", "", records)?;
