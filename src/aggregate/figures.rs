@@ -430,10 +430,12 @@ where
 }
 
 /// The first protocol with growth runs at β.
+/// The first protocol of the job with a drawable run ([`runs_of`]) at `beta`.
 fn first_protocol(c: &Collected, beta: f64) -> Option<&String> {
-    c.protocols
-        .iter()
-        .find(|p| c.growth.iter().any(|g| g.beta == beta && &g.protocol == *p))
+    let drawable = |p: &String| {
+        (c.growth.iter()).any(|g| g.beta == beta && &g.protocol == p && !g.line.is_empty())
+    };
+    c.protocols.iter().find(|p| drawable(p))
 }
 
 /// The seed both Fig. 2 variants draw at (β, protocol): of the seeds with the most drawable
@@ -956,6 +958,33 @@ fn both(dir: &Path, stem: &str, fig: &Fig) -> Result<String> {
 }
 
 /// Writes the figures into `dir`; returns their stems (each has a .png and a .svg).
+/// Fig. 2's three variants at `beta` (file names returned).
+fn trajectory_figures(dir: &Path, c: &Collected, beta: f64) -> Result<Vec<String>> {
+    let tag = format!("b{beta}");
+    let size = side_by_side_layout(c, beta).map_or((W, H), |f| f.size());
+    Ok(vec![
+        both(
+            dir,
+            &format!("fig2_trajectories_{tag}"),
+            &Fig::Trajectories(c, beta),
+        )?,
+        save_png_svg(
+            dir,
+            &format!("fig2_paper_{tag}"),
+            size,
+            &Fig::TrajectoriesSideBySide(c, beta),
+        )?,
+        save_png_svg(
+            dir,
+            &format!("fig2_seeds_{tag}"),
+            (1200, 1000),
+            &Fig::TrajectoriesBySeed(c, beta),
+        )?,
+    ])
+}
+
+/// Writes every figure into `dir`; Fig. 2 only at a β where some run has its centre line (none
+/// has when all were taken over from an aggregate older than session 24).
 pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<String>> {
     register_font();
     std::fs::create_dir_all(dir)?;
@@ -968,24 +997,9 @@ pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<Strin
         if !c.growth.iter().any(|g| g.beta == beta) {
             continue;
         }
-        out.push(both(
-            dir,
-            &format!("fig2_trajectories_{}", tag(beta)),
-            &Fig::Trajectories(c, beta),
-        )?);
-        let size = side_by_side_layout(c, beta).map_or((W, H), |f| f.size());
-        out.push(save_png_svg(
-            dir,
-            &format!("fig2_paper_{}", tag(beta)),
-            size,
-            &Fig::TrajectoriesSideBySide(c, beta),
-        )?);
-        out.push(save_png_svg(
-            dir,
-            &format!("fig2_seeds_{}", tag(beta)),
-            (1200, 1000),
-            &Fig::TrajectoriesBySeed(c, beta),
-        )?);
+        if first_protocol(c, beta).is_some() {
+            out.extend(trajectory_figures(dir, c, beta)?);
+        }
         for p in &c.protocols {
             if c.growth.iter().any(|g| g.beta == beta && &g.protocol == p) {
                 out.push(both(
@@ -1175,6 +1189,25 @@ mod tests {
             "seed 1: 3 of 4 lines kept"
         );
         assert_eq!(seed_title(&c, 1.54, "dense", 1, 4), "seed 1");
+    }
+
+    /// Without any centre line at a β there is no Fig. 2 there (an empty frame titled "seed 0"
+    /// was drawn before), and the other figures are still written.
+    #[test]
+    fn no_fig2_without_lines() {
+        let dir = std::env::temp_dir().join(format!("rootdem-fig2-lines-{}", std::process::id()));
+        let mut c = roots(&[6.0; 3]);
+        let names = |c: &Collected| {
+            let files = write_figures(&dir, c, &crate::aggregate::summarize(c)).unwrap();
+            files.iter().filter(|f| f.contains("fig2_")).count()
+        };
+        assert_eq!(names(&c), 3);
+        for g in c.growth.iter_mut() {
+            g.line.clear();
+        }
+        assert_eq!(names(&c), 0);
+        assert!(side_by_side_layout(&c, 1.54).is_none());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// Every K_b is in the key, each key line at most [`SBS_KEY_PER_LINE`] of them.
