@@ -146,6 +146,9 @@ pub struct Comparison {
     /// All pairs of the cells with at least two pairs and a nonzero spread of A, each pair
     /// divided by its cell's sd of A ([`Scope::Standardized`]); None when no cell qualifies.
     pub standardized: Option<Paired>,
+    /// The same for the cells of each β alone, when the pairs have more than one β: a change
+    /// whose sign differs between β cancels in the pool and shows here.
+    pub standardized_by_beta: Vec<(f64, Paired)>,
     /// Penetration tests per (β, protocol).
     pub h: Vec<HComparison>,
     /// Growth runs done in only one of the folders (not paired).
@@ -207,10 +210,12 @@ pub fn compare_collected(ca: &Collected, cb: &Collected, b: &Path) -> Result<Com
         all
     });
     let standardized = standardize(&cells, &pairs);
+    let standardized_by_beta = by_beta(&cells, &pairs);
     Ok(Comparison {
         cells,
         pooled,
         standardized,
+        standardized_by_beta,
         h,
         unpaired,
     })
@@ -237,6 +242,20 @@ fn standardize(cells: &[CellComparison], pairs: &[(&GrowthRun, &GrowthRun)]) -> 
         scope: Scope::Standardized,
         ..Paired::new(&scaled)
     })
+}
+
+/// [`standardize`] over the cells of each β, in the cells' order; empty for one β.
+fn by_beta(cells: &[CellComparison], pairs: &[(&GrowthRun, &GrowthRun)]) -> Vec<(f64, Paired)> {
+    let mut betas: Vec<f64> = cells.iter().map(|c| c.beta).collect();
+    betas.dedup();
+    if betas.len() < 2 {
+        return Vec::new();
+    }
+    let of =
+        |b: f64| -> Vec<CellComparison> { cells.iter().filter(|c| c.beta == b).cloned().collect() };
+    (betas.into_iter())
+        .filter_map(|b| standardize(&of(b), pairs).map(|p| (b, p)))
+        .collect()
 }
 
 /// Penetration tests of the same (seed, protocol, β) in both folders, per (β, protocol).
@@ -370,16 +389,22 @@ fn rows<'a>(c: &'a Comparison) -> Vec<Row<'a>> {
         wall: [r.wall_a_s, r.wall_b_s],
     };
     let mut out: Vec<Row> = c.cells.iter().chain(c.pooled.iter()).map(cell).collect();
-    out.extend(c.standardized.iter().map(|p| Row {
+    let standardized = |beta: f64, p| Row {
         quantity: "S_std",
         unit: "sd",
-        beta: f64::NAN,
+        beta,
         protocol: "all",
         kb_n_m: f64::NAN,
         p,
         ke: [f64::NAN; 2],
         wall: [f64::NAN; 2],
-    }));
+    };
+    out.extend(c.standardized.iter().map(|p| standardized(f64::NAN, p)));
+    out.extend(
+        c.standardized_by_beta
+            .iter()
+            .map(|(b, p)| standardized(*b, p)),
+    );
     for h in &c.h {
         for (quantity, p) in [("H", &h.h), ("H_cap", &h.h_cap)] {
             out.push(Row {
@@ -563,7 +588,7 @@ pub fn table_text(c: &Comparison) -> String {
         "½SE(10): half the standard error of a 10-seed cell of A; the CSV says whether |B − A| and \
          its whole 95 % interval are within it (bias_passes, bias_resolved); – for the pool of all \
          cells, whose spread mixes cells; S_std: every pair divided by its cell's sd of A, so its \
-         bound ½/√10 = 0.158 sd holds for all cells at once\n",
+         bound ½/√10 = 0.158 sd holds for all cells at once (β NaN: all cells; else that β's)\n",
     );
     if c.unpaired > 0 {
         s.push_str(&format!(
@@ -660,6 +685,55 @@ mod tests {
         assert!(p.half_cell_stderr().is_nan());
         assert_eq!((p.bias_passes(), p.bias_resolved()), (None, None));
         assert_eq!(half_cell(&p), "–");
+    }
+
+    /// Opposite biases at two β (+δ sd at one, −δ at the other) cancel in the standardized pool
+    /// and show, each with its sign, in the per-β rows.
+    #[test]
+    fn per_beta_standardized_rows_show_what_the_pool_cancels() {
+        use crate::aggregate::testutil::run;
+        let (mut a, mut b) = (Collected::default(), Collected::default());
+        let delta = 0.3;
+        for (beta, sign) in [(0.86, 1.0), (1.54, -1.0)] {
+            for seed in 1..=4u64 {
+                for kb in [1e-5f64, 1e-4] {
+                    let s = 0.1 * seed as f64 + kb.log10().abs() * 0.01;
+                    let mut x = run(seed, "dense", kb, s, 0.05);
+                    x.beta = beta;
+                    // The cell's A values are 0.1 … 0.4 + const: sd = 0.1 · sd(1, 2, 3, 4).
+                    let sd = 0.1 * (5.0f64 / 3.0).sqrt();
+                    let mut y = x.clone();
+                    y.shape_parameter_rad += sign * delta * sd;
+                    a.growth.push(x);
+                    b.growth.push(y);
+                }
+            }
+        }
+        let c = compare_collected(&a, &b, Path::new("B")).unwrap();
+        assert!(c.standardized.as_ref().unwrap().diff_mean.abs() < 1e-12);
+        let by: Vec<(f64, f64)> = (c.standardized_by_beta.iter())
+            .map(|(beta, p)| (*beta, p.diff_mean))
+            .collect();
+        assert_eq!(by.len(), 2);
+        assert!((by[0].0, by[1].0) == (0.86, 1.54), "{by:?}");
+        assert!(
+            (by[0].1 - delta).abs() < 1e-9 && (by[1].1 + delta).abs() < 1e-9,
+            "{by:?}"
+        );
+        let text = table_text(&c);
+        assert_eq!(text.lines().filter(|l| l.starts_with("S_std")).count(), 3);
+        // One β: no per-β rows.
+        let one = |x: &Collected| Collected {
+            growth: x
+                .growth
+                .iter()
+                .filter(|g| g.beta == 1.54)
+                .cloned()
+                .collect(),
+            ..Default::default()
+        };
+        let c1 = compare_collected(&one(&a), &one(&b), Path::new("B")).unwrap();
+        assert!(c1.standardized_by_beta.is_empty());
     }
 
     /// Standardized pairs: B = A + δ·sd in every cell gives a mean difference of exactly δ in sd

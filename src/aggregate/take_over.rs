@@ -216,41 +216,14 @@ fn same_test(a: &PenetrationRun, b: &PenetrationRun) -> Option<&'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenes::grow::StopReason;
 
     const JOB: &str = "[ensemble]\nseeds = [1]\nprotocols = ['dense']\nbeta = [1.54]\nkb_n_m = [1e-5]\n[deposit]\ngrains = 200\n[growth]\ndt_safety = 0.1\n";
 
+    /// A run whose θ are ±theta at every phase ([`super::super::testutil::run`]), named `id`.
     fn growth(id: &str, theta: f64) -> GrowthRun {
         GrowthRun {
             id: id.into(),
-            seed: 1,
-            protocol: "dense".into(),
-            beta: 1.54,
-            kb_n_m: 1e-5,
-            stop_reason: StopReason::MaxLength,
-            emerged: false,
-            self_crossings: 0,
-            lid: false,
-            line: vec![[0.0, 0.0], [0.0, -0.01]],
-            surface_y_m: 0.0,
-            mean_diameter_m: 0.003,
-            theta_rad: vec![theta],
-            phase_theta_rad: vec![vec![theta]; 8],
-            windows: Default::default(),
-            theta_mean_rad: theta,
-            shape_parameter_rad: 0.0,
-            shape_parameter_literal_rad: 0.0,
-            shape_parameter_file_rad: 0.0,
-            tortuosity: 1.0,
-            tip_axial_mean_n: 0.1,
-            tip_axial_max_n: 0.2,
-            tip_lateral_rms_n: 0.01,
-            h_n: 0.1,
-            h_definition: "cap_band".into(),
-            h_window_n: 0.1,
-            band_depth_m: [0.0, 0.01],
-            ke_root_share: 0.0,
-            wall_time_s: 1.0,
+            ..super::super::testutil::run(1, "dense", 1e-5, theta, 0.1)
         }
     }
 
@@ -303,7 +276,7 @@ mod tests {
         assert!(take(&mut c, &mut sources, "g1", "growth"));
         assert!(take(&mut c, &mut sources, "g2", "growth"));
         assert!(!take(&mut c, &mut sources, "g3", "growth"));
-        assert_eq!(c.growth[0].theta_rad, vec![0.1]);
+        assert_eq!(c.growth[0].shape_parameter_rad, 0.1);
         let froms: Vec<&str> = c.taken_over.iter().map(|t| t.source.as_str()).collect();
         assert_eq!(froms, ["first", "second"]);
         assert_eq!((sources[0].taken, sources[1].taken), (1, 1));
