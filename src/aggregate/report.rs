@@ -299,9 +299,10 @@ fn taken_over_lines(r: &mut String, c: &Collected) {
         *by.entry((t.source.as_str(), t.kind.as_str())).or_default() += 1;
     }
     for ((source, kind), n) in by {
+        let runs = if n == 1 { "run" } else { "runs" };
         let _ = writeln!(
             r,
-            "- {n} {kind} runs taken over from `{source}` (`rootdem aggregate --from`: their \
+            "- {n} {kind} {runs} taken over from `{source}` (`rootdem aggregate --from`: their \
              records in that aggregate, not run files in this folder; listed in aggregate.h5 \
              `/taken_over`)."
         );
