@@ -599,9 +599,10 @@ fn read_penetration_run(
 /// the cap force over the run's θ band, else the window H. A run taken over keeps the H its
 /// own aggregation gave it.
 fn attach_h(c: &mut Collected) {
-    let taken = |id: &str| c.taken_over.iter().any(|t| t.id == id);
-    let local: Vec<bool> = c.growth.iter().map(|g| !taken(&g.id)).collect();
-    for (g, _) in c.growth.iter_mut().zip(local).filter(|(_, l)| *l) {
+    for g in c.growth.iter_mut() {
+        if c.taken_over.iter().any(|t| t.id == g.id) {
+            continue;
+        }
         if let Some(p) = c
             .penetrations
             .iter()
@@ -1026,6 +1027,49 @@ pub(crate) mod testutil {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A growth of the folder takes its band H from its test's cap profile (mean of the samples
+    /// in its θ band: 0.2 and 0.4 N give 0.3); a growth taken over keeps the H it came with.
+    #[test]
+    fn band_h_for_the_folder_s_growths_only() {
+        let test = PenetrationRun {
+            id: "pen".into(),
+            seed: 1,
+            protocol: "dense".into(),
+            beta: 1.54,
+            h_n: 0.9,
+            h_stderr_n: 0.0,
+            h_cap_n: 0.3,
+            slope_n_per_m: 0.0,
+            depth_m: vec![0.0, 0.4, 0.6, 2.0],
+            cap_axial_n: vec![5.0, 0.2, 0.4, 5.0],
+            mean_diameter_m: 1e-3,
+            wall_time_s: 0.0,
+        };
+        let mut mine = testutil::run(1, "dense", 1e-5, 0.1, 0.05);
+        let mut theirs = testutil::run(1, "dense", 1e-4, 0.1, 0.05);
+        for g in [&mut mine, &mut theirs] {
+            g.band_depth_m = [0.3, 1.0];
+            g.h_definition = H_WINDOW.into();
+        }
+        let mut c = Collected {
+            taken_over: vec![TakenOver {
+                id: theirs.id.clone(),
+                kind: "growth".into(),
+                source: "elsewhere".into(),
+            }],
+            growth: vec![mine, theirs],
+            penetrations: vec![test],
+            ..Default::default()
+        };
+        attach_h(&mut c);
+        assert!((c.growth[0].h_n - 0.3).abs() < 1e-15, "{}", c.growth[0].h_n);
+        assert_eq!(c.growth[0].h_definition, H_BAND);
+        assert_eq!(
+            (c.growth[1].h_n, c.growth[1].h_definition.as_str()),
+            (0.05, H_WINDOW)
+        );
+    }
 
     /// 25 missing runs of two kinds and statuses: one count line per (kind, status) that adds
     /// up to 25, the first MISSING_LISTED one by one, and a line for the rest.
