@@ -243,7 +243,7 @@ where
             .take(12)
             .collect()
     } else {
-        vec![lowest_seed(c, beta, protocol)]
+        vec![drawn_seed(c, beta, protocol)]
     };
     let runs: Vec<Vec<&GrowthRun>> = seeds
         .iter()
@@ -429,7 +429,6 @@ where
     Ok(())
 }
 
-/// The first protocol with growth runs at β.
 /// The first protocol of the job with a drawable run ([`runs_of`]) at `beta`.
 fn first_protocol(c: &Collected, beta: f64) -> Option<&String> {
     let drawable = |p: &String| {
@@ -439,15 +438,18 @@ fn first_protocol(c: &Collected, beta: f64) -> Option<&String> {
 }
 
 /// The seed both Fig. 2 variants draw at (β, protocol): of the seeds with the most drawable
-/// runs ([`runs_of`]), the lowest. In a complete ensemble that is the lowest seed; in a partial
-/// one, a seed with its whole K_b series rather than a seed with a few.
-fn lowest_seed(c: &Collected, beta: f64, protocol: &str) -> u64 {
-    let drawable = |s: u64| runs_of(c, beta, protocol, s).len();
-    let seeds = || c.growth.iter().map(|g| g.seed);
-    let most = seeds().map(drawable).max().unwrap_or(0);
-    seeds()
-        .filter(|&s| most > 0 && drawable(s) == most)
-        .min()
+/// runs ([`runs_of`]), the lowest (0 when none has one). In a complete ensemble that is the
+/// lowest seed; in a partial one, a seed with its whole K_b series rather than a seed with a few.
+fn drawn_seed(c: &Collected, beta: f64, protocol: &str) -> u64 {
+    let mut seeds: Vec<u64> = c.growth.iter().map(|g| g.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let drawable = |s: &u64| runs_of(c, beta, protocol, *s).len();
+    // max_by_key keeps the last of equal maxima: going down the seeds, that is the lowest.
+    (seeds.iter().rev())
+        .filter(|s| drawable(s) > 0)
+        .max_by_key(|s| drawable(s))
+        .copied()
         .unwrap_or(0)
 }
 
@@ -507,7 +509,7 @@ const SBS_KEY_LINE: u32 = 20;
 
 fn side_by_side_layout(c: &Collected, beta: f64) -> Option<SideBySide<'_>> {
     let protocol = first_protocol(c, beta)?;
-    let seed = lowest_seed(c, beta, protocol);
+    let seed = drawn_seed(c, beta, protocol);
     let runs = runs_of(c, beta, protocol, seed);
     let lines: Vec<Vec<(f64, f64)>> = runs.iter().map(|g| normalized(g)).collect();
     // The gap between roots is at least a number's width at the frame's final scale, so the
@@ -709,6 +711,18 @@ where
     legend(&mut ch, 14)
 }
 
+/// What the error bars of S figures are, or that there are none: a cell needs
+/// [`MIN_RUNS_FOR_INTERVAL`] seeds for its bootstrap interval, and a title promising bars that
+/// are not drawn misleads.
+fn bars_note(curves: &[&Curve]) -> String {
+    let any = (curves.iter()).any(|k| k.s_lo.iter().any(|v| v.is_finite()));
+    if any {
+        "bars: 95 % seed bootstrap".into()
+    } else {
+        format!("no bars: < {MIN_RUNS_FOR_INTERVAL} seeds per cell")
+    }
+}
+
 /// S against K_b, every (β, protocol) curve with its fits.
 fn s_vs_kb<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Summary) -> DrawResult
 where
@@ -719,9 +733,13 @@ where
         .iter()
         .filter(|c| c.protocol != COLLAPSED && !c.x.is_empty())
         .collect();
+    let title = format!(
+        "S against K_b ({}; lines: power-law fits below K_b*)",
+        bars_note(&curves)
+    );
     log_log(
         root,
-        "S against K_b (bars: 95 % bootstrap over seeds; lines: power-law fits below K_b*)",
+        &title,
         "K_b (N m/rad)",
         &curves,
         |c| format!("β = {}, {}", c.beta, c.protocol),
@@ -757,7 +775,10 @@ where
         * 1.1;
     let mut ch = ChartBuilder::on(root)
         .caption(
-            format!("(a) S against K_b for each Φ, β = {beta}"),
+            format!(
+                "(a) S against K_b for each Φ, β = {beta} ({})",
+                bars_note(&curves)
+            ),
             ("sans-serif", 22),
         )
         .margin(15)
@@ -818,7 +839,8 @@ where
     log_log(
         root,
         &format!(
-            "(b) S against K_b/(H<d>), β = {beta} (bars: 95 % seed bootstrap; line: fit of all Φ)"
+            "(b) S against K_b/(H<d>), β = {beta} ({}; line: fit of all Φ)",
+            bars_note(&refs)
         ),
         "K_b / (H<d>)",
         &refs,
@@ -957,10 +979,14 @@ fn both(dir: &Path, stem: &str, fig: &Fig) -> Result<String> {
     save_png_svg(dir, stem, (W, H), fig)
 }
 
-/// Writes the figures into `dir`; returns their stems (each has a .png and a .svg).
+/// The file-name tag of a β: `b1.54`.
+fn beta_tag(beta: f64) -> String {
+    format!("b{beta}")
+}
+
 /// Fig. 2's three variants at `beta` (file names returned).
 fn trajectory_figures(dir: &Path, c: &Collected, beta: f64) -> Result<Vec<String>> {
-    let tag = format!("b{beta}");
+    let tag = beta_tag(beta);
     let size = side_by_side_layout(c, beta).map_or((W, H), |f| f.size());
     Ok(vec![
         both(
@@ -992,7 +1018,6 @@ pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<Strin
     if c.growth.is_empty() {
         return Ok(out);
     }
-    let tag = |b: f64| format!("b{b}");
     for &beta in &c.betas {
         if !c.growth.iter().any(|g| g.beta == beta) {
             continue;
@@ -1004,7 +1029,7 @@ pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<Strin
             if c.growth.iter().any(|g| g.beta == beta && &g.protocol == p) {
                 out.push(both(
                     dir,
-                    &format!("fig4_p_theta_{}_{p}", tag(beta)),
+                    &format!("fig4_p_theta_{}_{p}", beta_tag(beta)),
                     &Fig::PTheta(c, s, beta, p),
                 )?);
             }
@@ -1017,12 +1042,12 @@ pub fn write_figures(dir: &Path, c: &Collected, s: &Summary) -> Result<Vec<Strin
         }
         out.push(both(
             dir,
-            &format!("fig6a_s_vs_kb_{}", tag(beta)),
+            &format!("fig6a_s_vs_kb_{}", beta_tag(beta)),
             &Fig::SvsKbLinear(c, s, beta),
         )?);
         out.push(both(
             dir,
-            &format!("fig6b_s_vs_kb_over_hd_{}", tag(beta)),
+            &format!("fig6b_s_vs_kb_over_hd_{}", beta_tag(beta)),
             &Fig::Collapsed(s, beta),
         )?);
     }
@@ -1208,6 +1233,20 @@ mod tests {
         assert_eq!(names(&c), 0);
         assert!(side_by_side_layout(&c, 1.54).is_none());
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The S figures' titles promise bars only where a cell has its interval: one seed has none.
+    #[test]
+    fn titles_say_when_there_are_no_bars() {
+        let mut c = roots(&[6.0; 3]);
+        c.kbs = c.growth.iter().map(|g| g.kb_n_m).collect();
+        let s = crate::aggregate::summarize(&c);
+        let mut k = s.curves.iter().find(|k| !k.x.is_empty()).unwrap().clone();
+        assert!(k.s_lo.iter().all(|v| v.is_nan()));
+        let none = format!("no bars: < {MIN_RUNS_FOR_INTERVAL} seeds per cell");
+        assert_eq!(bars_note(&[&k]), none);
+        k.s_lo[0] = 0.5 * k.s[0];
+        assert_eq!(bars_note(&[&k]), "bars: 95 % seed bootstrap");
     }
 
     /// Every K_b is in the key, each key line at most [`SBS_KEY_PER_LINE`] of them.

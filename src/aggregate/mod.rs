@@ -189,10 +189,14 @@ pub struct Collected {
 }
 
 impl Collected {
+    /// Whether run `id` was taken over from another aggregate ([`take_over`]).
+    pub fn is_taken_over(&self, id: &str) -> bool {
+        is_taken(&self.taken_over, id)
+    }
+
     /// The growth runs whose files are in the folder (not taken over from another aggregate).
     pub fn local_growth(&self) -> impl Iterator<Item = &GrowthRun> {
-        let taken = |id: &str| self.taken_over.iter().any(|t| t.id == id);
-        self.growth.iter().filter(move |g| !taken(&g.id))
+        self.growth.iter().filter(|g| !self.is_taken_over(&g.id))
     }
 
     /// The model settings of the job's runs, defaults filled in (none without a job file).
@@ -502,7 +506,7 @@ pub fn collect_with(dir: &Path, sources: &mut [take_over::Source]) -> Result<Col
             reason,
         };
         let Some(e) = e.filter(|e| e.status == Status::Done) else {
-            if take_over::take(&mut c, sources, &t.id, t.kind_name()) {
+            if take_over::take(&mut c, sources, t) {
                 continue;
             }
             let (s, r) = e
@@ -595,12 +599,16 @@ fn read_penetration_run(
     })
 }
 
+fn is_taken(taken_over: &[TakenOver], id: &str) -> bool {
+    taken_over.iter().any(|t| t.id == id)
+}
+
 /// Each growth's H from the penetration test of the same (seed, protocol, β) when it is there:
 /// the cap force over the run's θ band, else the window H. A run taken over keeps the H its
 /// own aggregation gave it.
 fn attach_h(c: &mut Collected) {
     for g in c.growth.iter_mut() {
-        if c.taken_over.iter().any(|t| t.id == g.id) {
+        if is_taken(&c.taken_over, &g.id) {
             continue;
         }
         if let Some(p) = c
@@ -917,8 +925,8 @@ pub fn aggregate_with(
     Ok((c, s))
 }
 
-/// How many missing runs the console lists one by one; report.md and aggregate.h5's /missing
-/// list them all (a partial paper job misses over a thousand).
+/// How many missing runs the console lists one by one; aggregate.h5's /missing and summary.csv
+/// list them all (a partial paper job misses over a thousand), report.md all but the pending.
 const MISSING_LISTED: usize = 10;
 
 /// The missing runs counted by kind and status, then the first few one by one.
@@ -945,7 +953,7 @@ fn missing_lines(missing: &[MissingRun]) -> Vec<String> {
     }
     if missing.len() > MISSING_LISTED {
         lines.push(format!(
-            "  ... and {} more (all listed in report.md and aggregate.h5 /missing)",
+            "  ... and {} more (all listed in aggregate.h5 /missing and summary.csv)",
             missing.len() - MISSING_LISTED
         ));
     }

@@ -312,6 +312,41 @@ fn taken_over_lines(r: &mut String, c: &Collected) {
     }
 }
 
+/// How many runs not yet started report.md lists one by one; more are counted by kind (a partial
+/// paper job has over a thousand, which would bury the results).
+const PENDING_LISTED: usize = 20;
+
+/// The missing runs: every failed or unreadable one by name (each needs a look), the runs not
+/// yet started by name when few, else counted by kind; all are in aggregate.h5 `/missing` and
+/// summary.csv.
+fn missing_table(r: &mut String, missing: &[MissingRun]) {
+    let pending = |m: &&MissingRun| m.status == "pending";
+    let n_pending = missing.iter().filter(pending).count();
+    let listed = (missing.iter()).filter(|m| n_pending <= PENDING_LISTED || !pending(m));
+    let mut rows = listed.peekable();
+    if rows.peek().is_some() {
+        r.push_str("| missing run | kind | status | reason |\n|---|---|---|---|\n");
+        for m in rows {
+            let _ = writeln!(r, "| {} | {} | {} | {} |", m.id, m.kind, m.status, m.reason);
+        }
+        r.push('\n');
+    }
+    if n_pending > PENDING_LISTED {
+        let mut by = BTreeMap::<&str, usize>::new();
+        for m in missing.iter().filter(pending) {
+            *by.entry(m.kind.as_str()).or_default() += 1;
+        }
+        let counts: Vec<String> = by.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        let _ = writeln!(
+            r,
+            "Not started: {} runs ({}), listed in aggregate.h5 `/missing` and in summary.csv \
+             (status `pending`); `rootdem run` on this folder resumes them.\n",
+            n_pending,
+            counts.join(", ")
+        );
+    }
+}
+
 /// The plan, what ran and what is missing, emerged and self-crossing roots.
 fn plan_section(r: &mut String, c: &Collected) {
     let kbs = if c.kbs.is_empty() {
@@ -338,13 +373,7 @@ fn plan_section(r: &mut String, c: &Collected) {
         c.missing.len()
     );
     taken_over_lines(r, c);
-    if !c.missing.is_empty() {
-        r.push_str("| missing run | kind | status | reason |\n|---|---|---|---|\n");
-        for m in &c.missing {
-            let _ = writeln!(r, "| {} | {} | {} | {} |", m.id, m.kind, m.status, m.reason);
-        }
-        r.push('\n');
-    }
+    missing_table(r, &c.missing);
     if c.growth.is_empty() {
         return; // An H-only job: nothing to say of roots.
     }
@@ -637,4 +666,53 @@ pub fn write_report(
         text.push_str("\nFull-size: `rootdem movie runs/<id>` (GIF, and MP4 with ffmpeg).\n");
     }
     crate::storage::atomic::write_text(&dir.join("report.md"), &text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn missing(i: usize, status: &str) -> MissingRun {
+        MissingRun {
+            id: format!("run-{i}"),
+            kind: if i.is_multiple_of(2) {
+                "growth"
+            } else {
+                "packing"
+            }
+            .into(),
+            status: status.into(),
+            reason: String::new(),
+        }
+    }
+
+    /// Few runs not started: each is named. Many: each failed one is still named, the pending
+    /// ones are counted by kind and the counts add up.
+    #[test]
+    fn missing_runs_named_when_few_and_pending_counted_when_many() {
+        let few: Vec<MissingRun> = (0..PENDING_LISTED).map(|i| missing(i, "pending")).collect();
+        let mut r = String::new();
+        missing_table(&mut r, &few);
+        assert!(
+            few.iter().all(|m| r.contains(&format!("| {} |", m.id))),
+            "{r}"
+        );
+        assert!(!r.contains("Not started"));
+
+        let n = 3 * PENDING_LISTED + 1;
+        let mut many: Vec<MissingRun> = (0..n).map(|i| missing(i, "pending")).collect();
+        many.push(missing(n, "failed"));
+        let mut r = String::new();
+        missing_table(&mut r, &many);
+        let kind = many[n].kind.clone();
+        assert!(r.contains(&format!("| run-{n} | {kind} | failed |")), "{r}");
+        assert_eq!(r.lines().filter(|l| l.starts_with("| run-")).count(), 1);
+        let (growths, packings) = (n.div_ceil(2), n / 2);
+        assert!(
+            r.contains(&format!(
+                "Not started: {n} runs ({growths} growth, {packings} packing)"
+            )),
+            "{r}"
+        );
+    }
 }

@@ -24,6 +24,7 @@
 use super::{Collected, GrowthRun, PackingRun, PenetrationRun, TakenOver, read_back};
 use crate::ensemble::Job;
 use crate::ensemble::physics::{PHYSICS_FILE, Physics};
+use crate::ensemble::plan::{Task, TaskKind};
 use crate::error::{Error, Result};
 use std::path::Path;
 
@@ -122,20 +123,25 @@ impl Source {
     }
 }
 
-/// Takes run `id` (of `kind`) into `c` from the first source that holds it; false if none does.
-pub(super) fn take(c: &mut Collected, sources: &mut [Source], id: &str, kind: &str) -> bool {
+/// Takes planned run `t` into `c` from the first source that holds it; false if none does.
+pub(super) fn take(c: &mut Collected, sources: &mut [Source], t: &Task) -> bool {
+    let id = t.id.as_str();
     for s in sources.iter_mut() {
         let r = &s.runs;
-        let found = match kind {
-            "packing" => find(&r.packings, id, |p| &p.id).map(|p| c.packings.push(p)),
-            "penetration" => find(&r.penetrations, id, |p| &p.id).map(|p| c.penetrations.push(p)),
-            _ => find(&r.growth, id, |g| &g.id).map(|g| c.growth.push(g)),
+        let found = match t.kind {
+            TaskKind::Packing { .. } => {
+                find(&r.packings, id, |p| &p.id).map(|p| c.packings.push(p))
+            }
+            TaskKind::Penetration { .. } => {
+                find(&r.penetrations, id, |p| &p.id).map(|p| c.penetrations.push(p))
+            }
+            TaskKind::Growth { .. } => find(&r.growth, id, |g| &g.id).map(|g| c.growth.push(g)),
         };
         if found.is_some() {
             s.taken += 1;
             c.taken_over.push(TakenOver {
                 id: id.into(),
-                kind: kind.into(),
+                kind: t.kind_name().into(),
                 source: s.label.clone(),
             });
             return true;
@@ -272,10 +278,31 @@ mod tests {
             src("first", vec![growth("g1", 0.1)]).unwrap(),
             src("second", vec![growth("g1", 0.2), growth("g2", 0.3)]).unwrap(),
         ];
+        let task = |id: &str| Task {
+            id: id.into(),
+            kind: TaskKind::Growth {
+                seed: 1,
+                protocol: "dense".into(),
+                beta: 1.54,
+                kb_n_m: 1e-5,
+            },
+            deps: Vec::new(),
+            packing_id: String::new(),
+            cost: 0.0,
+        };
         let mut c = Collected::default();
-        assert!(take(&mut c, &mut sources, "g1", "growth"));
-        assert!(take(&mut c, &mut sources, "g2", "growth"));
-        assert!(!take(&mut c, &mut sources, "g3", "growth"));
+        assert!(take(&mut c, &mut sources, &task("g1")));
+        assert!(take(&mut c, &mut sources, &task("g2")));
+        assert!(!take(&mut c, &mut sources, &task("g3")));
+        // A packing of the same id is looked for among the packings, not the growths.
+        let packing = Task {
+            kind: TaskKind::Packing {
+                seed: 1,
+                protocol: "dense".into(),
+            },
+            ..task("g1")
+        };
+        assert!(!take(&mut c, &mut sources, &packing));
         assert_eq!(c.growth[0].shape_parameter_rad, 0.1);
         let froms: Vec<&str> = c.taken_over.iter().map(|t| t.source.as_str()).collect();
         assert_eq!(froms, ["first", "second"]);
