@@ -66,9 +66,10 @@ def folder_rows(folder):
     rows = {}
     with open(f"{folder}/summary.csv") as f:
         for r in csv.DictReader(f):
-            if r["kind"] != "growth" or r["status"] != "done":
+            if r["kind"] != "growth" or r["status"] not in ("done", "taken_over"):
                 continue
-            s = float(r["shape_parameter_rad"])
+            # The bulk S the report uses (since session 25); older files have only the file's.
+            s = float(r.get("shape_parameter_bulk_rad") or r["shape_parameter_rad"])
             if math.isfinite(s):
                 key = (int(r["seed"]), r["protocol"], float(r["beta"]))
                 rows.setdefault(key, []).append((float(r["kb_n_m"]), s))

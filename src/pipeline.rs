@@ -60,11 +60,10 @@ pub fn aggregate_folder(dir: &Path) -> Result<Vec<String>> {
 /// checked before anything is written.
 pub fn aggregate_folder_from(dir: &Path, from: &[std::path::PathBuf]) -> Result<Vec<String>> {
     let mut sources = crate::aggregate::take_over::open_sources(dir, from)?;
-    let mut lines = vec![summary_csv(dir, None)?];
+    // First from the run files alone, so that a failed aggregation still leaves it.
+    summary_csv(dir, None)?;
     let (c, s) = crate::aggregate::aggregate_with(dir, &mut sources)?;
-    if !c.taken_over.is_empty() {
-        lines[0] = summary_csv(dir, Some(&c))?;
-    }
+    let mut lines = vec![summary_csv(dir, Some(&c))?];
     lines.extend(sources.iter().map(|s| s.outcome()));
     lines.extend(crate::aggregate::outcome_lines(dir, &c, &s));
     Ok(lines)

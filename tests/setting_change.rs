@@ -219,3 +219,42 @@ fn setting_change_breaks_a_bias_down_by_subset_and_pools_a_reference_in_pieces()
         check(&name, 20, mid, hw, "estimate only", "yes");
     }
 }
+
+/// A summary.csv of session 25 on: the script reads each growth's bulk S (the report's) from
+/// `shape_parameter_bulk_rad`, not the file's whole-line S beside it, and counts a run taken over
+/// from another aggregate as done. Rewritten so (file S scrambled row by row, one row taken
+/// over), the folders give the table the old layout gave.
+#[test]
+fn setting_change_reads_the_bulk_s_and_taken_over_runs() {
+    let dir = common::tmpdir("sc-bulk");
+    let (r, n) = (dir.join("ref"), dir.join("new"));
+    write_summary(&r, 1.0, false, s_ref);
+    write_summary(&n, 1.0, false, |c, seed| s_ref(c, seed) + 0.3 * sd_ref(c));
+    let before = common::script("setting_change.py", &[&r, &n]);
+    for folder in [&r, &n] {
+        let path = folder.join("summary.csv");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut out = String::new();
+        for (i, line) in text.lines().enumerate() {
+            let mut f: Vec<String> = line.split(',').map(String::from).collect();
+            let file_s = match f[11].parse::<f64>() {
+                Ok(s) if i > 0 => (3.0 * s + 0.01 * i as f64).to_string(),
+                _ => f[11].clone(),
+            };
+            let bulk = if i == 0 {
+                "shape_parameter_bulk_rad".into()
+            } else {
+                f[11].clone()
+            };
+            f[11] = file_s;
+            f.insert(12, bulk);
+            if i == 5 {
+                f[6] = "taken_over".into();
+            }
+            writeln!(out, "{}", f.join(",")).unwrap();
+        }
+        std::fs::write(&path, out).unwrap();
+    }
+    let after = common::script("setting_change.py", &[&r, &n]);
+    assert_eq!(after, before);
+}

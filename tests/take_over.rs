@@ -95,6 +95,32 @@ fn column(path: &Path, group: &str, name: &str) -> Vec<String> {
     rootdem::storage::h5util::read_strings(&f.group(group).unwrap(), name).unwrap()
 }
 
+/// summary.csv's `shape_parameter_bulk_rad` of every growth, done here or taken over, is the S
+/// of its row in aggregate.h5 `/runs` (the report's), to the last bit; other kinds leave it empty.
+fn bulk_s_is_the_aggregate_s(dir: &Path) {
+    let f = hdf5::File::open(dir.join("aggregate.h5")).unwrap();
+    let ids = column(&dir.join("aggregate.h5"), "runs", "id");
+    let s: Vec<f64> = (f.dataset("runs/shape_parameter_rad").unwrap())
+        .read_raw()
+        .unwrap();
+    let mut reader = csv::Reader::from_path(dir.join("summary.csv")).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (id, kind, bulk) = (col("id"), col("kind"), col("shape_parameter_bulk_rad"));
+    let mut growths = 0;
+    for row in reader.records().map(|r| r.unwrap()) {
+        if row[kind] != *"growth" {
+            assert!(row[bulk].is_empty(), "{row:?}");
+            continue;
+        }
+        let k = ids.iter().position(|i| *i == row[id]).unwrap();
+        let got: f64 = row[bulk].parse().unwrap();
+        assert_eq!(got.to_bits(), s[k].to_bits(), "{}", &row[id]);
+        growths += 1;
+    }
+    assert_eq!(growths, ids.len());
+}
+
 #[test]
 fn a_shard_given_only_as_its_aggregate_completes_the_other_bit_for_bit() {
     let (mine, theirs) = split_shards();
@@ -155,6 +181,9 @@ fn a_shard_given_only_as_its_aggregate_completes_the_other_bit_for_bit() {
     let csv = std::fs::read_to_string(a.join("summary.csv")).unwrap();
     let taken_rows: Vec<&str> = csv.lines().filter(|l| l.contains(",taken_over,")).collect();
     assert_eq!(taken_rows.len(), others.len(), "{csv}");
+    for folder in [&a, &whole] {
+        bulk_s_is_the_aggregate_s(folder);
+    }
     // No sidecar for a growth whose files are elsewhere.
     for id in taken.iter().filter(|id| id.starts_with("grow-")) {
         assert!(!a.join("runs").join(id).exists());

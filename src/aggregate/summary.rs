@@ -13,7 +13,7 @@ use std::path::Path;
 pub const SUMMARY_FILE: &str = "summary.csv";
 
 /// Columns of DIR/summary.csv (empty where a value does not apply or the run is not done).
-const SUMMARY_COLUMNS: [&str; 15] = [
+const SUMMARY_COLUMNS: [&str; 16] = [
     "id",
     "kind",
     "seed",
@@ -26,6 +26,7 @@ const SUMMARY_COLUMNS: [&str; 15] = [
     "contacts_per_grain",
     "penetration_resistance_n",
     "shape_parameter_rad",
+    "shape_parameter_bulk_rad",
     "theta_count",
     "stop_reason",
     "output",
@@ -103,10 +104,12 @@ fn taken_results(c: &Collected, id: &str) -> (f64, [String; 6]) {
 
 /// Writes DIR/summary.csv (the `csv` crate: RFC 4180 quoting): one line per run with its
 /// status, wall time and, when done, Φ and z (packings), H (penetrations and growths), S, θ
-/// count and stop reason (growths), read from its result file. A run `taken` holds as taken
-/// over from another aggregate gets status `taken_over`, its results from the record and, as
-/// output, its source. Returns a line saying so.
-pub fn summary_csv(dir: &Path, taken: Option<&Collected>) -> Result<String> {
+/// count and stop reason (growths), read from its result file. With the folder's aggregation
+/// `aggregated`: each growth's bulk S as the report uses it (the file's S is of the whole
+/// line, surface and floor windows included), and a run taken over from another aggregate gets
+/// status `taken_over`, its results from the record and, as output, its source. Returns a line
+/// saying so.
+pub fn summary_csv(dir: &Path, aggregated: Option<&Collected>) -> Result<String> {
     let rows = folder_status(dir, None)?;
     let job = Job::load(&dir.join(exec::JOB_COPY))?;
     let plan = Plan::new(&job)?;
@@ -119,7 +122,11 @@ pub fn summary_csv(dir: &Path, taken: Option<&Collected>) -> Result<String> {
             .and_then(|e| e.outputs.first())
             .filter(|_| r.status == RunStatus::Done);
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-        let from = taken.and_then(|c| c.taken_over.iter().find(|x| x.id == t.id).map(|x| (c, x)));
+        let from =
+            (aggregated).and_then(|c| c.taken_over.iter().find(|x| x.id == t.id).map(|x| (c, x)));
+        let bulk = aggregated
+            .and_then(|c| c.growth.iter().find(|g| g.id == t.id))
+            .map(|g| g.shape_parameter_rad.to_string());
         let (status, wall, results, output) = match (from, out) {
             (Some((c, x)), _) => {
                 let (wall, results) = taken_results(c, &t.id);
@@ -142,15 +149,15 @@ pub fn summary_csv(dir: &Path, taken: Option<&Collected>) -> Result<String> {
             status.to_string(),
             format!("{wall:.3}"),
         ];
-        rec.extend(results);
-        rec.push(output);
+        let [phi, z, h, s, count, stop] = results;
+        rec.extend([phi, z, h, s, bulk.unwrap_or_default(), count, stop, output]);
         records.push(rec);
     }
     let text = csv_text("summary.csv", "", records)?;
     let path = dir.join(SUMMARY_FILE);
     crate::storage::atomic::write_text(&path, &text)?;
     let done = rows.iter().filter(|r| r.status == RunStatus::Done).count();
-    let taken = taken.map_or(0, |c| c.taken_over.len());
+    let taken = aggregated.map_or(0, |c| c.taken_over.len());
     let taken = if taken > 0 {
         format!(", {taken} taken over")
     } else {
