@@ -991,9 +991,24 @@ pub fn outcome_lines(dir: &Path, c: &Collected, s: &Summary) -> Vec<String> {
 /// Synthetic runs for the unit tests of the aggregate's modules.
 #[cfg(test)]
 pub(crate) mod testutil {
-    use super::GrowthRun;
+    use super::{GrowthRun, MissingRun};
     use crate::analysis::windows::{PHASES, WindowCounts};
     use crate::scenes::grow::StopReason;
+
+    /// Missing run `r{i}`: a packing when `i` is a multiple of `every`, else a growth.
+    pub(crate) fn missing(i: usize, every: usize, status: &str) -> MissingRun {
+        let kind = if i.is_multiple_of(every) {
+            "packing"
+        } else {
+            "growth"
+        };
+        MissingRun {
+            id: format!("r{i}"),
+            kind: kind.into(),
+            status: status.into(),
+            reason: String::new(),
+        }
+    }
 
     /// A run whose bulk θ are ±a (so its S is exactly a, at every window phase).
     pub(crate) fn run(seed: u64, protocol: &str, kb: f64, a: f64, h_n: f64) -> GrowthRun {
@@ -1083,17 +1098,7 @@ mod tests {
     /// up to 25, the first MISSING_LISTED one by one, and a line for the rest.
     #[test]
     fn missing_runs_are_counted_and_only_the_first_listed() {
-        let run = |i: usize| MissingRun {
-            id: format!("r{i}"),
-            kind: if i.is_multiple_of(5) {
-                "packing"
-            } else {
-                "growth"
-            }
-            .into(),
-            status: if i < 3 { "failed" } else { "pending" }.into(),
-            reason: String::new(),
-        };
+        let run = |i: usize| testutil::missing(i, 5, if i < 3 { "failed" } else { "pending" });
         let missing: Vec<MissingRun> = (0..25).map(run).collect();
         let lines = missing_lines(&missing);
         assert_eq!(lines.len(), 1 + MISSING_LISTED + 1, "{lines:?}");

@@ -673,17 +673,7 @@ mod tests {
     use super::*;
 
     fn missing(i: usize, status: &str) -> MissingRun {
-        MissingRun {
-            id: format!("run-{i}"),
-            kind: if i.is_multiple_of(2) {
-                "growth"
-            } else {
-                "packing"
-            }
-            .into(),
-            status: status.into(),
-            reason: String::new(),
-        }
+        crate::aggregate::testutil::missing(i, 2, status)
     }
 
     /// Few runs not started: each is named. Many: each failed one is still named, the pending
@@ -705,9 +695,9 @@ mod tests {
         let mut r = String::new();
         missing_table(&mut r, &many);
         let kind = many[n].kind.clone();
-        assert!(r.contains(&format!("| run-{n} | {kind} | failed |")), "{r}");
-        assert_eq!(r.lines().filter(|l| l.starts_with("| run-")).count(), 1);
-        let (growths, packings) = (n.div_ceil(2), n / 2);
+        assert!(r.contains(&format!("| r{n} | {kind} | failed |")), "{r}");
+        assert_eq!(r.lines().filter(|l| l.starts_with("| r")).count(), 1);
+        let (packings, growths) = (n.div_ceil(2), n / 2);
         assert!(
             r.contains(&format!(
                 "Not started: {n} runs ({growths} growth, {packings} packing)"
