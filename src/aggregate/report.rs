@@ -575,7 +575,7 @@ fn cells_section(r: &mut String, c: &Collected, s: &Summary) {
     let disc_s = s.discretisation.s_error_rad();
     cells_intro(r, c, s);
     r.push_str("| β | protocol | K_b (N m/rad) | seeds | emerged | θ count | windows excluded (floor/surface/wall) | S (rad) [95 % bootstrap] | literal S (rad) | ± disc. (study, rad) | dominates | H⟨d⟩ (N m) | K_b/(H⟨d⟩) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for k in &s.cells {
+    for k in s.cells.iter().filter(|k| !k.runs.is_empty()) {
         let half = 0.5 * (k.s_hi_rad - k.s_lo_rad);
         let w = &k.windows;
         let interval = if k.s_lo_rad.is_finite() {
@@ -614,6 +614,32 @@ fn cells_section(r: &mut String, c: &Collected, s: &Summary) {
             g(k.kb_over_h_d)
         );
     }
+    empty_cells_line(r, s);
+}
+
+/// The cells without a usable run, by (β, protocol), in one line under the table (a partial
+/// paper job has dozens, which as rows of dashes would hide the rest).
+fn empty_cells_line(r: &mut String, s: &Summary) {
+    let mut by: Vec<((f64, &str), usize)> = Vec::new();
+    for k in s.cells.iter().filter(|k| k.runs.is_empty()) {
+        let key = (k.beta, k.protocol.as_str());
+        match by.iter_mut().find(|(x, _)| *x == key) {
+            Some((_, n)) => *n += 1,
+            None => by.push((key, 1)),
+        }
+    }
+    if by.is_empty() {
+        return;
+    }
+    let parts: Vec<String> = (by.iter())
+        .map(|((beta, p), n)| format!("β {beta} × {p} ({n} K_b)"))
+        .collect();
+    let total: usize = by.iter().map(|(_, n)| n).sum();
+    let _ = writeln!(
+        r,
+        "\nNo usable run yet in {total} cells, not listed: {}.",
+        parts.join(", ")
+    );
 }
 
 /// Wall times of the runs, from the manifests.
@@ -674,6 +700,42 @@ mod tests {
 
     fn missing(i: usize, status: &str) -> MissingRun {
         crate::aggregate::testutil::missing(i, 2, status)
+    }
+
+    /// A cell without runs is left out of the table and counted under it by (β, protocol).
+    #[test]
+    fn empty_cells_are_counted_not_listed() {
+        let mut c = Collected {
+            protocols: vec!["dense".into(), "loose".into()],
+            betas: vec![1.54],
+            seeds: vec![1],
+            kbs: vec![1e-5, 1e-4, 1e-3],
+            ..Default::default()
+        };
+        for kb in [1e-5, 1e-4, 1e-3] {
+            c.growth
+                .push(crate::aggregate::testutil::run(1, "dense", kb, 0.2, 0.05));
+        }
+        let s = crate::aggregate::summarize(&c);
+        assert_eq!(s.cells.len(), 6, "the summary keeps every planned cell");
+        let mut r = String::new();
+        cells_section(&mut r, &c, &s);
+        assert_eq!(
+            r.lines()
+                .filter(|l| l.starts_with("| 1.54 | dense |"))
+                .count(),
+            3
+        );
+        assert_eq!(
+            r.lines()
+                .filter(|l| l.starts_with("| 1.54 | loose |"))
+                .count(),
+            0
+        );
+        assert!(
+            r.contains("No usable run yet in 3 cells, not listed: β 1.54 × loose (3 K_b)."),
+            "{r}"
+        );
     }
 
     /// Few runs not started: each is named. Many: each failed one is still named, the pending
