@@ -265,7 +265,7 @@ where
     let (top, body) = root.split_vertically(30);
     let (cols, rows) = grid_shape(seeds.len(), body.dim_in_pixel(), points());
     let title = format!(
-        "Root trajectories, β = {beta}, {protocol}: one panel per seed, colours = K_b as in fig2_trajectories"
+        "Root trajectories, β = {beta}, {protocol}: one panel per seed, colours = K_b as in fig2_trajectories; axes x / <d> from the start, (y − y_surface) / <d>"
     );
     top.titled(&title, ("sans-serif", 16))?;
     let panels = body.split_evenly((rows, cols));
