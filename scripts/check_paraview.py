@@ -14,8 +14,8 @@ and last steps and the root grows.
 Then the picture of scripts/paraview_view.py, against the disks rasterised here from the HDF5
 file on the same pixel grid: the grains alone (last step) cover the pixels of their disks
 (intersection over union >= 0.95, covered area within 3 % of the disks'), which points or
-coarse polygons would not; with the root, the root's colour covers 2 R_r L of the image within
-25 % (L its length in that frame); the state file it writes loads in a fresh session and
+coarse polygons would not; with the root, the root's colour covers the pixels of its band (the
+union of its elements' capsules of radius R_r, rasterised here: IoU >= 0.6, area within 25 %); the state file it writes loads in a fresh session and
 renders the same picture. Exits non-zero with the reason on the first failure.
 """
 import os
@@ -155,19 +155,37 @@ def check_picture(h5_path, h5, work):
     _, scale, _ = paraview_view.render_png(h5_path, png, -1, size, True, False)
     rgb = read_png(png)
     green = (rgb[:, :, 0] < 0.2) & (rgb[:, :, 2] < 0.2) & (rgb[:, :, 1] > 0.3)
-    f = int(h5["grain_frames/root_frame"][k])
-    off = h5["root/frames/offset"][:]
-    seg = h5["root/frames/end"][off[f]:off[f + 1]] - h5["root/frames/base"][off[f]:off[f + 1]]
-    length = np.hypot(seg[:, 0], seg[:, 1]).sum()
-    want_px = 2 * float(h5["root"].attrs["radius_m"]) * length * scale**2
-    if abs(green.sum() / want_px - 1) > 0.25:
-        fail(f"paraview_view: root covers {green.sum()} px, 2 R_r L = {want_px:.0f} px (+- 25 %)")
+    band = root_mask(h5, k, x, y)
+    root_iou = (green & band).sum() / max(1, (green | band).sum())
+    root_ratio = green.sum() / max(1, band.sum())
+    if root_iou < 0.6 or abs(root_ratio - 1) > 0.25:
+        fail(
+            f"paraview_view: root covers {green.sum()} px, its band {band.sum()} px: IoU {root_iou:.2f} "
+            f"(>= 0.6), area ratio {root_ratio:.2f} (1 +- 0.25)"
+        )
 
     print(
         f"check_paraview: paraview_view: disks IoU {iou:.3f}, area ratio {ratio:.3f} (1 +- {tol:.3f}); root "
-        f"{green.sum() / want_px:.2f} x 2 R_r L",
+        f"band IoU {root_iou:.2f}, area ratio {root_ratio:.2f}",
         flush=True,
     )
+
+
+def root_mask(h5, k, x, y):
+    """Pixels within R_r of the root's centre line (the union of its elements' capsules) in the
+    root frame of grain frame k: a root that curls over itself or leaves the view covers less
+    than 2 R_r L, so the band is rasterised, as the disks are."""
+    f = int(h5["grain_frames/root_frame"][k])
+    off = h5["root/frames/offset"][:]
+    base = h5["root/frames/base"][off[f]:off[f + 1]]
+    end = h5["root/frames/end"][off[f]:off[f + 1]]
+    r = float(h5["root"].attrs["radius_m"])
+    inside = np.zeros((y.shape[0], x.shape[1]), bool)
+    for (ax, ay), (bx, by) in zip(base, end):
+        dx, dy = bx - ax, by - ay
+        t = np.clip(((x - ax) * dx + (y - ay) * dy) / max(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
+        inside |= (x - ax - t * dx) ** 2 + (y - ay - t * dy) ** 2 < r * r
+    return inside
 
 
 def check_state(state, png):
