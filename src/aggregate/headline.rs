@@ -241,6 +241,35 @@ fn phi_delta(s: &Summary, order: &[String], beta: f64, kb: f64) -> f64 {
     crate::analysis::shape::mean(&d)
 }
 
+/// For each of [`numbers`]' numbers, in its order, how many seeds have the runs it is read
+/// from: a curve's (β, protocol), or β for a collapsed curve and a collapse; the Φ trend the
+/// fewer of its two protocols'; the β contrast the fewer of its two β.
+fn seeds_behind(c: &Collected, s: &Summary, order: &[String]) -> Vec<usize> {
+    let count = |beta: f64, protocol: Option<&str>| {
+        let mut seeds: Vec<u64> = (c.growth.iter())
+            .filter(|g| g.beta == beta && protocol.is_none_or(|p| g.protocol == p))
+            .map(|g| g.seed)
+            .collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        seeds.len()
+    };
+    let mut v = Vec::new();
+    for k in &s.curves {
+        let protocol = (k.protocol != super::COLLAPSED).then_some(k.protocol.as_str());
+        v.extend([count(k.beta, protocol); 5]);
+    }
+    for (beta, _) in phi_rows(s, order) {
+        let (dense, loose) = (order[0].as_str(), order[order.len() - 1].as_str());
+        v.push(count(beta, Some(dense)).min(count(beta, Some(loose))));
+    }
+    v.extend(s.collapses.iter().map(|k| count(k.beta, None)));
+    if let Some((lo, hi)) = beta_extremes(s) {
+        v.extend([count(lo, None).min(count(hi, None)); 2]);
+    }
+    v
+}
+
 /// The runs of each seed, by increasing seed.
 fn runs_by_seed(c: &Collected) -> Vec<Vec<&GrowthRun>> {
     seed_groups(&c.growth.iter().collect::<Vec<_>>())
@@ -277,7 +306,16 @@ pub fn headline_with(c: &Collected, s: &Summary, resamples: usize) -> Headline {
             d.push(x);
         }
     }
-    let mut est = base.iter().zip(draws).map(|(&value, d)| estimate(value, d));
+    let seeds = seeds_behind(c, s, &order);
+    debug_assert_eq!(seeds.len(), base.len());
+    let mut est = (base.iter().zip(draws).zip(seeds)).map(|((&value, d), n)| {
+        // A folder of 5 seeds may hold a curve of one: its draws would all repeat that seed.
+        if n < MIN_RUNS_FOR_INTERVAL {
+            estimate(value, Vec::new())
+        } else {
+            estimate(value, d)
+        }
+    });
     let mut h = Headline {
         resamples,
         seeds: by_seed.len(),
@@ -486,6 +524,38 @@ mod tests {
         }
         c.planned = c.growth.len();
         c
+    }
+
+    /// Six seeds at β = 1.54 and only seed 1 at β = 0.86: the β = 1.54 numbers get intervals,
+    /// every number read from β = 0.86 (its curves, collapse and the β contrast) gets none. A
+    /// draw lacking seed 1 has no β = 0.86 curve and a draw with it repeats it: the interval
+    /// would be the one value.
+    #[test]
+    fn a_curve_with_fewer_seeds_than_the_folder_gets_no_interval() {
+        let mut c = ensemble(0.2, |seed| 1.0 + 0.1 * seed as f64, 6);
+        let lone: Vec<GrowthRun> = (c.growth.iter())
+            .filter(|g| g.seed == 1)
+            .map(|g| GrowthRun {
+                id: format!("{}-b086", g.id),
+                beta: 0.86,
+                ..g.clone()
+            })
+            .collect();
+        c.growth.extend(lone);
+        c.betas = vec![0.86, 1.54];
+        let s = summarize(&c);
+        let h = &s.headline;
+        assert_eq!(h.seeds, 6);
+        let has = |e: &Estimate| e.lo.is_finite() && e.hi.is_finite();
+        for k in &h.curves {
+            assert_eq!(has(&k.gamma), k.beta == 1.54, "{k:?}");
+            assert!(k.gamma.value.is_finite(), "the value stays: {k:?}");
+        }
+        for k in &h.collapses {
+            assert_eq!(has(&k.ratio), k.beta == 1.54, "{k:?}");
+        }
+        assert!(!h.beta_contrast.is_empty());
+        assert!(h.beta_contrast.iter().all(|b| !has(&b.gamma_delta)));
     }
 
     #[test]

@@ -140,7 +140,10 @@ fn headline_method(r: &mut String, h: &Headline) {
          together, since its cells share a packing), refits everything (break, fit range, γ) and \
          reads the numbers again; draws where a number is undefined are counted and left out. \
          This interval carries the seed sampling and the choice of the fit range; the fit \
-         table's Student-t interval carries the scatter of the cells about the power law.\n",
+         table's Student-t interval carries the scatter of the cells about the power law. A \
+         number read from fewer than {MIN_RUNS_FOR_INTERVAL} seeds' runs (a curve, β or \
+         protocol the other seeds have not run) has no interval: [—, —]. With few seeds a \
+         percentile interval runs narrow (at 5 seeds 126 distinct draws).\n",
         h.resamples, h.seeds
     );
 }
