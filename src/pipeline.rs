@@ -60,9 +60,14 @@ pub fn aggregate_folder(dir: &Path) -> Result<Vec<String>> {
 /// checked before anything is written.
 pub fn aggregate_folder_from(dir: &Path, from: &[std::path::PathBuf]) -> Result<Vec<String>> {
     let mut sources = crate::aggregate::take_over::open_sources(dir, from)?;
-    // First from the run files alone, so that a failed aggregation still leaves it.
-    summary_csv(dir, None)?;
-    let (c, s) = crate::aggregate::aggregate_with(dir, &mut sources)?;
+    let (c, s) = match crate::aggregate::aggregate_with(dir, &mut sources) {
+        Ok(cs) => cs,
+        Err(e) => {
+            // From the run files alone, so that a failed aggregation still leaves it.
+            summary_csv(dir, None)?;
+            return Err(e);
+        }
+    };
     let mut lines = vec![summary_csv(dir, Some(&c))?];
     lines.extend(sources.iter().map(|s| s.outcome()));
     lines.extend(crate::aggregate::outcome_lines(dir, &c, &s));

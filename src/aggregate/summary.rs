@@ -123,7 +123,7 @@ pub fn summary_csv(dir: &Path, aggregated: Option<&Collected>) -> Result<String>
             .filter(|_| r.status == RunStatus::Done);
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         let from =
-            (aggregated).and_then(|c| c.taken_over.iter().find(|x| x.id == t.id).map(|x| (c, x)));
+            aggregated.and_then(|c| c.taken_over.iter().find(|x| x.id == t.id).map(|x| (c, x)));
         let bulk = aggregated
             .and_then(|c| c.growth.iter().find(|g| g.id == t.id))
             .map(|g| g.shape_parameter_rad.to_string());
